@@ -1,0 +1,88 @@
+"""Argument checks shared by the parameter objects, blocks and functions.
+
+Every check raises :class:`ValueError` (or :class:`TypeError` for a wrong
+kind of object) with a message that names the parameter, shows the value
+and says what is allowed, so that a user never has to guess.
+"""
+
+import math
+import numbers
+
+import numpy as np
+
+__all__ = []  # private helpers
+
+
+def as_real(name, value):
+    """Return `value` as a finite Python float, or raise naming `name`."""
+    if isinstance(value, bool) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
+        if isinstance(value, np.ndarray) and value.ndim == 0:
+            value = value.item()
+        else:
+            raise TypeError(f"{name} = {value!r} is not allowed: must be a real number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} = {value!r} is not allowed: must be a finite real number")
+    return value
+
+
+def check_range(name, value, low=None, high=None, low_open=False, high_open=False, unit=""):
+    """Check ``low <= value <= high`` (open ends where asked) and return the float."""
+    value = as_real(name, value)
+    bad = (low is not None and (value <= low if low_open else value < low)) or (
+        high is not None and (value >= high if high_open else value > high))
+    if bad:
+        lo = "" if low is None else f"{'>' if low_open else '>='} {low:g}"
+        hi = "" if high is None else f"{'<' if high_open else '<='} {high:g}"
+        allowed = " and ".join(part for part in (lo, hi) if part)
+        suffix = f" ({unit})" if unit else ""
+        raise ValueError(f"{name} = {value!r} is not allowed: must be {allowed}{suffix}")
+    return value
+
+
+def as_vector(name, value, length):
+    """Return `value` as a tuple of `length` finite floats, or raise naming `name`."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} = {value!r} is not allowed: must be a sequence of "
+                        f"{length} real numbers") from None
+    if array.shape != (length,):
+        raise ValueError(f"{name} has shape {array.shape}, value {value!r}: must have "
+                         f"shape ({length},)")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} = {value!r} is not allowed: every entry must be finite")
+    return tuple(float(v) for v in array)
+
+
+def as_array(name, value, shape):
+    """Return `value` as a finite float array of `shape`, or raise naming `name`."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} = {value!r} is not allowed: must be a real array of "
+                        f"shape {shape}") from None
+    if array.shape != tuple(shape):
+        raise ValueError(f"{name} has shape {array.shape}: must have shape {tuple(shape)}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} = {value!r} is not allowed: every entry must be finite")
+    return array
+
+
+def check_choice(name, value, choices):
+    """Return `value` if it is one of `choices` (case-insensitive for strings)."""
+    if isinstance(value, str):
+        for choice in choices:
+            if value.upper() == choice.upper():
+                return choice
+    raise ValueError(f"{name} = {value!r} is not allowed: must be one of "
+                     + ", ".join(repr(c) for c in choices))
+
+
+def instance_or_default(name, value, cls):
+    """Return ``cls()`` for None, `value` if it is a `cls`, else raise naming `name`."""
+    if value is None:
+        return cls()
+    if not isinstance(value, cls):
+        raise TypeError(f"{name} = {value!r} is not allowed: must be a {cls.__name__} or None")
+    return value

@@ -1,0 +1,400 @@
+"""Parameter objects of the TCEAS model, its friction, the controllers and the adaptation.
+
+Every object is a frozen :mod:`dataclasses` dataclass whose defaults are the
+values of the paper (Yuan et al., *Actuators* 2025, 14(8), 396, section 4;
+restated in the project's ``MODEL.md`` sections 1, 7 and 8). They are checked
+when created, so a block built from them never meets a NaN or a negative mass.
+
+Vary a value with :func:`dataclasses.replace` (or the ``replace`` method),
+and convert to and from plain dictionaries with ``to_dict`` / ``from_dict``::
+
+    >>> import dataclasses
+    >>> from tceas_ctrl.params import PlantParams
+    >>> heavy = dataclasses.replace(PlantParams(), mh=2500.0)
+    >>> PlantParams.from_dict(heavy.to_dict()) == heavy
+    True
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validation import as_vector, check_range
+
+__all__ = [
+    "PlantParams",
+    "AxisFriction",
+    "FrictionParams",
+    "ControllerGains",
+    "AdaptationParams",
+    "THETA_NAMES",
+]
+
+#: Order of the unknown friction amplitudes ``theta`` (spec section 5).
+THETA_NAMES = ("fs1h", "fc1h", "fb1h", "fs1a", "fc1a", "fb1a")
+
+
+class _Params:
+    """Shared conversions of the parameter dataclasses."""
+
+    def replace(self, **changes):
+        """Return a copy with the given fields changed (checked again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self):
+        """Return the parameters as a plain, JSON-friendly dictionary."""
+        out = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, _Params):
+                value = value.to_dict()
+            elif isinstance(value, tuple):
+                value = list(value)
+            out[f.name] = value
+        return out
+
+    @classmethod
+    def from_dict(cls, data):
+        """Build the object from a dictionary such as the one ``to_dict`` gives.
+
+        Missing keys take their defaults; an unknown key raises
+        :class:`ValueError` naming it.
+        """
+        if not isinstance(data, dict):
+            raise TypeError(f"{cls.__name__}.from_dict needs a dict, got {type(data).__name__}")
+        names = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - set(names))
+        if unknown:
+            raise ValueError(f"{cls.__name__}.from_dict: unknown key(s) {unknown}; "
+                             f"allowed keys are {sorted(names)}")
+        kwargs = {}
+        for key, value in data.items():
+            nested = _NESTED.get((cls.__name__, key))
+            kwargs[key] = nested.from_dict(value) if nested and isinstance(value, dict) else value
+        return cls(**kwargs)
+
+
+def _set(obj, name, value):
+    object.__setattr__(obj, name, value)
+
+
+@dataclass(frozen=True)
+class PlantParams(_Params):
+    """Physical parameters of the two-axis plant (spec section 1).
+
+    Attributes
+    ----------
+    mh : float
+        Mass of the vertical (elevating) part, kg. Modelled as a uniform rod
+        of length `Lh` pivoted at the trunnion.
+    Lh : float
+        Trunnion centre to muzzle, m (centre of mass at ``Lh / 2``).
+    g : float
+        Gravitational acceleration, m/s^2.
+    ma : float
+        Mass of the horizontal (traversing) part, kg.
+    La : float
+        Azimuth axis to trunnion centre, m.
+    Jc, Jcd : float
+        Inertia of the cylinder motor and of its driver, kg m^2.
+    Bc, Bcd : float
+        Viscous damping of the cylinder motor and of its driver, N m s/rad.
+    Kc : float
+        Cylinder motor torque constant over resistance, N m/V.
+    Nc : float
+        Cylinder gear ratio, dimensionless.
+    Lc : float
+        Ball-screw lead, m per revolution.
+    Ra, Rd : float
+        Trunnion to upper and to lower cylinder hinge, m.
+    R0 : float
+        Hinge distance at zero rod extension, m.
+    eta : float
+        Transmission efficiency of the cylinder, in (0, 1].
+    alpha0 : float
+        Hinge angle at ``qh = 0``, rad (the paper's ``asin(0.65)``).
+    Js : float
+        Azimuth motor inertia, kg m^2.
+    Bs : float
+        Azimuth motor viscous damping, N m s/rad.
+    Ns : float
+        Azimuth gear ratio, dimensionless.
+    Ks : float
+        Azimuth motor torque constant over resistance, N m/V.
+    Kse : float
+        Azimuth back-EMF constant times torque constant over resistance,
+        N m s/rad (the paper prints A s/rad; the term enters as a damping).
+    """
+
+    mh: float = 2100.0
+    Lh: float = 5.15
+    g: float = 9.80
+    ma: float = 5200.0
+    La: float = 1.15
+    Jc: float = 0.0505
+    Jcd: float = 0.0131
+    Bc: float = 0.0176
+    Bcd: float = 0.0066
+    Kc: float = 3.75
+    Nc: float = 3.0
+    Lc: float = 0.02
+    Ra: float = 0.55
+    Rd: float = 0.44
+    R0: float = 0.33
+    eta: float = 0.8
+    alpha0: float = math.asin(0.65)
+    Js: float = 0.022
+    Bs: float = 0.0088
+    Ns: float = 16.0
+    Ks: float = 3.35
+    Kse: float = 1.81
+
+    _UNITS = {
+        "mh": "kg", "Lh": "m", "g": "m/s^2", "ma": "kg", "La": "m", "Jc": "kg m^2",
+        "Jcd": "kg m^2", "Bc": "N m s/rad", "Bcd": "N m s/rad", "Kc": "N m/V", "Nc": "-",
+        "Lc": "m", "Ra": "m", "Rd": "m", "R0": "m", "eta": "-", "alpha0": "rad",
+        "Js": "kg m^2", "Bs": "N m s/rad", "Ns": "-", "Ks": "N m/V", "Kse": "N m s/rad",
+    }
+
+    def __post_init__(self):
+        strictly_positive = ("mh", "Lh", "ma", "Jc", "Kc", "Nc", "Lc", "Ra", "Rd", "Ns", "Ks")
+        for f in dataclasses.fields(self):
+            name = f"PlantParams.{f.name}"
+            unit = self._UNITS[f.name]
+            if f.name in strictly_positive:
+                value = check_range(name, getattr(self, f.name), 0.0, low_open=True, unit=unit)
+            elif f.name == "eta":
+                value = check_range(name, self.eta, 0.0, 1.0, low_open=True, unit=unit)
+            elif f.name == "alpha0":
+                value = check_range(name, self.alpha0, 0.0, math.pi, True, True, unit=unit)
+            else:  # g, La, Jcd, Bc, Bcd, R0, Js, Bs, Kse may be zero
+                value = check_range(name, getattr(self, f.name), 0.0, unit=unit)
+            _set(self, f.name, value)
+
+
+@dataclass(frozen=True)
+class AxisFriction(_Params):
+    """Friction of one axis, the smooth tanh model of spec section 5.
+
+    ``Tf(v) = fs1 (tanh(fs2 v) - tanh(fs3 v)) + fc1 tanh(fc2 v) + fb1 v``
+
+    Attributes
+    ----------
+    fs1 : float
+        Stribeck (static excess) amplitude, N m.
+    fs2, fs3 : float
+        Rise and decay rates of the Stribeck hump, s/rad; ``fs2 >= fs3``
+        so that the hump has the sign of the velocity.
+    fc1 : float
+        Coulomb amplitude, N m.
+    fc2 : float
+        Coulomb smoothing rate, s/rad.
+    fb1 : float
+        Viscous coefficient, N m s/rad.
+
+    The amplitudes ``fs1, fc1, fb1`` are the unknowns the adaptive law
+    estimates; the rates ``fs2, fs3, fc2`` are known to the controller.
+    """
+
+    fs1: float = 42.0
+    fs2: float = 110.0
+    fs3: float = 0.5
+    fc1: float = 23.0
+    fc2: float = 30.0
+    fb1: float = 12.0
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            low_open = f.name in ("fs2", "fc2")
+            _set(self, f.name, check_range(f"AxisFriction.{f.name}", getattr(self, f.name),
+                                           0.0, low_open=low_open))
+        if self.fs3 > self.fs2:
+            raise ValueError(f"AxisFriction.fs3 = {self.fs3!r} is not allowed: must be "
+                             f"<= fs2 = {self.fs2!r} (the Stribeck hump would change sign)")
+
+    @property
+    def amplitudes(self):
+        """The adapted amplitudes ``(fs1, fc1, fb1)``."""
+        return (self.fs1, self.fc1, self.fb1)
+
+
+def _azimuth_friction():
+    return AxisFriction(fs1=90.0, fs2=300.0, fs3=85.0, fc1=20.0, fc2=160.0, fb1=20.0)
+
+
+@dataclass(frozen=True)
+class FrictionParams(_Params):
+    """Friction of both axes (spec section 1, "true plant values").
+
+    Attributes
+    ----------
+    h : AxisFriction
+        Vertical (elevation) axis.
+    a : AxisFriction
+        Horizontal (azimuth) axis.
+    """
+
+    h: AxisFriction = field(default_factory=AxisFriction)
+    a: AxisFriction = field(default_factory=_azimuth_friction)
+
+    def __post_init__(self):
+        for name in ("h", "a"):
+            value = getattr(self, name)
+            if isinstance(value, dict):
+                value = AxisFriction.from_dict(value)
+            if not isinstance(value, AxisFriction):
+                raise TypeError(f"FrictionParams.{name} = {value!r} is not allowed: must be "
+                                "an AxisFriction or a dict of its fields")
+            _set(self, name, value)
+
+    @property
+    def theta(self):
+        """The six amplitudes in the order of :data:`THETA_NAMES`, as an array."""
+        return np.array(self.h.amplitudes + self.a.amplitudes)
+
+    def with_theta(self, theta):
+        """Return a copy whose amplitudes are `theta` (order :data:`THETA_NAMES`)."""
+        t = as_vector("theta", theta, 6)
+        return FrictionParams(
+            h=dataclasses.replace(self.h, fs1=t[0], fc1=t[1], fb1=t[2]),
+            a=dataclasses.replace(self.a, fs1=t[3], fc1=t[4], fb1=t[5]))
+
+
+def _pair(name, value, low, low_open):
+    values = as_vector(name, value, 2)
+    for i, (axis, v) in enumerate(zip("ha", values)):
+        check_range(f"{name}[{i}] ({axis} axis)", v, low, low_open=low_open, unit="1/s")
+    return values
+
+
+@dataclass(frozen=True)
+class ControllerGains(_Params):
+    """Gains of ARSTC, ARSC and ARC (spec section 7); each a pair ``(h, a)``.
+
+    Attributes
+    ----------
+    k1 : tuple of float
+        Position error gain ``diag(k1h, k1a)``, 1/s. Default (5000, 8500).
+    k2 : tuple of float
+        Linear robust gain ``diag(k2h, k2a)``, 1/s. Default (1000, 1600).
+    k2s : tuple of float
+        Nonlinear robust gain ``diag(k2sh, k2sa)``, 1/s. Default (1200, 2000).
+        ARC uses the same object with ``k2s`` forced to zero.
+    eps : float or None
+        If given, the robust term also contains the textbook smooth part
+        ``-(h^2 / (4 eps)) z2`` (paper eq. 42), with
+        ``h = ||M^-1 phi|| ||theta_max - theta_min|| + delta_d``; it
+        guarantees ``z2^T (us2 + M^-1 phi theta_tilde + D) <= eps``. Units
+        rad^2/s^3. None (default) leaves it out, as the paper's runs do.
+    delta_d : float or None
+        Bound on ``||D(t)||`` in rad/s^2 (paper assumption 3); required
+        with `eps`.
+    """
+
+    k1: tuple = (5000.0, 8500.0)
+    k2: tuple = (1000.0, 1600.0)
+    k2s: tuple = (1200.0, 2000.0)
+    eps: float = None
+    delta_d: float = None
+
+    def __post_init__(self):
+        _set(self, "k1", _pair("ControllerGains.k1", self.k1, 0.0, True))
+        _set(self, "k2", _pair("ControllerGains.k2", self.k2, 0.0, True))
+        _set(self, "k2s", _pair("ControllerGains.k2s", self.k2s, 0.0, False))
+        if self.eps is None:
+            if self.delta_d is not None:
+                raise ValueError(f"ControllerGains.delta_d = {self.delta_d!r} is given but eps "
+                                 "is None: give both (smooth robust term) or neither")
+        else:
+            _set(self, "eps", check_range("ControllerGains.eps", self.eps, 0.0, low_open=True,
+                                          unit="rad^2/s^3"))
+            if self.delta_d is None:
+                raise ValueError("ControllerGains.eps is given but delta_d is None: the smooth "
+                                 "robust term needs the disturbance bound delta_d (rad/s^2)")
+            _set(self, "delta_d", check_range("ControllerGains.delta_d", self.delta_d, 0.0,
+                                              unit="rad/s^2"))
+
+    def theorem1_rate(self):
+        """Return ``lambda1 = 2 * min eig(Lambda1)`` of the paper's theorem 1.
+
+        ``Lambda1 = [[k1, -I/2], [-I/2, k2]]`` per axis; a positive value means
+        the gains satisfy the theorem's condition, and ``V1`` decays at least
+        as ``exp(-lambda1 t)``.
+        """
+        eigs = []
+        for k1, k2 in zip(self.k1, self.k2):
+            eigs.extend(np.linalg.eigvalsh([[k1, -0.5], [-0.5, k2]]))
+        return 2.0 * float(min(eigs))
+
+
+@dataclass(frozen=True)
+class AdaptationParams(_Params):
+    """Adaptive law with discontinuous projection (spec section 8).
+
+    Attributes
+    ----------
+    gamma : tuple of float
+        Diagonal of the adaptation gain ``Gamma``, order :data:`THETA_NAMES`.
+        Default ``diag(60, 0.5, 1.5, 110, 6.6, 4)``. A full 6x6 matrix is
+        accepted if it is diagonal and positive definite (the element-wise
+        projection keeps property P2 only for a diagonal ``Gamma``).
+    theta_min, theta_max : tuple of float
+        The box of assumption 2. Defaults: six zeros (the paper prints seven)
+        and ``(500, 200, 200, 1000, 500, 500)``.
+    theta_hat0 : tuple of float or None
+        Initial estimate ``theta_hat(0)``; must lie in the box. The paper
+        does not give it. None (the default) means ``theta_min``, i.e. zero
+        friction: the controller starts with no friction knowledge beyond
+        the box, so whatever ARSTC compensates it has learned, and ARSTC
+        starts as ARSC does. See :attr:`initial_estimate`.
+    """
+
+    gamma: tuple = (60.0, 0.5, 1.5, 110.0, 6.6, 4.0)
+    theta_min: tuple = (0.0,) * 6
+    theta_max: tuple = (500.0, 200.0, 200.0, 1000.0, 500.0, 500.0)
+    theta_hat0: tuple = None
+
+    def __post_init__(self):
+        gamma = np.asarray(self.gamma, dtype=float) if not isinstance(self.gamma, str) else None
+        if gamma is not None and gamma.shape == (6, 6):
+            if not np.all(np.isfinite(gamma)):
+                raise ValueError(f"AdaptationParams.gamma = {self.gamma!r} is not allowed: "
+                                 "every entry must be finite")
+            if np.any(gamma - np.diag(np.diag(gamma))):
+                raise ValueError("AdaptationParams.gamma is not diagonal: the element-wise "
+                                 "projection needs a diagonal positive-definite Gamma")
+            gamma = np.diag(gamma)
+        diag = as_vector("AdaptationParams.gamma", gamma if gamma is not None else self.gamma, 6)
+        for i, g in enumerate(diag):
+            if g <= 0.0:
+                raise ValueError(f"AdaptationParams.gamma[{i}] ({THETA_NAMES[i]}) = {g!r} is "
+                                 "not allowed: Gamma must be positive definite (every "
+                                 "diagonal entry > 0)")
+        _set(self, "gamma", diag)
+        lo = as_vector("AdaptationParams.theta_min", self.theta_min, 6)
+        hi = as_vector("AdaptationParams.theta_max", self.theta_max, 6)
+        for i in range(6):
+            if lo[i] > hi[i]:
+                raise ValueError(f"AdaptationParams.theta_min[{i}] ({THETA_NAMES[i]}) = {lo[i]!r}"
+                                 f" is not allowed: must be <= theta_max[{i}] = {hi[i]!r}")
+        _set(self, "theta_min", lo)
+        _set(self, "theta_max", hi)
+        if self.theta_hat0 is not None:
+            th0 = as_vector("AdaptationParams.theta_hat0", self.theta_hat0, 6)
+            for i in range(6):
+                if not lo[i] <= th0[i] <= hi[i]:
+                    raise ValueError(
+                        f"AdaptationParams.theta_hat0[{i}] ({THETA_NAMES[i]}) = {th0[i]!r} is "
+                        f"not allowed: must be in [theta_min, theta_max] = [{lo[i]!r}, {hi[i]!r}]")
+            _set(self, "theta_hat0", th0)
+
+    @property
+    def initial_estimate(self):
+        """``theta_hat(0)`` as an array: `theta_hat0`, or `theta_min` if that is None."""
+        return np.array(self.theta_min if self.theta_hat0 is None else self.theta_hat0)
+
+
+# Nested dataclass fields, so that from_dict can rebuild them from plain dicts.
+_NESTED = {("FrictionParams", "h"): AxisFriction, ("FrictionParams", "a"): AxisFriction}
