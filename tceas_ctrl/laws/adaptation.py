@@ -1,0 +1,138 @@
+"""The adaptive law with discontinuous projection (spec section 8), as pure math.
+
+::
+
+    theta_hat' = Proj(Gamma tau),      tau = -phi(x2)^T M(x1)^-T z2
+
+The sign follows from ``V2 = z1'z1/2 + z2'z2/2 + theta_tilde' Gamma^-1
+theta_tilde/2``: only with the minus does ``theta_tilde' Gamma^-1
+theta_hat'`` cancel the cross term ``z2' M^-1 phi theta_tilde``. Sanity
+check: friction under-estimated, so the plant lags, so ``z2 < 0`` while moving
+forward, so ``tau > 0`` and the estimate grows.
+
+The projection, element-wise: the update is zeroed where the estimate is at
+or beyond its upper bound and the update is positive, or at or below its
+lower bound and the update is negative. With a diagonal positive ``Gamma`` it
+has the two properties used in the proof (paper lemma, [25]):
+
+* P1: the estimate stays in the box ``[theta_min, theta_max]``;
+* P2: ``theta_tilde^T (Gamma^-1 Proj(Gamma tau) - tau) <= 0`` for every tau.
+
+An ODE solver can step slightly past a bound; the comparison uses ``>=`` and
+``<=`` so the update stays zero there, and :meth:`AdaptiveLaw.estimate`
+clips the value the controller uses back into the box.
+"""
+
+import numpy as np
+
+from .._validation import as_array, instance_or_default as _typed
+from ..model.friction import _regressor
+from ..model.mechanics import _inertia, plant_constants
+from ..params import AdaptationParams, FrictionParams, PlantParams
+
+__all__ = ["project", "adaptation_function", "AdaptiveLaw"]
+
+
+def project(theta_hat, update, theta_min, theta_max):
+    """Discontinuous projection ``Proj_theta_hat(update)``, element-wise.
+
+    Parameters
+    ----------
+    theta_hat : array_like, shape (n,)
+        Current estimate.
+    update : array_like, shape (n,)
+        Unprojected update ``Gamma tau``.
+    theta_min, theta_max : array_like, shape (n,)
+        The box.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        `update` with the entries zeroed that would push the estimate out of
+        the box.
+
+    Examples
+    --------
+    >>> project([0.0, 5.0, 10.0], [-1.0, -1.0, 1.0], [0.0] * 3, [10.0] * 3)
+    array([ 0., -1.,  0.])
+    """
+    theta_hat = np.asarray(theta_hat, dtype=float)
+    update = np.asarray(update, dtype=float)
+    n = theta_hat.shape
+    theta_min = as_array("theta_min", theta_min, n)
+    theta_max = as_array("theta_max", theta_max, n)
+    update = as_array("update", update, n)
+    blocked = ((theta_hat >= theta_max) & (update > 0.0)) | ((theta_hat <= theta_min)
+                                                             & (update < 0.0))
+    return np.where(blocked, 0.0, update)
+
+
+def adaptation_function(q, qdot, z2, model=None, friction=None):
+    """The unprojected adaptation function ``tau = -phi^T M^-T z2``.
+
+    Parameters
+    ----------
+    q, qdot : array_like, shape (2,)
+        Angles and speeds (``M`` depends on ``qh``, ``phi`` on the speeds).
+    z2 : array_like, shape (2,)
+        Second error ``x2 - alpha1``, rad/s.
+    model : PlantParams, optional
+    friction : FrictionParams, optional
+        Shape rates of the regressor.
+
+    Returns
+    -------
+    ndarray, shape (6,)
+    """
+    q = as_array("q", q, (2,))
+    qdot = as_array("qdot", qdot, (2,))
+    z2 = as_array("z2", z2, (2,))
+    law = AdaptiveLaw(model=model, friction=friction)
+    return np.array(law.tau(q[0], qdot[0], qdot[1], z2[0], z2[1]))
+
+
+class AdaptiveLaw:
+    """The projected adaptive law bound to its parameters and model.
+
+    Parameters
+    ----------
+    params : AdaptationParams, optional
+        ``Gamma``, the box and ``theta_hat(0)``; the paper's if omitted.
+    model : PlantParams, optional
+        Plant parameters the controller believes (for ``M``).
+    friction : FrictionParams, optional
+        Shape rates of the regressor.
+    """
+
+    def __init__(self, params=None, model=None, friction=None):
+        self.params = _typed("params", params, AdaptationParams)
+        self.model = _typed("model", model, PlantParams)
+        self.friction = _typed("friction", friction, FrictionParams)
+        self._c = plant_constants(self.model)
+        self._gamma = self.params.gamma
+        self._lo = self.params.theta_min
+        self._hi = self.params.theta_max
+
+    def tau(self, qh, wh, wa, z2h, z2a):
+        """Scalar ``tau = -phi^T M^-1 z2`` (``M`` is diagonal): six floats."""
+        M11, M22 = _inertia(qh, self._c)
+        gh = -z2h / M11
+        ga = -z2a / M22
+        ph = _regressor(wh, self.friction.h)
+        pa = _regressor(wa, self.friction.a)
+        return (ph[0] * gh, ph[1] * gh, ph[2] * gh, pa[0] * ga, pa[1] * ga, pa[2] * ga)
+
+    def derivative(self, qh, wh, wa, z2h, z2a, theta_hat):
+        """Scalar fast path: ``Proj(Gamma tau)`` as a list of six floats."""
+        tau = self.tau(qh, wh, wa, z2h, z2a)
+        out = [0.0] * 6
+        for i in range(6):
+            update = self._gamma[i] * tau[i]
+            th = theta_hat[i]
+            if not ((th >= self._hi[i] and update > 0.0) or (th <= self._lo[i] and update < 0.0)):
+                out[i] = update
+        return out
+
+    def estimate(self, theta_hat):
+        """The estimate the controller uses: `theta_hat` clipped into the box."""
+        return [min(max(th, lo), hi) for th, lo, hi in zip(theta_hat, self._lo, self._hi)]

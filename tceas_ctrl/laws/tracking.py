@@ -1,0 +1,195 @@
+"""The tracking control laws ARSTC, ARSC and ARC (spec section 7), as pure math.
+
+Errors and virtual control, per axis (``k1, k2, k2s`` diagonal)::
+
+    z1 = x1 - x1d                      alpha1  = x1d' - k1 z1
+    z2 = x2 - alpha1                   alpha1' = x1d'' - k1 (x2 - x1d')
+
+Control::
+
+    u = K^-1 (M alpha1' + C x2 + G + phi theta_hat)  +  K^-1 M (us1 + us2)
+    us1 = -k2 z2,      us2 = -k2s z2  [ - (h^2 / (4 eps)) z2 ]
+
+which gives the closed loop
+``z2' = -(k2 + k2s) z2 + M^-1 phi (theta_hat - theta) + D`` when the model is
+exact. The bracketed smooth part is used only when ``ControllerGains.eps`` is
+set; ``h = ||M^-1 phi||_2 ||theta_max - theta_min||_2 + delta_d`` bounds the
+uncertainty seen by ``z2``, and with it
+``z2^T (us2 + M^-1 phi theta_tilde + D) <= eps`` (paper eq. 41-42).
+
+Variants (same gains otherwise):
+
+======  =========================  ==========  ======================
+name    friction feed-forward       adaptation  nonlinear robust us2
+======  =========================  ==========  ======================
+ARSTC   yes                         yes         yes
+ARSC    no                          no          yes
+ARC     yes                         yes         no (``k2s = 0``)
+======  =========================  ==========  ======================
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import as_array, check_choice, instance_or_default as _typed
+from ..model.friction import _regressor
+from ..model.mechanics import _terms, plant_constants
+from ..params import AdaptationParams, ControllerGains, FrictionParams, PlantParams
+
+__all__ = ["Variant", "VARIANTS", "ControlLaw", "LawOutput"]
+
+
+@dataclass(frozen=True)
+class Variant:
+    """Which parts of the ARSTC law a controller uses.
+
+    Attributes
+    ----------
+    name : str
+    friction_feedforward : bool
+        Adds ``phi theta_hat`` to the model feed-forward.
+    adaptive : bool
+        Has an adaptive law (and so needs ``thetahat`` inputs).
+    nonlinear_robust : bool
+        Uses ``us2``; False forces ``k2s = 0`` and drops the smooth part.
+    """
+
+    name: str
+    friction_feedforward: bool
+    adaptive: bool
+    nonlinear_robust: bool
+
+
+#: The three controllers compared in the paper.
+VARIANTS = {
+    "ARSTC": Variant("ARSTC", True, True, True),
+    "ARSC": Variant("ARSC", False, False, True),
+    "ARC": Variant("ARC", True, True, False),
+}
+
+
+@dataclass(frozen=True)
+class LawOutput:
+    """Result of :meth:`ControlLaw.__call__`: voltages and errors, arrays of shape (2,)."""
+
+    u: np.ndarray
+    z1: np.ndarray
+    z2: np.ndarray
+
+
+class ControlLaw:
+    """One of ARSTC, ARSC, ARC bound to its gains and to the model it believes.
+
+    Parameters
+    ----------
+    variant : {'ARSTC', 'ARSC', 'ARC'} or Variant
+        Which controller.
+    gains : ControllerGains, optional
+        The paper's gains if omitted.
+    model : PlantParams, optional
+        Plant parameters the controller uses for ``M, K, C, G``; the paper's
+        (exact model knowledge) if omitted.
+    friction : FrictionParams, optional
+        Source of the regressor's shape rates ``fs2, fs3, fc2``, which the
+        controller knows. Its amplitudes are not used.
+    adaptation : AdaptationParams, optional
+        Needed only for the box width in the smooth robust term.
+
+    Examples
+    --------
+    >>> law = ControlLaw("ARSTC")
+    >>> out = law(q=[0.0, 0.0], qdot=[0.0, 0.0], xd=[0.0, 0.0], vd=[0.0, 0.0],
+    ...           ad=[0.0, 0.0], theta_hat=[0.0] * 6)
+    >>> round(float(out.u[0]), 3)    # holds the elevating mass against gravity
+    42.678
+    """
+
+    def __init__(self, variant="ARSTC", gains=None, model=None, friction=None, adaptation=None):
+        if isinstance(variant, Variant):
+            self.variant = variant
+        else:
+            self.variant = VARIANTS[check_choice("controller", variant, tuple(VARIANTS))]
+        self.gains = _typed("gains", gains, ControllerGains)
+        self.model = _typed("model", model, PlantParams)
+        self.friction = _typed("friction", friction, FrictionParams)
+        self.adaptation = _typed("adaptation", adaptation, AdaptationParams)
+        g, v = self.gains, self.variant
+        self._c = plant_constants(self.model)
+        self._k1h, self._k1a = g.k1
+        # Total z2 gain of the linear parts: k2 + k2s (k2s dropped without us2).
+        k2s = g.k2s if v.nonlinear_robust else (0.0, 0.0)
+        self._kzh, self._kza = g.k2[0] + k2s[0], g.k2[1] + k2s[1]
+        self._smooth = v.nonlinear_robust and g.eps is not None
+        if self._smooth:
+            width = np.subtract(self.adaptation.theta_max, self.adaptation.theta_min)
+            self._box = float(np.linalg.norm(width))
+            self._inv4eps = 1.0 / (4.0 * g.eps)
+            self._delta_d = g.delta_d
+        self._ff = v.friction_feedforward
+
+    @property
+    def name(self):
+        """Name of the variant (``'ARSTC'``, ``'ARSC'`` or ``'ARC'``)."""
+        return self.variant.name
+
+    def evaluate(self, xdh, xda, vdh, vda, adh, ada, qh, qa, wh, wa, theta):
+        """Scalar fast path used by the controller block.
+
+        Returns ``(uh, ua, z1h, z1a, z2h, z2a)`` as floats; `theta` is a
+        sequence of six floats, ignored without friction feed-forward.
+        """
+        c = self._c
+        M11, M22, K11, C11, C12, C21, C22, G1 = _terms(qh, wh, wa, c)
+        z1h = qh - xdh
+        z1a = qa - xda
+        z2h = wh - vdh + self._k1h * z1h
+        z2a = wa - vda + self._k1a * z1a
+        d_alpha_h = adh - self._k1h * (wh - vdh)
+        d_alpha_a = ada - self._k1a * (wa - vda)
+        kzh, kza = self._kzh, self._kza
+        if self._smooth or self._ff:
+            f = self.friction
+            ph = _regressor(wh, f.h)
+            pa = _regressor(wa, f.a)
+        if self._smooth:
+            norm_h = math.sqrt(ph[0] ** 2 + ph[1] ** 2 + ph[2] ** 2) / M11
+            norm_a = math.sqrt(pa[0] ** 2 + pa[1] ** 2 + pa[2] ** 2) / M22
+            h = max(norm_h, norm_a) * self._box + self._delta_d
+            extra = h * h * self._inv4eps
+            kzh += extra
+            kza += extra
+        torque_h = M11 * (d_alpha_h - kzh * z2h) + C11 * wh + C12 * wa + G1
+        torque_a = M22 * (d_alpha_a - kza * z2a) + C21 * wh + C22 * wa
+        if self._ff:
+            torque_h += ph[0] * theta[0] + ph[1] * theta[1] + ph[2] * theta[2]
+            torque_a += pa[0] * theta[3] + pa[1] * theta[4] + pa[2] * theta[5]
+        return torque_h / K11, torque_a / c.K22, z1h, z1a, z2h, z2a
+
+    def __call__(self, q, qdot, xd, vd, ad, theta_hat=None):
+        """Evaluate the law on arrays.
+
+        Parameters
+        ----------
+        q, qdot : array_like, shape (2,)
+            Measured angles (rad) and speeds (rad/s).
+        xd, vd, ad : array_like, shape (2,)
+            Reference angle, speed and acceleration.
+        theta_hat : array_like, shape (6,), optional
+            Friction estimates; zeros if omitted. Required shape even when
+            the variant ignores it.
+
+        Returns
+        -------
+        LawOutput
+        """
+        q = as_array("q", q, (2,))
+        qdot = as_array("qdot", qdot, (2,))
+        xd = as_array("xd", xd, (2,))
+        vd = as_array("vd", vd, (2,))
+        ad = as_array("ad", ad, (2,))
+        theta = np.zeros(6) if theta_hat is None else as_array("theta_hat", theta_hat, (6,))
+        r = self.evaluate(xd[0], xd[1], vd[0], vd[1], ad[0], ad[1], q[0], q[1], qdot[0],
+                          qdot[1], theta.tolist())
+        return LawOutput(u=np.array(r[0:2]), z1=np.array(r[2:4]), z2=np.array(r[4:6]))
