@@ -1,0 +1,237 @@
+"""Reference trajectories ``x1d(t)`` with their first two derivatives (spec section 9).
+
+A reference gives, at time ``t``, the six numbers
+``(xdh, xda, vdh, vda, adh, ada)``: angle, speed and acceleration of each
+axis. The controller needs all three, so every class here provides them
+analytically:
+
+* :class:`PositioningReference`: ``A (1 - exp(-t^2))`` (paper section 4.1);
+* :class:`ServoReference`: the same, plus after ``t = 3 s`` a growing sine
+  ``B sin(w (t-3)) (1 - exp(-(t-3)))`` (section 4.2);
+* :class:`SampledReference`: samples of the angle interpolated by a quintic
+  spline, so speed and acceleration are the spline's exact derivatives;
+* :class:`CallableReference`: user functions for the angle, speed and
+  acceleration.
+
+The servo signal is C1 but not C2 at ``t = 3 s``: its acceleration jumps
+by ``2 w B`` (0.064 and 0.128 rad/s^2 with the paper's values). That is the
+paper's deliberate "extreme transition" and it violates the paper's own
+assumption 1 (``x1d`` in C3); the controller sees a step in ``x1d''`` there.
+"""
+
+import math
+
+import numpy as np
+
+from .._validation import as_array, as_vector, check_range
+
+__all__ = [
+    "ReferenceSignal",
+    "PositioningReference",
+    "ServoReference",
+    "SampledReference",
+    "CallableReference",
+    "as_reference",
+]
+
+
+class ReferenceSignal:
+    """Base class: subclasses implement :meth:`evaluate`.
+
+    ``evaluate(t)`` must be a pure, deterministic function of `t`
+    (python-control evaluates output functions several times per step).
+    """
+
+    def evaluate(self, t):
+        """Return ``(xdh, xda, vdh, vda, adh, ada)`` at time `t` as floats."""
+        raise NotImplementedError
+
+    def __call__(self, t):
+        """Evaluate at a time or an array of times.
+
+        Returns
+        -------
+        xd, vd, ad : ndarray
+            Each of shape (2,) for a scalar `t`, or (2, len(t)) for an array.
+        """
+        t_arr = np.asarray(t, dtype=float)
+        if t_arr.ndim == 0:
+            r = self.evaluate(float(t_arr))
+            return np.array(r[0:2]), np.array(r[2:4]), np.array(r[4:6])
+        values = np.array([self.evaluate(float(ti)) for ti in t_arr.ravel()]).T
+        return values[0:2], values[2:4], values[4:6]
+
+
+class PositioningReference(ReferenceSignal):
+    """Positioning command ``x1d = A (1 - exp(-t^2))`` (paper section 4.1).
+
+    Parameters
+    ----------
+    amplitude : pair of float
+        Final angles ``(A_h, A_a)``, rad. Default (0.1, 0.6).
+
+    Examples
+    --------
+    >>> xd, vd, ad = PositioningReference()(0.0)
+    >>> ad.tolist()
+    [0.2, 1.2]
+    """
+
+    def __init__(self, amplitude=(0.1, 0.6)):
+        self.amplitude = as_vector("amplitude", amplitude, 2)
+
+    def evaluate(self, t):
+        e = math.exp(-t * t)
+        Ah, Aa = self.amplitude
+        shape = 1.0 - e
+        speed = 2.0 * t * e
+        accel = (2.0 - 4.0 * t * t) * e
+        return Ah * shape, Aa * shape, Ah * speed, Aa * speed, Ah * accel, Aa * accel
+
+    def __repr__(self):
+        return f"PositioningReference(amplitude={self.amplitude})"
+
+
+class ServoReference(PositioningReference):
+    """Servo command: positioning, plus a growing sine after `t_switch` (section 4.2).
+
+    ``x1d = A (1 - exp(-t^2)) + B sin(w tau) (1 - exp(-tau))`` for
+    ``tau = t - t_switch > 0``.
+
+    Parameters
+    ----------
+    amplitude : pair of float
+        Positioning amplitudes ``A``, rad. Default (0.1, 0.6).
+    servo_amplitude : pair of float
+        Sine amplitudes ``B``, rad. Default (0.04, 0.08).
+    omega : float
+        Sine frequency ``w``, rad/s. Default 0.8.
+    t_switch : float
+        Start of the sine, s. Default 3.0.
+    """
+
+    def __init__(self, amplitude=(0.1, 0.6), servo_amplitude=(0.04, 0.08), omega=0.8,
+                 t_switch=3.0):
+        super().__init__(amplitude)
+        self.servo_amplitude = as_vector("servo_amplitude", servo_amplitude, 2)
+        self.omega = check_range("omega", omega, 0.0, unit="rad/s")
+        self.t_switch = check_range("t_switch", t_switch, 0.0, unit="s")
+
+    def evaluate(self, t):
+        r = PositioningReference.evaluate(self, t)
+        tau = t - self.t_switch
+        if tau <= 0.0:
+            return r
+        w = self.omega
+        e = math.exp(-tau)
+        sn, cs = math.sin(w * tau), math.cos(w * tau)
+        shape = sn * (1.0 - e)
+        speed = w * cs * (1.0 - e) + sn * e
+        accel = -w * w * sn * (1.0 - e) + 2.0 * w * cs * e - sn * e
+        Bh, Ba = self.servo_amplitude
+        return (r[0] + Bh * shape, r[1] + Ba * shape, r[2] + Bh * speed, r[3] + Ba * speed,
+                r[4] + Bh * accel, r[5] + Ba * accel)
+
+    def __repr__(self):
+        return (f"ServoReference(amplitude={self.amplitude}, servo_amplitude="
+                f"{self.servo_amplitude}, omega={self.omega}, t_switch={self.t_switch})")
+
+
+class SampledReference(ReferenceSignal):
+    """Reference from sampled angles, interpolated by a quintic spline.
+
+    The spline (:func:`scipy.interpolate.make_interp_spline`, degree 5) is C4,
+    so speed and acceleration are exact derivatives of a smooth curve and
+    the paper's assumption 1 (C3) holds. Outside the sampled interval the
+    first or last angle is held with zero speed and acceleration.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Strictly increasing sample times, s; ``n >= 6``.
+    x : array_like, shape (n, 2) or (2, n)
+        Angles of both axes at those times, rad.
+    """
+
+    def __init__(self, t, x):
+        from scipy.interpolate import make_interp_spline
+
+        t = np.asarray(t, dtype=float)
+        if t.ndim != 1 or t.size < 6:
+            raise ValueError(f"t has shape {t.shape}: must be one-dimensional with at least "
+                             "6 samples (quintic spline)")
+        if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+            raise ValueError("t must be finite and strictly increasing")
+        x = np.asarray(x, dtype=float)
+        if x.shape == (2, t.size):
+            x = x.T
+        x = as_array("x", x, (t.size, 2))
+        self._t0, self._t1 = float(t[0]), float(t[-1])
+        self._first, self._last = tuple(x[0]), tuple(x[-1])
+        spline = make_interp_spline(t, x, k=5)
+        self._splines = (spline, spline.derivative(1), spline.derivative(2))
+
+    def evaluate(self, t):
+        if t <= self._t0:
+            return self._first + (0.0, 0.0, 0.0, 0.0)
+        if t >= self._t1:
+            return self._last + (0.0, 0.0, 0.0, 0.0)
+        x, v, a = (s(t) for s in self._splines)
+        return float(x[0]), float(x[1]), float(v[0]), float(v[1]), float(a[0]), float(a[1])
+
+
+class CallableReference(ReferenceSignal):
+    """Reference from user functions.
+
+    Parameters
+    ----------
+    function : callable
+        ``function(t) -> (xd, vd, ad)``, each a pair ``(h, a)`` of floats:
+        angle (rad), speed (rad/s) and acceleration (rad/s^2). It must be a
+        deterministic function of `t` and its derivatives must be the true
+        derivatives of the angle (the controller uses them as such).
+
+    Raises
+    ------
+    TypeError, ValueError
+        If `function` is not callable or does not return three finite pairs
+        at ``t = 0``.
+    """
+
+    def __init__(self, function):
+        if not callable(function):
+            raise TypeError(f"function = {function!r} is not allowed: must be callable "
+                            "t -> (xd, vd, ad)")
+        self.function = function
+        self.evaluate(0.0)   # fail early with a clear message
+
+    def evaluate(self, t):
+        try:
+            xd, vd, ad = self.function(t)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"reference function({t!r}) must return three pairs "
+                             f"(xd, vd, ad): {exc}") from exc
+        xd = as_vector("reference xd", xd, 2)
+        vd = as_vector("reference vd", vd, 2)
+        ad = as_vector("reference ad", ad, 2)
+        return xd + vd + ad
+
+
+def as_reference(reference):
+    """Turn ``'positioning'``, ``'servo'``, a ReferenceSignal or a callable into a signal."""
+    if isinstance(reference, ReferenceSignal):
+        return reference
+    if isinstance(reference, str):
+        key = reference.lower()
+        if key == "positioning":
+            return PositioningReference()
+        if key == "servo":
+            return ServoReference()
+        raise ValueError(f"reference = {reference!r} is not allowed: must be 'positioning', "
+                         "'servo', a ReferenceSignal, a reference block or a callable "
+                         "t -> (xd, vd, ad)")
+    if callable(reference):
+        return CallableReference(reference)
+    raise TypeError(f"reference = {reference!r} is not allowed: must be 'positioning', "
+                    "'servo', a ReferenceSignal, a reference block or a callable "
+                    "t -> (xd, vd, ad)")
