@@ -1,0 +1,34 @@
+"""The python-control blocks of the block diagram, one module per block.
+
+=================  ==========================  ===========================================
+module             block                       signals
+=================  ==========================  ===========================================
+``reference``      :func:`reference_block`     -> xdh xda vdh vda adh ada
+``controller``     :func:`controller_block`    reference, qh qa wh wa, thetahat -> uh ua,
+                                               z1h z1a z2h z2a
+``adaptation``     :func:`adaptation_block`    qh wh wa z2h z2a -> thetahat[0..5] (states)
+``plant``          :func:`plant_block`         uh ua Tfh Tfa dh da fc fs -> qh qa wh wa
+``friction``       :func:`tanh_friction_block` wh wa -> Tfh Tfa
+``disturbance``    :func:`disturbance_block`   -> dh da fc fs
+=================  ==========================  ===========================================
+
+Signals with the same name are connected by :func:`control.interconnect`;
+:func:`tceas_ctrl.closed_loop` does that wiring in one place.
+"""
+
+from ._base import (CONTROL_INPUTS, DISTURBANCE_TORQUES, ERRORS, FRICTION_TORQUES,
+                    PLANT_INPUTS, PLANT_STATES, REFERENCE_SIGNALS, THETA_HAT)
+from .adaptation import adaptation_block
+from .controller import controller_block
+from .disturbance import disturbance_block
+from .friction import coulomb_viscous_friction_block, lugre_friction_block, tanh_friction_block
+from .plant import plant_block
+from .reference import reference_block
+
+__all__ = [
+    "plant_block", "tanh_friction_block", "coulomb_viscous_friction_block",
+    "lugre_friction_block", "reference_block", "controller_block", "adaptation_block",
+    "disturbance_block",
+    "REFERENCE_SIGNALS", "PLANT_STATES", "PLANT_INPUTS", "FRICTION_TORQUES",
+    "DISTURBANCE_TORQUES", "CONTROL_INPUTS", "ERRORS", "THETA_HAT",
+]

@@ -1,0 +1,57 @@
+"""The adaptive-law integrator with discontinuous projection (spec section 8)."""
+
+import numpy as np
+
+from ..laws.adaptation import AdaptiveLaw
+from ._base import THETA_HAT, make_block
+
+__all__ = ["adaptation_block"]
+
+
+def adaptation_block(params=None, model=None, friction=None, name="adaptation"):
+    """The projected adaptive law ``theta_hat' = Proj(Gamma tau)`` as a block.
+
+    Parameters
+    ----------
+    params : AdaptationParams, optional
+        ``Gamma``, the box and ``theta_hat(0)``; the paper's if omitted.
+    model : PlantParams, optional
+        The plant model the controller believes (for ``M``).
+    friction : FrictionParams, optional
+        Shape rates of the regressor.
+    name : str, optional
+        Block name (default ``'adaptation'``).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``qh, wh, wa, z2h, z2a``; states ``thetahat[0]`` ...
+        ``thetahat[5]`` in the order ``fs1h, fc1h, fb1h, fs1a, fc1a, fb1a``;
+        outputs the same names, clipped into ``[theta_min, theta_max]`` (an
+        ODE solver may step a state slightly past a bound; the controller
+        never sees that). Default initial state: ``params.initial_estimate``.
+
+    Examples
+    --------
+    >>> adaptation_block().state_labels[0]
+    'thetahat[0]'
+    """
+    law = AdaptiveLaw(params, model=model, friction=friction)
+    derivative, estimate = law.derivative, law.estimate
+
+    def update(t, x, u, _params):
+        qh, wh, wa, z2h, z2a = u.tolist()
+        return np.array(derivative(qh, wh, wa, z2h, z2a, x.tolist()))
+
+    def output(t, x, u, _params):
+        return estimate(x.tolist())
+
+    def initial(t0, reference, theta_hat0):
+        if theta_hat0 is None:
+            return law.params.initial_estimate.tolist()
+        return law.params.replace(theta_hat0=theta_hat0).initial_estimate.tolist()
+
+    block = make_block(update, output, ("qh", "wh", "wa", "z2h", "z2a"), THETA_HAT, THETA_HAT,
+                       name, "adaptation", initial)
+    block.tceas_law = law
+    return block

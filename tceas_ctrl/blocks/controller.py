@@ -1,0 +1,60 @@
+"""The controller blocks ARSTC, ARSC and ARC (spec section 7)."""
+
+from ..laws.tracking import ControlLaw
+from ._base import CONTROL_INPUTS, ERRORS, PLANT_STATES, REFERENCE_SIGNALS, THETA_HAT, make_block
+
+__all__ = ["controller_block"]
+
+_NO_ESTIMATE = (0.0,) * 6
+
+
+def controller_block(variant="ARSTC", gains=None, model=None, friction=None, adaptation=None,
+                     name="controller"):
+    """A tracking controller as a static python-control block.
+
+    Parameters
+    ----------
+    variant : {'ARSTC', 'ARSC', 'ARC'}
+        Which controller (see :mod:`tceas_ctrl.laws.tracking`).
+    gains : ControllerGains, optional
+        The paper's gains if omitted.
+    model : PlantParams, optional
+        The plant model the controller believes; the true plant's default
+        values if omitted (exact model knowledge, as in the paper).
+    friction : FrictionParams, optional
+        Source of the regressor's shape rates (known to the controller).
+    adaptation : AdaptationParams, optional
+        Only used for the box width of the optional smooth robust term.
+    name : str, optional
+        Block name (default ``'controller'``).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs: the reference ``xdh, xda, vdh, vda, adh, ada``, the measured
+        ``qh, qa, wh, wa`` and, for ARSTC and ARC, the estimates
+        ``thetahat[0]`` ... ``thetahat[5]``. Outputs: ``uh, ua`` (V) and the
+        errors ``z1h, z1a`` (rad), ``z2h, z2a`` (rad/s). The bound law is
+        kept as ``block.tceas_law``.
+
+    Examples
+    --------
+    >>> len(controller_block("ARSTC").input_labels), len(controller_block("ARSC").input_labels)
+    (16, 10)
+    """
+    law = ControlLaw(variant, gains=gains, model=model, friction=friction, adaptation=adaptation)
+    evaluate = law.evaluate
+    inputs = REFERENCE_SIGNALS + PLANT_STATES
+    if law.variant.friction_feedforward:
+        inputs += THETA_HAT
+
+        def output(t, x, u, _params):
+            v = u.tolist()
+            return evaluate(*v[:10], v[10:])
+    else:
+        def output(t, x, u, _params):
+            return evaluate(*u.tolist(), _NO_ESTIMATE)
+
+    block = make_block(None, output, inputs, CONTROL_INPUTS + ERRORS, (), name, "controller")
+    block.tceas_law = law
+    return block

@@ -1,0 +1,73 @@
+"""The disturbance block: load torques and actuator modelling errors.
+
+The plant takes four torques (N m): the load disturbances ``dh, da`` (the
+paper's ``dh(t), da(t)``, which *oppose* the drive: ``M qddot = ... - d``)
+and the actuator modelling errors ``fc, fs`` (which add: ``+ f``). This block
+supplies all four as functions of time. A state-dependent disturbance (the
+road, next issue) is another block with the same outputs and inputs such
+as ``qh``; :func:`tceas_ctrl.closed_loop` connects signals by name.
+"""
+
+import math
+import numbers
+
+from .._validation import as_real
+from ._base import DISTURBANCE_TORQUES, make_block
+
+__all__ = ["disturbance_block"]
+
+
+def _signal(name, value):
+    """A constant or a callable of t, checked once at t = 0."""
+    if callable(value):
+        try:
+            probe = value(0.0)
+        except Exception as exc:   # report the user's error with the signal's name
+            raise ValueError(f"{name}(0.0) raised {type(exc).__name__}: {exc}") from exc
+        if not isinstance(probe, numbers.Real) or not math.isfinite(float(probe)):
+            raise ValueError(f"{name}(0.0) = {probe!r} is not allowed: {name} must return a "
+                             "finite float (N m)")
+        return value
+    constant = as_real(name, value)
+    return lambda t: constant
+
+
+def disturbance_block(dh=0.0, da=0.0, fc=0.0, fs=0.0, name="disturbance"):
+    """Disturbance torques as a static block with no inputs.
+
+    Parameters
+    ----------
+    dh, da : float or callable, optional
+        Load disturbance torque on each axis, N m, a constant or a function
+        ``t -> float``. Default 0.
+    fc, fs : float or callable, optional
+        Actuator modelling error of the cylinder and of the azimuth gear,
+        N m. Default 0.
+    name : str, optional
+        Block name (default ``'disturbance'``).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Outputs ``dh, da, fc, fs``.
+
+    Notes
+    -----
+    A callable must be a deterministic function of ``t``: python-control
+    evaluates output functions several times per step. Draw any random
+    signal ahead of time from a seed and interpolate it.
+
+    Examples
+    --------
+    >>> import math
+    >>> blk = disturbance_block(dh=lambda t: 1e3 * math.sin(10 * t))
+    >>> blk.output_labels
+    ['dh', 'da', 'fc', 'fs']
+    """
+    functions = tuple(_signal(n, v) for n, v in zip(DISTURBANCE_TORQUES, (dh, da, fc, fs)))
+    f_dh, f_da, f_fc, f_fs = functions
+
+    def output(t, x, u, _params):
+        return (f_dh(t), f_da(t), f_fc(t), f_fs(t))
+
+    return make_block(None, output, (), DISTURBANCE_TORQUES, (), name, "disturbance")

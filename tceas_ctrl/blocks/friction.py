@@ -1,0 +1,117 @@
+"""Friction blocks: the paper's tanh model and two drop-in alternatives.
+
+Each takes the speeds ``wh, wa`` and gives the torques ``Tfh, Tfa`` that the
+plant subtracts, so any of them can be wired to the plant unchanged. The
+controller keeps its tanh regressor whichever one drives the plant.
+"""
+
+import numpy as np
+
+from .._validation import instance_or_default
+from ..model.friction import CoulombViscousAxis, LuGreAxis, _torque, lugre_bristle_rate
+from ..params import FrictionParams
+from ._base import FRICTION_TORQUES, make_block
+
+__all__ = ["tanh_friction_block", "coulomb_viscous_friction_block", "lugre_friction_block"]
+
+_SPEEDS = ("wh", "wa")
+
+
+def tanh_friction_block(params=None, name="friction"):
+    """The paper's smooth tanh friction (spec section 5) as a static block.
+
+    Parameters
+    ----------
+    params : FrictionParams, optional
+        True plant friction; the paper's values if omitted.
+    name : str, optional
+        Block name (default ``'friction'``).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``wh, wa`` (rad/s), outputs ``Tfh, Tfa`` (N m).
+
+    Examples
+    --------
+    >>> blk = tanh_friction_block()
+    >>> [round(float(v), 3) for v in blk.output(0.0, [], [1.0, 0.0])]
+    [57.591, 0.0]
+    """
+    p = instance_or_default("params", params, FrictionParams)
+    h, a = p.h, p.a
+
+    def output(t, x, u, _params):
+        wh, wa = u.tolist()
+        return (_torque(wh, h), _torque(wa, a))
+
+    block = make_block(None, output, _SPEEDS, FRICTION_TORQUES, (), name, "friction")
+    block.tceas_params = p
+    return block
+
+
+def coulomb_viscous_friction_block(h=None, a=None, name="friction"):
+    """Coulomb plus viscous friction, ``Tc tanh(v / v_reg) + b v``, per axis.
+
+    Parameters
+    ----------
+    h, a : CoulombViscousAxis, optional
+        Parameters of each axis. Defaults: the paper's Coulomb and viscous
+        amplitudes (23, 12) for h and (20, 20) for a, no Stribeck hump.
+    name : str, optional
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``wh, wa``, outputs ``Tfh, Tfa``.
+    """
+    h = instance_or_default("h", h, CoulombViscousAxis)
+    a = a if a is not None else CoulombViscousAxis(Tc=20.0, b=20.0)
+    a = instance_or_default("a", a, CoulombViscousAxis)
+
+    def output(t, x, u, _params):
+        wh, wa = u.tolist()
+        return (h.torque(wh), a.torque(wa))
+
+    return make_block(None, output, _SPEEDS, FRICTION_TORQUES, (), name, "friction")
+
+
+def lugre_friction_block(h=None, a=None, name="friction"):
+    """LuGre friction with one bristle state per axis.
+
+    Parameters
+    ----------
+    h, a : LuGreAxis, optional
+        Parameters of each axis (defaults are documented assumptions, see
+        :class:`~tceas_ctrl.model.friction.LuGreAxis`; for ``a`` the static
+        level is the paper's azimuth Coulomb amplitude plus its hump).
+    name : str, optional
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``wh, wa``; states ``zh, za`` (bristle deflection, rad,
+        starting at zero); outputs ``Tfh, Tfa``.
+
+    Notes
+    -----
+    The bristle dynamics are fast (time constant ``g(v) / (sigma0 |v|)``),
+    so use a stiff solver (the default of :func:`tceas_ctrl.simulate` is).
+    """
+    h = instance_or_default("h", h, LuGreAxis)
+    a = a if a is not None else LuGreAxis(sigma2=20.0, Tc=20.0, Ts=70.0, vs=0.05)
+    a = instance_or_default("a", a, LuGreAxis)
+
+    def update(t, x, u, _params):
+        zh, za = x.tolist()
+        wh, wa = u.tolist()
+        return np.array((lugre_bristle_rate(zh, wh, h), lugre_bristle_rate(za, wa, a)))
+
+    def output(t, x, u, _params):
+        zh, za = x.tolist()
+        wh, wa = u.tolist()
+        return (h.sigma0 * zh + h.sigma1 * lugre_bristle_rate(zh, wh, h) + h.sigma2 * wh,
+                a.sigma0 * za + a.sigma1 * lugre_bristle_rate(za, wa, a) + a.sigma2 * wa)
+
+    return make_block(update, output, _SPEEDS, FRICTION_TORQUES, ("zh", "za"), name,
+                      "friction")

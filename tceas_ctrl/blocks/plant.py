@@ -1,0 +1,61 @@
+"""The plant block: the two-axis rigid body with its actuators (spec section 6)."""
+
+import numpy as np
+
+from .._validation import instance_or_default
+from ..model.mechanics import _accelerations, plant_constants
+from ..params import PlantParams
+from ._base import PLANT_INPUTS, PLANT_STATES, make_block
+
+__all__ = ["plant_block"]
+
+
+def plant_block(params=None, name="plant"):
+    """The TCEAS plant as a python-control block.
+
+    Parameters
+    ----------
+    params : PlantParams, optional
+        Physical parameters; the paper's if omitted.
+    name : str, optional
+        Block name (default ``'plant'``).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``uh, ua`` (V), friction torques ``Tfh, Tfa``, disturbance
+        torques ``dh, da`` and actuator modelling errors ``fc, fs`` (all N m);
+        states and outputs ``qh, qa`` (rad), ``wh, wa`` (rad/s).
+
+    Notes
+    -----
+    The dynamics are ``M qddot = K u - C qdot - G - Tf + [fc - dh, fs - da]``,
+    i.e. the paper's ``D = [(fc - dh)/M11, (fs - da)/M22]`` formed inside
+    the block from the torques. The initial state defaults to the
+    reference's angle and speed at ``t0`` (see :func:`tceas_ctrl.initial_state`).
+
+    Examples
+    --------
+    >>> plant = plant_block()
+    >>> plant.input_labels[:4], plant.state_labels
+    (['uh', 'ua', 'Tfh', 'Tfa'], ['qh', 'qa', 'wh', 'wa'])
+    """
+    params = instance_or_default("params", params, PlantParams)
+    c = plant_constants(params)
+
+    def update(t, x, u, _params):
+        qh, qa, wh, wa = x.tolist()
+        uh, ua, Tfh, Tfa, dh, da, fc, fs = u.tolist()
+        ah, aa = _accelerations(qh, wh, wa, uh, ua, fc - dh - Tfh, fs - da - Tfa, c)
+        return np.array((wh, wa, ah, aa))
+
+    def initial(t0, reference, theta_hat0):
+        if reference is None:
+            return [0.0] * 4
+        xdh, xda, vdh, vda = reference.evaluate(t0)[:4]
+        return [xdh, xda, vdh, vda]
+
+    block = make_block(update, None, PLANT_INPUTS, PLANT_STATES, PLANT_STATES, name, "plant",
+                       initial)
+    block.tceas_params = params
+    return block

@@ -1,0 +1,42 @@
+"""The reference block: the commanded angles and their derivatives (spec section 9)."""
+
+from ..signals.reference import as_reference
+from ._base import REFERENCE_SIGNALS, make_block
+
+__all__ = ["reference_block"]
+
+
+def reference_block(signal="positioning", name="reference"):
+    """A reference signal as a python-control block with no inputs and no states.
+
+    Parameters
+    ----------
+    signal : {'positioning', 'servo'}, ReferenceSignal or callable
+        The paper's positioning or servo command, any
+        :class:`~tceas_ctrl.signals.ReferenceSignal` (e.g. a
+        :class:`~tceas_ctrl.signals.SampledReference`), or a callable
+        ``t -> (xd, vd, ad)``.
+    name : str, optional
+        Block name (default ``'reference'``).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Outputs ``xdh, xda`` (rad), ``vdh, vda`` (rad/s), ``adh, ada``
+        (rad/s^2). The signal object is kept as ``block.tceas_signal``.
+
+    Examples
+    --------
+    >>> ref = reference_block("servo")
+    >>> ref.output_labels
+    ['xdh', 'xda', 'vdh', 'vda', 'adh', 'ada']
+    """
+    signal = as_reference(signal)
+    evaluate = signal.evaluate
+
+    def output(t, x, u, _params):
+        return evaluate(t)
+
+    block = make_block(None, output, (), REFERENCE_SIGNALS, (), name, "reference")
+    block.tceas_signal = signal
+    return block
