@@ -1,0 +1,103 @@
+"""Wiring: closed loops have the documented signals and equal the fused dynamics."""
+
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+
+import tceas_ctrl as tc
+from tceas_ctrl.blocks import (adaptation_block, controller_block, disturbance_block,
+                               lugre_friction_block, plant_block, reference_block,
+                               tanh_friction_block)
+from tceas_ctrl.fused import fused_closed_loop
+
+PLANT = ["plant_qh", "plant_qa", "plant_wh", "plant_wa"]
+
+
+@pytest.mark.parametrize("controller, adaptive", [("ARSTC", True), ("ARSC", False),
+                                                  ("ARC", True)])
+def test_states_and_outputs(controller, adaptive):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # no unused or duplicated signals
+        loop = tc.closed_loop(controller, "servo")
+    theta = [f"adaptation_thetahat[{i}]" for i in range(6)]
+    assert loop.state_labels == PLANT + (theta if adaptive else [])
+    assert loop.ninputs == 0
+    for name in ("qh", "qa", "xdh", "xda", "z1h", "z1a", "z2h", "uh", "ua", "Tfh", "dh"):
+        assert name in loop.output_labels
+    assert ("thetahat[0]" in loop.output_labels) == adaptive
+    assert loop.name == f"{controller}_loop"
+
+
+@pytest.mark.parametrize("controller", ["ARSTC", "ARSC", "ARC"])
+@pytest.mark.parametrize("reference", ["positioning", "servo"])
+def test_interconnect_equals_fused_dynamics(controller, reference, rng):
+    dh = lambda t: 3e3 * np.sin(7 * t)          # noqa: E731
+    loop = tc.closed_loop(controller, reference, disturbance_block(dh=dh))
+    rhs = fused_closed_loop(controller, reference, dh=dh)
+    for _ in range(10):
+        t = rng.uniform(0, 10)
+        x = tc.initial_state(loop, t0=t) + rng.normal(scale=1e-2, size=loop.nstates)
+        np.testing.assert_allclose(loop._rhs(t, x, np.zeros(0)), rhs(t, x), rtol=1e-12,
+                                   atol=1e-12)
+
+
+def test_wired_by_hand_equals_closed_loop(rng):
+    blocks = [plant_block(), adaptation_block(), tanh_friction_block(), disturbance_block(),
+              reference_block("servo"), controller_block("ARSTC")]
+    by_hand = ct.interconnect(blocks, inputs=[], outputs=list(tc.LOOP_OUTPUTS))
+    loop = tc.closed_loop("ARSTC", "servo")
+    x = tc.initial_state(loop, t0=4.0) + rng.normal(scale=1e-3, size=loop.nstates)
+    np.testing.assert_array_equal(by_hand._rhs(4.0, x, []), loop._rhs(4.0, x, []))
+    np.testing.assert_array_equal(tc.initial_state(by_hand), tc.initial_state(loop))
+
+
+def test_reference_as_block_or_callable():
+    block = reference_block("servo")
+    assert tc.closed_loop("ARC", block).syslist[-2] is block
+    loop = tc.closed_loop("ARC", lambda t: ((0.1 * t, 0.0), (0.1, 0.0), (0.0, 0.0)))
+    assert loop.syslist[-2].tceas_signal.evaluate(2.0)[0] == pytest.approx(0.2)
+
+
+def test_friction_block_can_be_swapped():
+    loop = tc.closed_loop("ARSTC", friction=lugre_friction_block())
+    assert loop.state_labels[-2:] == ["friction_zh", "friction_za"]
+
+
+def test_controller_knows_its_own_model():
+    wrong = tc.PlantParams(mh=2300.0)
+    loop = tc.closed_loop("ARSTC", controller_model=wrong)
+    assert loop.syslist[-1].tceas_law.model is wrong
+    assert loop.syslist[0].tceas_params == tc.PlantParams()
+
+
+@pytest.mark.parametrize("kwargs, error, pattern", [
+    ({"controller": "LQR"}, ValueError, r"controller = 'LQR' is not allowed"),
+    ({"reference": "triangle"}, ValueError, r"reference = 'triangle' is not allowed"),
+    ({"disturbance": 5.0}, TypeError, r"disturbance = 5\.0 is not allowed"),
+    ({"disturbance": tanh_friction_block(name="d")}, ValueError,
+     r"disturbance block 'd' lacks the output\(s\) \['dh', 'da', 'fc', 'fs'\]"),
+    ({"friction": disturbance_block(name="f")}, ValueError, r"friction block 'f' lacks"),
+    ({"reference": plant_block(name="r")}, ValueError, r"reference block 'r' lacks"),
+    ({"plant_params": tc.FrictionParams()}, TypeError, r"plant_params = .* PlantParams"),
+])
+def test_bad_wiring_is_rejected(kwargs, error, pattern):
+    with pytest.raises(error, match=pattern):
+        tc.closed_loop(**kwargs)
+
+
+def test_block_needing_a_missing_signal_is_rejected():
+    needy = ct.nlsys(None, lambda t, x, u, p: [u[0], 0, 0, 0], inputs=["hull_pitch"],
+                     outputs=["dh", "da", "fc", "fs"], name="needy")
+    with pytest.raises(ValueError, match=r"block 'needy' needs the input\(s\) \['hull_pitch'\]"):
+        tc.closed_loop("ARSTC", disturbance=needy)
+
+
+def test_state_dependent_disturbance_is_connected_by_name():
+    unbalance = ct.nlsys(None, lambda t, x, u, p: [100.0 * np.cos(u[0]), 0.0, 0.0, 0.0],
+                         inputs=["qh"], outputs=["dh", "da", "fc", "fs"], name="unbalance")
+    loop = tc.closed_loop("ARSTC", disturbance=unbalance)
+    x = tc.initial_state(loop)
+    out = loop._out(0.0, x, [])
+    assert out[loop.output_labels.index("dh")] == pytest.approx(100.0)
