@@ -1,0 +1,160 @@
+"""Simulation: the paper's runs, converged metrics, clear failures."""
+
+import math
+
+import numpy as np
+import pytest
+
+import tceas_ctrl as tc
+from tceas_ctrl.blocks import disturbance_block, lugre_friction_block
+
+TIGHTER = {"rtol": tc.DEFAULT_SOLVER["rtol"] / 10,
+           "atol": {k: v / 10 for k, v in tc.DEFAULT_SOLVER["atol"].items()}}
+
+
+def _signal(resp, name):
+    return resp.outputs[resp.output_labels.index(name)]
+
+
+@pytest.fixture(scope="module")
+def paper_runs():
+    """The paper's six 10 s runs with the default settings (no disturbance)."""
+    return {(c, r): tc.simulate(tc.closed_loop(c, r), T=10.0)
+            for c in ("ARSTC", "ARSC", "ARC") for r in ("positioning", "servo")}
+
+
+@pytest.mark.parametrize("controller", ["ARSTC", "ARSC", "ARC"])
+@pytest.mark.parametrize("reference", ["positioning", "servo"])
+def test_paper_runs_complete_and_stay_bounded(paper_runs, controller, reference):
+    resp = paper_runs[(controller, reference)]
+    assert resp.time[-1] == 10.0 and resp.time.size == 10001
+    assert resp.solver["t_reached"] == pytest.approx(10.0)
+    for name in ("z1h", "z1a"):
+        assert np.max(np.abs(_signal(resp, name))) < 1e-6          # rad
+    assert np.max(np.abs(_signal(resp, "uh"))) < 100.0               # V
+    assert np.max(np.abs(_signal(resp, "ua"))) < 2000.0
+    # the plant reached the command
+    assert _signal(resp, "qa")[-1] == pytest.approx(_signal(resp, "xda")[-1], abs=1e-8)
+    if controller != "ARSC":
+        box = tc.AdaptationParams()
+        theta = np.vstack([_signal(resp, f"thetahat[{i}]") for i in range(6)])
+        assert np.all(theta >= np.array(box.theta_min)[:, None])
+        assert np.all(theta <= np.array(box.theta_max)[:, None])
+    m = tc.tracking_metrics(resp)
+    assert all(math.isfinite(v) and v > 0 for axis in m.as_dict().values()
+               for v in axis.values())
+
+
+def test_arc_error_is_larger_than_arstc_under_a_disturbance():
+    dist = dict(dh=lambda t: 2e4 * math.sin(20 * t), da=lambda t: 1e4 * math.sin(15 * t))
+    metrics = {c: tc.tracking_metrics(tc.simulate(
+        tc.closed_loop(c, "positioning", disturbance_block(**dist)), T=2.0))
+        for c in ("ARSTC", "ARC")}
+    for axis in ("h", "a"):
+        arstc, arc = getattr(metrics["ARSTC"], axis), getattr(metrics["ARC"], axis)
+        assert arc.Me > 1.5 * arstc.Me and arc.Ae > 1.5 * arstc.Ae
+    # the quasi-static prediction z1 = D / (k1 (k2 + k2s)) for the elevation
+    M11 = tc.model.matrices([0.1, 0.6], [0, 0])[0][0, 0]
+    assert metrics["ARSTC"].h.Me == pytest.approx(2e4 / M11 / (5000 * 2200) * 1e3, rel=0.1)
+
+
+@pytest.mark.parametrize("reference", ["positioning", "servo"])
+def test_metrics_are_converged_in_the_tolerances(paper_runs, reference):
+    """Tightening every tolerance tenfold changes Me, Ae, Se by less than 1 %."""
+    loop = tc.closed_loop("ARSTC", reference)
+    tight = tc.tracking_metrics(tc.simulate(loop, T=10.0, **TIGHTER))
+    default = tc.tracking_metrics(paper_runs[("ARSTC", reference)])
+    assert default.relative_change(tight) < 0.01
+
+
+def test_explicit_solver_agrees(paper_runs):
+    """A different method family gives the same metrics (short run, DOP853)."""
+    loop = tc.closed_loop("ARC", "servo")
+    radau = tc.tracking_metrics(tc.simulate(loop, T=1.0))
+    dop = tc.tracking_metrics(tc.simulate(loop, T=1.0, method="DOP853", rtol=1e-12,
+                                          atol={"angle": 1e-14, "speed": 1e-11, "other": 1e-9}))
+    assert dop.relative_change(radau) < 0.01
+
+
+def test_step_ending_one_ulp_short_of_the_horizon_is_not_a_failure():
+    """Radau lands at 1 - 1e-16 on this run; SciPy alone reports a failure there."""
+    resp = tc.simulate(tc.closed_loop("ARSTC", "positioning"), T=1.0)
+    assert resp.time[-1] == 1.0 and resp.solver["t_reached"] <= 1.0
+
+
+def test_initial_state_starts_on_the_reference():
+    loop = tc.closed_loop("ARSTC", "servo")
+    x0 = tc.initial_state(loop, t0=4.0)
+    xd, vd, _ = tc.signals.ServoReference()(4.0)
+    np.testing.assert_array_equal(x0[:4], np.r_[xd, vd])
+    np.testing.assert_array_equal(x0[4:], np.zeros(6))
+    x0 = tc.initial_state(loop, theta_hat0=[1, 2, 3, 4, 5, 6])
+    np.testing.assert_array_equal(x0[4:], [1, 2, 3, 4, 5, 6])
+    resp = tc.simulate(loop, T=0.01, theta_hat0=[1, 2, 3, 4, 5, 6])
+    assert _signal(resp, "thetahat[5]")[0] == 6.0
+
+
+def test_lugre_loop_runs():
+    resp = tc.simulate(tc.closed_loop("ARSTC", "servo", friction=lugre_friction_block()), T=1.0)
+    assert np.max(np.abs(_signal(resp, "z1h"))) < 1e-6
+
+
+def test_solver_failure_raises_with_cause_and_time():
+    def blows_up(t):
+        return float("nan") if t > 0.05 else 0.0
+    loop = tc.closed_loop("ARC", disturbance=disturbance_block(dh=blows_up))
+    with pytest.raises(tc.SimulationError, match=r"t = 0\.05") as info:
+        tc.simulate(loop, T=0.2)
+    assert 0.05 <= info.value.t_reached < 0.06
+
+
+def test_exception_in_a_block_raises_with_time():
+    def broken(t):
+        if t > 0.02:
+            raise ZeroDivisionError("sensor lost")
+        return 0.0
+    loop = tc.closed_loop("ARC", disturbance=disturbance_block(da=broken))
+    with pytest.raises(tc.SimulationError, match=r"raised ZeroDivisionError at t = 0\.02.*"
+                                                 r"sensor lost"):
+        tc.simulate(loop, T=0.1)
+    # the system is left usable
+    assert tc.simulate(tc.closed_loop("ARC"), T=0.01).solver["nfev"] > 0
+
+
+def test_non_finite_output_is_reported():
+    loop = tc.closed_loop("ARSC", disturbance=disturbance_block(
+        fs=lambda t: float("inf") if t >= 0.005 else 0.0))
+    with pytest.raises(tc.SimulationError, match=r"t = 0\.00"):
+        tc.simulate(loop, T=0.01, method="RK45", rtol=1e-3, atol=1e-6)
+
+
+@pytest.mark.parametrize("kwargs, error, pattern", [
+    ({"T": 0.0}, ValueError, r"T = 0\.0 is not allowed: must be > t0 = 0\.0"),
+    ({"T": float("nan")}, ValueError, r"T = nan"),
+    ({"T": 1.0, "dt": 0.3}, ValueError, r"dt = 0\.3 is not allowed: T - t0 = 1\.0 s"),
+    ({"dt": -1e-3}, ValueError, r"dt = -0\.001 is not allowed"),
+    ({"X0": np.zeros(3)}, ValueError, r"X0 has shape \(3,\): must be 10 finite values"),
+    ({"X0": np.zeros(10), "theta_hat0": np.zeros(6)}, ValueError, "either X0 or theta_hat0"),
+    ({"theta_hat0": [600, 0, 0, 0, 0, 0]}, ValueError, r"theta_hat0\[0\] \(fs1h\) = 600\.0"),
+    ({"jacobian": "exact"}, ValueError, r"jacobian = 'exact' is not allowed"),
+    ({"jacobian": np.zeros((2, 2))}, ValueError, r"jacobian has shape \(2, 2\)"),
+    ({"rtol": -1.0}, ValueError, r"rtol = -1\.0 is not allowed"),
+    ({"method": "Euler"}, ValueError, r"method = 'Euler' is not allowed: must be one of"),
+    ({"atol": {"angle": 1e-12}}, ValueError, r"atol has no entry 'speed'"),
+    ({"atol": {"angel": 1e-12}}, ValueError, r"atol keys \['angel'\] are not allowed"),
+    ({"atol": np.ones(3)}, ValueError, r"atol has shape \(3,\)"),
+])
+def test_bad_arguments(kwargs, error, pattern):
+    kwargs = {"T": 0.1, **kwargs}
+    with pytest.raises(error, match=pattern):
+        tc.simulate(tc.closed_loop("ARSTC"), **kwargs)
+
+
+def test_theta_hat0_without_adaptation():
+    with pytest.raises(ValueError, match="has no adaptation block"):
+        tc.simulate(tc.closed_loop("ARSC"), T=0.1, theta_hat0=np.zeros(6))
+
+
+def test_not_a_system():
+    with pytest.raises(TypeError, match="must be a control.NonlinearIOSystem"):
+        tc.simulate("ARSTC")
