@@ -19,6 +19,8 @@ Layout, following the block diagram:
 * :mod:`tceas_ctrl.simulation` and :mod:`tceas_ctrl.metrics`.
 """
 
+import importlib.metadata
+
 from . import blocks, laws, model, signals
 from .metrics import AxisMetrics, TrackingMetrics, tracking_metrics
 from .params import (THETA_NAMES, AdaptationParams, AxisFriction, ControllerGains,
@@ -26,7 +28,10 @@ from .params import (THETA_NAMES, AdaptationParams, AxisFriction, ControllerGain
 from .simulation import DEFAULT_SOLVER, SimulationError, initial_state, simulate
 from .wiring import LOOP_OUTPUTS, closed_loop
 
-__version__ = "0.1.0"
+try:
+    __version__ = importlib.metadata.version("tceas-ctrl")
+except importlib.metadata.PackageNotFoundError:   # running from a source tree
+    __version__ = "0+unknown"
 
 __all__ = [
     "closed_loop", "simulate", "initial_state", "tracking_metrics",

@@ -11,6 +11,7 @@ on the response's uniform time grid, over the whole run or a window.
 
 from dataclasses import dataclass
 
+import control as ct
 import numpy as np
 
 from ._validation import as_real
@@ -26,7 +27,7 @@ class AxisMetrics:
     Ae: float
     Se: float
 
-    def as_dict(self):
+    def to_dict(self):
         """``{'Me': ..., 'Ae': ..., 'Se': ...}``."""
         return {"Me": self.Me, "Ae": self.Ae, "Se": self.Se}
 
@@ -50,9 +51,9 @@ class TrackingMetrics:
     window: tuple
     dt: float
 
-    def as_dict(self):
+    def to_dict(self):
         """``{'h': {...}, 'a': {...}}`` of plain floats (mrad)."""
-        return {"h": self.h.as_dict(), "a": self.a.as_dict()}
+        return {"h": self.h.to_dict(), "a": self.a.to_dict()}
 
     def relative_change(self, other):
         """Largest ``|self - other| / |other|`` over the six numbers."""
@@ -107,9 +108,12 @@ def tracking_metrics(resp, window=None):
     --------
     >>> import tceas_ctrl as tc
     >>> m = tc.tracking_metrics(tc.simulate(tc.closed_loop("ARC"), T=0.2))
-    >>> sorted(m.as_dict()["h"])
+    >>> sorted(m.to_dict()["h"])
     ['Ae', 'Me', 'Se']
     """
+    if not isinstance(resp, ct.TimeResponseData):
+        raise TypeError(f"resp = {resp!r} is not allowed: must be a control.TimeResponseData "
+                        "(as simulate returns)")
     t = np.asarray(resp.time, dtype=float)
     e = np.vstack([_signal(resp, "z1h"), _signal(resp, "z1a")])
     if t.size < 2:
@@ -130,6 +134,9 @@ def tracking_metrics(resp, window=None):
         lo, hi = as_real("window[0]", lo), as_real("window[1]", hi)
         if hi <= lo:
             raise ValueError(f"window = {window!r} is not allowed: t_end must be > t_start")
+        if lo < t[0] - 1e-9 * dt or hi > t[-1] + 1e-9 * dt:
+            raise ValueError(f"window = ({lo:g}, {hi:g}) s is not allowed: must lie in the "
+                             f"run [{t[0]:g}, {t[-1]:g}] s")
     mask = (t >= lo - 1e-9 * dt) & (t <= hi + 1e-9 * dt)
     if mask.sum() < 2:
         raise ValueError(f"window = ({lo:g}, {hi:g}) s holds {int(mask.sum())} grid point(s) "

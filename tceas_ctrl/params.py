@@ -18,6 +18,7 @@ and convert to and from plain dictionaries with ``to_dict`` / ``from_dict``::
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 
@@ -280,14 +281,23 @@ class ControllerGains(_Params):
     k2 : tuple of float
         Linear robust gain ``diag(k2h, k2a)``, 1/s. Default (1000, 1600).
     k2s : tuple of float
-        Nonlinear robust gain ``diag(k2sh, k2sa)``, 1/s. Default (1200, 2000).
-        ARC uses the same object with ``k2s`` forced to zero.
+        Gain of the linear form of the nonlinear robust term
+        ``us2 = -k2s z2``, ``diag(k2sh, k2sa)``, 1/s. Default (1200, 2000).
+        ARC drops ``us2`` entirely (``k2s = 0``).
+    robust : {'linear', 'smooth', 'both'}
+        Form of the nonlinear robust term ``us2``:
+
+        * ``'linear'`` (default, the paper's runs): ``us2 = -k2s z2``;
+        * ``'smooth'`` (the textbook form of spec section 7):
+          ``us2 = -(h^2 / (4 eps)) z2`` with
+          ``h = ||M^-1 phi||_2 ||theta_tilde||_max + delta_d``, which
+          guarantees ``z2^T (us2 + M^-1 phi theta_tilde + D) <= eps`` for
+          every ``theta_tilde`` the box allows and ``||D|| <= delta_d``;
+          `k2s` is not used;
+        * ``'both'``: the sum of the two, as printed in the paper's eq. (42).
     eps : float or None
-        If given, the robust term also contains the textbook smooth part
-        ``-(h^2 / (4 eps)) z2`` (paper eq. 42), with
-        ``h = ||M^-1 phi|| ||theta_max - theta_min|| + delta_d``; it
-        guarantees ``z2^T (us2 + M^-1 phi theta_tilde + D) <= eps``. Units
-        rad^2/s^3. None (default) leaves it out, as the paper's runs do.
+        The smooth form's ``eps``, rad^2/s^3; required for ``'smooth'`` and
+        ``'both'``, not allowed otherwise.
     delta_d : float or None
         Bound on ``||D(t)||`` in rad/s^2 (paper assumption 3); required
         with `eps`.
@@ -296,25 +306,31 @@ class ControllerGains(_Params):
     k1: tuple = (5000.0, 8500.0)
     k2: tuple = (1000.0, 1600.0)
     k2s: tuple = (1200.0, 2000.0)
-    eps: float = None
-    delta_d: float = None
+    robust: str = "linear"
+    eps: Optional[float] = None
+    delta_d: Optional[float] = None
 
     def __post_init__(self):
         _set(self, "k1", _pair("ControllerGains.k1", self.k1, 0.0, True))
         _set(self, "k2", _pair("ControllerGains.k2", self.k2, 0.0, True))
         _set(self, "k2s", _pair("ControllerGains.k2s", self.k2s, 0.0, False))
-        if self.eps is None:
-            if self.delta_d is not None:
-                raise ValueError(f"ControllerGains.delta_d = {self.delta_d!r} is given but eps "
-                                 "is None: give both (smooth robust term) or neither")
-        else:
-            _set(self, "eps", check_range("ControllerGains.eps", self.eps, 0.0, low_open=True,
-                                          unit="rad^2/s^3"))
-            if self.delta_d is None:
-                raise ValueError("ControllerGains.eps is given but delta_d is None: the smooth "
-                                 "robust term needs the disturbance bound delta_d (rad/s^2)")
-            _set(self, "delta_d", check_range("ControllerGains.delta_d", self.delta_d, 0.0,
-                                              unit="rad/s^2"))
+        if self.robust not in ("linear", "smooth", "both"):
+            raise ValueError(f"ControllerGains.robust = {self.robust!r} is not allowed: must "
+                             "be 'linear', 'smooth' or 'both'")
+        if self.robust == "linear":
+            for name in ("eps", "delta_d"):
+                if getattr(self, name) is not None:
+                    raise ValueError(f"ControllerGains.{name} = {getattr(self, name)!r} is "
+                                     "given but robust = 'linear' does not use it: set "
+                                     "robust='smooth' or 'both'")
+            return
+        if self.eps is None or self.delta_d is None:
+            raise ValueError(f"ControllerGains.robust = {self.robust!r} needs eps "
+                             f"(got {self.eps!r}) and delta_d (got {self.delta_d!r})")
+        _set(self, "eps", check_range("ControllerGains.eps", self.eps, 0.0, low_open=True,
+                                      unit="rad^2/s^3"))
+        _set(self, "delta_d", check_range("ControllerGains.delta_d", self.delta_d, 0.0,
+                                          unit="rad/s^2"))
 
     def theorem1_rate(self):
         """Return ``lambda1 = 2 * min eig(Lambda1)`` of the paper's theorem 1.
@@ -354,7 +370,7 @@ class AdaptationParams(_Params):
     gamma: tuple = (60.0, 0.5, 1.5, 110.0, 6.6, 4.0)
     theta_min: tuple = (0.0,) * 6
     theta_max: tuple = (500.0, 200.0, 200.0, 1000.0, 500.0, 500.0)
-    theta_hat0: tuple = None
+    theta_hat0: Optional[tuple] = None
 
     def __post_init__(self):
         gamma = np.asarray(self.gamma, dtype=float) if not isinstance(self.gamma, str) else None

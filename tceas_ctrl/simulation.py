@@ -8,19 +8,25 @@ figures; the user guide discusses them):
   loop is stiff. Explicit methods are held to steps of a few tenths of a
   millisecond by stability alone.
 * The controller cancels the model, so the closed-loop Jacobian is nearly
-  constant; the implicit Radau method with a finite-difference Jacobian
-  taken once at the start (:func:`constant_jacobian`) converges its Newton
-  iterations at every step, and is the fastest of Radau, BDF and LSODA.
+  constant; an implicit method with a finite-difference Jacobian taken once
+  at the start (:func:`constant_jacobian`) converges its Newton iterations
+  at every step. Of BDF, Radau and LSODA, BDF is the fastest on the paper's
+  runs (1-2 s without disturbance, about 5 s with the class E road, against
+  2-5 s and 14 s for Radau) and as converged.
 * The tracking errors are tiny (1e-11 to 1e-7 rad) beside angles of up to
-  0.6 rad, so the tolerances must be absolute and per state: an error
-  ``dw`` in a speed reaches the angle error as ``dw / k1``, so speeds get
-  a looser tolerance than angles. A single tight tolerance on everything
-  puts the speeds' tolerance below the roundoff of the right-hand side
-  (``eps |q| k1 (k2 + k2s)``, about 4e-9 rad/s^2), where Radau and BDF
-  stall.
+  0.6 rad, so the tolerances must be absolute and per state kind
+  (:func:`state_kinds`): an error ``dw`` in a speed reaches the angle error
+  as ``dw / k1``, so speeds get a looser tolerance than angles; vehicle
+  states reach it only through the hull accelerations and get a much looser
+  one; estimates get one proportional to ``Gamma``. A single tight tolerance
+  on everything puts some states' tolerance below the roundoff of their
+  derivative (``eps |q| k1 (k2 + k2s)``, about 4e-9 rad/s^2 for the speeds,
+  ``Gamma`` times that over ``M`` for the estimates), where the implicit
+  solvers stall.
 * With the defaults, tightening every tolerance tenfold changes ``Me``,
-  ``Ae``, ``Se`` of the paper's six runs by less than 0.2 % (the test
-  suite checks a short run; the benchmark checks the full ones).
+  ``Ae``, ``Se`` of the paper's twelve runs (two commands, three
+  controllers, with and without the road) by less than 0.3 % (the test suite
+  checks the positioning and servo runs; the benchmark all of them).
 """
 
 import numpy as np
@@ -29,12 +35,13 @@ import scipy.integrate
 
 from ._validation import as_real, check_range
 
-__all__ = ["simulate", "initial_state", "constant_jacobian", "absolute_tolerances",
+__all__ = ["simulate", "initial_state", "constant_jacobian", "absolute_tolerances", "state_kinds",
            "SimulationError", "DEFAULT_SOLVER"]
 
 #: Default solver settings of :func:`simulate` (chosen by measurement).
-DEFAULT_SOLVER = {"method": "Radau", "rtol": 1e-12,
-                  "atol": {"angle": 1e-13, "speed": 1e-10, "other": 1e-9},
+DEFAULT_SOLVER = {"method": "BDF", "rtol": 1e-12,
+                  "atol": {"angle": 1e-13, "speed": 1e-10, "estimate": 1e-14, "vehicle": 1e-7,
+                           "other": 1e-9},
                   "jacobian": "constant"}
 
 _IMPLICIT = ("Radau", "BDF", "LSODA")
@@ -82,13 +89,40 @@ def _blocks(sys):
     return list(getattr(sys, "syslist", [sys]))
 
 
+class _BlockReference:
+    """Evaluate a static reference block that is not one of ours."""
+
+    def __init__(self, block):
+        self.block = block
+        self._index = [block.output_labels.index(s) for s in ("xdh", "xda", "vdh", "vda")]
+
+    def evaluate(self, t):
+        y = np.asarray(self.block.output(t, [], []), dtype=float)
+        return tuple(float(y[i]) for i in self._index)
+
+
+def _reference_signal(blocks):
+    """The signal of the block that provides the reference, if any."""
+    for b in blocks:
+        if getattr(b, "tceas_role", None) == "reference":
+            return b.tceas_signal
+    for b in blocks:
+        if {"xdh", "xda", "vdh", "vda"} <= set(b.output_labels):
+            if b.nstates or b.ninputs:
+                raise ValueError(f"the reference block {b.name!r} has states or inputs, so "
+                                 "the plant's initial state cannot be read from it: pass X0")
+            return _BlockReference(b)
+    return None
+
+
 def initial_state(sys, t0=0.0, theta_hat0=None):
     """Default initial state of a loop built from tceas-ctrl blocks.
 
     The plant starts on the reference (``q = x1d(t0)``, ``qdot = x1d'(t0)``,
     so ``z1 = z2 = 0``), the adaptation at ``theta_hat(0)`` (its
     :class:`~tceas_ctrl.params.AdaptationParams` default, or `theta_hat0`),
-    any other state (LuGre bristles) at zero.
+    a vehicle on its periodic steady state under the loop's road (no start-up
+    transient), any other state (LuGre bristles) at zero.
 
     Parameters
     ----------
@@ -108,16 +142,22 @@ def initial_state(sys, t0=0.0, theta_hat0=None):
     ------
     ValueError
         If a block with states carries no default (pass ``X0`` to
-        :func:`simulate` then), or `theta_hat0` is given to a loop without
-        an adaptation block, or lies outside the box.
+        :func:`simulate` then), the reference block has states or inputs,
+        `theta_hat0` is given to a loop without an adaptation block, or lies
+        outside the box.
     """
+    if not isinstance(sys, ct.InputOutputSystem):
+        raise TypeError(f"sys = {sys!r} is not allowed: must be a control.NonlinearIOSystem")
+    t0 = as_real("t0", t0)
     blocks = _blocks(sys)
-    reference = next((b.tceas_signal for b in blocks
-                      if getattr(b, "tceas_role", None) == "reference"), None)
-    if theta_hat0 is not None and not any(getattr(b, "tceas_role", None) == "adaptation"
-                                          for b in blocks):
+    roles = {}
+    for b in blocks:
+        roles.setdefault(getattr(b, "tceas_role", None), b)
+    if theta_hat0 is not None and "adaptation" not in roles:
         raise ValueError(f"theta_hat0 = {theta_hat0!r} is given but {sys.name!r} has no "
                          "adaptation block (ARSC has none)")
+    context = {"reference": _reference_signal(blocks), "road": roles.get("road"),
+               "theta_hat0": theta_hat0}
     x0 = []
     for b in blocks:
         if b.nstates == 0:
@@ -126,13 +166,48 @@ def initial_state(sys, t0=0.0, theta_hat0=None):
         if init is None:
             raise ValueError(f"block {b.name!r} has {b.nstates} states but no default initial "
                              "state: pass X0 to simulate")
-        x0 += init(t0, reference, theta_hat0)
+        x0 += list(init(t0, context))
     return np.array(x0, dtype=float)
 
 
-def _state_kind(label):
-    base = label.rsplit("_", 1)[-1]
-    return {"qh": "angle", "qa": "angle", "wh": "speed", "wa": "speed"}.get(base, "other")
+_KINDS = ("angle", "speed", "estimate", "vehicle", "other")
+
+
+def state_kinds(sys):
+    """Kind of every state of `sys`, for per-state tolerances.
+
+    Plant states are ``'angle'`` (``qh, qa``) or ``'speed'`` (``wh, wa``),
+    adaptation states ``'estimate'``, vehicle states ``'vehicle'``, any other
+    ``'other'``. Blocks are recognised by their ``tceas_role``; a system
+    without tceas-ctrl blocks is classified by state names alone.
+    """
+    kinds = []
+    for block in _blocks(sys):
+        role = getattr(block, "tceas_role", None)
+        for label in block.state_labels:
+            base = label.rsplit("_", 1)[-1]
+            if role in ("plant", None) and base in ("qh", "qa"):
+                kinds.append("angle")
+            elif role in ("plant", None) and base in ("wh", "wa"):
+                kinds.append("speed")
+            elif role == "adaptation":
+                kinds.append("estimate")
+            elif role == "vehicle":
+                kinds.append("vehicle")
+            else:
+                kinds.append("other")
+    return kinds
+
+
+def _gamma_scales(sys):
+    """Gamma_i for the estimate states, 1 for the others."""
+    scales = []
+    for block in _blocks(sys):
+        if getattr(block, "tceas_role", None) == "adaptation":
+            scales += list(block.tceas_law.params.gamma)
+        else:
+            scales += [1.0] * block.nstates
+    return scales
 
 
 def absolute_tolerances(sys, atol):
@@ -142,24 +217,30 @@ def absolute_tolerances(sys, atol):
     ----------
     sys : control.NonlinearIOSystem
     atol : float, array_like or dict
-        A dict maps the kinds ``'angle'`` (states named ``*qh``, ``*qa``),
-        ``'speed'`` (``*wh``, ``*wa``) and ``'other'`` to tolerances.
+        A dict maps the kinds of :func:`state_kinds` (``'angle'``,
+        ``'speed'``, ``'estimate'``, ``'vehicle'``, ``'other'``) to
+        tolerances; every kind present in `sys` must be given. The
+        ``'estimate'`` entry is per unit of ``Gamma``: estimate ``i`` gets
+        ``atol['estimate'] * Gamma_i``, a tolerance on the integrated
+        adaptation function ``theta_hat_i / Gamma_i``. The roundoff of ``z2``
+        reaches ``theta_hat'`` multiplied by ``Gamma``, so a fixed tolerance
+        would fall below that noise for a large ``Gamma``.
 
     Returns
     -------
     ndarray, shape (sys.nstates,)
     """
     if isinstance(atol, dict):
-        unknown = set(atol) - {"angle", "speed", "other"}
+        unknown = set(atol) - set(_KINDS)
         if unknown:
-            raise ValueError(f"atol keys {sorted(unknown)} are not allowed: use 'angle', "
-                             "'speed' and 'other'")
+            raise ValueError(f"atol keys {sorted(unknown)} are not allowed: use "
+                             + ", ".join(repr(k) for k in _KINDS))
         values = []
-        for label in sys.state_labels:
-            kind = _state_kind(label)
+        for label, kind, scale in zip(sys.state_labels, state_kinds(sys), _gamma_scales(sys)):
             if kind not in atol:
                 raise ValueError(f"atol has no entry {kind!r}, needed for state {label!r}")
-            values.append(check_range(f"atol[{kind!r}]", atol[kind], 0.0, low_open=True))
+            values.append(scale * check_range(f"atol[{kind!r}]", atol[kind], 0.0,
+                                              low_open=True))
         return np.array(values)
     if np.ndim(atol) == 0:
         return np.full(sys.nstates, check_range("atol", atol, 0.0, low_open=True))
@@ -260,6 +341,8 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         raise ValueError(f"dt = {dt!r} is not allowed: T - t0 = {T - t0!r} s must be a whole "
                          "multiple of dt")
     timepts = np.linspace(t0, T, n + 1)
+    if sys.ninputs == 0 and np.any(np.asarray(U, dtype=float) != 0.0):
+        raise ValueError(f"U = {U!r} is not allowed: {sys.name!r} has no inputs")
     if X0 is None:
         X0 = initial_state(sys, t0, theta_hat0)
     else:

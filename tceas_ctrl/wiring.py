@@ -28,14 +28,14 @@ from .blocks import (CONTROL_INPUTS, DISTURBANCE_TORQUES, ERRORS, FRICTION_TORQU
                      PLANT_STATES, REFERENCE_SIGNALS, THETA_HAT, adaptation_block,
                      controller_block, disturbance_block, plant_block, reference_block,
                      tanh_friction_block)
-from .laws.tracking import VARIANTS
+from .laws.tracking import VARIANTS, Variant
 from .params import FrictionParams, PlantParams
 
 __all__ = ["closed_loop", "LOOP_OUTPUTS"]
 
 #: Outputs of every closed loop built by :func:`closed_loop` (plus ``thetahat[i]``
 #: for the adaptive controllers).
-LOOP_OUTPUTS = (PLANT_STATES + REFERENCE_SIGNALS[:4] + ERRORS + CONTROL_INPUTS
+LOOP_OUTPUTS = (PLANT_STATES + REFERENCE_SIGNALS + ERRORS + CONTROL_INPUTS
                 + FRICTION_TORQUES + DISTURBANCE_TORQUES)
 
 
@@ -57,14 +57,15 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
 
     Parameters
     ----------
-    controller : {'ARSTC', 'ARSC', 'ARC'}
+    controller : {'ARSTC', 'ARSC', 'ARC'} or Variant
         The controller (spec section 7). ARSTC and ARC get an adaptation block.
     reference : {'positioning', 'servo'}, ReferenceSignal, callable or block
         The command: the paper's signals, any ReferenceSignal, a callable
         ``t -> (xd, vd, ad)``, or a block with outputs ``xdh ... ada``.
-    disturbance : control.NonlinearIOSystem, optional
-        A block with outputs ``dh, da, fc, fs``; its inputs (if any) are
-        connected by name (e.g. ``qh``). None: all four are zero.
+    disturbance : control.NonlinearIOSystem or list of them, optional
+        A block, or blocks, providing ``dh, da, fc, fs``; their inputs (if
+        any) are connected by name (e.g. ``qh``), as for the road blocks of
+        :func:`tceas_ctrl.blocks.road_disturbance`. None: all four are zero.
     friction : control.NonlinearIOSystem, optional
         The plant's friction block (inputs ``wh, wa``, outputs ``Tfh, Tfa``);
         the tanh model with `friction_params` if omitted.
@@ -90,7 +91,7 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     control.InterconnectedSystem
         No inputs. States ``plant_qh, plant_qa, plant_wh, plant_wa``, then
         ``adaptation_thetahat[0..5]`` (ARSTC, ARC), then the states of any
-        friction or disturbance block. Outputs :data:`LOOP_OUTPUTS`, then
+        friction or disturbance block (a vehicle: ``vehicle_z`` ...). Outputs :data:`LOOP_OUTPUTS`, then
         ``thetahat[0..5]`` for ARSTC and ARC.
 
     Raises
@@ -106,7 +107,10 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     >>> loop.state_labels[:4]
     ['plant_qh', 'plant_qa', 'plant_wh', 'plant_wa']
     """
-    variant = VARIANTS[check_choice("controller", controller, tuple(VARIANTS))]
+    variant = controller if isinstance(controller, Variant) else VARIANTS[
+        check_choice("controller", controller, tuple(VARIANTS))]
+    if name is not None and not isinstance(name, str):
+        raise TypeError(f"name = {name!r} is not allowed: must be a string")
     plant_params = instance_or_default("plant_params", plant_params, PlantParams)
     friction_params = instance_or_default("friction_params", friction_params, FrictionParams)
     model = controller_model if controller_model is not None else plant_params
@@ -122,17 +126,31 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     _check_block("friction", friction, FRICTION_TORQUES)
     if disturbance is None:
         disturbance = disturbance_block()
-    _check_block("disturbance", disturbance, DISTURBANCE_TORQUES)
+    disturbances = list(disturbance) if isinstance(disturbance, (list, tuple)) else [disturbance]
+    for block in disturbances:
+        _check_block("disturbance", block, ())
+    provided = {s for b in disturbances for s in b.output_labels}
+    missing = [s for s in DISTURBANCE_TORQUES if s not in provided]
+    if missing:
+        names = ", ".join(repr(b.name) for b in disturbances)
+        raise ValueError(f"disturbance block {names} lacks the output(s) {missing}")
 
     blocks = [plant_block(plant_params)]
     outputs = list(LOOP_OUTPUTS)
+    # hull motion, if a vehicle is in the loop
+    outputs += [s for b in disturbances for s in b.output_labels if s.startswith("hull_")]
     if variant.adaptive:
         blocks.append(adaptation_block(adaptation_params, model=model, friction=shape))
         outputs += THETA_HAT
-    blocks += [friction, disturbance, ref,
+    blocks += [friction, *disturbances, ref,
                controller_block(variant, gains, model=model, friction=shape,
                                 adaptation=adaptation_params)]
 
+    names = [b.name for b in blocks]
+    duplicated = sorted({n for n in names if names.count(n) > 1})
+    if duplicated:
+        raise ValueError(f"block name(s) {duplicated} appear twice in the loop {names}: "
+                         "give the blocks distinct names")
     provided = {s for b in blocks for s in b.output_labels}
     for b in blocks:
         missing = [s for s in b.input_labels if s not in provided]

@@ -24,12 +24,18 @@ def test_sine_error_has_the_analytic_metrics():
     assert m.dt == pytest.approx(1e-4)
 
 
+def test_standard_deviation_is_the_population_one():
+    t = np.array([0.0, 1.0])
+    m = tc.tracking_metrics(_response(t, np.array([1e-6, -1e-6]), np.zeros(2)))
+    assert m.h.Se == pytest.approx(1e-3)          # ddof = 0; ddof = 1 would give 1.41e-3
+
+
 def test_window_selects_the_samples():
     t = np.linspace(0.0, 4.0, 4001)
     e = np.where(t < 2.0, 1e-3, 1e-6)
     m = tc.tracking_metrics(_response(t, e, e), window=(2.0, 4.0))
     assert m.h.Me == pytest.approx(1e-3) and m.window == (2.0, 4.0)
-    assert "Me" in str(m) and set(m.as_dict()) == {"h", "a"}
+    assert "Me" in str(m) and set(m.to_dict()) == {"h", "a"}
 
 
 def test_relative_change():
@@ -48,6 +54,8 @@ def test_relative_change():
      "t_end must be > t_start"),
     (lambda: _response(np.linspace(0, 1, 11), np.zeros(11), np.zeros(11)), 3.0,
      "must be a pair"),
+    (lambda: _response(np.linspace(0, 1, 11), np.zeros(11), np.zeros(11)), (0.5, 6.0),
+     r"must lie in the run \[0, 1\] s"),
     (lambda: _response(np.linspace(0, 1, 3), [0, np.nan, 0], [0, 0, 0]), None, "non-finite"),
     (lambda: ct.TimeResponseData(np.linspace(0, 1, 3), np.zeros((1, 3)), output_labels=["y"],
                                  issiso=False),

@@ -28,7 +28,7 @@ def test_defaults_are_the_papers_values():
 
 
 @pytest.mark.parametrize("obj", [PlantParams(), AxisFriction(), FrictionParams(),
-                                 ControllerGains(eps=0.1, delta_d=2.0),
+                                 ControllerGains(robust="smooth", eps=0.1, delta_d=2.0),
                                  AdaptationParams(theta_hat0=[1, 2, 3, 4, 5, 6])])
 def test_dict_round_trip(obj):
     data = obj.to_dict()
@@ -90,10 +90,12 @@ def test_friction_params_accept_dicts_and_reject_others():
     ({"k1": (5000.0, -1.0)}, r"ControllerGains\.k1\[1\] \(a axis\) = -1\.0"),
     ({"k2": (0.0, 1600.0)}, r"ControllerGains\.k2\[0\] \(h axis\) = 0\.0 .* must be > 0"),
     ({"k2s": (1200.0, float("nan"))}, r"ControllerGains\.k2s .* finite"),
+    ({"k2s": (-1.0, 0.0)}, r"ControllerGains\.k2s\[0\] \(h axis\) = -1\.0 .* must be >= 0"),
     ({"k1": (1.0, 2.0, 3.0)}, r"ControllerGains\.k1 has shape \(3,\)"),
-    ({"eps": 0.1}, r"delta_d is None"),
-    ({"delta_d": 1.0}, r"delta_d = 1\.0 is given but eps is None"),
-    ({"eps": -0.1, "delta_d": 1.0}, r"ControllerGains\.eps = -0\.1"),
+    ({"eps": 0.1}, r"eps = 0\.1 is given but robust = 'linear' does not use it"),
+    ({"robust": "smooth", "eps": 0.1}, r"robust = 'smooth' needs eps .* and delta_d"),
+    ({"robust": "both", "eps": -0.1, "delta_d": 1.0}, r"ControllerGains\.eps = -0\.1"),
+    ({"robust": "tanh"}, r"ControllerGains\.robust = 'tanh' is not allowed"),
 ])
 def test_gain_validation(kwargs, pattern):
     with pytest.raises(ValueError, match=pattern):

@@ -41,8 +41,36 @@ def test_paper_runs_complete_and_stay_bounded(paper_runs, controller, reference)
         assert np.all(theta >= np.array(box.theta_min)[:, None])
         assert np.all(theta <= np.array(box.theta_max)[:, None])
     m = tc.tracking_metrics(resp)
-    assert all(math.isfinite(v) and v > 0 for axis in m.as_dict().values()
+    assert all(math.isfinite(v) and v > 0 for axis in m.to_dict().values()
                for v in axis.values())
+
+
+def test_adaptation_learns_the_friction_with_a_large_gamma():
+    """With the paper's Gamma the estimates barely move in 10 s (spec section 12); with
+    Gamma scaled by 1e12 they approach the true friction, inside the box, and ARSTC's
+    error falls far below ARSC's."""
+    gamma = 1e12 * np.array(tc.AdaptationParams().gamma)
+    fast = tc.AdaptationParams(gamma=gamma)
+    arstc = tc.simulate(tc.closed_loop("ARSTC", "servo", adaptation_params=fast), T=10.0)
+    arsc = tc.simulate(tc.closed_loop("ARSC", "servo"), T=10.0)
+    late = (6.0, 10.0)
+    m_arstc = tc.tracking_metrics(arstc, window=late)
+    m_arsc = tc.tracking_metrics(arsc, window=late)
+    assert m_arstc.h.Ae < 0.1 * m_arsc.h.Ae and m_arstc.a.Ae < 0.1 * m_arsc.a.Ae
+    # the raw states (not the clipped outputs) stay in the box
+    box = tc.AdaptationParams()
+    states = arstc.states[4:10]
+    assert np.all(states >= np.array(box.theta_min)[:, None] - 1e-9)
+    assert np.all(states <= np.array(box.theta_max)[:, None] + 1e-9)
+    # and the estimates moved towards the truth: the friction error shrank
+    theta = tc.FrictionParams().theta
+    assert np.linalg.norm(states[:, -1] - theta) < 0.8 * np.linalg.norm(states[:, 0] - theta)
+
+
+def test_paper_gamma_barely_moves_the_estimates(paper_runs):
+    resp = paper_runs[("ARSTC", "positioning")]
+    moved = np.abs(resp.states[4:10, -1] - resp.states[4:10, 0])
+    assert np.all(moved < 1e-6)
 
 
 def test_arc_error_is_larger_than_arstc_under_a_disturbance():
@@ -67,12 +95,21 @@ def test_metrics_are_converged_in_the_tolerances(paper_runs, reference):
     assert default.relative_change(tight) < 0.01
 
 
+def test_default_solver_is_the_documented_one():
+    """README, the simulation module and the benchmark figures describe these values;
+    change them together."""
+    assert tc.DEFAULT_SOLVER == {
+        "method": "BDF", "rtol": 1e-12, "jacobian": "constant",
+        "atol": {"angle": 1e-13, "speed": 1e-10, "estimate": 1e-14, "vehicle": 1e-7,
+                 "other": 1e-9}}
+
+
 def test_explicit_solver_agrees(paper_runs):
     """A different method family gives the same metrics (short run, DOP853)."""
     loop = tc.closed_loop("ARC", "servo")
     radau = tc.tracking_metrics(tc.simulate(loop, T=1.0))
     dop = tc.tracking_metrics(tc.simulate(loop, T=1.0, method="DOP853", rtol=1e-12,
-                                          atol={"angle": 1e-14, "speed": 1e-11, "other": 1e-9}))
+                                          atol={"angle": 1e-14, "speed": 1e-11, "estimate": 1e-9}))
     assert dop.relative_change(radau) < 0.01
 
 
@@ -92,6 +129,28 @@ def test_initial_state_starts_on_the_reference():
     np.testing.assert_array_equal(x0[4:], [1, 2, 3, 4, 5, 6])
     resp = tc.simulate(loop, T=0.01, theta_hat0=[1, 2, 3, 4, 5, 6])
     assert _signal(resp, "thetahat[5]")[0] == 6.0
+
+
+def test_plant_starts_on_a_reference_block_of_the_user():
+    import control as ct
+
+    def output(t, x, u, p):
+        return [0.3 + 0.1 * t, 0.2, 0.1, 0.0, 0.0, 0.0]
+    own = ct.nlsys(None, output, inputs=0, outputs=list(tc.blocks.REFERENCE_SIGNALS),
+                   name="own_reference")
+    loop = tc.closed_loop("ARC", own)
+    np.testing.assert_allclose(tc.initial_state(loop)[:4], [0.3, 0.2, 0.1, 0.0])
+    resp = tc.simulate(loop, T=0.05)
+    assert np.max(np.abs(resp.outputs[resp.output_labels.index("uh")])) < 100.0
+
+
+def test_initial_state_arguments():
+    with pytest.raises(TypeError, match="must be a control.NonlinearIOSystem"):
+        tc.initial_state("ARSTC")
+    with pytest.raises(ValueError, match="t0 = nan"):
+        tc.initial_state(tc.closed_loop("ARC"), t0=float("nan"))
+    with pytest.raises(ValueError, match=r"U = \[1, 2\] is not allowed: .* has no inputs"):
+        tc.simulate(tc.closed_loop("ARC"), T=0.1, U=[1, 2])
 
 
 def test_lugre_loop_runs():

@@ -43,6 +43,30 @@ def test_interconnect_equals_fused_dynamics(controller, reference, rng):
                                    atol=1e-12)
 
 
+def test_non_default_parameters_reach_every_block(rng):
+    """Plant, gains and adaptation given to closed_loop are the ones the blocks use."""
+    plant = tc.PlantParams(mh=2300.0, La=1.0)
+    gains = tc.ControllerGains(k1=(4000.0, 7000.0), k2=(900.0, 1500.0))
+    adaptation = tc.AdaptationParams(gamma=[1e3] * 6)
+    friction = tc.FrictionParams().with_theta([40, 20, 10, 80, 25, 15])
+    kwargs = dict(plant_params=plant, friction_params=friction, gains=gains,
+                  adaptation_params=adaptation)
+    loop = tc.closed_loop("ARSTC", "servo", **kwargs)
+    rhs = fused_closed_loop("ARSTC", "servo", **kwargs)
+    for _ in range(5):
+        t = rng.uniform(0, 10)
+        x = tc.initial_state(loop, t0=t) + rng.normal(scale=1e-2, size=loop.nstates)
+        np.testing.assert_allclose(loop._rhs(t, x, np.zeros(0)), rhs(t, x), rtol=1e-12,
+                                   atol=1e-12)
+    controller, adaptation_block_ = loop.syslist[-1], loop.syslist[1]
+    assert controller.tceas_law.model is plant and adaptation_block_.tceas_law.model is plant
+    assert controller.tceas_law.gains is gains
+    # and they differ from the defaults' dynamics
+    x = tc.initial_state(loop, t0=4.0) + 1e-3
+    assert not np.allclose(loop._rhs(4.0, x, []), tc.closed_loop("ARSTC", "servo")._rhs(
+        4.0, x, []))
+
+
 def test_wired_by_hand_equals_closed_loop(rng):
     blocks = [plant_block(), adaptation_block(), tanh_friction_block(), disturbance_block(),
               reference_block("servo"), controller_block("ARSTC")]
@@ -85,6 +109,20 @@ def test_controller_knows_its_own_model():
 def test_bad_wiring_is_rejected(kwargs, error, pattern):
     with pytest.raises(error, match=pattern):
         tc.closed_loop(**kwargs)
+
+
+def test_variant_objects_and_names():
+    from tceas_ctrl.laws import Variant
+    mine = Variant("fixed_ff", friction_feedforward=False, adaptive=False,
+                   nonlinear_robust=False)
+    loop = tc.closed_loop(mine, name="mine")
+    assert loop.name == "mine" and loop.nstates == 4
+    with pytest.raises(ValueError, match="adaptive=True needs friction_feedforward=True"):
+        Variant("odd", friction_feedforward=False, adaptive=True, nonlinear_robust=True)
+    with pytest.raises(TypeError, match="name = 3 is not allowed"):
+        tc.closed_loop(name=3)
+    with pytest.raises(ValueError, match=r"block name\(s\) \['plant'\] appear twice"):
+        tc.closed_loop(disturbance=disturbance_block(name="plant"))
 
 
 def test_block_needing_a_missing_signal_is_rejected():

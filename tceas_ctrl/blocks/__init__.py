@@ -10,6 +10,7 @@ module             block                       signals
 ``plant``          :func:`plant_block`         uh ua Tfh Tfa dh da fc fs -> qh qa wh wa
 ``friction``       :func:`tanh_friction_block` wh wa -> Tfh Tfa
 ``disturbance``    :func:`disturbance_block`   -> dh da fc fs
+``road``           :func:`road_disturbance`    road -> vehicle -> mount loads -> dh da fc fs
 =================  ==========================  ===========================================
 
 Signals with the same name are connected by :func:`control.interconnect`;
@@ -24,11 +25,12 @@ from .disturbance import disturbance_block
 from .friction import coulomb_viscous_friction_block, lugre_friction_block, tanh_friction_block
 from .plant import plant_block
 from .reference import reference_block
+from .road import mount_load_block, road_block, road_disturbance, vehicle_block
 
 __all__ = [
     "plant_block", "tanh_friction_block", "coulomb_viscous_friction_block",
     "lugre_friction_block", "reference_block", "controller_block", "adaptation_block",
-    "disturbance_block",
+    "disturbance_block", "road_block", "vehicle_block", "mount_load_block", "road_disturbance",
     "REFERENCE_SIGNALS", "PLANT_STATES", "PLANT_INPUTS", "FRICTION_TORQUES",
     "DISTURBANCE_TORQUES", "CONTROL_INPUTS", "ERRORS", "THETA_HAT",
 ]

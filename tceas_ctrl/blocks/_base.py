@@ -9,7 +9,9 @@ build a new block.
 
 Each block also carries ``tceas_role`` (what it is, for
 :func:`tceas_ctrl.initial_state`) and ``tceas_initial_state``, a function
-``(t0, reference, theta_hat0) -> list`` giving its default initial state.
+``(t0, context) -> list`` giving its default initial state; ``context`` maps
+``'reference'`` to the loop's reference signal, ``'road'`` to its road block
+and ``'theta_hat0'`` to a requested initial estimate (each None if absent).
 """
 
 import control as ct
@@ -35,7 +37,7 @@ THETA_HAT = tuple(f"thetahat[{i}]" for i in range(6))
 
 
 def _zeros(n):
-    def initial(t0, reference, theta_hat0):
+    def initial(t0, context):
         return [0.0] * n
     return initial
 

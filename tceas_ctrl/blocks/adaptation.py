@@ -46,7 +46,8 @@ def adaptation_block(params=None, model=None, friction=None, name="adaptation"):
     def output(t, x, u, _params):
         return estimate(x.tolist())
 
-    def initial(t0, reference, theta_hat0):
+    def initial(t0, context):
+        theta_hat0 = context.get("theta_hat0")
         if theta_hat0 is None:
             return law.params.initial_estimate.tolist()
         return law.params.replace(theta_hat0=theta_hat0).initial_estimate.tolist()

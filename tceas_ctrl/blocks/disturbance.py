@@ -24,7 +24,8 @@ def _signal(name, value):
             probe = value(0.0)
         except Exception as exc:   # report the user's error with the signal's name
             raise ValueError(f"{name}(0.0) raised {type(exc).__name__}: {exc}") from exc
-        if not isinstance(probe, numbers.Real) or not math.isfinite(float(probe)):
+        if (isinstance(probe, bool) or not isinstance(probe, numbers.Real)
+                or not math.isfinite(float(probe))):
             raise ValueError(f"{name}(0.0) = {probe!r} is not allowed: {name} must return a "
                              "finite float (N m)")
         return value

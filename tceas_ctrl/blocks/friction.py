@@ -8,7 +8,7 @@ controller keeps its tanh regressor whichever one drives the plant.
 import numpy as np
 
 from .._validation import instance_or_default
-from ..model.friction import CoulombViscousAxis, LuGreAxis, _torque, lugre_bristle_rate
+from ..model.friction import CoulombViscousAxis, LuGreAxis, _lugre_rate, _lugre_torque, _torque
 from ..params import FrictionParams
 from ._base import FRICTION_TORQUES, make_block
 
@@ -105,13 +105,12 @@ def lugre_friction_block(h=None, a=None, name="friction"):
     def update(t, x, u, _params):
         zh, za = x.tolist()
         wh, wa = u.tolist()
-        return np.array((lugre_bristle_rate(zh, wh, h), lugre_bristle_rate(za, wa, a)))
+        return np.array((_lugre_rate(zh, wh, h), _lugre_rate(za, wa, a)))
 
     def output(t, x, u, _params):
         zh, za = x.tolist()
         wh, wa = u.tolist()
-        return (h.sigma0 * zh + h.sigma1 * lugre_bristle_rate(zh, wh, h) + h.sigma2 * wh,
-                a.sigma0 * za + a.sigma1 * lugre_bristle_rate(za, wa, a) + a.sigma2 * wa)
+        return (_lugre_torque(zh, wh, h), _lugre_torque(za, wa, a))
 
     return make_block(update, output, _SPEEDS, FRICTION_TORQUES, ("zh", "za"), name,
                       "friction")

@@ -49,7 +49,8 @@ def plant_block(params=None, name="plant"):
         ah, aa = _accelerations(qh, wh, wa, uh, ua, fc - dh - Tfh, fs - da - Tfa, c)
         return np.array((wh, wa, ah, aa))
 
-    def initial(t0, reference, theta_hat0):
+    def initial(t0, context):
+        reference = context.get("reference")
         if reference is None:
             return [0.0] * 4
         xdh, xda, vdh, vda = reference.evaluate(t0)[:4]

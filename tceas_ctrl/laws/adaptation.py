@@ -57,11 +57,17 @@ def project(theta_hat, update, theta_min, theta_max):
     array([ 0., -1.,  0.])
     """
     theta_hat = np.asarray(theta_hat, dtype=float)
-    update = np.asarray(update, dtype=float)
+    if theta_hat.ndim != 1:
+        raise ValueError(f"theta_hat has shape {theta_hat.shape}: must be one-dimensional")
     n = theta_hat.shape
+    theta_hat = as_array("theta_hat", theta_hat, n)
     theta_min = as_array("theta_min", theta_min, n)
     theta_max = as_array("theta_max", theta_max, n)
     update = as_array("update", update, n)
+    if np.any(theta_min > theta_max):
+        i = int(np.argmax(theta_min > theta_max))
+        raise ValueError(f"theta_min[{i}] = {float(theta_min[i])!r} is not allowed: must be "
+                         f"<= theta_max[{i}] = {float(theta_max[i])!r}")
     blocked = ((theta_hat >= theta_max) & (update > 0.0)) | ((theta_hat <= theta_min)
                                                              & (update < 0.0))
     return np.where(blocked, 0.0, update)

@@ -8,14 +8,21 @@ Errors and virtual control, per axis (``k1, k2, k2s`` diagonal)::
 Control::
 
     u = K^-1 (M alpha1' + C x2 + G + phi theta_hat)  +  K^-1 M (us1 + us2)
-    us1 = -k2 z2,      us2 = -k2s z2  [ - (h^2 / (4 eps)) z2 ]
+    us1 = -k2 z2
 
-which gives the closed loop
-``z2' = -(k2 + k2s) z2 + M^-1 phi (theta_hat - theta) + D`` when the model is
-exact. The bracketed smooth part is used only when ``ControllerGains.eps`` is
-set; ``h = ||M^-1 phi||_2 ||theta_max - theta_min||_2 + delta_d`` bounds the
-uncertainty seen by ``z2``, and with it
-``z2^T (us2 + M^-1 phi theta_tilde + D) <= eps`` (paper eq. 41-42).
+with the nonlinear robust term ``us2`` in one of three forms
+(``ControllerGains.robust``):
+
+* ``'linear'`` (the paper's runs): ``us2 = -k2s z2``, so the closed loop is
+  ``z2' = -(k2 + k2s) z2 + M^-1 phi (theta_hat - theta) + D`` when the model
+  is exact;
+* ``'smooth'``: ``us2 = -(h^2 / (4 eps)) z2`` with
+  ``h = ||M^-1 phi||_2 * w + delta_d`` and ``w`` the largest
+  ``||theta_tilde||_2`` the box allows (``||theta_max - theta_min||`` with an
+  estimate in the box; ``max(|theta_min|, |theta_max|)`` per entry for ARSC,
+  whose estimate is zero); then
+  ``z2^T (us2 + M^-1 phi theta_tilde + D) <= eps`` (paper eq. 41);
+* ``'both'``: the sum, as printed in the paper's eq. (42).
 
 Variants (same gains otherwise):
 
@@ -60,6 +67,11 @@ class Variant:
     friction_feedforward: bool
     adaptive: bool
     nonlinear_robust: bool
+
+    def __post_init__(self):
+        if self.adaptive and not self.friction_feedforward:
+            raise ValueError(f"Variant {self.name!r}: adaptive=True needs "
+                             "friction_feedforward=True (the estimates feed only it)")
 
 
 #: The three controllers compared in the paper.
@@ -118,12 +130,15 @@ class ControlLaw:
         g, v = self.gains, self.variant
         self._c = plant_constants(self.model)
         self._k1h, self._k1a = g.k1
-        # Total z2 gain of the linear parts: k2 + k2s (k2s dropped without us2).
-        k2s = g.k2s if v.nonlinear_robust else (0.0, 0.0)
+        linear = v.nonlinear_robust and g.robust in ("linear", "both")
+        k2s = g.k2s if linear else (0.0, 0.0)
         self._kzh, self._kza = g.k2[0] + k2s[0], g.k2[1] + k2s[1]
-        self._smooth = v.nonlinear_robust and g.eps is not None
+        self._smooth = v.nonlinear_robust and g.robust in ("smooth", "both")
         if self._smooth:
-            width = np.subtract(self.adaptation.theta_max, self.adaptation.theta_min)
+            lo = np.asarray(self.adaptation.theta_min)
+            hi = np.asarray(self.adaptation.theta_max)
+            # largest |theta_hat - theta| over the box (ARSC: theta_hat = 0)
+            width = hi - lo if v.friction_feedforward else np.maximum(abs(lo), abs(hi))
             self._box = float(np.linalg.norm(width))
             self._inv4eps = 1.0 / (4.0 * g.eps)
             self._delta_d = g.delta_d
@@ -142,6 +157,9 @@ class ControlLaw:
         """
         c = self._c
         M11, M22, K11, C11, C12, C21, C22, G1 = _terms(qh, wh, wa, c)
+        if K11 <= 0.0:
+            raise ValueError(f"qh = {float(qh)!r} rad is outside the cylinder's range "
+                             f"(-alpha0, pi - alpha0): the cylinder has no leverage there")
         z1h = qh - xdh
         z1a = qa - xda
         z2h = wh - vdh + self._k1h * z1h

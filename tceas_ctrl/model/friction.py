@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_array, check_range
+from .._validation import as_array, as_real, check_range
 from ..params import AxisFriction, FrictionParams, _Params
 
 __all__ = [
@@ -224,12 +224,35 @@ class LuGreAxis(_Params):
                              f"{self.Tc!r}")
 
 
-def lugre_bristle_rate(z, v, axis):
-    """Bristle rate ``z' = v - sigma0 |v| z / g(v)`` of the LuGre model, rad/s."""
+def _lugre_rate(z, v, axis):
     g = axis.Tc + (axis.Ts - axis.Tc) * math.exp(-(v / axis.vs) ** 2)
     return v - axis.sigma0 * abs(v) * z / g
 
 
+def _lugre_torque(z, v, axis):
+    return axis.sigma0 * z + axis.sigma1 * _lugre_rate(z, v, axis) + axis.sigma2 * v
+
+
+def lugre_bristle_rate(z, v, axis):
+    """Bristle rate ``z' = v - sigma0 |v| z / g(v)`` of the LuGre model, rad/s.
+
+    Parameters
+    ----------
+    z : float
+        Bristle deflection, rad.
+    v : float
+        Speed, rad/s.
+    axis : LuGreAxis
+    """
+    return _lugre_rate(as_real("z", z), as_real("v", v), _lugre(axis))
+
+
 def lugre_torque(z, v, axis):
-    """LuGre friction torque ``sigma0 z + sigma1 z' + sigma2 v``, N m."""
-    return axis.sigma0 * z + axis.sigma1 * lugre_bristle_rate(z, v, axis) + axis.sigma2 * v
+    """LuGre friction torque ``sigma0 z + sigma1 z' + sigma2 v``, N m (arguments as above)."""
+    return _lugre_torque(as_real("z", z), as_real("v", v), _lugre(axis))
+
+
+def _lugre(axis):
+    if not isinstance(axis, LuGreAxis):
+        raise TypeError(f"axis = {axis!r} is not allowed: must be a LuGreAxis")
+    return axis

@@ -138,9 +138,15 @@ def _accelerations(qh, wh, wa, uh, ua, tau_h, tau_a, c):
 
 # --- public array functions ---------------------------------------------------
 
-def _state(q, qdot):
+def _state(q, qdot, params=None, check_range=False):
     q = as_array("q", q, (2,))
     qdot = as_array("qdot", qdot, (2,))
+    if check_range:
+        alpha0 = plant_constants(params).alpha0
+        if not -alpha0 < q[0] < math.pi - alpha0:
+            raise ValueError(f"qh = {float(q[0])!r} rad is not allowed: the cylinder has leverage "
+                             f"only for qh in (-alpha0, pi - alpha0) = ({-alpha0:.4f}, "
+                             f"{math.pi - alpha0:.4f}) rad")
     return q, qdot
 
 
@@ -171,7 +177,9 @@ def matrices(q, qdot, params=None):
     Raises
     ------
     ValueError
-        If `q` or `qdot` has the wrong shape or a non-finite entry.
+        If `q` or `qdot` has the wrong shape or a non-finite entry, or ``qh``
+        is outside ``(-alpha0, pi - alpha0)``, where ``K11 > 0`` (outside it
+        the cylinder's hinge angle leaves ``(0, pi)`` and it loses leverage).
 
     Examples
     --------
@@ -179,7 +187,7 @@ def matrices(q, qdot, params=None):
     >>> round(float(M[0, 0]), 2), round(float(K[1, 1]), 2), round(float(G[0]), 1)
     (27282.36, 53.6, 52993.5)
     """
-    q, qdot = _state(q, qdot)
+    q, qdot = _state(q, qdot, params, check_range=True)
     c = plant_constants(params)
     M11, M22, K11, C11, C12, C21, C22, G1 = _terms(q[0], qdot[0], qdot[1], c)
     return (np.array([[M11, 0.0], [0.0, M22]]),
@@ -211,7 +219,7 @@ def forward_dynamics(q, qdot, u, friction_torque=(0.0, 0.0), disturbance=(0.0, 0
     ndarray, shape (2,)
         ``M^-1 (K u - C qdot - G - Tf + f - d)``, rad/s^2.
     """
-    q, qdot = _state(q, qdot)
+    q, qdot = _state(q, qdot, params, check_range=True)
     u = as_array("u", u, (2,))
     tf = as_array("friction_torque", friction_torque, (2,))
     d = as_array("disturbance", disturbance, (2,))

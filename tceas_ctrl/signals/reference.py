@@ -172,7 +172,7 @@ class SampledReference(ReferenceSignal):
         self._splines = (spline, spline.derivative(1), spline.derivative(2))
 
     def evaluate(self, t):
-        if t <= self._t0:
+        if t < self._t0:
             return self._first + (0.0, 0.0, 0.0, 0.0)
         if t >= self._t1:
             return self._last + (0.0, 0.0, 0.0, 0.0)

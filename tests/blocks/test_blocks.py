@@ -59,7 +59,7 @@ def test_plant_block_is_forward_dynamics(rng):
     params = PlantParams(mh=1800.0)
     block = plant_block(params)
     for _ in range(5):
-        x = rng.normal(size=4)
+        x = np.r_[rng.uniform(-0.5, 2.0), rng.normal(size=3)]
         u = rng.normal(size=8) * 20
         expected = forward_dynamics(x[:2], x[2:], u[:2], u[2:4], u[4:6], u[6:8], params)
         np.testing.assert_allclose(block.dynamics(0.0, x, u), np.r_[x[2:], expected])
@@ -72,6 +72,7 @@ def test_controller_block_is_the_law(rng):
         law = ControlLaw(variant)
         for _ in range(3):
             u = rng.normal(size=len(block.input_labels))
+            u[6] = rng.uniform(-0.5, 2.0)              # qh within the cylinder's range
             theta = u[10:] if len(u) > 10 else None
             expected = law(u[6:8], u[8:10], u[0:2], u[2:4], u[4:6], theta)
             got = block.output(0.0, [], u)
@@ -87,7 +88,7 @@ def test_adaptation_block_integrates_the_projected_law_and_clips():
     u = np.array([0.1, 0.05, 0.01, -1e-3, 2e-3])
     np.testing.assert_allclose(block.dynamics(0.0, x, u), law.derivative(*u, list(x)))
     np.testing.assert_array_equal(block.output(0.0, x, u), [10.0, 0.0, 200.0, 20.0, 0.0, 30.0])
-    assert block.tceas_initial_state(0.0, None, None) == [10.0] * 6
+    assert block.tceas_initial_state(0.0, {}) == [10.0] * 6
 
 
 def test_reference_block_outputs_the_signal():

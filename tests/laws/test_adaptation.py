@@ -61,13 +61,27 @@ def test_p2_over_random_inputs(rng):
         assert value <= 1e-12
 
 
+def test_the_blocks_scalar_projection_equals_project(rng):
+    """AdaptiveLaw.derivative (the block's fast path) projects exactly as `project`."""
+    law = AdaptiveLaw()
+    p = law.params
+    lo, hi, gamma = map(np.array, (p.theta_min, p.theta_max, p.gamma))
+    for th in _estimates_near_bounds(rng, lo, hi, 300):
+        qh, wh, wa = rng.uniform(-0.2, 0.6), rng.normal(scale=0.05), rng.normal(scale=0.05)
+        z2h, z2a = rng.normal(size=2)
+        tau = np.array(law.tau(qh, wh, wa, z2h, z2a))
+        np.testing.assert_array_equal(law.derivative(qh, wh, wa, z2h, z2a, list(th)),
+                                      project(th, gamma * tau, lo, hi))
+
+
 def test_projection_is_identity_inside():
     np.testing.assert_array_equal(project([1.0, 2.0], [-3.0, 4.0], [0, 0], [5, 5]), [-3, 4])
 
 
 def test_tau_formula_and_sign(rng):
     for _ in range(10):
-        q, qd, z2 = rng.normal(size=2), rng.normal(size=2), rng.normal(size=2)
+        q = np.array([rng.uniform(-0.5, 2.0), rng.normal()])
+        qd, z2 = rng.normal(size=2), rng.normal(size=2)
         M = matrices(q, qd)[0]
         expected = -friction_regressor(qd).T @ np.linalg.solve(M.T, z2)
         np.testing.assert_allclose(adaptation_function(q, qd, z2), expected, rtol=1e-13)
@@ -96,3 +110,9 @@ def test_bad_arguments():
         project([0, 0, 0], [0, 0, 0], [0, 0], [1, 1, 1])
     with pytest.raises(ValueError, match=r"z2 has shape"):
         adaptation_function([0, 0], [0, 0], [0, 0, 0])
+    with pytest.raises(ValueError, match=r"theta_hat = .* finite"):
+        project([np.nan, 0.0], [0, 0], [0, 0], [1, 1])
+    with pytest.raises(ValueError, match=r"theta_min\[1\] = 2\.0 is not allowed"):
+        project([0.0, 0.0], [0, 0], [0, 2], [1, 1])
+    with pytest.raises(ValueError, match="one-dimensional"):
+        project(0.0, 0.0, 0.0, 1.0)

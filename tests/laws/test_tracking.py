@@ -73,28 +73,42 @@ def test_errors_are_defined_as_in_the_spec():
     np.testing.assert_allclose(out.z2, [0.2 - 0.25 + 5000 * 0.01, -0.1 - 0.0 + 8500 * -0.1])
 
 
-def test_smooth_robust_term_bounds_the_uncertainty(rng):
-    """z2^T (us2 + M^-1 phi theta_tilde + D) <= eps for every uncertainty in the bounds."""
+@pytest.mark.parametrize("variant", ["ARSTC", "ARSC"])
+def test_smooth_robust_term_bounds_the_uncertainty(variant, rng):
+    """z2^T (us2 + M^-1 phi theta_tilde + D) <= eps, and nearly = eps at the worst case.
+
+    The worst case: |z2| = 2 eps / h, D of norm delta_d along z2, and the
+    friction error at the corner of its box that pushes along z2.
+    """
     eps, delta_d = 1e-3, 0.5
-    gains = ControllerGains(k2s=(0.0, 0.0), eps=eps, delta_d=delta_d)
     box = AdaptationParams()
-    law = ControlLaw("ARSTC", gains=gains, adaptation=box)
-    plain = ControlLaw("ARSTC", gains=ControllerGains(k2s=(0.0, 0.0)))
-    width = np.subtract(box.theta_max, box.theta_min)
-    worst = -np.inf
-    for _ in range(200):
-        q, qd, xd, vd, ad = _random_case(rng)
-        theta_hat = rng.uniform(0, 1, 6) * width
+    law = ControlLaw(variant, gains=ControllerGains(robust="smooth", eps=eps, delta_d=delta_d),
+                     adaptation=box)
+    none = ControlLaw(variant, gains=ControllerGains(k2s=(0.0, 0.0)))
+    lo, hi = np.array(box.theta_min), np.array(box.theta_max)
+    width = hi - lo if variant == "ARSTC" else np.maximum(abs(lo), abs(hi))
+    worst = []
+    for _ in range(100):
+        q = np.array([rng.uniform(-0.1, 0.7), rng.uniform(-1, 1)])
+        qd = rng.normal(scale=0.05, size=2)
         M, K = matrices(q, qd)[:2]
-        out = law(q, qd, xd, vd, ad, theta_hat)
-        # us2 recovered from the voltage difference to the law without it
-        us2 = np.linalg.solve(M, K @ (out.u - plain(q, qd, xd, vd, ad, theta_hat).u))
-        theta_tilde = (rng.uniform(0, 1, 6) * 2 - 1) * width
-        D = rng.normal(size=2)
-        D *= rng.uniform(0, delta_d) / np.linalg.norm(D)
-        uncertainty = np.linalg.solve(M, friction_regressor(qd) @ theta_tilde) + D
-        worst = max(worst, out.z2 @ (us2 + uncertainty))
-    assert worst <= eps
+        phi = friction_regressor(qd)
+        gain = np.linalg.norm(np.linalg.solve(M, phi), 2)
+        h = gain * np.linalg.norm(width) + delta_d
+        direction = rng.normal(size=2)
+        direction /= np.linalg.norm(direction)
+        z2 = direction * 2 * eps / h * rng.uniform(0.5, 1.5)
+        vd = qd - z2                                       # z1 = 0, so z2 = qd - vd
+        out = law(q, qd, q, vd, [0.0, 0.0], np.zeros(6))
+        np.testing.assert_allclose(out.z2, z2, rtol=1e-9)
+        us2 = np.linalg.solve(M, K @ (out.u - none(q, qd, q, vd, [0, 0], np.zeros(6)).u))
+        push = phi.T @ np.linalg.solve(M.T, z2)              # d/dtheta_tilde of z2^T M^-1 phi theta_tilde
+        theta_tilde = np.sign(push) * width
+        D = delta_d * direction
+        value = z2 @ (us2 + np.linalg.solve(M, phi @ theta_tilde) + D)
+        assert value <= eps * (1 + 1e-9)
+        worst.append(value)
+    assert max(worst) > 0.9 * eps              # the bound is nearly attained: the test can fail
 
 
 def test_unknown_controller_name():

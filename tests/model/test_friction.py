@@ -63,6 +63,7 @@ def test_coulomb_viscous_torque():
     (lambda: CoulombViscousAxis(v_reg=0.0), r"CoulombViscousAxis\.v_reg = 0\.0"),
     (lambda: friction_regressor([0.0, 0.0, 0.0]), r"qdot has shape \(3,\)"),
     (lambda: axis_friction_torque([np.nan], AxisFriction()), r"non-finite"),
+    (lambda: lugre_bristle_rate(0.0, np.nan, LuGreAxis()), r"v = nan is not allowed"),
 ])
 def test_bad_inputs(build, pattern):
     with pytest.raises(ValueError, match=pattern):
@@ -74,3 +75,5 @@ def test_bad_types():
         friction_torque([0, 0], params=AxisFriction())
     with pytest.raises(TypeError, match="AxisFriction"):
         axis_friction_torque(0.0, FrictionParams())
+    with pytest.raises(TypeError, match="LuGreAxis"):
+        lugre_torque(0.0, 0.0, AxisFriction())

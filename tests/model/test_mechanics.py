@@ -5,7 +5,7 @@ import math
 import control as ct
 import numpy as np
 import pytest
-from scipy.integrate import cumulative_trapezoid
+from scipy.integrate import cumulative_trapezoid, trapezoid
 
 from tceas_ctrl.blocks import disturbance_block, plant_block, tanh_friction_block
 from tceas_ctrl.model import (damping_power, forward_dynamics, friction_torque,
@@ -105,7 +105,8 @@ def _viscous_h(q, p):
 
 def test_forward_dynamics_matches_matrices(rng):
     for _ in range(5):
-        q, qd, u = rng.normal(size=2), rng.normal(size=2), rng.normal(size=2) * 30
+        q = np.array([rng.uniform(-0.5, 2.0), rng.normal()])
+        qd, u = rng.normal(size=2), rng.normal(size=2) * 30
         tf, d, f = rng.normal(size=2) * 50, rng.normal(size=2) * 100, rng.normal(size=2) * 10
         M, K, C, G = matrices(q, qd)
         expected = np.linalg.solve(M, K @ u - C @ qd - G - tf + f - d)
@@ -119,12 +120,13 @@ def test_power_balance_on_open_loop_trajectory():
     loop = ct.interconnect([plant, tanh_friction_block(), disturbance_block()],
                            inputs=["uh", "ua"], outputs=["qh", "qa", "wh", "wa", "Tfh", "Tfa"])
     t = np.linspace(0.0, 2.0, 20001)
-    u = np.vstack([hold + 60 * np.sin(3 * t), 200 * np.sin(2 * t)])
+    u = np.vstack([hold + 15 * np.sin(3 * t), 200 * np.sin(2 * t)])
     resp = ct.input_output_response(loop, t, u, [0.0, 0.0, 0.0, 0.0],
                                     solve_ivp_method="DOP853",
                                     solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-13})
     qh, qa, wh, wa, Tfh, Tfa = resp.outputs
     assert np.ptp(wa) > 0.1 and np.ptp(wh) > 0.01     # the trajectory really moves
+    assert -0.5 < qh.min() and qh.max() < 1.5          # ... within the cylinder's range
     energy = np.array([kinetic_energy([a, b], [c, d]) + potential_energy([a, b])
                        for a, b, c, d in zip(qh, qa, wh, wa)])
     K11 = np.array([matrices([a, 0.0], [0.0, 0.0])[1][0, 0] for a in qh])
@@ -134,7 +136,7 @@ def test_power_balance_on_open_loop_trajectory():
     swing = np.ptp(energy)
     np.testing.assert_allclose(energy - energy[0], work, atol=1e-6 * swing)
     # and friction really dissipated something measurable
-    assert np.trapezoid(Tfh * wh + Tfa * wa, t) > 1e-3 * swing
+    assert trapezoid(Tfh * wh + Tfa * wa, t) > 1e-3 * swing
 
 
 def test_friction_torque_enters_with_its_sign():
@@ -154,6 +156,15 @@ def test_friction_torque_enters_with_its_sign():
 def test_bad_state_is_rejected(bad, pattern):
     with pytest.raises(ValueError, match=pattern):
         matrices(**bad)
+
+
+def test_angle_outside_the_cylinders_leverage_is_rejected():
+    alpha0 = PlantParams().alpha0
+    with pytest.raises(ValueError, match=r"qh = .* is not allowed: the cylinder has leverage"):
+        matrices([-alpha0 - 0.01, 0.0], [0.0, 0.0])
+    with pytest.raises(ValueError, match="leverage"):
+        forward_dynamics([np.pi, 0.0], [0.0, 0.0], [0.0, 0.0])
+    assert matrices([-alpha0 + 0.01, 0.0], [0.0, 0.0])[1][0, 0] > 0
 
 
 def test_bad_params_type():

@@ -57,6 +57,8 @@ def test_sampled_reference_reproduces_a_smooth_curve():
         for got, want in zip(ref(tq), truth(tq)):
             np.testing.assert_allclose(got, want, rtol=1e-4, atol=1e-6)
     _check_derivatives(ref, [0.5, 2.5], h=1e-5, rtol=1e-4, atol=1e-6)
+    # at the first sample it already moves (the initial state takes that speed)
+    np.testing.assert_allclose(ref(0.0)[1], truth(0.0)[1], atol=1e-6)
     # outside the samples: held, at rest
     x, v, a = ref(6.0)
     np.testing.assert_allclose(x, truth(5.0)[0])
