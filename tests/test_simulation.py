@@ -95,6 +95,13 @@ def test_metrics_are_converged_in_the_tolerances(paper_runs, reference):
     assert default.relative_change(tight) < 0.01
 
 
+def test_road_metrics_are_converged_in_the_tolerances():
+    loop = tc.closed_loop("ARSTC", "positioning", tc.blocks.road_disturbance(seed=0))
+    default = tc.tracking_metrics(tc.simulate(loop, T=10.0))
+    tight = tc.tracking_metrics(tc.simulate(loop, T=10.0, **TIGHTER))
+    assert default.relative_change(tight) < 0.01
+
+
 def test_default_solver_is_the_documented_one():
     """README, the simulation module and the benchmark figures describe these values;
     change them together."""

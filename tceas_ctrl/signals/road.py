@@ -125,6 +125,8 @@ class RoadProfile:
     >>> left, right = road.height([0.0, 10.0])
     >>> left.shape
     (2,)
+    >>> round(road.rms, 4)          # class E over 0.011-2.83 cycles/m
+    0.0609
     """
 
     def __init__(self, road_class="E", seed=0, n_low=0.011, n_high=2.83, n_bins=200,
@@ -171,10 +173,18 @@ class RoadProfile:
             Heights, m, of the shape of `x`.
         """
         x = np.asarray(x, dtype=float)
-        arg = np.multiply.outer(x, self._k)            # (..., n_bins)
-        left = np.cos(arg + self.phases[0]) @ self.amplitudes
-        right = np.cos(arg + self.phases[1]) @ self.amplitudes
-        return left, right
+        if not np.all(np.isfinite(x)):
+            raise ValueError("x must be finite (m)")
+        flat = x.ravel()
+        left, right = np.empty(flat.size), np.empty(flat.size)
+        step = max(1, 2**21 // self.n_bins)          # bound the temporary (x, n_bins) array
+        for start in range(0, flat.size, step):
+            arg = np.multiply.outer(flat[start:start + step], self._k)
+            left[start:start + step] = np.cos(arg + self.phases[0]) @ self.amplitudes
+            right[start:start + step] = np.cos(arg + self.phases[1]) @ self.amplitudes
+        if x.ndim == 0:
+            return float(left[0]), float(right[0])
+        return left.reshape(x.shape), right.reshape(x.shape)
 
     def harmonics(self, track):
         """``(A_i, k_i, phi_i)`` of one track (0 left, 1 right); ``k = 2 pi n`` in rad/m."""

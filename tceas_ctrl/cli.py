@@ -1,0 +1,61 @@
+"""The ``tceas-ctrl`` command line: ``tceas-ctrl reproduce --out DIR``."""
+
+import argparse
+import sys
+
+__all__ = ["main"]
+
+
+def _positive_float(text):
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be > 0")
+    return value
+
+
+def _positive_int(text):
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be >= 1")
+    return value
+
+
+def _parser():
+    parser = argparse.ArgumentParser(
+        prog="tceas-ctrl", description="Two-axis coupled electromechanical actuation "
+        "system: reproduction of the paper's study and linear analysis.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    rep = sub.add_parser("reproduce", help="run the paper's study; write figures 4-15, "
+                         "tables 1-4 and a report")
+    rep.add_argument("--out", required=True, help="output directory")
+    rep.add_argument("--T", type=_positive_float, default=10.0,
+                     help="horizon of each run, s (default 10, the paper's)")
+    rep.add_argument("--seed", type=int, default=0, help="road seed (default 0)")
+    rep.add_argument("--road-class", default="E", choices=list("ABCDEFGH"),
+                     help="ISO 8608 road class (default E, the paper's)")
+    rep.add_argument("--jobs", type=_positive_int, default=None,
+                     help="worker processes (default: the available cores)")
+    rep.add_argument("--calibrated", action="store_true",
+                     help="also run the labelled calibrated scenario (road scaled to the "
+                          "paper's table-1 ARSTC Me)")
+    rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
+def main(argv=None):
+    """Entry point of ``tceas-ctrl`` and ``python -m tceas_ctrl``."""
+    argv = sys.argv[1:] if argv is None else argv
+    args = _parser().parse_args(argv)
+    if args.command == "reproduce":
+        from .reproduction import reproduce
+        summary = reproduce(args.out, T=args.T, seed=args.seed, road_class=args.road_class,
+                            jobs=args.jobs, calibrated=args.calibrated,
+                            progress=not args.no_progress,
+                            command="tceas-ctrl " + " ".join(argv))
+        print(f"wrote {len(summary['files'])} files to {args.out} in {summary['wall']:.1f} s")
+        print((__import__("pathlib").Path(args.out) / "table_1.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,12 @@
+"""The paper's study (section 4) reproduced: figures 4-15, tables 1-4, a report.
+
+Run it with ``tceas-ctrl reproduce --out DIR`` or :func:`reproduce`.
+"""
+
+from .paper import FIGURES, PAPER_TABLES, TABLE_RUNS
+from .report import analytic_loop, check_claims, table_rows
+from .runner import reproduce, study_specs
+from .runs import RunResult, RunSpec, execute
+
+__all__ = ["reproduce", "study_specs", "RunSpec", "RunResult", "execute", "PAPER_TABLES",
+           "TABLE_RUNS", "FIGURES", "analytic_loop", "check_claims", "table_rows"]

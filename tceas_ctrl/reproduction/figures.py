@@ -1,0 +1,106 @@
+"""Figures 4-15 of the paper, drawn from our runs in the paper's arrangement.
+
+Each function takes the results ``{(scenario, reference, controller): RunResult}``
+and returns a :class:`matplotlib.figure.Figure` (built without pyplot, so
+the user's backend is left alone); :func:`save_figures` writes them as PNG
+and SVG.
+"""
+
+from matplotlib.figure import Figure
+
+from ..params import THETA_NAMES, FrictionParams
+from .paper import AXES, CONTROLLERS, FIGURES
+
+__all__ = ["figure", "save_figures"]
+
+_COLORS = {"ARSTC": "tab:red", "ARSC": "tab:blue", "ARC": "tab:green"}
+# ARSTC and ARSC can coincide: draw ARSC dashed on top so both stay visible
+_STYLE = {"ARSTC": dict(lw=1.6, ls="-"), "ARSC": dict(lw=0.9, ls="--"),
+          "ARC": dict(lw=0.8, ls="-")}
+
+
+def _tracking(results, scenario, reference, axis, caption):
+    run = results[(scenario, reference, "ARSTC")]
+    fig = Figure(figsize=(7, 5), layout="constrained")
+    top, bottom = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    top.plot(run.time, run.signal(f"xd{axis}"), "k--", lw=1.5, label="reference")
+    top.plot(run.time, run.signal(f"q{axis}"), color=_COLORS["ARSTC"], lw=1, label="ARSTC")
+    top.set(ylabel="angle (rad)")
+    fig.suptitle(caption, fontsize=10)
+    top.legend()
+    bottom.plot(run.time, 1e3 * run.signal(f"z1{axis}"), color=_COLORS["ARSTC"], lw=0.8)
+    bottom.set(xlabel="time (s)", ylabel="error (mrad)")
+    return fig
+
+
+def _errors(results, scenario, reference, axis, caption):
+    fig = Figure(figsize=(7, 4), layout="constrained")
+    ax = fig.subplots()
+    for controller in CONTROLLERS:
+        run = results[(scenario, reference, controller)]
+        ax.plot(run.time, 1e3 * run.signal(f"z1{axis}"), color=_COLORS[controller],
+                label=controller, **_STYLE[controller])
+    ax.set(xlabel="time (s)", ylabel="tracking error (mrad)")
+    fig.suptitle(caption, fontsize=10)
+    ax.legend()
+    return fig
+
+
+def _estimates(results, scenario, reference, axis, caption):
+    run = results[(scenario, reference, "ARSTC")]
+    offset = 0 if axis == "h" else 3
+    truth = FrictionParams().theta
+    fig = Figure(figsize=(7, 6), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for k, ax in enumerate(axes):
+        i = offset + k
+        values = run.signal(f"thetahat[{i}]")
+        ax.plot(run.time, values - values[0], color=_COLORS["ARSTC"], lw=1)
+        ax.set_ylabel(f"change of\n{THETA_NAMES[i]}")
+        ax.set_title(f"{THETA_NAMES[i]}: estimate starts at {values[0]:g}, true value "
+                     f"{truth[i]:g}, moves by {values[-1] - values[0]:.3g} in "
+                     f"{run.time[-1]:g} s", fontsize=9)
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3))
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(caption, fontsize=10)
+    return fig
+
+
+def _inputs(results, scenario, reference, axis, caption):
+    fig = Figure(figsize=(7, 5), layout="constrained")
+    axes = fig.subplots(2, 1, sharex=True)
+    for ax, (name, label) in zip(axes, (("uh", "vertical"), ("ua", "horizontal"))):
+        for controller in CONTROLLERS:
+            run = results[(scenario, reference, controller)]
+            ax.plot(run.time, run.signal(name), color=_COLORS[controller], label=controller,
+                    **_STYLE[controller])
+        ax.set_ylabel(f"{name} (V), {label}")
+    axes[0].legend()
+    fig.suptitle(caption, fontsize=10)
+    axes[-1].set_xlabel("time (s)")
+    return fig
+
+
+_DRAW = {"tracking": _tracking, "errors": _errors, "estimates": _estimates,
+         "inputs": _inputs}
+
+
+def figure(number, results, scenario="road"):
+    """Draw the paper's figure `number` (4-15) from `results` of `scenario`."""
+    if number not in FIGURES:
+        raise ValueError(f"number = {number!r} is not allowed: the paper's figures are 4-15")
+    kind, reference, axis, caption = FIGURES[number]
+    caption = f"Fig. {number} ({scenario} scenario): {caption}"
+    return _DRAW[kind](results, scenario, reference, axis, caption)
+
+
+def save_figures(results, out_dir, scenario="road", formats=("png", "svg")):
+    """Write figures 4-15 to `out_dir`; return the list of file names written."""
+    written = []
+    for number in FIGURES:
+        fig = figure(number, results, scenario)
+        for fmt in formats:
+            name = f"figure_{number:02d}.{fmt}"
+            fig.savefig(out_dir / name, dpi=120)
+            written.append(name)
+    return written
