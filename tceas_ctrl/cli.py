@@ -1,4 +1,8 @@
-"""The ``tceas-ctrl`` command line: ``tceas-ctrl reproduce --out DIR``."""
+"""The ``tceas-ctrl`` command line.
+
+* ``tceas-ctrl reproduce --out DIR``: the paper's study (figures, tables, report);
+* ``tceas-ctrl linear-report --out DIR``: the linear analysis report.
+"""
 
 import argparse
 import sys
@@ -39,7 +43,36 @@ def _parser():
                      help="also run the labelled calibrated scenario (road scaled to the "
                           "paper's table-1 ARSTC Me)")
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    lin = sub.add_parser("linear-report", help="linear analysis at operating points: margins, "
+                         "Bode, Nyquist, singular values, margin map (HTML, Markdown, CSV)")
+    lin.add_argument("--out", required=True, help="output directory")
+    lin.add_argument("--config", help="JSON file with any of: controller, gains {k1, k2, k2s}, "
+                     "points [[qh, qa, wh, wa], ...], qh_grid, speeds, qa, "
+                     "remaining_phase_margin")
+    lin.add_argument("--controller", choices=["ARSTC", "ARSC", "ARC"])
+    for name in ("k1", "k2", "k2s"):
+        lin.add_argument(f"--{name}", type=float, nargs=2, metavar=("H", "A"),
+                         help=f"gain {name} of the vertical and horizontal axis")
+    lin.add_argument("--qh-grid", type=float, nargs="+", help="elevation angles of the margin "
+                     "map, rad")
+    lin.add_argument("--speeds", type=float, nargs="+", help="axis speeds of the margin map, "
+                     "rad/s")
+    lin.add_argument("--remaining-pm", type=float, help="phase margin a sampled "
+                     "implementation must keep, deg (default 45)")
     return parser
+
+
+def _linear_config(args):
+    from .linear.report import LinearReportConfig
+    from .params import ControllerGains
+    cfg = LinearReportConfig.from_file(args.config) if args.config else LinearReportConfig()
+    gains = {n: getattr(args, n) for n in ("k1", "k2", "k2s") if getattr(args, n)}
+    changes = {"controller": args.controller, "qh_grid": args.qh_grid, "speeds": args.speeds,
+               "remaining_phase_margin": args.remaining_pm}
+    data = cfg.to_dict()
+    data.update({k: v for k, v in changes.items() if v is not None})
+    data["gains"] = ControllerGains.from_dict({**data["gains"], **gains})
+    return LinearReportConfig(**data)
 
 
 def main(argv=None):
@@ -54,6 +87,16 @@ def main(argv=None):
                             command="tceas-ctrl " + " ".join(argv))
         print(f"wrote {len(summary['files'])} files to {args.out} in {summary['wall']:.1f} s")
         print((__import__("pathlib").Path(args.out) / "table_1.md").read_text())
+    elif args.command == "linear-report":
+        from .linear.report import linear_report
+        try:
+            config = _linear_config(args)
+        except (TypeError, ValueError) as exc:
+            print(f"tceas-ctrl linear-report: error: {exc}", file=sys.stderr)
+            return 2
+        summary = linear_report(args.out, config, command="tceas-ctrl " + " ".join(argv))
+        print(f"wrote {len(summary['files'])} files to {args.out}; open "
+              f"{args.out}/report.html")
     return 0
 
 

@@ -4,7 +4,8 @@ Run it with ``tceas-ctrl reproduce --out DIR`` or :func:`reproduce`.
 """
 
 from .paper import FIGURES, PAPER_TABLES, TABLE_RUNS
-from .report import analytic_loop, check_claims, table_rows
+from ..linear.analytic import analytic_loop
+from .report import check_claims, table_rows
 from .runner import reproduce, study_specs
 from .runs import RunResult, RunSpec, execute
 

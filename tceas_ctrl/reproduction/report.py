@@ -10,10 +10,11 @@ import math
 import numpy as np
 
 from ..params import AdaptationParams, ControllerGains, FrictionParams, THETA_NAMES
+from ..linear.analytic import analytic_loop
 from ..model.mechanics import matrices
 from .paper import AXES, CONTROLLERS, PAPER_TABLES, REFERENCES, TABLE_RUNS
 
-__all__ = ["table_rows", "write_tables", "check_claims", "analytic_loop", "write_report"]
+__all__ = ["table_rows", "write_tables", "check_claims", "write_report"]
 
 _METRICS = ("Me", "Ae", "Se")
 #: Differences below this relative size are ties: the metrics are converged to
@@ -79,29 +80,6 @@ def write_tables(results, out_dir, scenario="road"):
         (out_dir / f"{stem}.md").write_text(f"{title}\n\n{md}\n")
         written += [f"{stem}.csv", f"{stem}.md"]
     return written
-
-
-def analytic_loop(gains=None):
-    """Crossover, phase and delay margin of the exact-cancellation loop (spec section 12).
-
-    ``L(s) = (k1 kz + (k1 + kz) s) / s^2`` with ``kz = k2 + k2s``, per axis.
-
-    Returns
-    -------
-    dict
-        ``{'h': {...}, 'a': {...}}`` with ``crossover`` (rad/s),
-        ``phase_margin`` (deg), ``delay_margin`` (s), ``kz``.
-    """
-    gains = gains or ControllerGains()
-    out = {}
-    for i, axis in enumerate("ha"):
-        k1, kz = gains.k1[i], gains.k2[i] + gains.k2s[i]
-        a, b = k1 * kz, k1 + kz
-        wc = math.sqrt((b * b + math.sqrt(b**4 + 4 * a * a)) / 2)
-        pm = math.atan2(b * wc, a)
-        out[axis] = {"crossover": wc, "phase_margin": math.degrees(pm),
-                     "delay_margin": pm / wc, "kz": kz, "k1": k1}
-    return out
 
 
 def check_claims(results, scenario="road"):

@@ -1,0 +1,164 @@
+"""Linearization of the blocks and the loop about a point, and the loop broken at a plant input.
+
+Every block that depends on the loop (plant, friction, controller,
+adaptation, a state-dependent disturbance) is linearized by
+:func:`control.linearize` with ``copy_names=True`` at the inputs it sees in
+the loop at that time and state; blocks that do not (reference, road,
+vehicle) are constants whose perturbation is zero. The linear blocks are
+then wired by name again with :func:`control.interconnect`, which gives a
+linear system with the same signals as the nonlinear loop.
+
+Breaking the loop at a plant input ``uh`` renames that input of the linear
+plant to ``uh_in``; the transfer from ``uh_in`` to the controller's ``uh``,
+negated, is the loop transfer ``L`` (negative feedback: the loop closes
+when ``1 + L = 0``).
+"""
+
+import control as ct
+import numpy as np
+
+__all__ = ["linear_blocks", "linear_loop", "loop_transfer", "loop_transfer_matrix",
+           "linear_plant"]
+
+_CONSTANT_ROLES = ("reference", "road", "vehicle")
+
+
+def _slices(loop):
+    x_index = u_index = 0
+    for block in loop.syslist:
+        yield block, slice(x_index, x_index + block.nstates), slice(u_index,
+                                                                     u_index + block.ninputs)
+        x_index += block.nstates
+        u_index += block.ninputs
+
+
+def _rebuild(lin, inputs=None, keep=None, name=None):
+    """Copy a linear system, renaming or dropping inputs (outputs and states unchanged)."""
+    names = list(lin.input_labels)
+    keep = list(range(len(names))) if keep is None else keep
+    new = [(inputs or {}).get(names[j], names[j]) for j in keep]
+    return ct.ss(lin.A, lin.B[:, keep], lin.C, lin.D[:, keep], inputs=new,
+                 outputs=list(lin.output_labels), states=list(lin.state_labels),
+                 name=name or lin.name)
+
+
+def linear_blocks(point, eps=1e-7):
+    """Linearize every block of `point.loop` that depends on the loop.
+
+    Parameters
+    ----------
+    point : LoopPoint
+    eps : float, optional
+        Relative step of the finite differences.
+
+    Returns
+    -------
+    list of control.StateSpace
+        One per block, named as the block, with its signal and state names;
+        inputs fed by constant blocks are dropped.
+    """
+    loop = point.loop
+    ulist, _ = loop._compute_static_io(point.t, point.x, np.zeros(loop.ninputs))
+    constant = {s for b in loop.syslist if getattr(b, "tceas_role", None) in _CONSTANT_ROLES
+                for s in b.output_labels}
+    blocks = []
+    for block, xs, us in _slices(loop):
+        if getattr(block, "tceas_role", None) in _CONSTANT_ROLES:
+            continue
+        lin = ct.linearize(block, point.x[xs], ulist[us], t=point.t, eps=eps,
+                           copy_names=True, name=block.name)
+        keep = [j for j, s in enumerate(block.input_labels) if s not in constant]
+        blocks.append(_rebuild(lin, keep=keep, name=block.name))
+    return blocks
+
+
+def _named(blocks, name):
+    for b in blocks:
+        if b.name == name:
+            return b
+    raise ValueError(f"the loop has no block {name!r}; blocks: {[b.name for b in blocks]}")
+
+
+def linear_loop(point, inputs=("dh", "da"), outputs=("qh", "qa", "z1h", "z1a", "uh", "ua")):
+    """The closed loop linearized about `point`.
+
+    Parameters
+    ----------
+    point : LoopPoint
+    inputs : sequence of str
+        Plant inputs made external inputs (added to what the loop feeds them),
+        e.g. the disturbance torques.
+    outputs : sequence of str
+
+    Returns
+    -------
+    control.StateSpace
+        With the loop's state names.
+    """
+    blocks = linear_blocks(point)
+    plant = _named(blocks, "plant")
+    for s in inputs:
+        if s not in plant.input_labels:
+            raise ValueError(f"inputs: {s!r} is not a plant input ({plant.input_labels})")
+    return _interconnect(blocks, list(inputs), list(outputs), f"{point.loop.name}_linear")
+
+
+def _interconnect(blocks, inputs, outputs, name):
+    system = ct.interconnect(blocks, inputs=inputs, outputs=outputs, check_unused=False,
+                             name=name)
+    return ct.ss(system.A, system.B, system.C, system.D, inputs=inputs, outputs=outputs,
+                 states=list(system.state_labels), name=name)
+
+
+def loop_transfer(point, at="uh", other="closed", blocks=None):
+    """The loop transfer ``L(s)`` broken at the plant input `at`.
+
+    Parameters
+    ----------
+    point : LoopPoint
+    at : {'uh', 'ua'}
+        Where to break the loop.
+    other : {'closed', 'open'}
+        Whether the other axis' loop stays closed, or is opened too (its
+        plant input held at its operating value).
+    blocks : list of control.StateSpace, optional
+        :func:`linear_blocks` of `point`, if already computed.
+
+    Returns
+    -------
+    control.StateSpace
+        SISO, input ``{at}_in``, output ``{at}``; ``1 + L = 0`` closes the
+        loop.
+    """
+    if at not in ("uh", "ua"):
+        raise ValueError(f"at = {at!r} is not allowed: must be 'uh' or 'ua'")
+    if other not in ("closed", "open"):
+        raise ValueError(f"other = {other!r} is not allowed: must be 'closed' or 'open'")
+    blocks = linear_blocks(point) if blocks is None else blocks
+    plant = _named(blocks, "plant")
+    renames = {at: f"{at}_in"}
+    if other == "open":
+        renames["ua" if at == "uh" else "uh"] = "held"
+    blocks = [_rebuild(plant, inputs=renames) if b is plant else b for b in blocks]
+    G = _interconnect(blocks, [f"{at}_in"], [at], f"L_{at}_{other}")
+    return ct.ss(G.A, G.B, -G.C, -G.D, inputs=[f"{at}_in"], outputs=[at],
+                 states=list(G.state_labels), name=f"L_{at}_{other}")
+
+
+def loop_transfer_matrix(point, blocks=None):
+    """The 2x2 loop transfer broken at both plant inputs (inputs ``uh_in, ua_in``)."""
+    blocks = linear_blocks(point) if blocks is None else blocks
+    plant = _named(blocks, "plant")
+    blocks = [_rebuild(plant, inputs={"uh": "uh_in", "ua": "ua_in"}) if b is plant else b
+              for b in blocks]
+    G = _interconnect(blocks, ["uh_in", "ua_in"], ["uh", "ua"], "L_mimo")
+    return ct.ss(G.A, G.B, -G.C, -G.D, inputs=["uh_in", "ua_in"], outputs=["uh", "ua"],
+                 states=list(G.state_labels), name="L_mimo")
+
+
+def linear_plant(point, with_friction=True, blocks=None):
+    """The open-loop plant (with its friction) linearized at `point`: ``uh, ua -> qh, qa``."""
+    blocks = [b for b in (linear_blocks(point) if blocks is None else blocks)
+              if b.name == "plant" or (with_friction and b.name == "friction")]
+    name = "plant_with_friction" if with_friction else "plant_alone"
+    return _interconnect(blocks, ["uh", "ua"], ["qh", "qa"], name)

@@ -1,0 +1,153 @@
+"""Plots of the linear analysis, as matplotlib Figures (no pyplot state is touched).
+
+In a notebook, display a returned figure by evaluating it, or call
+``fig.savefig(...)``.
+"""
+
+import math
+
+import control as ct
+import numpy as np
+from matplotlib.figure import Figure
+
+from .margins import loop_margins
+
+__all__ = ["bode_figure", "nyquist_figure", "singular_values_figure", "margin_map_figure",
+           "plant_bode_figure", "friction_slope_figure"]
+
+
+def _H(sys, omega):
+    resp = ct.frequency_response(sys, omega)
+    return np.squeeze(resp.magnitude) * np.exp(1j * np.squeeze(resp.phase))
+
+
+def bode_figure(loops, omega=None, title="Loop transfer"):
+    """Bode plot of loop transfers with gain crossover and phase margin marked.
+
+    Parameters
+    ----------
+    loops : dict
+        ``{label: L}`` of SISO state-space loop transfers.
+    omega : array_like, optional
+    """
+    omega = np.logspace(1, 6, 1500) if omega is None else omega
+    fig = Figure(figsize=(7, 6), layout="constrained")
+    mag_ax, ph_ax = fig.subplots(2, 1, sharex=True)
+    for n, (label, L) in enumerate(loops.items()):
+        H = _H(L, omega)
+        m = loop_margins(L)
+        reference = label.startswith("analytic")          # drawn thin and dashed, unlabelled
+        style = dict(ls="--", lw=1.0, color="k") if reference else dict(lw=2.0)
+        line, = mag_ax.loglog(omega, np.abs(H), label=label, **style)
+        ph_ax.semilogx(omega, np.degrees(np.unwrap(np.angle(H))), **{**style, "color":
+                                                                      line.get_color()})
+        if math.isfinite(m.gain_crossover) and not reference:
+            mag_ax.plot(m.gain_crossover, 1.0, "o", color=line.get_color())
+            ph_ax.vlines(m.gain_crossover, -180, -180 + m.phase_margin,
+                         color=line.get_color(), lw=2)
+            ph_ax.annotate(f"PM {m.phase_margin:.1f} deg\nat {m.gain_crossover:.0f} rad/s",
+                           (m.gain_crossover, -180 + m.phase_margin / 2),
+                           textcoords="offset points", xytext=(6, -30 * n), fontsize=8,
+                           color=line.get_color())
+    mag_ax.axhline(1.0, color="k", lw=0.5)
+    ph_ax.axhline(-180.0, color="k", lw=0.5)
+    mag_ax.set(ylabel="|L|", title=title)
+    ph_ax.set(ylabel="phase (deg)", xlabel="frequency (rad/s)")
+    mag_ax.legend(fontsize=8)
+    return fig
+
+
+def nyquist_figure(loops, radius=4.0, title="Nyquist (near -1)"):
+    """Nyquist curves near the critical point, with the unit circle.
+
+    The loops have a double integrator: the full curve comes from infinity,
+    so the view is clipped to ``|L| < radius`` around the origin.
+    """
+    omega = np.logspace(0, 7, 4000)
+    fig = Figure(figsize=(6, 6), layout="constrained")
+    ax = fig.subplots()
+    for label, L in loops.items():
+        H = _H(L, omega)
+        keep = np.abs(H) < radius
+        line, = ax.plot(H.real[keep], H.imag[keep], label=label)
+        ax.plot(H.real[keep], -H.imag[keep], ls="--", color=line.get_color(), lw=0.7)
+    phi = np.linspace(0, 2 * np.pi, 200)
+    ax.plot(np.cos(phi), np.sin(phi), "k:", lw=0.7)
+    ax.plot(-1, 0, "r+", ms=12)
+    ax.set(xlim=(-radius, radius), ylim=(-radius, radius), aspect="equal",
+           xlabel="Re L", ylabel="Im L", title=title)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def singular_values_figure(L, omega=None, title="MIMO singular values"):
+    """Singular values of ``L``, ``S = (I + L)^-1`` and ``T = L (I + L)^-1``."""
+    omega = np.logspace(0, 6, 800) if omega is None else omega
+    resp = ct.frequency_response(L, omega)
+    H = resp.magnitude * np.exp(1j * resp.phase)          # (2, 2, n)
+    I = np.eye(H.shape[0])
+    sig = {"L": [], "S": [], "T": []}
+    for k in range(omega.size):
+        Lk = H[:, :, k]
+        S = np.linalg.inv(I + Lk)
+        for name, M in (("L", Lk), ("S", S), ("T", Lk @ S)):
+            sig[name].append(np.linalg.svd(M, compute_uv=False))
+    fig = Figure(figsize=(7, 4.5), layout="constrained")
+    ax = fig.subplots()
+    for name, style in (("L", "-"), ("S", "--"), ("T", ":")):
+        values = np.array(sig[name])
+        ax.loglog(omega, values[:, 0], style, color="tab:blue" if name == "L" else
+                  "tab:red" if name == "S" else "tab:green", label=f"sigma max {name}")
+        ax.loglog(omega, values[:, -1], style, lw=0.7,
+                  color="tab:blue" if name == "L" else "tab:red" if name == "S" else
+                  "tab:green", label=f"sigma min {name}")
+    ax.axhline(1.0, color="k", lw=0.5)
+    ax.set(xlabel="frequency (rad/s)", ylabel="singular value", title=title)
+    ax.legend(fontsize=7, ncol=3)
+    return fig
+
+
+def margin_map_figure(mmap):
+    """Phase margin and delay margin against ``qh`` for each speed and loop."""
+    fig = Figure(figsize=(9, 6), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True)
+    for col, at in enumerate(("uh", "ua")):
+        pm, dm = mmap.field(at, "phase_margin"), mmap.field(at, "delay_margin")
+        for i, w in enumerate(mmap.speeds):
+            axes[0, col].plot(mmap.qh, pm[i], "o-", label=f"speed {w:g} rad/s")
+            axes[1, col].plot(mmap.qh, 1e6 * dm[i], "o-")
+        axes[0, col].set(title=f"loop broken at {at} ({mmap.other} other loop)",
+                         ylabel="phase margin (deg)")
+        axes[1, col].set(xlabel="qh (rad)", ylabel="delay margin (us)")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(f"{mmap.controller}: margins over operating points (qa = {mmap.qa:g} rad)")
+    return fig
+
+
+def plant_bode_figure(plants, omega=None, title="Open-loop plant with friction"):
+    """Diagonal responses ``qh/uh`` and ``qa/ua`` of linearized plants."""
+    omega = np.logspace(-3, 3, 800) if omega is None else omega
+    fig = Figure(figsize=(9, 4.5), layout="constrained")
+    axes = fig.subplots(1, 2)
+    for label, P in plants.items():
+        resp = ct.frequency_response(P, omega)
+        for k, (ax, name) in enumerate(zip(axes, ("qh / uh", "qa / ua"))):
+            ax.loglog(omega, resp.magnitude[k, k], label=label)
+            ax.set(title=name, xlabel="frequency (rad/s)", ylabel="rad / V")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title)
+    return fig
+
+
+def friction_slope_figure(speeds, slopes):
+    """Local friction slope against speed for both axes."""
+    fig = Figure(figsize=(7, 4), layout="constrained")
+    ax = fig.subplots()
+    ax.loglog(speeds, slopes[0], label="vertical (h)")
+    ax.loglog(speeds, slopes[1], label="horizontal (a)")
+    ax.set(xlabel="speed (rad/s)", ylabel="dTf/dw (N m s/rad)",
+           title="Local slope of the tanh friction")
+    ax.legend()
+    return fig
+
+
