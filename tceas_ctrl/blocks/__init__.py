@@ -1,17 +1,16 @@
 """The python-control blocks of the block diagram, one module per block.
 
-=================  ==========================  ===========================================
-module             block                       signals
-=================  ==========================  ===========================================
-``reference``      :func:`reference_block`     -> xdh xda vdh vda adh ada
-``controller``     :func:`controller_block`    reference, qh qa wh wa, thetahat -> uh ua,
-                                               z1h z1a z2h z2a
-``adaptation``     :func:`adaptation_block`    qh wh wa z2h z2a -> thetahat[0..5] (states)
-``plant``          :func:`plant_block`         uh ua Tfh Tfa dh da fc fs -> qh qa wh wa
-``friction``       :func:`tanh_friction_block` wh wa -> Tfh Tfa
-``disturbance``    :func:`disturbance_block`   -> dh da fc fs
-``road``           :func:`road_disturbance`    road -> vehicle -> mount loads -> dh da fc fs
-=================  ==========================  ===========================================
+* ``reference``: :func:`reference_block`, -> ``xdh xda vdh vda adh ada``;
+* ``controller``: :func:`controller_block`, reference, ``qh qa wh wa``,
+  ``thetahat`` -> ``uh ua z1h z1a z2h z2a``;
+* ``adaptation``: :func:`adaptation_block`, ``qh wh wa z2h z2a`` ->
+  ``thetahat[0..5]`` (states);
+* ``plant``: :func:`plant_block`, ``uh ua Tfh Tfa dh da fc fs`` -> ``qh qa wh wa``;
+* ``friction``: :func:`tanh_friction_block` (and Coulomb-viscous, LuGre),
+  ``wh wa`` -> ``Tfh Tfa``;
+* ``disturbance``: :func:`disturbance_block`, -> ``dh da fc fs``;
+* ``road``: :func:`road_disturbance`, road -> vehicle -> mount loads ->
+  ``dh da fc fs``.
 
 Signals with the same name are connected by :func:`control.interconnect`;
 :func:`tceas_ctrl.closed_loop` does that wiring in one place.

@@ -26,13 +26,10 @@ with the nonlinear robust term ``us2`` in one of three forms
 
 Variants (same gains otherwise):
 
-======  =========================  ==========  ======================
-name    friction feed-forward       adaptation  nonlinear robust us2
-======  =========================  ==========  ======================
-ARSTC   yes                         yes         yes
-ARSC    no                          no          yes
-ARC     yes                         yes         no (``k2s = 0``)
-======  =========================  ==========  ======================
+* ARSTC: friction feed-forward, adaptation, nonlinear robust term;
+* ARSC: no friction feed-forward (so nothing to adapt), robust term;
+* ARC: friction feed-forward and adaptation, no nonlinear robust term
+  (``k2s = 0``).
 """
 
 import math

@@ -1,7 +1,7 @@
 """Plots of the linear analysis, as matplotlib Figures (no pyplot state is touched).
 
-In a notebook, display a returned figure by evaluating it, or call
-``fig.savefig(...)``.
+Every function draws into `fig` if given (e.g. ``plt.figure(layout="constrained")``
+in a notebook or an example), else into a new pyplot-free Figure.
 """
 
 import math
@@ -21,7 +21,7 @@ def _H(sys, omega):
     return np.squeeze(resp.magnitude) * np.exp(1j * np.squeeze(resp.phase))
 
 
-def bode_figure(loops, omega=None, title="Loop transfer"):
+def bode_figure(loops, omega=None, title="Loop transfer", fig=None):
     """Bode plot of loop transfers with gain crossover and phase margin marked.
 
     Parameters
@@ -31,7 +31,7 @@ def bode_figure(loops, omega=None, title="Loop transfer"):
     omega : array_like, optional
     """
     omega = np.logspace(1, 6, 1500) if omega is None else omega
-    fig = Figure(figsize=(7, 6), layout="constrained")
+    fig = fig if fig is not None else Figure(figsize=(7, 6), layout="constrained")
     mag_ax, ph_ax = fig.subplots(2, 1, sharex=True)
     for n, (label, L) in enumerate(loops.items()):
         H = _H(L, omega)
@@ -57,14 +57,14 @@ def bode_figure(loops, omega=None, title="Loop transfer"):
     return fig
 
 
-def nyquist_figure(loops, radius=4.0, title="Nyquist (near -1)"):
+def nyquist_figure(loops, radius=4.0, title="Nyquist (near -1)", fig=None):
     """Nyquist curves near the critical point, with the unit circle.
 
     The loops have a double integrator: the full curve comes from infinity,
     so the view is clipped to ``|L| < radius`` around the origin.
     """
     omega = np.logspace(0, 7, 4000)
-    fig = Figure(figsize=(6, 6), layout="constrained")
+    fig = fig if fig is not None else Figure(figsize=(6, 6), layout="constrained")
     ax = fig.subplots()
     for label, L in loops.items():
         H = _H(L, omega)
@@ -80,7 +80,7 @@ def nyquist_figure(loops, radius=4.0, title="Nyquist (near -1)"):
     return fig
 
 
-def singular_values_figure(L, omega=None, title="MIMO singular values"):
+def singular_values_figure(L, omega=None, title="MIMO singular values", fig=None):
     """Singular values of ``L``, ``S = (I + L)^-1`` and ``T = L (I + L)^-1``."""
     omega = np.logspace(0, 6, 800) if omega is None else omega
     resp = ct.frequency_response(L, omega)
@@ -92,7 +92,7 @@ def singular_values_figure(L, omega=None, title="MIMO singular values"):
         S = np.linalg.inv(I + Lk)
         for name, M in (("L", Lk), ("S", S), ("T", Lk @ S)):
             sig[name].append(np.linalg.svd(M, compute_uv=False))
-    fig = Figure(figsize=(7, 4.5), layout="constrained")
+    fig = fig if fig is not None else Figure(figsize=(7, 4.5), layout="constrained")
     ax = fig.subplots()
     for name, style in (("L", "-"), ("S", "--"), ("T", ":")):
         values = np.array(sig[name])
@@ -107,9 +107,9 @@ def singular_values_figure(L, omega=None, title="MIMO singular values"):
     return fig
 
 
-def margin_map_figure(mmap):
+def margin_map_figure(mmap, fig=None):
     """Phase margin and delay margin against ``qh`` for each speed and loop."""
-    fig = Figure(figsize=(9, 6), layout="constrained")
+    fig = fig if fig is not None else Figure(figsize=(9, 6), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True)
     for col, at in enumerate(("uh", "ua")):
         pm, dm = mmap.field(at, "phase_margin"), mmap.field(at, "delay_margin")
@@ -124,10 +124,10 @@ def margin_map_figure(mmap):
     return fig
 
 
-def plant_bode_figure(plants, omega=None, title="Open-loop plant with friction"):
+def plant_bode_figure(plants, omega=None, title="Open-loop plant with friction", fig=None):
     """Diagonal responses ``qh/uh`` and ``qa/ua`` of linearized plants."""
     omega = np.logspace(-3, 3, 800) if omega is None else omega
-    fig = Figure(figsize=(9, 4.5), layout="constrained")
+    fig = fig if fig is not None else Figure(figsize=(9, 4.5), layout="constrained")
     axes = fig.subplots(1, 2)
     for label, P in plants.items():
         resp = ct.frequency_response(P, omega)
@@ -139,9 +139,9 @@ def plant_bode_figure(plants, omega=None, title="Open-loop plant with friction")
     return fig
 
 
-def friction_slope_figure(speeds, slopes):
+def friction_slope_figure(speeds, slopes, fig=None):
     """Local friction slope against speed for both axes."""
-    fig = Figure(figsize=(7, 4), layout="constrained")
+    fig = fig if fig is not None else Figure(figsize=(7, 4), layout="constrained")
     ax = fig.subplots()
     ax.loglog(speeds, slopes[0], label="vertical (h)")
     ax.loglog(speeds, slopes[1], label="horizontal (a)")

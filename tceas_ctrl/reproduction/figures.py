@@ -19,9 +19,8 @@ _STYLE = {"ARSTC": dict(lw=1.6, ls="-"), "ARSC": dict(lw=0.9, ls="--"),
           "ARC": dict(lw=0.8, ls="-")}
 
 
-def _tracking(results, scenario, reference, axis, caption):
+def _tracking(results, scenario, reference, axis, caption, fig):
     run = results[(scenario, reference, "ARSTC")]
-    fig = Figure(figsize=(7, 5), layout="constrained")
     top, bottom = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     top.plot(run.time, run.signal(f"xd{axis}"), "k--", lw=1.5, label="reference")
     top.plot(run.time, run.signal(f"q{axis}"), color=_COLORS["ARSTC"], lw=1, label="ARSTC")
@@ -33,8 +32,7 @@ def _tracking(results, scenario, reference, axis, caption):
     return fig
 
 
-def _errors(results, scenario, reference, axis, caption):
-    fig = Figure(figsize=(7, 4), layout="constrained")
+def _errors(results, scenario, reference, axis, caption, fig):
     ax = fig.subplots()
     for controller in CONTROLLERS:
         run = results[(scenario, reference, controller)]
@@ -46,11 +44,10 @@ def _errors(results, scenario, reference, axis, caption):
     return fig
 
 
-def _estimates(results, scenario, reference, axis, caption):
+def _estimates(results, scenario, reference, axis, caption, fig):
     run = results[(scenario, reference, "ARSTC")]
     offset = 0 if axis == "h" else 3
     truth = FrictionParams().theta
-    fig = Figure(figsize=(7, 6), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     for k, ax in enumerate(axes):
         i = offset + k
@@ -66,8 +63,7 @@ def _estimates(results, scenario, reference, axis, caption):
     return fig
 
 
-def _inputs(results, scenario, reference, axis, caption):
-    fig = Figure(figsize=(7, 5), layout="constrained")
+def _inputs(results, scenario, reference, axis, caption, fig):
     axes = fig.subplots(2, 1, sharex=True)
     for ax, (name, label) in zip(axes, (("uh", "vertical"), ("ua", "horizontal"))):
         for controller in CONTROLLERS:
@@ -85,13 +81,33 @@ _DRAW = {"tracking": _tracking, "errors": _errors, "estimates": _estimates,
          "inputs": _inputs}
 
 
-def figure(number, results, scenario="road"):
-    """Draw the paper's figure `number` (4-15) from `results` of `scenario`."""
+_SIZES = {"tracking": (7, 5), "errors": (7, 4), "estimates": (7, 6), "inputs": (7, 5)}
+
+
+def figure(number, results, scenario="road", fig=None):
+    """Draw the paper's figure `number` (4-15) from `results` of `scenario`.
+
+    Parameters
+    ----------
+    number : int
+    results : dict
+        ``{(scenario, reference, controller): RunResult}``.
+    scenario : str, optional
+    fig : matplotlib.figure.Figure, optional
+        Figure to draw into (e.g. ``plt.figure(layout="constrained")`` in a
+        notebook); a new, pyplot-free one if omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     if number not in FIGURES:
         raise ValueError(f"number = {number!r} is not allowed: the paper's figures are 4-15")
     kind, reference, axis, caption = FIGURES[number]
     caption = f"Fig. {number} ({scenario} scenario): {caption}"
-    return _DRAW[kind](results, scenario, reference, axis, caption)
+    if fig is None:
+        fig = Figure(figsize=_SIZES[kind], layout="constrained")
+    return _DRAW[kind](results, scenario, reference, axis, caption, fig)
 
 
 def save_figures(results, out_dir, scenario="road", formats=("png", "svg")):

@@ -14,7 +14,7 @@ from ..linear.analytic import analytic_loop
 from ..model.mechanics import matrices
 from .paper import AXES, CONTROLLERS, PAPER_TABLES, REFERENCES, TABLE_RUNS
 
-__all__ = ["table_rows", "write_tables", "check_claims", "write_report"]
+__all__ = ["table_rows", "write_tables", "write_comparison", "check_claims", "write_report"]
 
 _METRICS = ("Me", "Ae", "Se")
 #: Differences below this relative size are ties: the metrics are converged to
@@ -208,6 +208,28 @@ def _prediction(results, scenario):
     return rows
 
 
+def write_comparison(results, out_dir, scenario="road"):
+    """Write ``comparison.csv`` (ours beside the paper's) and ``claims.csv``."""
+    with open(out_dir / "comparison.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["table", "axis", "reference", "controller", "metric", "ours_mrad",
+                         "paper_mrad", "ratio"])
+        for number, (reference, axis) in TABLE_RUNS.items():
+            ours = table_rows(results, number, scenario)
+            for c in CONTROLLERS:
+                for k, m in enumerate(_METRICS):
+                    paper = PAPER_TABLES[number][c][k]
+                    writer.writerow([number, AXES[axis], reference, c, m, f"{ours[c][k]:.4g}",
+                                     paper, f"{ours[c][k] / paper:.3g}"])
+    with open(out_dir / "claims.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["claim", "paper", "ours", "detail"])
+        for c in check_claims(results, scenario):
+            writer.writerow([c["claim"], {True: "yes", False: "no", None: "figures"}[c["paper"]],
+                             c["ours"], c["detail"]])
+    return ["comparison.csv", "claims.csv"]
+
+
 def _solver_text(solver):
     atol = ", ".join(f"{k} {v:g}" for k, v in solver["atol"].items())
     return (f"{solver['method']} with a {solver['jacobian']} Jacobian, rtol "
@@ -381,7 +403,8 @@ def write_report(results, out_dir, meta, scenario="road"):
                       _md_table(["", *_METRICS], rows), ""]
     lines += ["## Files", "", "Figures `figure_04.png` ... `figure_15.png` (and `.svg`), "
               "tables `table_1.csv/.md` ... `table_4.csv/.md` (road) and "
-              "`table_N_ideal.*`, this report.", "",
+              "`table_N_ideal.*`, `comparison.csv` (ours beside the paper's), `claims.csv`, "
+              "this report.", "",
               "![Figure 6](figure_06.png)", ""]
     path = out_dir / "report.md"
     path.write_text("\n".join(lines))

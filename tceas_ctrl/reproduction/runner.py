@@ -10,7 +10,7 @@ from .. import __version__
 from ..simulation import DEFAULT_SOLVER
 from .figures import save_figures
 from .paper import CONTROLLERS, PAPER_TABLES, REFERENCES
-from .report import write_report, write_tables
+from .report import write_comparison, write_report, write_tables
 from .runs import RunSpec, execute
 
 __all__ = ["reproduce", "study_specs"]
@@ -121,6 +121,7 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     files = save_figures(results, out)
     files += write_tables(results, out)
     files += write_tables(results, out, scenario="ideal")
+    files += write_comparison(results, out)
     meta["runs"] = len(results)
     meta["sim_wall"] = sum(r.wall_time for r in results.values())
     meta["wall"] = time.perf_counter() - start

@@ -1,0 +1,69 @@
+"""
+Servo tracking: the paper's figures 11 to 15
+============================================
+
+The servo command adds a growing sine after t = 3 s to the positioning
+command. Its acceleration jumps there (by 0.064 and 0.128 rad/s^2): the
+paper's "extreme transition", which also breaks its assumption that the
+command is C3. Figures 11-12 (tracking), 13-14 (errors), 15 (inputs) and the
+metrics of tables 3-4, on the class E road.
+"""
+
+# %%
+import os
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from tceas_ctrl.reproduction import RunSpec, execute
+from tceas_ctrl.reproduction.figures import figure
+from tceas_ctrl.reproduction.report import table_rows
+from tceas_ctrl.signals import ServoReference
+
+T = 4.0 if os.environ.get("TCEAS_CTRL_FAST") else 10.0
+
+# %% [markdown]
+# The command and its jump
+# ------------------------
+
+# %%
+t = np.linspace(0.0, 10.0, 2001)
+xd, vd, ad = ServoReference()(t)
+fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True, layout="constrained")
+for ax, values, name in zip(axes, (xd, vd, ad), ("angle (rad)", "speed (rad/s)",
+                                                  "acceleration (rad/s^2)")):
+    ax.plot(t, values[0], label="h")
+    ax.plot(t, values[1], label="a")
+    ax.set_ylabel(name)
+axes[0].legend()
+axes[-1].set_xlabel("time (s)")
+
+# %% [markdown]
+# Run the three controllers
+# -------------------------
+
+# %%
+results = {}
+for controller in ("ARSTC", "ARSC", "ARC"):
+    run = execute(RunSpec(controller, "servo", scenario="road", T=T))
+    results[run.spec.key] = run
+
+# %% [markdown]
+# Figures 11 to 15
+# ----------------
+
+# %%
+for number in range(11, 16):
+    figure(number, results, fig=plt.figure(layout="constrained"))
+
+# %% [markdown]
+# Tables 3 and 4 (ours; mrad)
+# ---------------------------
+# The road dominates the error; the servo command itself adds almost
+# nothing, because the controller feeds its acceleration forward.
+
+# %%
+for number in (3, 4):
+    print(f"Table {number}")
+    for controller, (me, ae, se) in table_rows(results, number).items():
+        print(f"  {controller:6s} Me {me:.4g}  Ae {ae:.4g}  Se {se:.4g}")
