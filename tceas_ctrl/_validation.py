@@ -42,17 +42,7 @@ def check_range(name, value, low=None, high=None, low_open=False, high_open=Fals
 
 def as_vector(name, value, length):
     """Return `value` as a tuple of `length` finite floats, or raise naming `name`."""
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} = {value!r} is not allowed: must be a sequence of "
-                        f"{length} real numbers") from None
-    if array.shape != (length,):
-        raise ValueError(f"{name} has shape {array.shape}, value {value!r}: must have "
-                         f"shape ({length},)")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} = {value!r} is not allowed: every entry must be finite")
-    return tuple(float(v) for v in array)
+    return tuple(float(v) for v in as_array(name, value, (length,)))
 
 
 def as_array(name, value, shape):

@@ -18,6 +18,7 @@ All functions accept a scalar or an array of angles and return the same shape.
 
 import numpy as np
 
+from .._validation import instance_or_default
 from ..params import PlantParams
 
 __all__ = [
@@ -30,11 +31,7 @@ __all__ = [
 
 
 def _p(params):
-    if params is None:
-        return PlantParams()
-    if not isinstance(params, PlantParams):
-        raise TypeError(f"params = {params!r} is not allowed: must be a PlantParams or None")
-    return params
+    return instance_or_default("params", params, PlantParams)
 
 
 def _angle(qh):

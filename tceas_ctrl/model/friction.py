@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_array, as_real, check_range
+from .._validation import as_array, as_real, check_range, instance_or_default
 from ..params import AxisFriction, FrictionParams, _Params
 
 __all__ = [
@@ -57,11 +57,7 @@ def _regressor(v, f):
 # --- public functions ---------------------------------------------------------
 
 def _friction(params):
-    if params is None:
-        return FrictionParams()
-    if not isinstance(params, FrictionParams):
-        raise TypeError(f"params = {params!r} is not allowed: must be a FrictionParams or None")
-    return params
+    return instance_or_default("params", params, FrictionParams)
 
 
 def axis_friction_torque(v, axis):
