@@ -5,8 +5,8 @@ without disturbance and with the default class E road, this runs
 
 * the defaults of :func:`tceas_ctrl.simulate`,
 * the same with every tolerance tightened tenfold (the convergence check),
-* other methods at the default tolerances (Radau with SciPy's own Jacobian,
-  BDF, LSODA),
+* other methods at the default tolerances (Radau and LSODA with the constant
+  Jacobian, BDF with SciPy's own),
 
 and prints wall time, right-hand-side evaluations and the largest relative
 change of the six metrics (Me, Ae, Se per axis) against the tightened run.
@@ -48,9 +48,12 @@ def main(quick=False):
     for controller, reference, disturbance in cases:
         blocks = tc.blocks.road_disturbance(seed=0) if disturbance == "road" else None
         loop = tc.closed_loop(controller, reference, blocks)
-        tight, wall_t, _ = run(loop, **TIGHTER)
-        reference_metrics = tc.tracking_metrics(tight)
+        tight, wall_t, error = run(loop, **TIGHTER)
         label = f"{controller} {reference} {disturbance}"
+        if error:
+            print(f"{label:24s}{'tolerances / 10':28s}{wall_t:8.1f}   FAILED: {error}")
+            continue
+        reference_metrics = tc.tracking_metrics(tight)
         rows = [("defaults", {})] + list(ALTERNATIVES.items())
         for name, settings in rows:
             resp, wall, error = run(loop, **settings)

@@ -39,8 +39,7 @@ for s in scales:
     gains = tc.ControllerGains(k1=np.multiply(paper.k1, s), k2=np.multiply(paper.k2, s),
                                k2s=np.multiply(paper.k2s, s))
     for controller in errors:
-        kwargs = {"gains": gains}
-        loop = tc.closed_loop(controller, "positioning", **kwargs)
+        loop = tc.closed_loop(controller, "positioning", gains=gains)
         theta0 = truth if controller != "ARSC" else None
         resp = tc.simulate(loop, T=T, theta_hat0=theta0)
         errors[controller].append(tc.tracking_metrics(resp).h.Me)

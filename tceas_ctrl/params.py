@@ -2,7 +2,7 @@
 
 Every object is a frozen :mod:`dataclasses` dataclass whose defaults are the
 values of the paper (Yuan et al., *Actuators* 2025, 14(8), 396, section 4;
-restated in the project's ``MODEL.md`` sections 1, 7 and 8). They are checked
+restated in the project's ``docs/spec/MODEL.md`` sections 1, 7 and 8). They are checked
 when created, so a block built from them never meets a NaN or a negative mass.
 
 Vary a value with :func:`dataclasses.replace` (or the ``replace`` method),

@@ -10,9 +10,10 @@ figures; the user guide discusses them):
 * The controller cancels the model, so the closed-loop Jacobian is nearly
   constant; an implicit method with a finite-difference Jacobian taken once
   at the start (:func:`constant_jacobian`) converges its Newton iterations
-  at every step. Of BDF, Radau and LSODA, BDF is the fastest on the paper's
-  runs (1-2 s without disturbance, about 5 s with the class E road, against
-  2-5 s and 14 s for Radau) and as converged.
+  at every step. BDF is the fastest without disturbance (1-2 s per 10 s run,
+  Radau 2-5 s, LSODA 1-3 s); on the class E road LSODA is faster for ARSTC
+  and ARSC (3-4 s against 5-6 s) and slower for ARC (7 s), Radau takes
+  12-29 s. BDF is the one default: never the slowest, converged everywhere.
 * The tracking errors are tiny (1e-11 to 1e-7 rad) beside angles of up to
   0.6 rad, so the tolerances must be absolute and per state kind
   (:func:`state_kinds`): an error ``dw`` in a speed reaches the angle error
@@ -367,7 +368,9 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     if max_step is not None:
         kwargs["max_step"] = check_range("max_step", max_step, 0.0, low_open=True, unit="s")
     jacobian = settings["jacobian"]
-    if (method in _IMPLICIT or isinstance(method, type)) and sys.nstates:
+    implicit = method in _IMPLICIT or (isinstance(method, type) and issubclass(
+        method, (scipy.integrate.BDF, scipy.integrate.Radau, scipy.integrate.LSODA)))
+    if implicit and sys.nstates:
         if isinstance(jacobian, str):
             if jacobian == "constant":
                 jac = constant_jacobian(sys, t0, X0)

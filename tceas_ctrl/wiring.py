@@ -92,7 +92,8 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
         No inputs. States ``plant_qh, plant_qa, plant_wh, plant_wa``, then
         ``adaptation_thetahat[0..5]`` (ARSTC, ARC), then the states of any
         friction or disturbance block (a vehicle: ``vehicle_z`` ...). Outputs :data:`LOOP_OUTPUTS`, then
-        ``thetahat[0..5]`` for ARSTC and ARC.
+        ``thetahat[0..5]`` for ARSTC and ARC, then the hull signals
+        ``hull_*`` if a vehicle block is in the loop.
 
     Raises
     ------

@@ -114,16 +114,42 @@ def test_default_solver_is_the_documented_one():
 def test_explicit_solver_agrees(paper_runs):
     """A different method family gives the same metrics (short run, DOP853)."""
     loop = tc.closed_loop("ARC", "servo")
-    radau = tc.tracking_metrics(tc.simulate(loop, T=1.0))
+    bdf = tc.tracking_metrics(tc.simulate(loop, T=1.0))
     dop = tc.tracking_metrics(tc.simulate(loop, T=1.0, method="DOP853", rtol=1e-12,
                                           atol={"angle": 1e-14, "speed": 1e-11, "estimate": 1e-9}))
-    assert dop.relative_change(radau) < 0.01
+    assert dop.relative_change(bdf) < 0.01
 
 
-def test_step_ending_one_ulp_short_of_the_horizon_is_not_a_failure():
-    """Radau lands at 1 - 1e-16 on this run; SciPy alone reports a failure there."""
-    resp = tc.simulate(tc.closed_loop("ARSTC", "positioning"), T=1.0)
-    assert resp.time[-1] == 1.0 and resp.solver["t_reached"] <= 1.0
+def test_a_step_ending_one_ulp_short_of_the_horizon_finishes():
+    """SciPy's step logic can stop at t_bound - 1 ulp and then fail; the wrapper finishes."""
+    from tceas_ctrl.simulation import _FinishAtBound
+
+    class Short:                     # a solver whose step lands one ulp short
+        def __init__(self):
+            self.t, self.t_bound, self.direction, self.status = 0.0, 1.0, 1.0, "running"
+
+        def step(self):
+            self.t = np.nextafter(self.t_bound, 0.0)
+            return None
+
+    solver = type("Wrapped", (_FinishAtBound, Short), {})()
+    solver.step()
+    assert solver.status == "finished" and solver.t == 1.0
+
+    class Far(Short):                # a real gap is left alone
+        def step(self):
+            self.t = 0.5
+
+    solver = type("Wrapped", (_FinishAtBound, Far), {})()
+    solver.step()
+    assert solver.status == "running" and solver.t == 0.5
+
+
+def test_an_explicit_solver_class_gets_no_jacobian():
+    import scipy.integrate
+    resp = tc.simulate(tc.closed_loop("ARC"), T=0.01, method=scipy.integrate.RK45, rtol=1e-8,
+                       atol=1e-12)
+    assert resp.time[-1] == 0.01
 
 
 def test_initial_state_starts_on_the_reference():

@@ -4,8 +4,9 @@ The plant takes four torques (N m): the load disturbances ``dh, da`` (the
 paper's ``dh(t), da(t)``, which *oppose* the drive: ``M qddot = ... - d``)
 and the actuator modelling errors ``fc, fs`` (which add: ``+ f``). This block
 supplies all four as functions of time. A state-dependent disturbance (the
-road, next issue) is another block with the same outputs and inputs such
-as ``qh``; :func:`tceas_ctrl.closed_loop` connects signals by name.
+road of :mod:`tceas_ctrl.blocks.road`) is another block with the same outputs
+and inputs such as ``qh``; :func:`tceas_ctrl.closed_loop` connects signals by
+name.
 """
 
 import math

@@ -69,11 +69,12 @@ def road_block(profile=None, vehicle=None, name="road"):
     offsets = np.outer(pos[:, 0], k) + profile.phases[side]
     omega = k * vehicle.speed
 
+    phasors = amps * np.exp(1j * offsets)       # (8, n): the time-independent part
     last = [None, None]          # (t, heights): python-control asks up to 3 times per t
 
     def output(t, x, u, _params):
         if t != last[0]:
-            last[1] = np.cos(omega * t + offsets) @ amps
+            last[1] = (phasors @ np.exp(1j * omega * t)).real
             last[0] = t
         return last[1]
 

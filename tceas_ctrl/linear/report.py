@@ -20,6 +20,7 @@ import numpy as np
 from .. import __version__
 from .._validation import as_vector, check_choice, check_range
 from ..laws.tracking import VARIANTS
+from ..model.mechanics import matrices
 from ..params import ControllerGains
 from .analytic import analytic_loop, analytic_loop_system
 from .linearize import linear_blocks, linear_plant, loop_transfer, loop_transfer_matrix
@@ -271,8 +272,8 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
 
     # plots at the first point
     point, blocks = first
-    L = {f"L at {at} ({other} other loop)": loop_transfer(point, at, other, blocks)
-         for at in ("uh", "ua") for other in ("closed",)}
+    L = {f"L at {at} (other loop closed)": loop_transfer(point, at, "closed", blocks)
+         for at in ("uh", "ua")}
     L["analytic L (h)"] = analytic_loop_system("h", cfg.gains, cfg.controller)
     L["analytic L (a)"] = analytic_loop_system("a", cfg.gains, cfg.controller)
     doc.heading(f"Loop transfers at {point.label}")
@@ -309,6 +310,7 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
     rate_a = zoh_sample_rate(loop_margins(analytic_loop_system("a", cfg.gains,
                                                                cfg.controller)),
                              cfg.remaining_phase_margin)
+    k_loop = h["k1"] * h["kz"] * matrices([0.1, 0.6], [0.0, 0.0])[0][0, 0]
     doc.items([
         f"The controller cancels the model, so the loop is the analytic one at every point: "
         f"crossover {h['crossover']:.0f} rad/s ({h['crossover'] / (2 * math.pi):.0f} Hz) "
@@ -317,19 +319,23 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
         f"Over the map the phase margin varies between {pm_all.min():.4f} and "
         f"{pm_all.max():.4f} deg.",
         f"The delay margins are {1e6 * h['delay_margin']:.0f} us and "
-        f"{1e6 * a['delay_margin']:.0f} us: a loop delay of a fifth of a millisecond "
-        "destabilises the horizontal axis.",
+        f"{1e6 * a['delay_margin']:.0f} us: a loop delay of "
+        f"{1e6 * min(h['delay_margin'], a['delay_margin']):.0f} us destabilises the "
+        f"{'vertical' if h['delay_margin'] < a['delay_margin'] else 'horizontal'} axis.",
         f"Keeping {cfg.remaining_phase_margin:g} deg of phase margin with a zero-order-hold "
-        f"implementation needs at least {rate_h / 1e3:.1f} kHz (vertical) and "
-        f"{rate_a / 1e3:.1f} kHz (horizontal); the usual 1 kHz servo rate would be unstable "
-        "with these gains.",
+        f"implementation needs at least {rate_h / 1e3:.3g} kHz (vertical) and "
+        f"{rate_a / 1e3:.3g} kHz (horizontal); a 1 kHz zero-order hold (a delay of about "
+        "half its period, 500 us) would "
+        + ("exceed the delay margin: the loop would be unstable."
+           if 500e-6 > min(h["delay_margin"], a["delay_margin"]) else
+           "stay within the delay margin."),
         f"The friction's slope is {slopes[0, 0]:.0f} and {slopes[1, 0]:.0f} N m s/rad at rest "
         f"and only {slopes[0, -1]:.0f} and {slopes[1, -1]:.0f} at 1 rad/s; in the Stribeck dip "
         f"it turns negative ({slopes[1, 3]:.0f} N m s/rad at 0.01 rad/s, horizontal): the "
         "open-loop plant is then unstable (largest real part of its poles: "
         + ", ".join(f"{k}: {v[-1]:.3g} 1/s" for k, v in poles.items())
-        + "). Beside the loop's gains (k1 (k2 + k2s) M of the order of 1e11 N m/rad) these "
-        "slopes are negligible, which is why the margins do not move.",
+        + f"). Beside the loop's stiffness (k1 (k2 + k2s) M11 = {k_loop:.2g} N m/rad for the "
+        "vertical axis) these slopes are negligible, which is why the margins do not move.",
     ])
     (out / "report.md").write_text("\n".join(doc.md))
     (out / "report.html").write_text(

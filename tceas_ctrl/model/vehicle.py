@@ -191,7 +191,7 @@ def vehicle_matrices(params=None):
 
 
 def _modal_frequencies(params=None):
-    """Undamped natural frequencies of the vehicle model, Hz (for the docs)."""
+    """Undamped natural frequencies of the vehicle model, Hz (quoted in the docs, tested)."""
     A = vehicle_matrices(params)[0]
     K = -A[11:, :11]
     return np.sort(np.sqrt(np.abs(np.linalg.eigvals(K)))) / (2 * math.pi)

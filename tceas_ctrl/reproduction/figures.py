@@ -9,7 +9,7 @@ and SVG.
 from matplotlib.figure import Figure
 
 from ..params import THETA_NAMES, FrictionParams
-from .paper import AXES, CONTROLLERS, FIGURES
+from .paper import CONTROLLERS, FIGURES
 
 __all__ = ["figure", "save_figures"]
 

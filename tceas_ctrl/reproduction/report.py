@@ -180,31 +180,35 @@ def check_claims(results, scenario="road"):
             "paper": paper_ok, "ours": _verdict(outcomes),
             "detail": "ours Ae servo/positioning: " + ", ".join(
                 f"{c} {ours_s[c][1] / ours_p[c][1]:.3g}" for c in CONTROLLERS)})
-    # 8. peak positioning errors below 0.5 mrad on the class E road
+    # 8. peak positioning errors below 0.5 mrad on the road (the paper: class E)
     peak = max(table_rows(results, n, scenario)["ARSTC"][0] for n in (1, 2))
     claims.append({"claim": "ARSTC's peak positioning error stays below 0.5 mrad on the "
-                            "class E road", "paper": True,
+                            "road", "paper": True,
                    "ours": "yes" if peak < 0.5 else "no",
                    "detail": f"ours {peak:.3g} mrad"})
     return claims
 
 
 def _prediction(results, scenario):
-    """Quasi-static prediction of the error from the disturbance: z1 = -D / (k1 kz)."""
+    """Quasi-static prediction of the error from the disturbance: z1 = -D / (k1 kz).
+
+    Returns rows ``(reference, axis, predicted Me, simulated Me, disturbance RMS,
+    disturbance peak, mean M)``.
+    """
     loop = analytic_loop()
     rows = []
     for reference in REFERENCES:
         run = results[(scenario, reference, "ARSTC")]
+        q = np.vstack([run.signal("qh"), run.signal("qa")])
+        M = np.array([np.diag(matrices(q[:, k], [0.0, 0.0])[0]) for k in range(q.shape[1])])
         for i, axis in enumerate("ha"):
-            q = np.vstack([run.signal("qh"), run.signal("qa")])
-            M = np.array([matrices(q[:, k], [0.0, 0.0])[0][i, i] for k in range(q.shape[1])])
             d = run.signal("dh" if axis == "h" else "da")
             f = run.signal("fc" if axis == "h" else "fs")
-            D = (f - d) / M
-            k1, kz = loop[axis]["k1"], loop[axis]["kz"]
-            predicted = 1e3 * np.max(np.abs(D)) / (k1 * kz)
+            D = (f - d) / M[:, i]
+            predicted = 1e3 * np.max(np.abs(D)) / (loop[axis]["k1"] * loop[axis]["kz"])
             rows.append((reference, axis, predicted, run.metrics[axis]["Me"],
-                         float(np.sqrt(np.mean(d**2))), float(np.max(np.abs(d)))))
+                         float(np.sqrt(np.mean(d**2))), float(np.max(np.abs(d))),
+                         float(np.mean(M[:, i]))))
     return rows
 
 
@@ -246,8 +250,9 @@ def write_report(results, out_dir, meta, scenario="road"):
               "CPU).", ""]
     lines += ["## What was run", "",
               "* The paper's three controllers (ARSTC, ARSC, ARC) with the paper's gains, "
-              "on its two commands (positioning, servo; 10 s), on the model of the paper "
-              "restated in MODEL.md, in an ideal continuous-time simulation.",
+              f"on its two commands (positioning, servo; {meta['T']:g} s; the paper's is 10 s), "
+              "on the model of the paper restated in docs/spec/MODEL.md, in an ideal "
+              "continuous-time simulation.",
               f"* Disturbance (**road** scenario, the tables): ISO 8608 class "
               f"{meta['road_class']} road at 30 km/h, seed {meta['seed']}, 200 harmonics "
               "per track over 0.011-2.83 cycles/m, left/right coherence 0.5; the vehicle "
@@ -260,7 +265,8 @@ def write_report(results, out_dir, meta, scenario="road"):
               "* `theta_hat(0) = theta_min = 0`: the paper does not give it; zero friction "
               "knowledge means ARSTC starts as ARSC and whatever it compensates it has "
               "learned.",
-              f"* Solver: {_solver_text(meta['solver'])}, output grid 1 ms; metrics on that "
+              f"* Solver: {_solver_text(meta['solver'])}, output grid "
+              f"{1e3 * meta['dt']:g} ms; metrics on that "
               "grid over "
               "the whole run. Tightening every tolerance tenfold changes every metric by "
               "less than 0.3 % (`benchmarks/bench_solvers.py`).",
@@ -290,10 +296,15 @@ def write_report(results, out_dir, meta, scenario="road"):
             ideal = table_rows(results, number, "ideal")
             rows.append([f"Table {number} ({AXES[axis]}, {reference})",
                          *(_g(ideal[c][0]) for c in CONTROLLERS)])
+        shares = [table_rows(results, n, "ideal")["ARSC"][0]
+                  / table_rows(results, n, scenario)["ARSC"][0] for n in TABLE_RUNS]
+        gaps = [abs(table_rows(results, n, "ideal")["ARSTC"][k]
+                    / table_rows(results, n, "ideal")["ARSC"][k] - 1)
+                for n in TABLE_RUNS for k in range(3)]
         lines += [_md_table(header, rows), "",
-                  "Friction alone leaves errors another three orders of magnitude "
-                  "smaller; ARSTC and ARSC differ by less than 0.01 % because the "
-                  "estimates do not move (below).", ""]
+                  f"Friction alone leaves peak errors {min(shares):.2g} to {max(shares):.2g} "
+                  "times those of the road runs; ARSTC and ARSC differ by at most "
+                  f"{100 * max(gaps):.2g} % because the estimates do not move (below).", ""]
 
     lines += ["## The paper's claims, one by one", "",
               "`paper`: whether the paper's own tables support the claim (`figures` where "
@@ -322,21 +333,21 @@ def write_report(results, out_dir, meta, scenario="road"):
               "error `z1 = -D / (k1 (k2 + k2s))`. Our simulated peaks follow that "
               "prediction from the disturbance signal of the same run:", ""]
     rows = []
-    for reference, axis, predicted, simulated, d_rms, M in _prediction(results, scenario):
+    prediction = _prediction(results, scenario)
+    for reference, axis, predicted, simulated, d_rms, _, _ in prediction:
         rows.append([reference, AXES[axis], _g(predicted), _g(simulated), f"{d_rms:.3g}"])
     lines += [_md_table(["run (ARSTC)", "axis", "predicted Me (mrad)", "simulated Me (mrad)",
                          "disturbance torque RMS (N m)"], rows), ""]
     p1 = PAPER_TABLES[1]["ARSTC"][0]
     k = loop["h"]
-    M11 = matrices([0.1, 0.6], [0, 0])[0][0, 0]
-    needed = p1 * 1e-3 * k["k1"] * k["kz"] * M11
-    ours_peak = next(r[5] for r in _prediction(results, scenario)
-                     if r[:2] == ("positioning", "h"))
-    lines += [f"To reach the paper's 0.4892 mrad (table 1, ARSTC) through this loop the "
-              f"elevation would need a disturbance torque of about {needed:.3g} N m, "
-              f"{needed / ours_peak:.3g} times the peak of ours ({ours_peak:.3g} N m); with the "
-              f"elevating part's inertia of {2100 * 5.15**2 / 3:.0f} kg m^2 that is an angular "
-              f"acceleration of {needed / (2100 * 5.15**2 / 3):.3g} rad/s^2. A road cannot "
+    _, _, _, _, _, ours_peak, M11 = next(r for r in prediction if r[:2] == ("positioning", "h"))
+    accel = p1 * 1e-3 * k["k1"] * k["kz"]
+    needed = accel * M11
+    lines += [f"To reach the paper's {p1} mrad (table 1, ARSTC) through this loop the "
+              f"elevation would need a disturbance acceleration of {accel:.3g} rad/s^2, with "
+              f"its inertia M11 = {M11:.0f} kg m^2 (actuator included) a torque of about "
+              f"{needed:.3g} N m, {needed / ours_peak:.3g} times the peak of ours "
+              f"({ours_peak:.3g} N m). A road cannot "
               "do that; the paper's magnitudes must come from what its co-simulation adds "
               "to this loop (sampled control and data exchange, the multibody model's "
               "compliance, the calibrated disturbance), none of which is published. With a "
@@ -360,9 +371,9 @@ def write_report(results, out_dir, meta, scenario="road"):
               "`Gamma phi^T M^-1 z2`; with `z2` of order `M^-1 phi theta_tilde / kz` the "
               "estimation error decays at a rate of about `Gamma |phi|^2 / (M^2 kz)`, i.e. "
               "with a time constant `M^2 kz / (Gamma |phi|^2)` (`|phi|` about 1 while "
-              "moving). With the paper's Gamma that is of the order of 1e10 s, so in 10 s "
+              "moving). With the paper's Gamma that is of the order of 1e10 s, so in a run "
               "the estimates move by nothing measurable (ARSTC, positioning, road):", "",
-              _md_table(["estimate", "Gamma", "change in 10 s", "true value",
+              _md_table(["estimate", "Gamma", f"change in {meta['T']:g} s", "true value",
                          "time constant M^2 kz / Gamma (s)"], rows), "",
               "So ARSTC's friction feed-forward stays at its initial value, zero, and "
               "ARSTC is ARSC to within the last digits. For the estimates to move within a "
@@ -384,7 +395,7 @@ def write_report(results, out_dir, meta, scenario="road"):
               f"* Claims that hold here ({len(held)}): " + "; ".join(held) + ".",
               f"* Claims decided by differences below {TIE:.0%}, i.e. not shown either way "
               f"({len(tied)}): " + "; ".join(tied) + ". ARSTC and ARSC coincide because the "
-              "estimates do not move in 10 s (section 2 above).",
+              "estimates do not move within a run (section 2 above).",
               f"* Claims that do not hold here ({len(failed)}): "
               + ("; ".join(failed) if failed else "none") + ".",
               f"* Magnitudes: ours are {1 / max(ratios):.2g} to {1 / min(ratios):.2g} times "

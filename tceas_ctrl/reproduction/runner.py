@@ -3,7 +3,7 @@
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from .. import __version__
@@ -59,16 +59,11 @@ def _run_all(specs, jobs, progress):
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         # longest runs (road) first keeps the workers busy to the end
         futures = {pool.submit(execute, spec): spec for spec in specs}
-        for future in _as_completed(futures):
+        for future in as_completed(futures):
             spec = futures[future]
             results[spec.key] = future.result()
             bar.step(" ".join(spec.key))
     return results
-
-
-def _as_completed(futures):
-    from concurrent.futures import as_completed
-    return as_completed(futures)
 
 
 def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
@@ -110,7 +105,7 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     specs = study_specs(T, seed, road_class)
     specs.sort(key=lambda s: s.scenario != "road")        # the long runs first
     results = _run_all(specs, jobs, progress)
-    meta = {"command": command, "version": __version__, "T": T, "seed": seed,
+    meta = {"command": command, "version": __version__, "T": T, "dt": specs[0].dt, "seed": seed,
             "road_class": road_class, "jobs": jobs, "solver": DEFAULT_SOLVER}
     if calibrated:
         ours = results[("road", "positioning", "ARSTC")].metrics["h"]["Me"]
