@@ -116,6 +116,7 @@ class AdaptiveLaw:
         self.friction = _typed("friction", friction, FrictionParams)
         self._c = plant_constants(self.model)
         self._gamma = self.params.gamma
+        self._fh, self._fa = self.friction.h, self.friction.a
         self._lo = self.params.theta_min
         self._hi = self.params.theta_max
 
@@ -124,8 +125,8 @@ class AdaptiveLaw:
         M11, M22 = _inertia(qh, self._c)
         gh = -z2h / M11
         ga = -z2a / M22
-        ph = _regressor(wh, self.friction.h)
-        pa = _regressor(wa, self.friction.a)
+        ph = _regressor(wh, self._fh)
+        pa = _regressor(wa, self._fa)
         return (ph[0] * gh, ph[1] * gh, ph[2] * gh, pa[0] * ga, pa[1] * ga, pa[2] * ga)
 
     def derivative(self, qh, wh, wa, z2h, z2a, theta_hat):

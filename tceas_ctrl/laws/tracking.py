@@ -140,6 +140,7 @@ class ControlLaw:
             self._inv4eps = 1.0 / (4.0 * g.eps)
             self._delta_d = g.delta_d
         self._ff = v.friction_feedforward
+        self._fh, self._fa = self.friction.h, self.friction.a
 
     @property
     def name(self):
@@ -165,9 +166,8 @@ class ControlLaw:
         d_alpha_a = ada - self._k1a * (wa - vda)
         kzh, kza = self._kzh, self._kza
         if self._smooth or self._ff:
-            f = self.friction
-            ph = _regressor(wh, f.h)
-            pa = _regressor(wa, f.a)
+            ph = _regressor(wh, self._fh)
+            pa = _regressor(wa, self._fa)
         if self._smooth:
             norm_h = math.sqrt(ph[0] ** 2 + ph[1] ** 2 + ph[2] ** 2) / M11
             norm_a = math.sqrt(pa[0] ** 2 + pa[1] ** 2 + pa[2] ** 2) / M22

@@ -71,8 +71,11 @@ class MountLoads:
         self._g, self._La = p.g, p.La
         self._half = 0.5 * p.mh * p.Lh         # mh Lh / 2
         self._J = p.mh * p.Lh**2 / 3.0
-        self._mh, self._Lh = p.mh, p.Lh
+        self._half_Lh = 0.5 * p.Lh
         self._xm, self._ym, self._hm = v.mount
+        # folded once: mh g, mh h_m, and P = sin(qh) (P0 + J cos(qh))
+        self._mhg, self._mhhm = p.mh * p.g, p.mh * self._hm
+        self._P0 = p.mh * p.La * p.Lh / 2.0
 
     def torques(self, qh, qa, z_acc, pitch, pitch_acc, roll, roll_acc):
         """``(dh, da)`` in N m for the plant's angles and the hull's motion."""
@@ -86,10 +89,10 @@ class MountLoads:
         u_e = ca * e_x + sa * e_y
         alpha_w = roll_acc * sa - pitch_acc * ca
         dh = self._half * (ch * e_z_extra - sh * u_e) + self._J * alpha_w
-        Rc = La + 0.5 * self._Lh * ch
-        P = self._mh * sh * (La * self._Lh / 2.0 + self._Lh**2 * ch / 3.0)
+        Rc = La + self._half_Lh * ch
+        P = sh * (self._P0 + self._J * ch)
         u_alpha = ca * roll_acc + sa * pitch_acc
-        da = self._mh * Rc * g * (pitch * sa + roll * ca) - (self._mh * Rc * hm + P) * u_alpha
+        da = self._mhg * Rc * (pitch * sa + roll * ca) - (self._mhhm * Rc + P) * u_alpha
         return dh, da
 
 
