@@ -94,7 +94,7 @@ reference_loop = tc.closed_loop("ARSTC", "servo", disturbance_block(
     dh=lambda t: 2e3 * np.sin(12 * t)))
 x = tc.initial_state(loop, t0=4.0) + 1e-4
 print("max difference of the right-hand sides:",
-      np.max(np.abs(loop._rhs(4.0, x, []) - reference_loop._rhs(4.0, x, []))))
+      np.max(np.abs(loop.dynamics(4.0, x, []) - reference_loop.dynamics(4.0, x, []))))
 
 # %% [markdown]
 # Swap one block

@@ -25,8 +25,9 @@ from . import blocks, laws, model, signals
 from .metrics import AxisMetrics, TrackingMetrics, tracking_metrics
 from .params import (THETA_NAMES, AdaptationParams, AxisFriction, ControllerGains,
                      FrictionParams, PlantParams)
-from .simulation import DEFAULT_SOLVER, SimulationError, initial_state, simulate
-from .wiring import LOOP_OUTPUTS, closed_loop
+from .engine import AlgebraicLoopError, CompiledLoop, compile_loop
+from .simulation import DEFAULT_SOLVER, SimulationError, simulate
+from .wiring import LOOP_OUTPUTS, absolute_tolerances, closed_loop, initial_state, state_kinds
 
 try:
     __version__ = importlib.metadata.version("tceas-ctrl")
@@ -37,5 +38,6 @@ __all__ = [
     "closed_loop", "simulate", "initial_state", "tracking_metrics",
     "PlantParams", "AxisFriction", "FrictionParams", "ControllerGains", "AdaptationParams",
     "THETA_NAMES", "TrackingMetrics", "AxisMetrics", "SimulationError", "DEFAULT_SOLVER",
-    "LOOP_OUTPUTS", "blocks", "laws", "model", "signals",
+    "LOOP_OUTPUTS", "blocks", "laws", "model", "signals", "compile_loop", "CompiledLoop",
+    "AlgebraicLoopError", "absolute_tolerances", "state_kinds",
 ]

@@ -1,4 +1,14 @@
-"""Nonlinear simulation of a loop with :func:`control.input_output_response`.
+"""Nonlinear simulation of a loop: the compiled engine, or python-control's interconnect.
+
+:func:`simulate` is a generic solver wrapper. By default it integrates the
+loop compiled by :func:`tceas_ctrl.engine.compile_loop` (every block
+evaluated once per call, in signal order) with
+:func:`scipy.integrate.solve_ivp` and reconstructs the outputs in one
+vectorized pass; ``engine="interconnect"`` runs the same diagram through
+:func:`control.input_output_response` instead. Both return the same
+:class:`control.TimeResponseData` (labels, and values to the solver's
+tolerance). What a loop's blocks are (initial state, kinds of state for the
+tolerances) comes from the wiring layer, :mod:`tceas_ctrl.wiring`.
 
 Solver choice, by measurement (``benchmarks/bench_solvers.py`` prints the
 figures; the user guide discusses them):
@@ -34,10 +44,11 @@ import numpy as np
 import control as ct
 import scipy.integrate
 
-from ._validation import as_real, check_range
+from ._validation import as_real, check_choice, check_range
+from .engine import compile_loop, finite_difference_jacobian
+from .wiring import absolute_tolerances, initial_state
 
-__all__ = ["simulate", "initial_state", "constant_jacobian", "absolute_tolerances", "state_kinds",
-           "SimulationError", "DEFAULT_SOLVER"]
+__all__ = ["simulate", "constant_jacobian", "SimulationError", "DEFAULT_SOLVER", "ENGINES"]
 
 #: Default solver settings of :func:`simulate` (chosen by measurement).
 DEFAULT_SOLVER = {"method": "BDF", "rtol": 1e-12,
@@ -86,171 +97,6 @@ class SimulationError(RuntimeError):
         self.t_reached = t_reached
 
 
-def _blocks(sys):
-    return list(getattr(sys, "syslist", [sys]))
-
-
-class _BlockReference:
-    """Evaluate a static reference block that is not one of ours."""
-
-    def __init__(self, block):
-        self.block = block
-        self._index = [block.output_labels.index(s) for s in ("xdh", "xda", "vdh", "vda")]
-
-    def evaluate(self, t):
-        y = np.asarray(self.block.output(t, [], []), dtype=float)
-        return tuple(float(y[i]) for i in self._index)
-
-
-def _reference_signal(blocks):
-    """The signal of the block that provides the reference, if any."""
-    for b in blocks:
-        if getattr(b, "tceas_role", None) == "reference":
-            return b.tceas_signal
-    for b in blocks:
-        if {"xdh", "xda", "vdh", "vda"} <= set(b.output_labels):
-            if b.nstates or b.ninputs:
-                raise ValueError(f"the reference block {b.name!r} has states or inputs, so "
-                                 "the plant's initial state cannot be read from it: pass X0")
-            return _BlockReference(b)
-    return None
-
-
-def initial_state(sys, t0=0.0, theta_hat0=None):
-    """Default initial state of a loop built from tceas-ctrl blocks.
-
-    The plant starts on the reference (``q = x1d(t0)``, ``qdot = x1d'(t0)``,
-    so ``z1 = z2 = 0``), the adaptation at ``theta_hat(0)`` (its
-    :class:`~tceas_ctrl.params.AdaptationParams` default, or `theta_hat0`),
-    a vehicle on its periodic steady state under the loop's road (no start-up
-    transient), any other state (LuGre bristles) at zero.
-
-    Parameters
-    ----------
-    sys : control.NonlinearIOSystem
-        A loop from :func:`tceas_ctrl.closed_loop`, or one wired by hand from
-        the blocks of :mod:`tceas_ctrl.blocks`.
-    t0 : float, optional
-        Start time, s.
-    theta_hat0 : array_like, shape (6,), optional
-        Overrides the adaptation block's initial estimate.
-
-    Returns
-    -------
-    ndarray, shape (sys.nstates,)
-
-    Raises
-    ------
-    ValueError
-        If a block with states carries no default (pass ``X0`` to
-        :func:`simulate` then), the reference block has states or inputs,
-        `theta_hat0` is given to a loop without an adaptation block, or lies
-        outside the box.
-    """
-    if not isinstance(sys, ct.InputOutputSystem):
-        raise TypeError(f"sys = {sys!r} is not allowed: must be a control.NonlinearIOSystem")
-    t0 = as_real("t0", t0)
-    blocks = _blocks(sys)
-    roles = {}
-    for b in blocks:
-        roles.setdefault(getattr(b, "tceas_role", None), b)
-    if theta_hat0 is not None and "adaptation" not in roles:
-        raise ValueError(f"theta_hat0 = {theta_hat0!r} is given but {sys.name!r} has no "
-                         "adaptation block (ARSC has none)")
-    context = {"reference": _reference_signal(blocks), "road": roles.get("road"),
-               "theta_hat0": theta_hat0}
-    x0 = []
-    for b in blocks:
-        if b.nstates == 0:
-            continue
-        init = getattr(b, "tceas_initial_state", None)
-        if init is None:
-            raise ValueError(f"block {b.name!r} has {b.nstates} states but no default initial "
-                             "state: pass X0 to simulate")
-        x0 += list(init(t0, context))
-    return np.array(x0, dtype=float)
-
-
-_KINDS = ("angle", "speed", "estimate", "vehicle", "other")
-
-
-def state_kinds(sys):
-    """Kind of every state of `sys`, for per-state tolerances.
-
-    Plant states are ``'angle'`` (``qh, qa``) or ``'speed'`` (``wh, wa``),
-    adaptation states ``'estimate'``, vehicle states ``'vehicle'``, any other
-    ``'other'``. Blocks are recognised by their ``tceas_role``; a system
-    without tceas-ctrl blocks is classified by state names alone.
-    """
-    kinds = []
-    for block in _blocks(sys):
-        role = getattr(block, "tceas_role", None)
-        for label in block.state_labels:
-            base = label.rsplit("_", 1)[-1]
-            if role in ("plant", None) and base in ("qh", "qa"):
-                kinds.append("angle")
-            elif role in ("plant", None) and base in ("wh", "wa"):
-                kinds.append("speed")
-            elif role == "adaptation":
-                kinds.append("estimate")
-            elif role == "vehicle":
-                kinds.append("vehicle")
-            else:
-                kinds.append("other")
-    return kinds
-
-
-def _gamma_scales(sys):
-    """Gamma_i for the estimate states, 1 for the others."""
-    scales = []
-    for block in _blocks(sys):
-        if getattr(block, "tceas_role", None) == "adaptation":
-            scales += list(block.tceas_law.params.gamma)
-        else:
-            scales += [1.0] * block.nstates
-    return scales
-
-
-def absolute_tolerances(sys, atol):
-    """Per-state absolute tolerances of `sys` from a scalar, an array or a dict.
-
-    Parameters
-    ----------
-    sys : control.NonlinearIOSystem
-    atol : float, array_like or dict
-        A dict maps the kinds of :func:`state_kinds` (``'angle'``,
-        ``'speed'``, ``'estimate'``, ``'vehicle'``, ``'other'``) to
-        tolerances; every kind present in `sys` must be given. The
-        ``'estimate'`` entry is per unit of ``Gamma``: estimate ``i`` gets
-        ``atol['estimate'] * Gamma_i``, a tolerance on the integrated
-        adaptation function ``theta_hat_i / Gamma_i``. The roundoff of ``z2``
-        reaches ``theta_hat'`` multiplied by ``Gamma``, so a fixed tolerance
-        would fall below that noise for a large ``Gamma``.
-
-    Returns
-    -------
-    ndarray, shape (sys.nstates,)
-    """
-    if isinstance(atol, dict):
-        unknown = set(atol) - set(_KINDS)
-        if unknown:
-            raise ValueError(f"atol keys {sorted(unknown)} are not allowed: use "
-                             + ", ".join(repr(k) for k in _KINDS))
-        values = []
-        for label, kind, scale in zip(sys.state_labels, state_kinds(sys), _gamma_scales(sys)):
-            if kind not in atol:
-                raise ValueError(f"atol has no entry {kind!r}, needed for state {label!r}")
-            values.append(scale * check_range(f"atol[{kind!r}]", atol[kind], 0.0,
-                                              low_open=True))
-        return np.array(values)
-    if np.ndim(atol) == 0:
-        return np.full(sys.nstates, check_range("atol", atol, 0.0, low_open=True))
-    values = np.asarray(atol, dtype=float)
-    if values.shape != (sys.nstates,) or not np.all(np.isfinite(values)) or np.any(values <= 0):
-        raise ValueError(f"atol has shape {values.shape}: must be a positive scalar, a dict, "
-                         f"or {sys.nstates} positive values")
-    return values
-
 
 def constant_jacobian(sys, t0, X0, U=None):
     """Finite-difference Jacobian of the right-hand side of `sys` at ``(t0, X0)``.
@@ -265,26 +111,59 @@ def constant_jacobian(sys, t0, X0, U=None):
     -------
     ndarray, shape (sys.nstates, sys.nstates)
     """
-    x0 = np.asarray(X0, dtype=float)
-    u = np.zeros(sys.ninputs) if U is None else np.broadcast_to(U, (sys.ninputs,))
-    f0 = np.asarray(sys._rhs(t0, x0, u), dtype=float)
-    jac = np.empty((x0.size, x0.size))
-    for i in range(x0.size):
-        step = 1.5e-8 * max(1.0, abs(x0[i]))
-        x = x0.copy()
-        x[i] += step
-        jac[:, i] = (np.asarray(sys._rhs(t0, x, u), dtype=float) - f0) / step
-    return jac
+    u = _constant_input(sys, 0.0 if U is None else U)
+    return compile_loop(sys).jacobian(as_real("t0", t0), X0, u)
+
+
+def _constant_input(sys, U):
+    values = np.asarray(U, dtype=float)
+    if sys.ninputs == 0 and np.any(values != 0.0):
+        raise ValueError(f"U = {U!r} is not allowed: {sys.name!r} has no inputs")
+    if values.ndim == 0:
+        return np.full(sys.ninputs, float(values))
+    if values.shape != (sys.ninputs,) or not np.all(np.isfinite(values)):
+        raise ValueError(f"U has shape {values.shape}: must be a constant, or {sys.ninputs} "
+                         f"finite values (inputs {sys.input_labels})")
+    return values
+
+
+class _Watch:
+    """Count right-hand-side evaluations and the time reached; one per run (thread-safe)."""
+
+    def __init__(self, rhs, t0):
+        self.rhs, self.t, self.nfev = rhs, t0, 0
+
+    def __call__(self, t, x):
+        self.t = t
+        self.nfev += 1
+        return self.rhs(t, x)
+
+
+def _interconnect_system(sys, watch):
+    """`sys` behind python-control's public API, its right-hand side counted by `watch`."""
+    def update(t, x, u, params):
+        return watch(t, x)
+
+    def output(t, x, u, params):
+        return sys.output(t, x, u)
+
+    return ct.nlsys(update, output, inputs=list(sys.input_labels),
+                    outputs=list(sys.output_labels), states=list(sys.state_labels),
+                    name=sys.name, params={})
+
+
+ENGINES = ("compiled", "interconnect")
 
 
 def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=None,
-             rtol=None, atol=None, max_step=None, jacobian=None, U=0.0):
+             rtol=None, atol=None, max_step=None, jacobian=None, U=0.0, engine="compiled"):
     """Simulate `sys` from `t0` to `T` and return the response on a uniform grid.
 
     Parameters
     ----------
     sys : control.NonlinearIOSystem
-        Typically :func:`tceas_ctrl.closed_loop`.
+        Typically :func:`tceas_ctrl.closed_loop`; any continuous-time
+        python-control system or diagram.
     T : float, optional
         End time, s (default 10, the paper's horizon).
     dt : float, optional
@@ -293,26 +172,35 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     t0 : float, optional
         Start time, s.
     X0 : array_like, optional
-        Initial state; :func:`initial_state` if omitted.
+        Initial state; :func:`tceas_ctrl.initial_state` if omitted.
     theta_hat0 : array_like, shape (6,), optional
         Initial friction estimate, if `X0` is omitted.
     method, rtol, atol, max_step : optional
         Solver settings passed to :func:`scipy.integrate.solve_ivp`; the
-        defaults are :data:`DEFAULT_SOLVER`.
+        defaults are :data:`DEFAULT_SOLVER`. `atol` may be a dict per kind of
+        state (:func:`tceas_ctrl.absolute_tolerances`).
     jacobian : {'constant', 'solver'} or array_like, optional
         Newton matrix for the implicit methods (Radau, BDF, LSODA):
-        ``'constant'`` uses :func:`constant_jacobian` at the start,
+        ``'constant'`` uses a finite-difference Jacobian at the start,
         ``'solver'`` lets SciPy estimate and refresh it, an array is used
         as given. Ignored by explicit methods. Default from
         :data:`DEFAULT_SOLVER`.
     U : float or array_like, optional
-        External inputs, if `sys` has any (closed loops have none).
+        Constant external inputs, if `sys` has any (closed loops have none).
+    engine : {'compiled', 'interconnect'}, optional
+        ``'compiled'`` (default): :func:`tceas_ctrl.engine.compile_loop`,
+        every block once per evaluation, outputs in one vectorized pass.
+        ``'interconnect'``: python-control's own evaluation through
+        :func:`control.input_output_response` (slower; the reference the
+        compiled loop is tested against).
 
     Returns
     -------
     control.TimeResponseData
-        With states. ``resp.solver`` records the settings, the number of
-        right-hand-side evaluations (``nfev``) and the time reached.
+        With states. ``resp.solver`` records the settings, the engine, the
+        number of right-hand-side evaluations (``nfev``) and the time
+        reached. `sys` is not modified, so several threads may simulate one
+        loop at once.
 
     Raises
     ------
@@ -320,7 +208,7 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         If the solver stops early, the right-hand side raises, or any output
         or state is not finite; the message names the cause and the time.
     ValueError
-        For a bad horizon, grid or initial state.
+        For a bad horizon, grid, initial state or engine.
 
     Examples
     --------
@@ -331,6 +219,7 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     """
     if not isinstance(sys, ct.NonlinearIOSystem):
         raise TypeError(f"sys = {sys!r} is not allowed: must be a control.NonlinearIOSystem")
+    engine = check_choice("engine", engine, ENGINES)
     t0 = as_real("t0", t0)
     T = as_real("T", T)
     if T <= t0:
@@ -342,8 +231,7 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         raise ValueError(f"dt = {dt!r} is not allowed: T - t0 = {T - t0!r} s must be a whole "
                          "multiple of dt")
     timepts = np.linspace(t0, T, n + 1)
-    if sys.ninputs == 0 and np.any(np.asarray(U, dtype=float) != 0.0):
-        raise ValueError(f"U = {U!r} is not allowed: {sys.name!r} has no inputs")
+    u = _constant_input(sys, U)
     if X0 is None:
         X0 = initial_state(sys, t0, theta_hat0)
     else:
@@ -367,16 +255,20 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
               "atol": absolute_tolerances(sys, settings["atol"])}
     if max_step is not None:
         kwargs["max_step"] = check_range("max_step", max_step, 0.0, low_open=True, unit="s")
+
+    if engine == "compiled":
+        compiled = compile_loop(sys)
+        watch = _Watch(lambda t, x: compiled.rhs(t, x, u), t0)
+    else:
+        watch = _Watch(lambda t, x: sys.dynamics(t, x, u), t0)
+
     jacobian = settings["jacobian"]
     implicit = method in _IMPLICIT or (isinstance(method, type) and issubclass(
         method, (scipy.integrate.BDF, scipy.integrate.Radau, scipy.integrate.LSODA)))
+    jac = None
     if implicit and sys.nstates:
         if isinstance(jacobian, str):
-            if jacobian == "constant":
-                jac = constant_jacobian(sys, t0, X0)
-            elif jacobian == "solver":
-                jac = None
-            else:
+            if jacobian not in ("constant", "solver"):
                 raise ValueError(f"jacobian = {jacobian!r} is not allowed: must be 'constant', "
                                  "'solver' or an array")
         else:
@@ -384,35 +276,30 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
             if jac.shape != (sys.nstates, sys.nstates) or not np.all(np.isfinite(jac)):
                 raise ValueError(f"jacobian has shape {jac.shape}: must be a finite "
                                  f"({sys.nstates}, {sys.nstates}) array")
+    solver = _SOLVERS.get(method, method)
+
+    try:
+        if implicit and sys.nstates and jacobian == "constant":
+            jac = finite_difference_jacobian(watch.rhs, t0, X0)
         if jac is not None:
             # LSODA wants a callable; Radau and BDF take the constant array.
             kwargs["jac"] = (lambda t, y, _j=jac: _j) if method == "LSODA" else jac
-
-    # Watch the right-hand side: the time reached and the evaluation count.
-    probe = {"t": t0, "nfev": 0}
-    rhs = sys._rhs
-
-    def watched_rhs(t, x, u):
-        probe["t"] = t
-        probe["nfev"] += 1
-        return rhs(t, x, u)
-
-    sys._rhs = watched_rhs
-    try:
-        resp = ct.input_output_response(
-            sys, timepts, U, X0, solve_ivp_method=_SOLVERS.get(method, method),
-            solve_ivp_kwargs=kwargs, ignore_errors=True, return_states=True)
+        if engine == "compiled":
+            resp = _solve_compiled(sys, compiled, watch, timepts, X0, u, solver, kwargs)
+        else:
+            resp = ct.input_output_response(
+                _interconnect_system(sys, watch), timepts,
+                np.repeat(u.reshape(-1, 1), timepts.size, axis=1), X0, solve_ivp_method=solver,
+                solve_ivp_kwargs=kwargs, ignore_errors=True, return_states=True)
     except SimulationError:
         raise
     except Exception as exc:
         raise SimulationError(f"simulation of {sys.name!r} raised {type(exc).__name__} at "
-                              f"t = {probe['t']:.6g} s: {exc}", probe["t"]) from exc
-    finally:
-        del sys._rhs
+                              f"t = {watch.t:.6g} s: {exc}", watch.t) from exc
 
     if not resp.success:
-        raise SimulationError(f"simulation of {sys.name!r} failed at t = {probe['t']:.6g} s "
-                              f"(of {T:g} s): {resp.message}", probe["t"])
+        raise SimulationError(f"simulation of {sys.name!r} failed at t = {watch.t:.6g} s "
+                              f"(of {T:g} s): {resp.message}", watch.t)
     if resp.time.size != timepts.size:
         raise SimulationError(f"simulation of {sys.name!r} stopped at t = {resp.time[-1]:.6g} s "
                               f"of {T:g} s", float(resp.time[-1]))
@@ -427,6 +314,21 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
                                   f"{which} at t = {resp.time[k]:.6g} s", float(resp.time[k]))
     kwargs.pop("jac", None)
     resp.solver = {**settings, **kwargs, "jacobian": jacobian if isinstance(jacobian, str)
-                   else "array", "nfev": probe["nfev"], "t_reached": probe["t"]}
+                   else "array", "engine": engine, "nfev": watch.nfev, "t_reached": watch.t}
     return resp
 
+
+def _solve_compiled(sys, compiled, watch, timepts, X0, u, solver, kwargs):
+    """solve_ivp on the compiled right-hand side; outputs in one vectorized pass."""
+    soln = scipy.integrate.solve_ivp(watch, (timepts[0], timepts[-1]), X0, method=solver,
+                                     t_eval=timepts, **kwargs)
+    inputs = np.repeat(u.reshape(-1, 1), soln.t.size, axis=1)
+    outputs = compiled.outputs(soln.t, soln.y, inputs) if soln.t.size else np.zeros(
+        (sys.noutputs, 0))
+    return ct.TimeResponseData(
+        soln.t, outputs, soln.y, inputs, issiso=sys.issiso(),
+        output_labels=sys.output_labels, input_labels=sys.input_labels,
+        state_labels=sys.state_labels, sysname=sys.name,
+        title="Input/output response for " + sys.name, return_x=True,
+        success=soln.success, message=None if soln.success else "solve_ivp failed: "
+        + soln.message)

@@ -19,19 +19,28 @@
 
 Every signal has one name; :func:`control.interconnect` connects an output to
 every input of the same name.
+
+This layer also knows what the blocks of a diagram are (by their role in
+:class:`~tceas_ctrl.blocks.BlockInfo`, never by their name): where a loop
+starts (:func:`initial_state`) and how its states are scaled for the
+solver's tolerances (:func:`state_kinds`, :func:`absolute_tolerances`), so
+that :func:`tceas_ctrl.simulate` stays a generic solver wrapper.
 """
 
 import control as ct
+import numpy as np
 
-from ._validation import check_choice, instance_or_default
+from ._validation import as_real, check_choice, check_range, instance_or_default
 from .blocks import (CONTROL_INPUTS, DISTURBANCE_TORQUES, ERRORS, FRICTION_TORQUES,
                      PLANT_STATES, REFERENCE_SIGNALS, THETA_HAT, adaptation_block,
-                     controller_block, disturbance_block, plant_block, reference_block,
-                     tanh_friction_block)
+                     block_info, controller_block, disturbance_block, plant_block,
+                     reference_block, tanh_friction_block)
+from .blocks._base import STATE_KINDS
 from .laws.tracking import VARIANTS, Variant
 from .params import FrictionParams, PlantParams
 
-__all__ = ["closed_loop", "LOOP_OUTPUTS"]
+__all__ = ["closed_loop", "LOOP_OUTPUTS", "initial_state", "state_kinds",
+           "absolute_tolerances", "blocks_of"]
 
 #: Outputs of every closed loop built by :func:`closed_loop` (plus ``thetahat[i]``
 #: for the adaptive controllers).
@@ -130,6 +139,13 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     disturbances = list(disturbance) if isinstance(disturbance, (list, tuple)) else [disturbance]
     for block in disturbances:
         _check_block("disturbance", block, ())
+        info = block_info(block)
+        loads_plant = info.extra.get("plant") if info is not None else None
+        if loads_plant is not None and loads_plant != plant_params:
+            raise ValueError(
+                f"disturbance block {block.name!r} was built for other plant parameters than "
+                "the loop's plant_params: build it with the same ones, e.g. "
+                "road_disturbance(..., plant_params=plant_params)")
     provided = {s for b in disturbances for s in b.output_labels}
     missing = [s for s in DISTURBANCE_TORQUES if s not in provided]
     if missing:
@@ -160,3 +176,161 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
                              f"of the loop provides; provided signals: {sorted(provided)}")
     return ct.interconnect(blocks, inputs=[], outputs=outputs,
                            name=name or f"{variant.name}_loop")
+
+
+def blocks_of(sys):
+    """The blocks of a diagram (``[sys]`` for a lone block)."""
+    return list(getattr(sys, "syslist", [sys]))
+
+
+class _BlockReference:
+    """Evaluate a static reference block that is not one of ours."""
+
+    def __init__(self, block):
+        self.block = block
+        self._index = [block.output_labels.index(s) for s in ("xdh", "xda", "vdh", "vda")]
+
+    def evaluate(self, t):
+        y = np.asarray(self.block.output(t, [], []), dtype=float)
+        return tuple(float(y[i]) for i in self._index)
+
+
+def _by_role(blocks, role):
+    return [b for b in blocks if block_info(b) is not None and block_info(b).role == role]
+
+
+def _reference_signal(blocks):
+    """The signal of the block that provides the reference, if any."""
+    ours = _by_role(blocks, "reference")
+    if ours:
+        return block_info(ours[0]).params
+    for b in blocks:
+        if {"xdh", "xda", "vdh", "vda"} <= set(b.output_labels):
+            if b.nstates or b.ninputs:
+                raise ValueError(f"the reference block {b.name!r} has states or inputs, so "
+                                 "the plant's initial state cannot be read from it: pass X0")
+            return _BlockReference(b)
+    return None
+
+
+def initial_state(sys, t0=0.0, theta_hat0=None):
+    """Default initial state of a loop built from tceas-ctrl blocks.
+
+    The plant starts on the reference (``q = x1d(t0)``, ``qdot = x1d'(t0)``,
+    so ``z1 = z2 = 0``), the adaptation at ``theta_hat(0)`` (its
+    :class:`~tceas_ctrl.params.AdaptationParams` default, or `theta_hat0`),
+    a state-space vehicle on its periodic steady state under the loop's road
+    (no start-up transient), any other state (LuGre bristles) at zero.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+        A loop from :func:`tceas_ctrl.closed_loop`, or one wired by hand from
+        the blocks of :mod:`tceas_ctrl.blocks`.
+    t0 : float, optional
+        Start time, s.
+    theta_hat0 : array_like, shape (6,), optional
+        Overrides the adaptation block's initial estimate.
+
+    Returns
+    -------
+    ndarray, shape (sys.nstates,)
+
+    Raises
+    ------
+    ValueError
+        If a block with states carries no default (pass ``X0`` to
+        :func:`tceas_ctrl.simulate` then), the reference block has states or
+        inputs, `theta_hat0` is given to a loop without an adaptation block,
+        or lies outside the box.
+    """
+    if not isinstance(sys, ct.InputOutputSystem):
+        raise TypeError(f"sys = {sys!r} is not allowed: must be a control.NonlinearIOSystem")
+    t0 = as_real("t0", t0)
+    blocks = blocks_of(sys)
+    if theta_hat0 is not None and not _by_role(blocks, "adaptation"):
+        raise ValueError(f"theta_hat0 = {theta_hat0!r} is given but {sys.name!r} has no "
+                         "adaptation block (ARSC has none)")
+    roads = _by_role(blocks, "road")
+    context = {"reference": _reference_signal(blocks),
+               "road": block_info(roads[0]) if roads else None, "theta_hat0": theta_hat0}
+    x0 = []
+    for b in blocks:
+        if b.nstates == 0:
+            continue
+        info = block_info(b)
+        if info is None:
+            raise ValueError(f"block {b.name!r} has {b.nstates} states but no default initial "
+                             "state: pass X0 to simulate")
+        x0 += list(info.initial_state(t0, context))
+    return np.array(x0, dtype=float)
+
+
+def _state_facts(sys):
+    """``(kinds, scales)`` of every state of `sys`."""
+    kinds, scales = [], []
+    for block in blocks_of(sys):
+        info = block_info(block)
+        if info is not None:
+            kinds += info.state_kinds
+            scales += info.tolerance_scales
+            continue
+        for label in block.state_labels:   # not ours: classify by state name alone
+            base = label.rsplit("_", 1)[-1]
+            kinds.append("angle" if base in ("qh", "qa") else
+                         "speed" if base in ("wh", "wa") else "other")
+            scales.append(1.0)
+    return kinds, scales
+
+
+def state_kinds(sys):
+    """Kind of every state of `sys`, for per-state tolerances.
+
+    Plant states are ``'angle'`` (``qh, qa``) or ``'speed'`` (``wh, wa``),
+    adaptation states ``'estimate'``, vehicle states ``'vehicle'``, any other
+    ``'other'``, as each block's :class:`~tceas_ctrl.blocks.BlockInfo`
+    declares; a block that is not tceas-ctrl's is classified by its state
+    names alone.
+    """
+    return _state_facts(sys)[0]
+
+
+def absolute_tolerances(sys, atol):
+    """Per-state absolute tolerances of `sys` from a scalar, an array or a dict.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+    atol : float, array_like or dict
+        A dict maps the kinds of :func:`state_kinds` (``'angle'``,
+        ``'speed'``, ``'estimate'``, ``'vehicle'``, ``'other'``) to
+        tolerances; every kind present in `sys` must be given. The
+        ``'estimate'`` entry is per unit of ``Gamma``: estimate ``i`` gets
+        ``atol['estimate'] * Gamma_i``, a tolerance on the integrated
+        adaptation function ``theta_hat_i / Gamma_i``. The roundoff of ``z2``
+        reaches ``theta_hat'`` multiplied by ``Gamma``, so a fixed tolerance
+        would fall below that noise for a large ``Gamma``.
+
+    Returns
+    -------
+    ndarray, shape (sys.nstates,)
+    """
+    if isinstance(atol, dict):
+        unknown = set(atol) - set(STATE_KINDS)
+        if unknown:
+            raise ValueError(f"atol keys {sorted(unknown)} are not allowed: use "
+                             + ", ".join(repr(k) for k in STATE_KINDS))
+        values = []
+        for label, kind, scale in zip(sys.state_labels, *_state_facts(sys)):
+            if kind not in atol:
+                raise ValueError(f"atol has no entry {kind!r}, needed for state {label!r}")
+            values.append(scale * check_range(f"atol[{kind!r}]", atol[kind], 0.0,
+                                              low_open=True))
+        return np.array(values)
+    if np.ndim(atol) == 0:
+        return np.full(sys.nstates, check_range("atol", atol, 0.0, low_open=True))
+    values = np.asarray(atol, dtype=float)
+    if values.shape != (sys.nstates,) or not np.all(np.isfinite(values)) or np.any(values <= 0):
+        raise ValueError(f"atol has shape {values.shape}: must be a positive scalar, a dict, "
+                         f"or {sys.nstates} positive values")
+    return values

@@ -1,4 +1,4 @@
-"""Wiring: closed loops have the documented signals and equal the fused dynamics."""
+"""Wiring: closed loops have the documented signals and equal the loop wired by hand."""
 
 import warnings
 
@@ -10,7 +10,7 @@ import tceas_ctrl as tc
 from tceas_ctrl.blocks import (adaptation_block, controller_block, disturbance_block,
                                lugre_friction_block, plant_block, reference_block,
                                tanh_friction_block)
-from tceas_ctrl.fused import fused_closed_loop
+from hand_wired import fused_closed_loop
 
 PLANT = ["plant_qh", "plant_qa", "plant_wh", "plant_wa"]
 
@@ -32,15 +32,16 @@ def test_states_and_outputs(controller, adaptive):
 
 @pytest.mark.parametrize("controller", ["ARSTC", "ARSC", "ARC"])
 @pytest.mark.parametrize("reference", ["positioning", "servo"])
-def test_interconnect_equals_fused_dynamics(controller, reference, rng):
+def test_both_engines_equal_the_hand_wired_dynamics(controller, reference, rng):
     dh = lambda t: 3e3 * np.sin(7 * t)          # noqa: E731
     loop = tc.closed_loop(controller, reference, disturbance_block(dh=dh))
+    compiled = tc.compile_loop(loop)
     rhs = fused_closed_loop(controller, reference, dh=dh)
     for _ in range(10):
         t = rng.uniform(0, 10)
         x = tc.initial_state(loop, t0=t) + rng.normal(scale=1e-2, size=loop.nstates)
-        np.testing.assert_allclose(loop._rhs(t, x, np.zeros(0)), rhs(t, x), rtol=1e-12,
-                                   atol=1e-12)
+        np.testing.assert_allclose(loop.dynamics(t, x, []), rhs(t, x), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(compiled.rhs(t, x), rhs(t, x), rtol=1e-12, atol=1e-12)
 
 
 def test_non_default_parameters_reach_every_block(rng):
@@ -56,14 +57,14 @@ def test_non_default_parameters_reach_every_block(rng):
     for _ in range(5):
         t = rng.uniform(0, 10)
         x = tc.initial_state(loop, t0=t) + rng.normal(scale=1e-2, size=loop.nstates)
-        np.testing.assert_allclose(loop._rhs(t, x, np.zeros(0)), rhs(t, x), rtol=1e-12,
+        np.testing.assert_allclose(loop.dynamics(t, x, []), rhs(t, x), rtol=1e-12,
                                    atol=1e-12)
     controller, adaptation_block_ = loop.syslist[-1], loop.syslist[1]
-    assert controller.tceas_law.model is plant and adaptation_block_.tceas_law.model is plant
-    assert controller.tceas_law.gains is gains
+    assert controller.tceas.law.model is plant and adaptation_block_.tceas.law.model is plant
+    assert controller.tceas.law.gains is gains
     # and they differ from the defaults' dynamics
     x = tc.initial_state(loop, t0=4.0) + 1e-3
-    assert not np.allclose(loop._rhs(4.0, x, []), tc.closed_loop("ARSTC", "servo")._rhs(
+    assert not np.allclose(loop.dynamics(4.0, x, []), tc.closed_loop("ARSTC", "servo").dynamics(
         4.0, x, []))
 
 
@@ -73,7 +74,7 @@ def test_wired_by_hand_equals_closed_loop(rng):
     by_hand = ct.interconnect(blocks, inputs=[], outputs=list(tc.LOOP_OUTPUTS))
     loop = tc.closed_loop("ARSTC", "servo")
     x = tc.initial_state(loop, t0=4.0) + rng.normal(scale=1e-3, size=loop.nstates)
-    np.testing.assert_array_equal(by_hand._rhs(4.0, x, []), loop._rhs(4.0, x, []))
+    np.testing.assert_array_equal(by_hand.dynamics(4.0, x, []), loop.dynamics(4.0, x, []))
     np.testing.assert_array_equal(tc.initial_state(by_hand), tc.initial_state(loop))
 
 
@@ -81,7 +82,7 @@ def test_reference_as_block_or_callable():
     block = reference_block("servo")
     assert tc.closed_loop("ARC", block).syslist[-2] is block
     loop = tc.closed_loop("ARC", lambda t: ((0.1 * t, 0.0), (0.1, 0.0), (0.0, 0.0)))
-    assert loop.syslist[-2].tceas_signal.evaluate(2.0)[0] == pytest.approx(0.2)
+    assert loop.syslist[-2].tceas.params.evaluate(2.0)[0] == pytest.approx(0.2)
 
 
 def test_friction_block_can_be_swapped():
@@ -92,8 +93,8 @@ def test_friction_block_can_be_swapped():
 def test_controller_knows_its_own_model():
     wrong = tc.PlantParams(mh=2300.0)
     loop = tc.closed_loop("ARSTC", controller_model=wrong)
-    assert loop.syslist[-1].tceas_law.model is wrong
-    assert loop.syslist[0].tceas_params == tc.PlantParams()
+    assert loop.syslist[-1].tceas.law.model is wrong
+    assert loop.syslist[0].tceas.params == tc.PlantParams()
 
 
 @pytest.mark.parametrize("kwargs, error, pattern", [
@@ -137,5 +138,15 @@ def test_state_dependent_disturbance_is_connected_by_name():
                          inputs=["qh"], outputs=["dh", "da", "fc", "fs"], name="unbalance")
     loop = tc.closed_loop("ARSTC", disturbance=unbalance)
     x = tc.initial_state(loop)
-    out = loop._out(0.0, x, [])
+    out = loop.output(0.0, x, [])
     assert out[loop.output_labels.index("dh")] == pytest.approx(100.0)
+
+
+def test_road_loads_must_be_built_for_the_loops_plant():
+    heavy = tc.PlantParams(mh=2300.0)
+    road = tc.blocks.road_disturbance(seed=1)               # built for the default plant
+    with pytest.raises(ValueError, match=r"'mount_loads' was built for other plant parameters"):
+        tc.closed_loop("ARSTC", disturbance=road, plant_params=heavy)
+    loop = tc.closed_loop("ARSTC", disturbance=tc.blocks.road_disturbance(
+        seed=1, plant_params=heavy), plant_params=heavy)
+    assert loop.syslist[0].tceas.params == heavy

@@ -10,26 +10,35 @@
   ``wh wa`` -> ``Tfh Tfa``;
 * ``disturbance``: :func:`disturbance_block`, -> ``dh da fc fs``;
 * ``road``: :func:`road_disturbance`, road -> vehicle -> mount loads ->
-  ``dh da fc fs``.
+  ``dh da fc fs`` (road and vehicle in closed form by default,
+  :func:`road_vehicle_block`).
+
+Every block carries one :class:`BlockInfo` (``block.tceas``, read with
+:func:`block_info`): its role, parameters, law, default initial state, kinds
+of state, and its :class:`Kernel` for the compiled loop of
+:mod:`tceas_ctrl.engine`.
 
 Signals with the same name are connected by :func:`control.interconnect`;
 :func:`tceas_ctrl.closed_loop` does that wiring in one place.
 """
 
 from ._base import (CONTROL_INPUTS, DISTURBANCE_TORQUES, ERRORS, FRICTION_TORQUES,
-                    PLANT_INPUTS, PLANT_STATES, REFERENCE_SIGNALS, THETA_HAT)
+                    PLANT_INPUTS, PLANT_STATES, REFERENCE_SIGNALS, ROLES, STATE_KINDS, THETA_HAT,
+                    BlockInfo, Kernel, block_info)
 from .adaptation import adaptation_block
 from .controller import controller_block
 from .disturbance import disturbance_block
 from .friction import coulomb_viscous_friction_block, lugre_friction_block, tanh_friction_block
 from .plant import plant_block
 from .reference import reference_block
-from .road import mount_load_block, road_block, road_disturbance, vehicle_block
+from .road import (mount_load_block, road_block, road_disturbance, road_vehicle_block,
+                   vehicle_block)
 
 __all__ = [
     "plant_block", "tanh_friction_block", "coulomb_viscous_friction_block",
     "lugre_friction_block", "reference_block", "controller_block", "adaptation_block",
-    "disturbance_block", "road_block", "vehicle_block", "mount_load_block", "road_disturbance",
+    "disturbance_block", "road_block", "vehicle_block", "road_vehicle_block", "mount_load_block",
+    "road_disturbance", "BlockInfo", "Kernel", "block_info", "ROLES", "STATE_KINDS",
     "REFERENCE_SIGNALS", "PLANT_STATES", "PLANT_INPUTS", "FRICTION_TORQUES",
     "DISTURBANCE_TORQUES", "CONTROL_INPUTS", "ERRORS", "THETA_HAT",
 ]

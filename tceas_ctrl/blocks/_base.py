@@ -1,4 +1,4 @@
-"""Signal names shared by the blocks, and the one place blocks are created.
+"""Signal names shared by the blocks, the blocks' metadata, and the one place blocks are made.
 
 Every block is a :class:`control.NonlinearIOSystem` whose functions close
 over their own parameter objects. None of them uses python-control's
@@ -7,16 +7,21 @@ interconnect, so two blocks with a parameter of the same name would silently
 share one value. A block built here has ``params == {}``; to change a value,
 build a new block.
 
-Each block also carries ``tceas_role`` (what it is, for
-:func:`tceas_ctrl.initial_state`) and ``tceas_initial_state``, a function
-``(t0, context) -> list`` giving its default initial state; ``context`` maps
-``'reference'`` to the loop's reference signal, ``'road'`` to its road block
-and ``'theta_hat0'`` to a requested initial estimate (each None if absent).
+Each block carries one metadata object, ``block.tceas``, a
+:class:`BlockInfo`: what the block is (its role), its parameters and law,
+its default initial state, how its states are classified for the solver's
+tolerances, and its :class:`Kernel`, the plain-float functions that the
+compiled loop of :mod:`tceas_ctrl.engine` calls. :func:`block_info` reads
+it (None for a block that is not ours).
 """
 
-import control as ct
+from dataclasses import dataclass, field
+from typing import Any, Callable, Optional
 
-__all__ = []
+import control as ct
+import numpy as np
+
+__all__ = ["BlockInfo", "Kernel", "block_info", "ROLES", "STATE_KINDS"]
 
 #: Outputs of a reference block: angle, speed and acceleration per axis.
 REFERENCE_SIGNALS = ("xdh", "xda", "vdh", "vda", "adh", "ada")
@@ -35,6 +40,44 @@ ERRORS = ("z1h", "z1a", "z2h", "z2a")
 #: Friction estimates, in the order of :data:`tceas_ctrl.params.THETA_NAMES`.
 THETA_HAT = tuple(f"thetahat[{i}]" for i in range(6))
 
+#: The roles a block can have (what it is in the block diagram).
+ROLES = ("plant", "friction", "disturbance", "reference", "controller", "adaptation", "road",
+         "vehicle", "other")
+#: Kinds of state, for per-kind solver tolerances (see :func:`tceas_ctrl.absolute_tolerances`).
+STATE_KINDS = ("angle", "speed", "estimate", "vehicle", "other")
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """The plain-float functions of a block, for the compiled loop.
+
+    Attributes
+    ----------
+    output : callable or None
+        ``output(t, x, u) -> sequence`` of the block's outputs, with `x` and
+        `u` sequences of floats (states and inputs in label order). None:
+        the outputs are the states.
+    update : callable or None
+        ``update(t, x, u) -> sequence`` of the state derivatives; None for a
+        static block.
+    output_many : callable or None
+        Vectorized output: ``output_many(t, X, U) -> sequence`` of arrays,
+        with `t` an array of shape ``(n,)`` and `X`, `U` sequences of such
+        arrays (one per state and input). Used to reconstruct the outputs
+        from a state trajectory in one pass. None: the compiled loop calls
+        `output` point by point for this block.
+
+    Notes
+    -----
+    Kernels must be pure: no state kept between calls except caches keyed by
+    their arguments (an ODE solver evaluates at times out of order and
+    repeats points).
+    """
+
+    output: Optional[Callable] = None
+    update: Optional[Callable] = None
+    output_many: Optional[Callable] = None
+
 
 def _zeros(n):
     def initial(t0, context):
@@ -42,11 +85,92 @@ def _zeros(n):
     return initial
 
 
-def make_block(update, output, inputs, outputs, states, name, role, initial_state=None):
-    """Create a NonlinearIOSystem with named signals, empty params and our tags."""
-    kwargs = {"states": list(states)} if states else {}   # static: leave states unset
-    block = ct.nlsys(update, output, inputs=list(inputs), outputs=list(outputs), name=name,
+@dataclass(frozen=True)
+class BlockInfo:
+    """What tceas-ctrl knows about one of its blocks (``block.tceas``).
+
+    Attributes
+    ----------
+    role : str
+        One of :data:`ROLES`; blocks are found by role, never by name.
+    kernel : Kernel
+        Plain-float functions for the compiled loop.
+    feedthrough : bool
+        Whether the outputs depend on the inputs at the same instant. The
+        compiled loop orders the blocks by this; a cycle of feedthrough
+        blocks is an algebraic loop.
+    initial_state : callable
+        ``(t0, context) -> list`` of the default initial state; `context`
+        maps ``'reference'`` to the loop's reference signal, ``'road'`` to
+        its road block's :class:`BlockInfo` and ``'theta_hat0'`` to a
+        requested initial estimate (each None if absent).
+    state_kinds : tuple of str
+        Kind of each state (:data:`STATE_KINDS`).
+    tolerance_scales : tuple of float
+        Factor applied to each state's per-kind absolute tolerance (``Gamma_i``
+        for the estimates, 1 otherwise).
+    params : object, optional
+        The block's parameter object (PlantParams, FrictionParams,
+        ReferenceSignal, RoadProfile, ...).
+    law : object, optional
+        The bound law of a controller or adaptation block.
+    extra : dict
+        Role-specific facts (a road block's ``harmonics`` and ``vehicle``;
+        a disturbance block's ``plant`` parameters).
+    """
+
+    role: str
+    kernel: Kernel
+    feedthrough: bool
+    initial_state: Callable
+    state_kinds: tuple = ()
+    tolerance_scales: tuple = ()
+    params: Any = None
+    law: Any = None
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.role not in ROLES:
+            raise ValueError(f"role = {self.role!r} is not allowed: must be one of {ROLES}")
+        unknown = set(self.state_kinds) - set(STATE_KINDS)
+        if unknown:
+            raise ValueError(f"state_kinds {sorted(unknown)} are not allowed: must be in "
+                             f"{STATE_KINDS}")
+        if len(self.tolerance_scales) != len(self.state_kinds):
+            raise ValueError("tolerance_scales must have one entry per state")
+
+
+def block_info(block):
+    """The :class:`BlockInfo` of a tceas-ctrl block, or None for any other system."""
+    info = getattr(block, "tceas", None)
+    return info if isinstance(info, BlockInfo) else None
+
+
+def make_block(kernel, inputs, outputs, states, name, role, *, feedthrough, initial_state=None,
+               state_kinds=None, tolerance_scales=None, params=None, law=None, extra=None):
+    """Create a NonlinearIOSystem from a kernel, with named signals and its BlockInfo.
+
+    The python-control functions call the same kernel as the compiled loop,
+    so the two engines evaluate the same arithmetic.
+    """
+    states = tuple(states or ())
+    k_out, k_upd = kernel.output, kernel.update
+
+    updfcn = outfcn = None
+    if k_upd is not None:
+        def updfcn(t, x, u, _params):
+            return np.array(k_upd(t, x.tolist(), u.tolist()), dtype=float)
+    if k_out is not None:
+        def outfcn(t, x, u, _params):
+            return np.array(k_out(t, x.tolist(), u.tolist()), dtype=float)
+    kwargs = {"states": list(states)} if states else {}    # static: leave states unset
+    block = ct.nlsys(updfcn, outfcn, inputs=list(inputs), outputs=list(outputs), name=name,
                      params={}, **kwargs)
-    block.tceas_role = role
-    block.tceas_initial_state = initial_state or _zeros(len(states or ()))
+    kinds = tuple(state_kinds) if state_kinds is not None else ("other",) * len(states)
+    block.tceas = BlockInfo(
+        role=role, kernel=kernel, feedthrough=feedthrough,
+        initial_state=initial_state or _zeros(len(states)), state_kinds=kinds,
+        tolerance_scales=tuple(tolerance_scales) if tolerance_scales is not None
+        else (1.0,) * len(states),
+        params=params, law=law, extra=dict(extra or {}))
     return block

@@ -1,9 +1,8 @@
 """The adaptive-law integrator with discontinuous projection (spec section 8)."""
 
-import numpy as np
-
+from ..backend import ARRAY
 from ..laws.adaptation import AdaptiveLaw
-from ._base import THETA_HAT, make_block
+from ._base import THETA_HAT, Kernel, make_block
 
 __all__ = ["adaptation_block"]
 
@@ -39,12 +38,15 @@ def adaptation_block(params=None, model=None, friction=None, name="adaptation"):
     law = AdaptiveLaw(params, model=model, friction=friction)
     derivative, estimate = law.derivative, law.estimate
 
-    def update(t, x, u, _params):
-        qh, wh, wa, z2h, z2a = u.tolist()
-        return np.array(derivative(qh, wh, wa, z2h, z2a, x.tolist()))
+    def update(t, x, u):
+        qh, wh, wa, z2h, z2a = u
+        return derivative(qh, wh, wa, z2h, z2a, x)
 
-    def output(t, x, u, _params):
-        return estimate(x.tolist())
+    def output(t, x, u):
+        return estimate(x)
+
+    def output_many(t, x, u):
+        return estimate(x, xp=ARRAY)
 
     def initial(t0, context):
         theta_hat0 = context.get("theta_hat0")
@@ -52,7 +54,9 @@ def adaptation_block(params=None, model=None, friction=None, name="adaptation"):
             return law.params.initial_estimate.tolist()
         return law.params.replace(theta_hat0=theta_hat0).initial_estimate.tolist()
 
-    block = make_block(update, output, ("qh", "wh", "wa", "z2h", "z2a"), THETA_HAT, THETA_HAT,
-                       name, "adaptation", initial)
-    block.tceas_law = law
-    return block
+    # the estimate is a function of the state alone: no feedthrough
+    return make_block(Kernel(output=output, update=update, output_many=output_many),
+                      ("qh", "wh", "wa", "z2h", "z2a"), THETA_HAT, THETA_HAT, name,
+                      "adaptation", feedthrough=False, initial_state=initial,
+                      state_kinds=("estimate",) * 6, tolerance_scales=law.params.gamma,
+                      params=law.params, law=law)

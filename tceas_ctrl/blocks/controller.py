@@ -1,7 +1,9 @@
 """The controller blocks ARSTC, ARSC and ARC (spec section 7)."""
 
+from ..backend import ARRAY
 from ..laws.tracking import ControlLaw
-from ._base import CONTROL_INPUTS, ERRORS, PLANT_STATES, REFERENCE_SIGNALS, THETA_HAT, make_block
+from ._base import (CONTROL_INPUTS, ERRORS, PLANT_STATES, REFERENCE_SIGNALS, THETA_HAT, Kernel,
+                    make_block)
 
 __all__ = ["controller_block"]
 
@@ -35,7 +37,7 @@ def controller_block(variant="ARSTC", gains=None, model=None, friction=None, ada
         ``qh, qa, wh, wa`` and, for ARSTC and ARC, the estimates
         ``thetahat[0]`` ... ``thetahat[5]``. Outputs: ``uh, ua`` (V) and the
         errors ``z1h, z1a`` (rad), ``z2h, z2a`` (rad/s). The bound law is
-        kept as ``block.tceas_law``.
+        ``block.tceas.law``.
 
     Examples
     --------
@@ -48,13 +50,18 @@ def controller_block(variant="ARSTC", gains=None, model=None, friction=None, ada
     if law.variant.friction_feedforward:
         inputs += THETA_HAT
 
-        def output(t, x, u, _params):
-            v = u.tolist()
-            return evaluate(*v[:10], v[10:])
-    else:
-        def output(t, x, u, _params):
-            return evaluate(*u.tolist(), _NO_ESTIMATE)
+        def output(t, x, u):
+            return evaluate(*u[:10], u[10:])
 
-    block = make_block(None, output, inputs, CONTROL_INPUTS + ERRORS, (), name, "controller")
-    block.tceas_law = law
-    return block
+        def output_many(t, x, u):
+            return evaluate(*u[:10], u[10:], xp=ARRAY)
+    else:
+        def output(t, x, u):
+            return evaluate(*u, _NO_ESTIMATE)
+
+        def output_many(t, x, u):
+            return evaluate(*u, _NO_ESTIMATE, xp=ARRAY)
+
+    return make_block(Kernel(output=output, output_many=output_many), inputs,
+                      CONTROL_INPUTS + ERRORS, (), name, "controller", feedthrough=True,
+                      law=law)

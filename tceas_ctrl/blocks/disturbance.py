@@ -12,10 +12,17 @@ name.
 import math
 import numbers
 
+import numpy as np
+
 from .._validation import as_real
-from ._base import DISTURBANCE_TORQUES, make_block
+from ._base import DISTURBANCE_TORQUES, Kernel, make_block
 
 __all__ = ["disturbance_block"]
+
+
+def _on_grid(function, t):
+    """A function of time on an array of times (one call per time: user functions are scalar)."""
+    return np.fromiter((function(ti) for ti in t.tolist()), dtype=float, count=t.size)
 
 
 def _signal(name, value):
@@ -69,7 +76,11 @@ def disturbance_block(dh=0.0, da=0.0, fc=0.0, fs=0.0, name="disturbance"):
     functions = tuple(_signal(n, v) for n, v in zip(DISTURBANCE_TORQUES, (dh, da, fc, fs)))
     f_dh, f_da, f_fc, f_fs = functions
 
-    def output(t, x, u, _params):
+    def output(t, x, u):
         return (f_dh(t), f_da(t), f_fc(t), f_fs(t))
 
-    return make_block(None, output, (), DISTURBANCE_TORQUES, (), name, "disturbance")
+    def output_many(t, x, u):
+        return [_on_grid(f, t) for f in functions]
+
+    return make_block(Kernel(output=output, output_many=output_many), (), DISTURBANCE_TORQUES,
+                      (), name, "disturbance", feedthrough=False)

@@ -5,12 +5,11 @@ plant subtracts, so any of them can be wired to the plant unchanged. The
 controller keeps its tanh regressor whichever one drives the plant.
 """
 
-import numpy as np
-
 from .._validation import instance_or_default
-from ..model.friction import CoulombViscousAxis, LuGreAxis, _lugre_rate, _lugre_torque, _torque
+from ..backend import ARRAY
+from ..model.friction import CoulombViscousAxis, LuGreAxis, lugre_rate, lugre_output, tanh_torque
 from ..params import FrictionParams
-from ._base import FRICTION_TORQUES, make_block
+from ._base import FRICTION_TORQUES, Kernel, make_block
 
 __all__ = ["tanh_friction_block", "coulomb_viscous_friction_block", "lugre_friction_block"]
 
@@ -41,13 +40,16 @@ def tanh_friction_block(params=None, name="friction"):
     p = instance_or_default("params", params, FrictionParams)
     h, a = p.h, p.a
 
-    def output(t, x, u, _params):
-        wh, wa = u.tolist()
-        return (_torque(wh, h), _torque(wa, a))
+    def output(t, x, u):
+        wh, wa = u
+        return (tanh_torque(wh, h), tanh_torque(wa, a))
 
-    block = make_block(None, output, _SPEEDS, FRICTION_TORQUES, (), name, "friction")
-    block.tceas_params = p
-    return block
+    def output_many(t, x, u):
+        wh, wa = u
+        return (tanh_torque(wh, h, ARRAY), tanh_torque(wa, a, ARRAY))
+
+    return make_block(Kernel(output=output, output_many=output_many), _SPEEDS, FRICTION_TORQUES,
+                      (), name, "friction", feedthrough=True, params=p)
 
 
 def coulomb_viscous_friction_block(h=None, a=None, name="friction"):
@@ -69,11 +71,16 @@ def coulomb_viscous_friction_block(h=None, a=None, name="friction"):
     a = a if a is not None else CoulombViscousAxis(Tc=20.0, b=20.0)
     a = instance_or_default("a", a, CoulombViscousAxis)
 
-    def output(t, x, u, _params):
-        wh, wa = u.tolist()
+    def output(t, x, u):
+        wh, wa = u
         return (h.torque(wh), a.torque(wa))
 
-    return make_block(None, output, _SPEEDS, FRICTION_TORQUES, (), name, "friction")
+    def output_many(t, x, u):
+        wh, wa = u
+        return (h.torque(wh, ARRAY), a.torque(wa, ARRAY))
+
+    return make_block(Kernel(output=output, output_many=output_many), _SPEEDS, FRICTION_TORQUES,
+                      (), name, "friction", feedthrough=True, params=(h, a))
 
 
 def lugre_friction_block(h=None, a=None, name="friction"):
@@ -102,15 +109,22 @@ def lugre_friction_block(h=None, a=None, name="friction"):
     a = a if a is not None else LuGreAxis(sigma2=20.0, Tc=20.0, Ts=70.0, vs=0.05)
     a = instance_or_default("a", a, LuGreAxis)
 
-    def update(t, x, u, _params):
-        zh, za = x.tolist()
-        wh, wa = u.tolist()
-        return np.array((_lugre_rate(zh, wh, h), _lugre_rate(za, wa, a)))
+    def update(t, x, u):
+        zh, za = x
+        wh, wa = u
+        return (lugre_rate(zh, wh, h), lugre_rate(za, wa, a))
 
-    def output(t, x, u, _params):
-        zh, za = x.tolist()
-        wh, wa = u.tolist()
-        return (_lugre_torque(zh, wh, h), _lugre_torque(za, wa, a))
+    def output(t, x, u):
+        zh, za = x
+        wh, wa = u
+        return (lugre_output(zh, wh, h), lugre_output(za, wa, a))
 
-    return make_block(update, output, _SPEEDS, FRICTION_TORQUES, ("zh", "za"), name,
-                      "friction")
+    def output_many(t, x, u):
+        zh, za = x
+        wh, wa = u
+        return (lugre_output(zh, wh, h, ARRAY), lugre_output(za, wa, a, ARRAY))
+
+    # the torque has the damping term sigma1 z', which depends on the speed: feedthrough
+    return make_block(Kernel(output=output, update=update, output_many=output_many), _SPEEDS,
+                      FRICTION_TORQUES, ("zh", "za"), name, "friction", feedthrough=True,
+                      params=(h, a))

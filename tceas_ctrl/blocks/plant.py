@@ -1,11 +1,9 @@
 """The plant block: the two-axis rigid body with its actuators (spec section 6)."""
 
-import numpy as np
-
 from .._validation import instance_or_default
-from ..model.mechanics import _accelerations, plant_constants
+from ..model.mechanics import accelerations, plant_constants
 from ..params import PlantParams
-from ._base import PLANT_INPUTS, PLANT_STATES, make_block
+from ._base import PLANT_INPUTS, PLANT_STATES, Kernel, make_block
 
 __all__ = ["plant_block"]
 
@@ -43,11 +41,11 @@ def plant_block(params=None, name="plant"):
     params = instance_or_default("params", params, PlantParams)
     c = plant_constants(params)
 
-    def update(t, x, u, _params):
-        qh, qa, wh, wa = x.tolist()
-        uh, ua, Tfh, Tfa, dh, da, fc, fs = u.tolist()
-        ah, aa = _accelerations(qh, wh, wa, uh, ua, fc - dh - Tfh, fs - da - Tfa, c)
-        return np.array((wh, wa, ah, aa))
+    def update(t, x, u):
+        qh, qa, wh, wa = x
+        uh, ua, Tfh, Tfa, dh, da, fc, fs = u
+        ah, aa = accelerations(qh, wh, wa, uh, ua, fc - dh - Tfh, fs - da - Tfa, c)
+        return (wh, wa, ah, aa)
 
     def initial(t0, context):
         reference = context.get("reference")
@@ -56,7 +54,7 @@ def plant_block(params=None, name="plant"):
         xdh, xda, vdh, vda = reference.evaluate(t0)[:4]
         return [xdh, xda, vdh, vda]
 
-    block = make_block(update, None, PLANT_INPUTS, PLANT_STATES, PLANT_STATES, name, "plant",
-                       initial)
-    block.tceas_params = params
-    return block
+    # outputs are the states: no feedthrough
+    return make_block(Kernel(update=update), PLANT_INPUTS, PLANT_STATES, PLANT_STATES, name,
+                      "plant", feedthrough=False, initial_state=initial,
+                      state_kinds=("angle", "angle", "speed", "speed"), params=params)

@@ -1,7 +1,7 @@
 """The reference block: the commanded angles and their derivatives (spec section 9)."""
 
 from ..signals.reference import as_reference
-from ._base import REFERENCE_SIGNALS, make_block
+from ._base import REFERENCE_SIGNALS, Kernel, make_block
 
 __all__ = ["reference_block"]
 
@@ -23,7 +23,7 @@ def reference_block(signal="positioning", name="reference"):
     -------
     control.NonlinearIOSystem
         Outputs ``xdh, xda`` (rad), ``vdh, vda`` (rad/s), ``adh, ada``
-        (rad/s^2). The signal object is kept as ``block.tceas_signal``.
+        (rad/s^2). The signal object is ``block.tceas.params``.
 
     Examples
     --------
@@ -32,11 +32,13 @@ def reference_block(signal="positioning", name="reference"):
     ['xdh', 'xda', 'vdh', 'vda', 'adh', 'ada']
     """
     signal = as_reference(signal)
-    evaluate = signal.evaluate
+    evaluate, evaluate_many = signal.evaluate, signal.evaluate_many
 
-    def output(t, x, u, _params):
+    def output(t, x, u):
         return evaluate(t)
 
-    block = make_block(None, output, (), REFERENCE_SIGNALS, (), name, "reference")
-    block.tceas_signal = signal
-    return block
+    def output_many(t, x, u):
+        return evaluate_many(t)
+
+    return make_block(Kernel(output=output, output_many=output_many), (), REFERENCE_SIGNALS, (),
+                      name, "reference", feedthrough=False, params=signal)

@@ -15,28 +15,61 @@
   :mod:`tceas_ctrl.model.vehicle` (a :class:`control.StateSpace`, which is a
   ``NonlinearIOSystem``); it starts on its periodic steady state, computed
   from the road's harmonics, so a run has no start-up transient.
+* :func:`road_vehicle_block`: road and vehicle in one block with no states:
+  nothing feeds back into the vehicle, so once it is on its periodic steady
+  state its hull motion is the sum of its steady-state responses to the
+  road's harmonics, ``Re sum_i H(j w_i) U_i exp(j w_i t)``. It equals
+  :func:`road_block` wired to :func:`vehicle_block` to the solver's
+  tolerance (a test checks it), and saves the solver 22 states.
 * :func:`mount_load_block`: the torques of :mod:`tceas_ctrl.model.mount_loads`;
   it takes the plant's angles ``qh, qa``.
 
-:func:`road_disturbance` builds the three consistently; pass the list to
+:func:`road_disturbance` builds them consistently; pass the list to
 :func:`tceas_ctrl.closed_loop` as ``disturbance``.
 """
 
 import control as ct
 import numpy as np
 
-from .._validation import instance_or_default
+from .._validation import check_choice, instance_or_default
+from ..backend import ARRAY
 from ..model.mount_loads import MountLoads
 from ..model.vehicle import (HULL_SIGNALS, ROAD_SIGNALS, VEHICLE_STATES, VehicleParams,
                              vehicle_matrices, wheel_positions)
 from ..params import PlantParams
 from ..signals.road import RoadProfile
-from .disturbance import _signal
-from ._base import DISTURBANCE_TORQUES, make_block
+from .disturbance import _on_grid, _signal
+from ._base import DISTURBANCE_TORQUES, BlockInfo, Kernel, make_block
 
-__all__ = ["road_block", "vehicle_block", "mount_load_block", "road_disturbance"]
+__all__ = ["road_block", "vehicle_block", "road_vehicle_block", "mount_load_block",
+           "road_disturbance"]
 
 _HULL_INPUTS = ("hull_z_acc", "hull_pitch", "hull_pitch_acc", "hull_roll", "hull_roll_acc")
+_CHUNK = 2048      # time points per chunk of a vectorized harmonic sum (bounds its memory)
+
+
+class _HarmonicSum:
+    """``y(t) = Re sum_i G[:, i] exp(j w_i t)`` for floats (cached per t) and arrays."""
+
+    def __init__(self, G, omega):
+        self.G, self.omega = np.asarray(G, dtype=complex), np.asarray(omega, dtype=float)
+        self._Gr, self._Gi = self.G.real.copy(), self.G.imag.copy()
+        self._last = (None, None)    # python-control asks up to three times per t
+
+    def __call__(self, t):
+        last_t, last_y = self._last
+        if t != last_t:
+            last_y = (self.G @ np.exp(1j * self.omega * t)).real.tolist()
+            self._last = (t, last_y)
+        return last_y
+
+    def many(self, t):
+        t = np.asarray(t, dtype=float).reshape(-1)
+        out = np.empty((self.G.shape[0], t.size))
+        for start in range(0, t.size, _CHUNK):
+            phase = np.outer(self.omega, t[start:start + _CHUNK])
+            out[:, start:start + _CHUNK] = self._Gr @ np.cos(phase) - self._Gi @ np.sin(phase)
+        return out
 
 
 def road_block(profile=None, vehicle=None, name="road"):
@@ -53,10 +86,10 @@ def road_block(profile=None, vehicle=None, name="road"):
     Returns
     -------
     control.NonlinearIOSystem
-        Outputs ``road_1L, road_1R, ..., road_4R`` (m). Keeps
-        ``tceas_profile``, ``tceas_vehicle`` and ``tceas_harmonics(t)``
-        (the complex amplitudes per wheel, used for the vehicle's steady
-        state).
+        Outputs ``road_1L, road_1R, ..., road_4R`` (m). Its
+        ``block.tceas`` holds the profile (``params``) and, in ``extra``, the
+        vehicle and ``harmonics(t0)`` (the complex amplitudes per wheel,
+        used for the vehicle's steady state).
     """
     profile = profile if profile is not None else RoadProfile()
     if not isinstance(profile, RoadProfile):
@@ -69,22 +102,21 @@ def road_block(profile=None, vehicle=None, name="road"):
     offsets = np.outer(pos[:, 0], k) + profile.phases[side]
     omega = k * vehicle.speed
 
-    phasors = amps * np.exp(1j * offsets)       # (8, n): the time-independent part
-    last = [None, None]          # (t, heights): python-control asks up to 3 times per t
-
-    def output(t, x, u, _params):
-        if t != last[0]:
-            last[1] = (phasors @ np.exp(1j * omega * t)).real
-            last[0] = t
-        return last[1]
+    heights = _HarmonicSum(amps * np.exp(1j * offsets), omega)   # (8, n) phasors
 
     def harmonics(t0):
         """Complex amplitudes ``U[j, i]`` with road_j(t) = Re sum_i U[j, i] e^{i w_i (t - t0)}."""
         return amps * np.exp(1j * (omega * t0 + offsets)), omega
 
-    block = make_block(None, output, (), ROAD_SIGNALS, (), name, "road")
-    block.tceas_profile, block.tceas_vehicle, block.tceas_harmonics = profile, vehicle, harmonics
-    return block
+    def output(t, x, u):
+        return heights(t)
+
+    def output_many(t, x, u):
+        return heights.many(t)
+
+    return make_block(Kernel(output=output, output_many=output_many), (), ROAD_SIGNALS, (),
+                      name, "road", feedthrough=False, params=profile,
+                      extra={"vehicle": vehicle, "harmonics": harmonics})
 
 
 def vehicle_block(vehicle=None, name="vehicle"):
@@ -111,17 +143,77 @@ def vehicle_block(vehicle=None, name="vehicle"):
         road = context.get("road")
         if road is None:
             return [0.0] * A.shape[0]
-        U, omega = road.tceas_harmonics(t0)             # (8, n), (n,)
-        x0 = np.zeros(A.shape[0])
-        eye = np.eye(A.shape[0])
-        for i, w in enumerate(omega):
-            x0 += np.real(np.linalg.solve(1j * w * eye - A, B @ U[:, i]))
-        return x0.tolist()
+        U, omega = road.extra["harmonics"](t0)             # (8, n), (n,)
+        return _steady_state(A, B, U, omega).sum(axis=1).real.tolist()
 
-    block.tceas_role = "vehicle"
-    block.tceas_initial_state = initial
-    block.tceas_params = vehicle
+    def update(t, x, u):
+        return (A @ np.asarray(x) + B @ np.asarray(u)).tolist()
+
+    def output(t, x, u):
+        return (C @ np.asarray(x)).tolist()           # D = 0: no feedthrough
+
+    def output_many(t, x, u):
+        return C @ np.asarray(x)
+
+    block.tceas = BlockInfo(role="vehicle", kernel=Kernel(output, update, output_many),
+                            feedthrough=bool(np.any(D)), initial_state=initial,
+                            state_kinds=("vehicle",) * A.shape[0],
+                            tolerance_scales=(1.0,) * A.shape[0], params=vehicle)
     return block
+
+
+def _steady_state(A, B, U, omega):
+    """Complex state amplitudes ``X[:, i] = (j w_i I - A)^-1 B U[:, i]`` of the periodic response.
+
+    With the road ``Re sum_i U[:, i] e^{j w_i (t - t0)}`` the vehicle's
+    steady state is ``x(t) = Re sum_i X[:, i] e^{j w_i (t - t0)}``.
+    """
+    eye = np.eye(A.shape[0])
+    return np.column_stack([np.linalg.solve(1j * w * eye - A, B @ U[:, i])
+                            for i, w in enumerate(omega)])
+
+
+def road_vehicle_block(profile=None, vehicle=None, name="road_vehicle"):
+    """Road and vehicle in closed form: the hull's periodic steady-state motion.
+
+    Parameters
+    ----------
+    profile : RoadProfile, optional
+        Default: class E, seed 0.
+    vehicle : VehicleParams, optional
+    name : str, optional
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        No inputs, no states; outputs ``hull_z, hull_pitch, hull_roll,
+        hull_z_acc, hull_pitch_acc, hull_roll_acc``, equal to
+        :func:`road_block` wired to :func:`vehicle_block` started on its
+        steady state (which :func:`tceas_ctrl.initial_state` does).
+
+    Notes
+    -----
+    Valid because nothing feeds back into the road or the vehicle (the
+    actuators' reactions on the hull are neglected, see the theory page).
+    For a diagram where something does feed back, use the state-space
+    :func:`vehicle_block`.
+    """
+    road = road_block(profile, vehicle)
+    vehicle = road.tceas.extra["vehicle"]
+    A, B, C, D = vehicle_matrices(vehicle)
+    U, omega = road.tceas.extra["harmonics"](0.0)
+    X = _steady_state(A, B, U, omega)
+    hull = _HarmonicSum(C @ X + D @ U, omega)         # y = Re sum_i (C X_i + D U_i) e^{j w_i t}
+
+    def output(t, x, u):
+        return hull(t)
+
+    def output_many(t, x, u):
+        return hull.many(t)
+
+    return make_block(Kernel(output=output, output_many=output_many), (), HULL_SIGNALS, (),
+                      name, "vehicle", feedthrough=False, params=vehicle,
+                      extra={"profile": road.tceas.params})
 
 
 def mount_load_block(plant=None, vehicle=None, fc=0.0, fs=0.0, name="mount_loads"):
@@ -149,20 +241,23 @@ def mount_load_block(plant=None, vehicle=None, fc=0.0, fs=0.0, name="mount_loads
     torques = loads.torques
     f_fc, f_fs = _signal("fc", fc), _signal("fs", fs)
 
-    def output(t, x, u, _params):
-        qh, qa, z_acc, pitch, pitch_acc, roll, roll_acc = u.tolist()
+    def output(t, x, u):
+        qh, qa, z_acc, pitch, pitch_acc, roll, roll_acc = u
         dh, da = torques(qh, qa, z_acc, pitch, pitch_acc, roll, roll_acc)
         return (dh, da, f_fc(t), f_fs(t))
 
-    block = make_block(None, output, ("qh", "qa") + _HULL_INPUTS, DISTURBANCE_TORQUES, (),
-                       name, "disturbance")
-    block.tceas_loads = loads
-    return block
+    def output_many(t, x, u):
+        dh, da = torques(*u, xp=ARRAY)
+        return (dh, da, _on_grid(f_fc, t), _on_grid(f_fs, t))
+
+    return make_block(Kernel(output=output, output_many=output_many),
+                      ("qh", "qa") + _HULL_INPUTS, DISTURBANCE_TORQUES, (), name, "disturbance",
+                      feedthrough=True, params=loads, extra={"plant": loads.plant})
 
 
 def road_disturbance(road_class="E", seed=0, vehicle=None, plant_params=None, n_bins=200,
-                     coherence=0.5, scale=1.0, fc=0.0, fs=0.0):
-    """The three road blocks, consistent with one another.
+                     coherence=0.5, scale=1.0, fc=0.0, fs=0.0, vehicle_model="closed_form"):
+    """The road blocks, consistent with one another.
 
     Parameters
     ----------
@@ -173,27 +268,39 @@ def road_disturbance(road_class="E", seed=0, vehicle=None, plant_params=None, n_
     vehicle : VehicleParams, optional
         Default: the documented heavy 8x8 at 30 km/h.
     plant_params : PlantParams, optional
-        The true plant (must match the loop's).
+        The true plant (must be the loop's; :func:`tceas_ctrl.closed_loop`
+        checks it).
     n_bins, coherence, scale : optional
         See :class:`~tceas_ctrl.signals.road.RoadProfile`.
     fc, fs : float or callable, optional
         Actuator modelling errors.
+    vehicle_model : {'closed_form', 'state_space'}, optional
+        ``'closed_form'`` (default): :func:`road_vehicle_block`, the hull's
+        steady-state motion with no states; ``'state_space'``: the road and
+        the 22-state vehicle, :func:`road_block` and :func:`vehicle_block`.
+        Both give the same loads to the solver's tolerance.
 
     Returns
     -------
     list of control.NonlinearIOSystem
-        ``[road, vehicle, mount_loads]``, for
-        ``closed_loop(..., disturbance=road_disturbance())``.
+        ``[road_vehicle, mount_loads]`` or ``[road, vehicle, mount_loads]``,
+        for ``closed_loop(..., disturbance=road_disturbance())``.
 
     Examples
     --------
     >>> import tceas_ctrl as tc
     >>> loop = tc.closed_loop("ARSTC", "positioning", tc.blocks.road_disturbance(seed=3))
     >>> loop.nstates
+    10
+    >>> blocks = tc.blocks.road_disturbance(seed=3, vehicle_model="state_space")
+    >>> tc.closed_loop("ARSTC", "positioning", blocks).nstates
     32
     """
+    model = check_choice("vehicle_model", vehicle_model, ("closed_form", "state_space"))
     vehicle = instance_or_default("vehicle", vehicle, VehicleParams)
     profile = RoadProfile(road_class, seed=seed, n_bins=n_bins, coherence=coherence,
                           scale=scale)
-    return [road_block(profile, vehicle), vehicle_block(vehicle),
-            mount_load_block(plant_params, vehicle, fc=fc, fs=fs)]
+    loads = mount_load_block(plant_params, vehicle, fc=fc, fs=fs)
+    if model == "closed_form":
+        return [road_vehicle_block(profile, vehicle), loads]
+    return [road_block(profile, vehicle), vehicle_block(vehicle), loads]

@@ -26,8 +26,9 @@ clips the value the controller uses back into the box.
 import numpy as np
 
 from .._validation import as_array, instance_or_default as _typed
-from ..model.friction import _regressor
-from ..model.mechanics import _inertia, plant_constants
+from ..model.friction import tanh_regressor
+from ..model.mechanics import inertia, plant_constants
+from ..backend import SCALAR
 from ..params import AdaptationParams, FrictionParams, PlantParams
 
 __all__ = ["project", "adaptation_function", "AdaptiveLaw"]
@@ -122,11 +123,11 @@ class AdaptiveLaw:
 
     def tau(self, qh, wh, wa, z2h, z2a):
         """Scalar ``tau = -phi^T M^-1 z2`` (``M`` is diagonal): six floats."""
-        M11, M22 = _inertia(qh, self._c)
+        M11, M22 = inertia(qh, self._c)
         gh = -z2h / M11
         ga = -z2a / M22
-        ph = _regressor(wh, self._fh)
-        pa = _regressor(wa, self._fa)
+        ph = tanh_regressor(wh, self._fh)
+        pa = tanh_regressor(wa, self._fa)
         return (ph[0] * gh, ph[1] * gh, ph[2] * gh, pa[0] * ga, pa[1] * ga, pa[2] * ga)
 
     def derivative(self, qh, wh, wa, z2h, z2a, theta_hat):
@@ -140,6 +141,10 @@ class AdaptiveLaw:
                 out[i] = update
         return out
 
-    def estimate(self, theta_hat):
-        """The estimate the controller uses: `theta_hat` clipped into the box."""
-        return [min(max(th, lo), hi) for th, lo, hi in zip(theta_hat, self._lo, self._hi)]
+    def estimate(self, theta_hat, xp=SCALAR):
+        """The estimate the controller uses: `theta_hat` clipped into the box.
+
+        A kernel: six floats, or six arrays with ``xp=ARRAY``.
+        """
+        clip = xp.clip
+        return [clip(th, lo, hi) for th, lo, hi in zip(theta_hat, self._lo, self._hi)]

@@ -32,14 +32,14 @@ Variants (same gains otherwise):
   (``k2s = 0``).
 """
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._validation import as_array, check_choice, instance_or_default as _typed
-from ..model.friction import _regressor
-from ..model.mechanics import _terms, plant_constants
+from ..model.friction import tanh_regressor
+from ..model.mechanics import dynamics_terms, plant_constants
+from ..backend import SCALAR
 from ..params import AdaptationParams, ControllerGains, FrictionParams, PlantParams
 
 __all__ = ["Variant", "VARIANTS", "ControlLaw", "LawOutput"]
@@ -147,16 +147,23 @@ class ControlLaw:
         """Name of the variant (``'ARSTC'``, ``'ARSC'`` or ``'ARC'``)."""
         return self.variant.name
 
-    def evaluate(self, xdh, xda, vdh, vda, adh, ada, qh, qa, wh, wa, theta):
-        """Scalar fast path used by the controller block.
+    def evaluate(self, xdh, xda, vdh, vda, adh, ada, qh, qa, wh, wa, theta, xp=SCALAR):
+        """The law as a kernel: ``(uh, ua, z1h, z1a, z2h, z2a)``.
 
-        Returns ``(uh, ua, z1h, z1a, z2h, z2a)`` as floats; `theta` is a
-        sequence of six floats, ignored without friction feed-forward.
+        Floats with the default ``xp=SCALAR`` (the controller block's fast
+        path); arrays of equal shape with ``xp=ARRAY``. `theta` is a sequence
+        of six estimates (floats or arrays), ignored without friction
+        feed-forward.
+
+        Raises
+        ------
+        ValueError
+            If ``qh`` leaves the cylinder's range, where ``K11 <= 0``.
         """
         c = self._c
-        M11, M22, K11, C11, C12, C21, C22, G1 = _terms(qh, wh, wa, c)
-        if K11 <= 0.0:
-            raise ValueError(f"qh = {float(qh)!r} rad is outside the cylinder's range "
+        M11, M22, K11, C11, C12, C21, C22, G1 = dynamics_terms(qh, wh, wa, c, xp)
+        if xp.any(K11 <= 0.0):
+            raise ValueError(f"qh = {qh!r} rad is outside the cylinder's range "
                              f"(-alpha0, pi - alpha0): the cylinder has no leverage there")
         z1h = qh - xdh
         z1a = qa - xda
@@ -166,20 +173,20 @@ class ControlLaw:
         d_alpha_a = ada - self._k1a * (wa - vda)
         kzh, kza = self._kzh, self._kza
         if self._smooth or self._ff:
-            ph = _regressor(wh, self._fh)
-            pa = _regressor(wa, self._fa)
+            ph = tanh_regressor(wh, self._fh, xp)
+            pa = tanh_regressor(wa, self._fa, xp)
         if self._smooth:
-            norm_h = math.sqrt(ph[0] ** 2 + ph[1] ** 2 + ph[2] ** 2) / M11
-            norm_a = math.sqrt(pa[0] ** 2 + pa[1] ** 2 + pa[2] ** 2) / M22
-            h = max(norm_h, norm_a) * self._box + self._delta_d
+            norm_h = xp.sqrt(ph[0] ** 2 + ph[1] ** 2 + ph[2] ** 2) / M11
+            norm_a = xp.sqrt(pa[0] ** 2 + pa[1] ** 2 + pa[2] ** 2) / M22
+            h = xp.maximum(norm_h, norm_a) * self._box + self._delta_d
             extra = h * h * self._inv4eps
-            kzh += extra
-            kza += extra
+            kzh = kzh + extra
+            kza = kza + extra
         torque_h = M11 * (d_alpha_h - kzh * z2h) + C11 * wh + C12 * wa + G1
         torque_a = M22 * (d_alpha_a - kza * z2a) + C21 * wh + C22 * wa
         if self._ff:
-            torque_h += ph[0] * theta[0] + ph[1] * theta[1] + ph[2] * theta[2]
-            torque_a += pa[0] * theta[3] + pa[1] * theta[4] + pa[2] * theta[5]
+            torque_h = torque_h + ph[0] * theta[0] + ph[1] * theta[1] + ph[2] * theta[2]
+            torque_a = torque_a + pa[0] * theta[3] + pa[1] * theta[4] + pa[2] * theta[5]
         return torque_h / K11, torque_a / c.K22, z1h, z1a, z2h, z2a
 
     def __call__(self, q, qdot, xd, vd, ad, theta_hat=None):

@@ -17,10 +17,18 @@ when ``1 + L = 0``).
 import control as ct
 import numpy as np
 
+from ..blocks import block_info
+from ..engine import compile_loop
+
 __all__ = ["linear_blocks", "linear_loop", "loop_transfer", "loop_transfer_matrix",
            "linear_plant"]
 
 _CONSTANT_ROLES = ("reference", "road", "vehicle")
+
+
+def _role(block):
+    info = block_info(block)
+    return info.role if info is not None else None
 
 
 def _slices(loop):
@@ -58,12 +66,11 @@ def linear_blocks(point, eps=1e-7):
         inputs fed by constant blocks are dropped.
     """
     loop = point.loop
-    ulist, _ = loop._compute_static_io(point.t, point.x, np.zeros(loop.ninputs))
-    constant = {s for b in loop.syslist if getattr(b, "tceas_role", None) in _CONSTANT_ROLES
-                for s in b.output_labels}
+    ulist = compile_loop(loop).signals([point.t], np.reshape(point.x, (-1, 1)))[0][:, 0]
+    constant = {s for b in loop.syslist if _role(b) in _CONSTANT_ROLES for s in b.output_labels}
     blocks = []
     for block, xs, us in _slices(loop):
-        if getattr(block, "tceas_role", None) in _CONSTANT_ROLES:
+        if _role(block) in _CONSTANT_ROLES:
             continue
         lin = ct.linearize(block, point.x[xs], ulist[us], t=point.t, eps=eps,
                            copy_names=True, name=block.name)

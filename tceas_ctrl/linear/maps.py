@@ -4,7 +4,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.friction import _regressor
+from ..model.friction import tanh_regressor
 from ..params import FrictionParams
 from .linearize import linear_blocks, loop_transfer
 from .margins import loop_margins
@@ -108,7 +108,7 @@ def friction_slope(speeds, params=None):
     out = np.empty((2, speeds.size))
     for k, v in enumerate(speeds):
         for i, axis in enumerate((p.h, p.a)):
-            plus, minus = _regressor(v + h, axis), _regressor(v - h, axis)
+            plus, minus = tanh_regressor(v + h, axis), tanh_regressor(v - h, axis)
             theta = axis.amplitudes
             out[i, k] = sum(t * (a - b) for t, a, b in zip(theta, plus, minus)) / (2 * h)
     return out

@@ -21,7 +21,7 @@ import numpy as np
 
 from .._validation import as_real, instance_or_default
 from ..blocks import disturbance_block, plant_block, tanh_friction_block
-from ..model.mechanics import _accelerations, matrices, plant_constants
+from ..model.mechanics import accelerations, matrices, plant_constants
 from ..params import FrictionParams, PlantParams
 from ..signals.reference import CallableReference
 from ..simulation import initial_state
@@ -105,7 +105,7 @@ def static_equilibrium(qh, qa=0.0, plant_params=None, friction_params=None):
     result = op.result
     success = bool(result.success) and op.inputs is not None
     c = plant_constants(plant_params)
-    residual = float("inf") if op.inputs is None else max(abs(a) for a in _accelerations(
+    residual = float("inf") if op.inputs is None else max(abs(a) for a in accelerations(
         qh, 0.0, 0.0, float(op.inputs[0]), float(op.inputs[1]), 0.0, 0.0, c))
     if not success or not residual < 1e-9:
         message = getattr(result, "message", "")

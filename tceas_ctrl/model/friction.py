@@ -22,13 +22,13 @@ mismatch study):
   ``T = sigma0 z + sigma1 z' + sigma2 v``.
 """
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._validation import as_array, as_real, check_range, instance_or_default
 from ..params import AxisFriction, FrictionParams, _Params
+from ..backend import SCALAR
 
 __all__ = [
     "axis_friction_torque",
@@ -38,20 +38,25 @@ __all__ = [
     "LuGreAxis",
     "lugre_bristle_rate",
     "lugre_torque",
+    "tanh_torque",
+    "tanh_regressor",
+    "lugre_rate",
+    "lugre_output",
 ]
 
 
-# --- scalar kernels ----------------------------------------------------------
+# --- kernels ------------------------------------------------------------------
+# No checks; floats with the default ``xp=SCALAR``, arrays with ``xp=ARRAY``.
 
-def _torque(v, f):
-    """tanh friction of one axis at speed `v` (floats only)."""
-    return (f.fs1 * (math.tanh(f.fs2 * v) - math.tanh(f.fs3 * v))
-            + f.fc1 * math.tanh(f.fc2 * v) + f.fb1 * v)
+def tanh_torque(v, f, xp=SCALAR):
+    """Kernel: tanh friction of one axis (:class:`AxisFriction` `f`) at speed `v`."""
+    return (f.fs1 * (xp.tanh(f.fs2 * v) - xp.tanh(f.fs3 * v))
+            + f.fc1 * xp.tanh(f.fc2 * v) + f.fb1 * v)
 
 
-def _regressor(v, f):
-    """The three regressor entries of one axis at speed `v`."""
-    return math.tanh(f.fs2 * v) - math.tanh(f.fs3 * v), math.tanh(f.fc2 * v), v
+def tanh_regressor(v, f, xp=SCALAR):
+    """Kernel: the three regressor entries of one axis at speed `v`."""
+    return xp.tanh(f.fs2 * v) - xp.tanh(f.fs3 * v), xp.tanh(f.fc2 * v), v
 
 
 # --- public functions ---------------------------------------------------------
@@ -106,7 +111,7 @@ def friction_torque(qdot, params=None):
     """
     qdot = as_array("qdot", qdot, (2,))
     p = _friction(params)
-    return np.array([_torque(qdot[0], p.h), _torque(qdot[1], p.a)])
+    return np.array([tanh_torque(qdot[0], p.h), tanh_torque(qdot[1], p.a)])
 
 
 def friction_regressor(qdot, params=None):
@@ -138,8 +143,8 @@ def friction_regressor(qdot, params=None):
     qdot = as_array("qdot", qdot, (2,))
     p = _friction(params)
     phi = np.zeros((2, 6))
-    phi[0, :3] = _regressor(qdot[0], p.h)
-    phi[1, 3:] = _regressor(qdot[1], p.a)
+    phi[0, :3] = tanh_regressor(qdot[0], p.h)
+    phi[1, 3:] = tanh_regressor(qdot[1], p.a)
     return phi
 
 
@@ -170,9 +175,9 @@ class CoulombViscousAxis(_Params):
         object.__setattr__(self, "v_reg", check_range("CoulombViscousAxis.v_reg", self.v_reg,
                                                       0.0, low_open=True, unit="rad/s"))
 
-    def torque(self, v):
-        """Friction torque at speed `v` (float), N m."""
-        return self.Tc * math.tanh(v / self.v_reg) + self.b * v
+    def torque(self, v, xp=SCALAR):
+        """Friction torque at speed `v`, N m (a kernel: floats, or arrays with ``xp=ARRAY``)."""
+        return self.Tc * xp.tanh(v / self.v_reg) + self.b * v
 
 
 @dataclass(frozen=True)
@@ -220,13 +225,15 @@ class LuGreAxis(_Params):
                              f"{self.Tc!r}")
 
 
-def _lugre_rate(z, v, axis):
-    g = axis.Tc + (axis.Ts - axis.Tc) * math.exp(-(v / axis.vs) ** 2)
-    return v - axis.sigma0 * abs(v) * z / g
+def lugre_rate(z, v, axis, xp=SCALAR):
+    """Kernel: LuGre bristle rate (no checks; see :func:`lugre_bristle_rate`)."""
+    g = axis.Tc + (axis.Ts - axis.Tc) * xp.exp(-(v / axis.vs) ** 2)
+    return v - axis.sigma0 * xp.abs(v) * z / g
 
 
-def _lugre_torque(z, v, axis):
-    return axis.sigma0 * z + axis.sigma1 * _lugre_rate(z, v, axis) + axis.sigma2 * v
+def lugre_output(z, v, axis, xp=SCALAR):
+    """Kernel: LuGre friction torque (no checks; see :func:`lugre_torque`)."""
+    return axis.sigma0 * z + axis.sigma1 * lugre_rate(z, v, axis, xp) + axis.sigma2 * v
 
 
 def lugre_bristle_rate(z, v, axis):
@@ -240,12 +247,12 @@ def lugre_bristle_rate(z, v, axis):
         Speed, rad/s.
     axis : LuGreAxis
     """
-    return _lugre_rate(as_real("z", z), as_real("v", v), _lugre(axis))
+    return lugre_rate(as_real("z", z), as_real("v", v), _lugre(axis))
 
 
 def lugre_torque(z, v, axis):
     """LuGre friction torque ``sigma0 z + sigma1 z' + sigma2 v``, N m (arguments as above)."""
-    return _lugre_torque(as_real("z", z), as_real("v", v), _lugre(axis))
+    return lugre_output(as_real("z", z), as_real("v", v), _lugre(axis))
 
 
 def _lugre(axis):

@@ -11,9 +11,10 @@ products (Coriolis and centrifugal) and the viscous actuator damping.
 
 Two layers live here:
 
-* scalar kernels (leading underscore) that run inside every right-hand-side
-  evaluation: plain :mod:`math` on floats with constants folded once per
-  parameter set (:func:`plant_constants`), no arrays;
+* kernels (:func:`inertia`, :func:`dynamics_terms`, :func:`accelerations`)
+  that run inside every right-hand-side evaluation: no argument checks,
+  constants folded once per parameter set (:func:`plant_constants`), on
+  floats or, with ``xp=ARRAY`` (:mod:`tceas_ctrl.model.backend`), on arrays;
 * the public array functions (:func:`matrices`, :func:`forward_dynamics`,
   energies) built on them, with argument checks.
 """
@@ -25,9 +26,13 @@ import numpy as np
 
 from .._validation import as_array
 from ..params import PlantParams
+from ..backend import SCALAR
 
 __all__ = [
     "plant_constants",
+    "inertia",
+    "dynamics_terms",
+    "accelerations",
     "matrices",
     "forward_dynamics",
     "kinetic_energy",
@@ -92,30 +97,32 @@ def plant_constants(params=None):
     return _cached_constants(params)
 
 
-# --- scalar kernels ---------------------------------------------------------
+# --- kernels ------------------------------------------------------------------
+# No checks, constants folded (:func:`plant_constants`); floats with the default
+# ``xp=SCALAR``, arrays element-wise with ``xp=ARRAY``.
 
-def _inertia(qh, c):
-    """Return ``(M11, M22)`` at elevation `qh`."""
-    sb = math.sin(qh + c.alpha0)
-    s2 = c.s2_0 - c.two_RaRd * math.cos(qh + c.alpha0)
-    cq = math.cos(qh)
+def inertia(qh, c, xp=SCALAR):
+    """Kernel: ``(M11, M22)`` at elevation `qh`."""
+    sb = xp.sin(qh + c.alpha0)
+    s2 = c.s2_0 - c.two_RaRd * xp.cos(qh + c.alpha0)
+    cq = xp.cos(qh)
     return (c.M11_0 + c.AJ * sb * sb / s2,
             c.M22_0 + c.mhLaLh * cq + c.mhLh2_3 * cq * cq)
 
 
-def _terms(qh, wh, wa, c):
-    """Return ``M11, M22, K11, C11, C12, C21, C22, G1`` (spec section 6)."""
+def dynamics_terms(qh, wh, wa, c, xp=SCALAR):
+    """Kernel: ``M11, M22, K11, C11, C12, C21, C22, G1`` (spec section 6)."""
     b = qh + c.alpha0
-    sb = math.sin(b)
-    cb = math.cos(b)
+    sb = xp.sin(b)
+    cb = xp.cos(b)
     s2 = c.s2_0 - c.two_RaRd * cb
     sin2_s2 = sb * sb / s2
-    sq = math.sin(qh)
-    cq = math.cos(qh)
+    sq = xp.sin(qh)
+    cq = xp.cos(qh)
     s2q = 2.0 * sq * cq                                   # sin(2 qh)
     M11 = c.M11_0 + c.AJ * sin2_s2
     M22 = c.M22_0 + c.mhLaLh * cq + c.mhLh2_3 * cq * cq
-    K11 = c.K11_0 * sb / math.sqrt(s2)
+    K11 = c.K11_0 * sb / xp.sqrt(s2)
     C11 = c.AJ * (sb * cb / s2 - c.RaRd * sb * sin2_s2 / s2) * wh + c.AB * sin2_s2
     C12 = (c.half_mhLaLh * sq + c.mhLh2_6 * s2q) * wa
     C21 = -c.mhLh2_3 * s2q * wa
@@ -124,13 +131,13 @@ def _terms(qh, wh, wa, c):
     return M11, M22, K11, C11, C12, C21, C22, G1
 
 
-def _accelerations(qh, wh, wa, uh, ua, tau_h, tau_a, c):
-    """Return ``(qh'', qa'')`` for voltages `uh, ua` and external torques `tau`.
+def accelerations(qh, wh, wa, uh, ua, tau_h, tau_a, c, xp=SCALAR):
+    """Kernel: ``(qh'', qa'')`` for voltages `uh, ua` and external torques `tau`.
 
     ``tau_h = fc - dh - Tfh`` and ``tau_a = fs - da - Tfa`` (N m) collect
     everything that is not the motor or the rigid body.
     """
-    M11, M22, K11, C11, C12, C21, C22, G1 = _terms(qh, wh, wa, c)
+    M11, M22, K11, C11, C12, C21, C22, G1 = dynamics_terms(qh, wh, wa, c, xp)
     ah = (K11 * uh - C11 * wh - C12 * wa - G1 + tau_h) / M11
     aa = (c.K22 * ua - C21 * wh - C22 * wa + tau_a) / M22
     return ah, aa
@@ -189,7 +196,7 @@ def matrices(q, qdot, params=None):
     """
     q, qdot = _state(q, qdot, params, check_range=True)
     c = plant_constants(params)
-    M11, M22, K11, C11, C12, C21, C22, G1 = _terms(q[0], qdot[0], qdot[1], c)
+    M11, M22, K11, C11, C12, C21, C22, G1 = dynamics_terms(q[0], qdot[0], qdot[1], c)
     return (np.array([[M11, 0.0], [0.0, M22]]),
             np.array([[K11, 0.0], [0.0, c.K22]]),
             np.array([[C11, C12], [C21, C22]]),
@@ -225,14 +232,14 @@ def forward_dynamics(q, qdot, u, friction_torque=(0.0, 0.0), disturbance=(0.0, 0
     d = as_array("disturbance", disturbance, (2,))
     f = as_array("actuator_error", actuator_error, (2,))
     c = plant_constants(params)
-    return np.array(_accelerations(q[0], qdot[0], qdot[1], u[0], u[1],
+    return np.array(accelerations(q[0], qdot[0], qdot[1], u[0], u[1],
                                    f[0] - d[0] - tf[0], f[1] - d[1] - tf[1], c))
 
 
 def kinetic_energy(q, qdot, params=None):
     """Kinetic energy ``qdot^T M(q) qdot / 2`` including reflected actuator inertia, J."""
     q, qdot = _state(q, qdot)
-    M11, M22 = _inertia(q[0], plant_constants(params))
+    M11, M22 = inertia(q[0], plant_constants(params))
     return 0.5 * (M11 * qdot[0] ** 2 + M22 * qdot[1] ** 2)
 
 

@@ -50,11 +50,11 @@ rates of 0.1 rad/s), yaw (straight driving), and the cylinder's and azimuth
 motor's reactions on the hull.
 """
 
-import math
 
 import numpy as np
 
 from .._validation import as_array, instance_or_default
+from ..backend import SCALAR
 from ..params import PlantParams
 from .vehicle import VehicleParams
 
@@ -77,11 +77,14 @@ class MountLoads:
         self._mhg, self._mhhm = p.mh * p.g, p.mh * self._hm
         self._P0 = p.mh * p.La * p.Lh / 2.0
 
-    def torques(self, qh, qa, z_acc, pitch, pitch_acc, roll, roll_acc):
-        """``(dh, da)`` in N m for the plant's angles and the hull's motion."""
+    def torques(self, qh, qa, z_acc, pitch, pitch_acc, roll, roll_acc, xp=SCALAR):
+        """``(dh, da)`` in N m for the plant's angles and the hull's motion.
+
+        A kernel: floats, or arrays with ``xp=ARRAY``.
+        """
         g, La, hm = self._g, self._La, self._hm
-        sh, ch = math.sin(qh), math.cos(qh)
-        sa, ca = math.sin(qa), math.cos(qa)
+        sh, ch = xp.sin(qh), xp.cos(qh)
+        sa, ca = xp.sin(qa), xp.cos(qa)
         # effective acceleration at the trunnion, e = a - g_h
         e_x = pitch_acc * hm - g * pitch
         e_y = -roll_acc * hm + g * roll

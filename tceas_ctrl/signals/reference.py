@@ -19,11 +19,11 @@ paper's deliberate "extreme transition" and it violates the paper's own
 assumption 1 (``x1d`` in C3); the controller sees a step in ``x1d''`` there.
 """
 
-import math
 
 import numpy as np
 
 from .._validation import as_array, as_vector, check_range
+from ..backend import ARRAY, SCALAR
 
 __all__ = [
     "ReferenceSignal",
@@ -46,6 +46,15 @@ class ReferenceSignal:
         """Return ``(xdh, xda, vdh, vda, adh, ada)`` at time `t` as floats."""
         raise NotImplementedError
 
+    def evaluate_many(self, t):
+        """:meth:`evaluate` on an array of times: an array of shape ``(6, len(t))``.
+
+        Subclasses override it with a vectorized form; this default calls
+        :meth:`evaluate` once per time.
+        """
+        t = np.asarray(t, dtype=float).reshape(-1)
+        return np.array([self.evaluate(float(ti)) for ti in t], dtype=float).reshape(-1, 6).T
+
     def __call__(self, t):
         """Evaluate at a time or an array of times.
 
@@ -58,7 +67,7 @@ class ReferenceSignal:
         if t_arr.ndim == 0:
             r = self.evaluate(float(t_arr))
             return np.array(r[0:2]), np.array(r[2:4]), np.array(r[4:6])
-        values = np.array([self.evaluate(float(ti)) for ti in t_arr.ravel()]).T
+        values = self.evaluate_many(t_arr.ravel())
         return values[0:2], values[2:4], values[4:6]
 
 
@@ -80,13 +89,16 @@ class PositioningReference(ReferenceSignal):
     def __init__(self, amplitude=(0.1, 0.6)):
         self.amplitude = as_vector("amplitude", amplitude, 2)
 
-    def evaluate(self, t):
-        e = math.exp(-t * t)
+    def evaluate(self, t, xp=SCALAR):
+        e = xp.exp(-t * t)
         Ah, Aa = self.amplitude
         shape = 1.0 - e
         speed = 2.0 * t * e
         accel = (2.0 - 4.0 * t * t) * e
         return Ah * shape, Aa * shape, Ah * speed, Aa * speed, Ah * accel, Aa * accel
+
+    def evaluate_many(self, t):
+        return np.array(PositioningReference.evaluate(self, np.asarray(t, dtype=float), ARRAY))
 
     def __repr__(self):
         return f"PositioningReference(amplitude={self.amplitude})"
@@ -122,9 +134,20 @@ class ServoReference(PositioningReference):
         tau = t - self.t_switch
         if tau <= 0.0:
             return r
+        return self._add_sine(r, tau, SCALAR)
+
+    def evaluate_many(self, t):
+        t = np.asarray(t, dtype=float)
+        r = PositioningReference.evaluate(self, t, ARRAY)
+        tau = t - self.t_switch
+        on = tau > 0.0
+        with_sine = self._add_sine(r, np.where(on, tau, 0.0), ARRAY)
+        return np.array([np.where(on, a, b) for a, b in zip(with_sine, r)])
+
+    def _add_sine(self, r, tau, xp):
         w = self.omega
-        e = math.exp(-tau)
-        sn, cs = math.sin(w * tau), math.cos(w * tau)
+        e = xp.exp(-tau)
+        sn, cs = xp.sin(w * tau), xp.cos(w * tau)
         shape = sn * (1.0 - e)
         speed = w * cs * (1.0 - e) + sn * e
         accel = -w * w * sn * (1.0 - e) + 2.0 * w * cs * e - sn * e
@@ -178,6 +201,17 @@ class SampledReference(ReferenceSignal):
             return self._last + (0.0, 0.0, 0.0, 0.0)
         x, v, a = (s(t) for s in self._splines)
         return float(x[0]), float(x[1]), float(v[0]), float(v[1]), float(a[0]), float(a[1])
+
+    def evaluate_many(self, t):
+        t = np.asarray(t, dtype=float).reshape(-1)
+        inside = (t >= self._t0) & (t < self._t1)
+        held = np.where(t < self._t0, 0, 1)
+        values = np.zeros((6, t.size))
+        values[0:2] = np.array([self._first, self._last]).T[:, held]
+        if inside.any():
+            for k, spline in enumerate(self._splines):
+                values[2 * k:2 * k + 2, inside] = spline(t[inside]).T
+        return values
 
 
 class CallableReference(ReferenceSignal):

@@ -25,7 +25,7 @@ def test_blocks_are_nonlinear_systems_with_no_shared_params(factory):
     block = factory()
     assert isinstance(block, ct.NonlinearIOSystem)
     assert block.params == {}
-    assert block.tceas_role
+    assert block.tceas.role
 
 
 def test_signal_names():
@@ -49,7 +49,7 @@ def test_two_blocks_with_different_parameters_keep_their_own():
                            check_unused=False)
     w = [0.3, -0.2]
     out = both.output(0.0, [], w)
-    assert out[0] == pytest.approx(friction_torque(w, weak.tceas_params)[0])
+    assert out[0] == pytest.approx(friction_torque(w, weak.tceas.params)[0])
     assert out[1] == pytest.approx(friction_torque(w)[0])
     # and python-control's params argument cannot reach into a block
     np.testing.assert_array_equal(out, both.output(0.0, [], w, params={"fs1": 0.0, "h": 1.0}))
@@ -88,13 +88,13 @@ def test_adaptation_block_integrates_the_projected_law_and_clips():
     u = np.array([0.1, 0.05, 0.01, -1e-3, 2e-3])
     np.testing.assert_allclose(block.dynamics(0.0, x, u), law.derivative(*u, list(x)))
     np.testing.assert_array_equal(block.output(0.0, x, u), [10.0, 0.0, 200.0, 20.0, 0.0, 30.0])
-    assert block.tceas_initial_state(0.0, {}) == [10.0] * 6
+    assert block.tceas.initial_state(0.0, {}) == [10.0] * 6
 
 
 def test_reference_block_outputs_the_signal():
     block = reference_block("servo")
     t = 4.2
-    np.testing.assert_array_equal(block.output(t, [], []), block.tceas_signal.evaluate(t))
+    np.testing.assert_array_equal(block.output(t, [], []), block.tceas.params.evaluate(t))
 
 
 def test_disturbance_block_constants_and_callables():

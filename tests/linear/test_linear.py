@@ -32,7 +32,7 @@ def test_linearized_plant_equals_finite_differences_of_the_model(rng):
         point = frozen_point("ARSTC", *q, *w)
         P = _plant(point)
         # the plant's eight inputs at the point: uh ua Tfh Tfa dh da fc fs
-        u0 = point.loop._compute_static_io(0.0, point.x, [])[0][:8]
+        u0 = tc.compile_loop(point.loop).signals([0.0], point.x.reshape(-1, 1))[0][:8, 0]
         h = 1e-6
 
         def f(x, u):
@@ -84,7 +84,7 @@ def test_static_equilibrium():
 
 def test_frozen_point_sits_on_its_ramp():
     point = frozen_point("ARC", 0.2, 0.4, 0.1, -0.2)
-    out = point.loop._out(0.0, point.x, [])
+    out = point.loop.output(0.0, point.x, [])
     labels = point.loop.output_labels
     for name in ("z1h", "z1a", "z2h", "z2a"):
         assert out[labels.index(name)] == pytest.approx(0.0, abs=1e-15)

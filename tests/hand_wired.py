@@ -1,27 +1,21 @@
-"""The closed loop of :func:`tceas_ctrl.closed_loop` as one plain function.
+"""Test helper: the closed loop of :func:`tceas_ctrl.closed_loop` wired by hand.
 
-This is the same dynamics written without the block diagram: one Python
-function that calls the same scalar kernels in the order the signals flow.
-It exists for two reasons:
-
-* a check of the wiring: the interconnected loop's right-hand side must
-  equal this function's (``tests/test_wiring.py``);
-* a speed reference: ``benchmarks/bench_rhs.py`` prints the cost of the
-  interconnect beside this function's.
-
-It covers the default diagram (tanh friction, a time-only disturbance);
-use the blocks for anything else.
+The same dynamics written without the block diagram: one Python function
+that calls the kernels in the order the signals flow. The tests check that
+both engines (python-control's interconnect and the compiled loop) equal it,
+i.e. that the wiring by signal names connects what the spec says. It covers
+the default diagram (tanh friction, a time-only disturbance).
 """
 
 import numpy as np
 
-from ._validation import check_choice, instance_or_default
-from .laws.adaptation import AdaptiveLaw
-from .laws.tracking import VARIANTS, ControlLaw
-from .model.friction import _torque
-from .model.mechanics import _accelerations, plant_constants
-from .params import FrictionParams, PlantParams
-from .signals.reference import as_reference
+from tceas_ctrl._validation import check_choice, instance_or_default
+from tceas_ctrl.laws.adaptation import AdaptiveLaw
+from tceas_ctrl.laws.tracking import VARIANTS, ControlLaw
+from tceas_ctrl.model.friction import tanh_torque
+from tceas_ctrl.model.mechanics import accelerations, plant_constants
+from tceas_ctrl.params import FrictionParams, PlantParams
+from tceas_ctrl.signals.reference import as_reference
 
 __all__ = ["fused_closed_loop"]
 
@@ -72,9 +66,9 @@ def fused_closed_loop(controller="ARSTC", reference="positioning", *, dh=None, d
         else:
             theta = no_estimate
         uh, ua, _, _, z2h, z2a = law.evaluate(*signal.evaluate(t), qh, qa, wh, wa, theta)
-        tau_h = fc(t) - dh(t) - _torque(wh, fh)
-        tau_a = fs(t) - da(t) - _torque(wa, fa)
-        ah, aa = _accelerations(qh, wh, wa, uh, ua, tau_h, tau_a, c)
+        tau_h = fc(t) - dh(t) - tanh_torque(wh, fh)
+        tau_a = fs(t) - da(t) - tanh_torque(wa, fa)
+        ah, aa = accelerations(qh, wh, wa, uh, ua, tau_h, tau_a, c)
         if not variant.adaptive:
             return np.array((wh, wa, ah, aa))
         return np.array([wh, wa, ah, aa] + adaptive.derivative(qh, wh, wa, z2h, z2a,

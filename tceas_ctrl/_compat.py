@@ -1,0 +1,101 @@
+"""The one place that relies on how python-control lays out an interconnected system.
+
+:mod:`tceas_ctrl.engine` compiles a diagram from the attributes that
+:class:`control.InterconnectedSystem` documents (``syslist``,
+``connect_map``, ``input_map``, ``output_map``, ``params``) and from each
+block's public ``dynamics``/``output`` methods. No private python-control
+name is called anywhere in tceas-ctrl. What python-control does not promise
+is the meaning of those matrices' layout (subsystem inputs stacked in
+``syslist`` order, outputs then inputs in ``output_map``);
+:func:`interconnect_layout` reads them and checks their shapes, and
+``tests/test_compat.py`` checks their meaning against python-control's own
+evaluation, so a python-control release that changes them fails loudly.
+"""
+
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+
+__all__ = []   # private to the package
+
+#: The python-control series this layout was checked against (pyproject pins it).
+SUPPORTED_CONTROL = (0, 10)
+
+
+@dataclass(frozen=True)
+class InterconnectLayout:
+    """The blocks of a diagram and its connection matrices.
+
+    Attributes
+    ----------
+    blocks : tuple of control.NonlinearIOSystem
+    connect_map : ndarray, shape (sum of block inputs, sum of block outputs)
+        Block input ``i`` receives ``connect_map[i] @ y`` from the stacked
+        block outputs ``y`` ...
+    input_map : ndarray, shape (sum of block inputs, system inputs)
+        ... plus ``input_map[i] @ u`` from the system's inputs.
+    output_map : ndarray, shape (system outputs, sum of block outputs + inputs)
+        System outputs from the stacked block outputs, then block inputs.
+    params : dict
+        Parameters that python-control passes to every block (merged).
+    """
+
+    blocks: tuple
+    connect_map: np.ndarray
+    input_map: np.ndarray
+    output_map: np.ndarray
+    params: dict
+
+
+def interconnect_layout(sys):
+    """Read the layout of `sys` (an interconnected system, or one block as a diagram).
+
+    Raises
+    ------
+    TypeError
+        If the installed python-control lays out `sys` differently from what
+        this module knows (the message names the attribute).
+    """
+    if isinstance(sys, ct.InterconnectedSystem):
+        blocks = tuple(sys.syslist)
+        n_in = sum(b.ninputs for b in blocks)
+        n_out = sum(b.noutputs for b in blocks)
+        maps = {"connect_map": (n_in, n_out), "input_map": (n_in, sys.ninputs),
+                "output_map": (sys.noutputs, n_out + n_in)}
+        found = {}
+        for attr, shape in maps.items():
+            value = getattr(sys, attr, None)
+            if not isinstance(value, np.ndarray) or value.shape != shape:
+                raise TypeError(
+                    f"python-control {ct.__version__}: InterconnectedSystem.{attr} is "
+                    f"{type(value).__name__} of shape {getattr(value, 'shape', None)}, expected "
+                    f"an array of shape {shape}; tceas-ctrl supports control "
+                    f"{'.'.join(map(str, SUPPORTED_CONTROL))}.x")
+            found[attr] = np.array(value, dtype=float)
+        return InterconnectLayout(blocks, found["connect_map"], found["input_map"],
+                                  found["output_map"], dict(sys.params))
+    # a lone block: its inputs are the system's, its outputs the system's
+    n_in, n_out = sys.ninputs, sys.noutputs
+    return InterconnectLayout((sys,), np.zeros((n_in, n_out)), np.eye(n_in),
+                              np.hstack([np.eye(n_out), np.zeros((n_out, n_in))]), {})
+
+
+def block_functions(block, params):
+    """``(update, output)`` of a block through python-control's public methods.
+
+    They take and return float sequences, as kernels do; `params` are the
+    values python-control would pass inside the interconnect (the block's
+    own, updated with the diagram's), so both engines evaluate the same.
+    """
+    dynamics, output_method = block.dynamics, block.output
+
+    def update(t, x, u):
+        return dynamics(t, np.asarray(x, dtype=float), np.asarray(u, dtype=float),
+                        params).tolist()
+
+    def output(t, x, u):
+        return np.asarray(output_method(t, np.asarray(x, dtype=float),
+                                        np.asarray(u, dtype=float), params)).tolist()
+
+    return update, output

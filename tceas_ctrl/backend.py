@@ -1,0 +1,40 @@
+"""Two math backends for the kernels: plain floats (fast) and numpy arrays (vectorized).
+
+A kernel written against ``xp`` runs on floats with :data:`SCALAR`, inside
+every right-hand-side evaluation, and on whole trajectories with
+:data:`ARRAY`, when the compiled loop reconstructs the outputs from the
+states in one pass. The same arithmetic serves both, so the two cannot
+drift apart.
+
+Examples
+--------
+>>> import numpy as np
+>>> from tceas_ctrl.backend import ARRAY, SCALAR
+>>> def f(v, xp=SCALAR):
+...     return xp.tanh(2.0 * v) + xp.maximum(v, 0.0)
+>>> float(f(0.5)) == float(f(np.array([0.5]), ARRAY)[0])
+True
+"""
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+
+__all__ = ["SCALAR", "ARRAY"]
+
+
+def _clip(value, low, high):
+    return low if value < low else high if value > high else value
+
+
+#: Functions of Python floats (the :mod:`math` module, ``max``, ``min``).
+SCALAR = SimpleNamespace(
+    name="scalar", sin=math.sin, cos=math.cos, tanh=math.tanh, exp=math.exp, sqrt=math.sqrt,
+    abs=abs, maximum=max, minimum=min, clip=_clip, any=bool, where=lambda c, a, b: a if c else b)
+
+#: The same functions on numpy arrays, element-wise.
+ARRAY = SimpleNamespace(
+    name="array", sin=np.sin, cos=np.cos, tanh=np.tanh, exp=np.exp, sqrt=np.sqrt,
+    abs=np.abs, maximum=np.maximum, minimum=np.minimum, clip=np.clip,
+    any=lambda c: bool(np.any(c)), where=np.where)

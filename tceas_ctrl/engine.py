@@ -1,0 +1,385 @@
+"""The compiled loop: a block diagram evaluated once per call, in signal order.
+
+python-control's interconnect evaluates a diagram by sweeping every block's
+output function until the signals stop changing (three sweeps for the
+paper's loop: 24 output calls and 8 updates per right-hand side).
+:func:`compile_loop` reads the same diagram (the blocks and the connection
+matrices of a :func:`control.interconnect` system) and writes one
+right-hand-side function that
+
+* evaluates first the blocks whose outputs do not depend on their inputs
+  (the plant, the adaptation, the reference, a road), then the others
+  (friction, controller, mount loads) in an order in which every input is
+  computed before it is read, each exactly once;
+* keeps every signal in a local variable and calls each block's
+  :class:`~tceas_ctrl.blocks.Kernel` on plain floats;
+* refuses a diagram whose direct-feedthrough blocks form a cycle (an
+  algebraic loop), naming the blocks of the cycle.
+
+A block that is not one of tceas-ctrl's (no kernel) is called through its
+python-control ``dynamics`` and ``output`` methods, and a linear
+:class:`control.StateSpace` through its matrices, so any continuous-time
+diagram compiles. After a simulation the outputs are reconstructed from the
+state trajectory in one vectorized pass (each kernel's ``output_many``).
+
+The generated source is kept as :attr:`CompiledLoop.source`: print it to see
+what the diagram computes, in what order.
+"""
+
+import linecache
+import threading
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+
+from ._compat import block_functions, interconnect_layout
+from .blocks._base import Kernel, block_info
+
+__all__ = ["compile_loop", "CompiledLoop", "AlgebraicLoopError", "finite_difference_jacobian"]
+
+
+class AlgebraicLoopError(ValueError):
+    """The diagram has a cycle of blocks whose outputs depend on their inputs.
+
+    Attributes
+    ----------
+    cycle : list of str
+        Names of the blocks on the cycle, the first repeated at the end.
+    """
+
+    def __init__(self, cycle):
+        self.cycle = list(cycle)
+        super().__init__("algebraic loop: the outputs of " + " -> ".join(
+            repr(name) for name in self.cycle) + " depend on each other at the same instant "
+            "(every block on the cycle has direct feedthrough); break it with a block that "
+            "has states, or mark a block's feedthrough correctly in its BlockInfo")
+
+
+@dataclass(frozen=True)
+class _Block:
+    """One block of the compiled diagram: its kernel and where its signals live."""
+
+    name: str
+    kernel: Kernel
+    feedthrough: bool
+    states: range           # indices in the diagram's state vector
+    inputs: range           # indices in the stacked block inputs
+    outputs: range          # indices in the stacked block outputs
+
+
+def _kernel_of(block, params):
+    """Kernel and feedthrough of a block: its own, or built from python-control's API."""
+    info = block_info(block)
+    if info is not None:
+        return info.kernel, info.feedthrough
+    if isinstance(block, ct.StateSpace):
+        A, B, C, D = (np.asarray(m, dtype=float) for m in (block.A, block.B, block.C, block.D))
+
+        def update(t, x, u):
+            return (A @ np.asarray(x, dtype=float) + B @ np.asarray(u, dtype=float)).tolist()
+
+        def output(t, x, u):
+            return (C @ np.asarray(x, dtype=float) + D @ np.asarray(u, dtype=float)).tolist()
+
+        def output_many(t, x, u):
+            return C @ np.asarray(x, dtype=float).reshape(-1, t.size) + D @ np.asarray(
+                u, dtype=float).reshape(-1, t.size)
+
+        return Kernel(output, update, output_many), bool(np.any(D))
+    local = dict(block.params)
+    local.update(params)
+    update, output = block_functions(block, local)
+    if getattr(block, "outfcn", None) is None and block.nstates:
+        # python-control's convention: no output function means y = x
+        return Kernel(None, update, None), False
+    # unknown: assume the outputs may depend on the inputs
+    return Kernel(output, update if block.nstates else None, None), True
+
+
+def _order(blocks, connect_map):
+    """Evaluation order of the outputs; raises AlgebraicLoopError for a cycle."""
+    owner = np.empty(connect_map.shape[1], dtype=int)
+    for b, block in enumerate(blocks):
+        owner[list(block.outputs)] = b
+    feeds = {b: sorted({int(owner[k]) for i in block.inputs
+                        for k in np.flatnonzero(connect_map[i])})
+             for b, block in enumerate(blocks)}
+    order = [b for b, block in enumerate(blocks) if not block.feedthrough]
+    state = {b: "done" for b in order}      # feedthrough blocks: absent, "open" or "done"
+
+    def visit(b, path):
+        state[b] = "open"
+        for a in feeds[b]:
+            if state.get(a) == "open":
+                cycle = path[path.index(a):] + [a]
+                raise AlgebraicLoopError([blocks[i].name for i in cycle])
+            if a not in state:
+                visit(a, path + [a])
+        state[b] = "done"
+        order.append(b)
+
+    for b, block in enumerate(blocks):
+        if block.feedthrough and b not in state:
+            visit(b, [b])
+    return order
+
+
+def _terms(row):
+    """Nonzero entries of a connection row: ``[(index, gain), ...]``."""
+    return [(int(k), float(row[k])) for k in np.flatnonzero(row)]
+
+
+class CompiledLoop:
+    """A continuous-time block diagram compiled to one right-hand-side function.
+
+    Made by :func:`compile_loop`; immutable and safe to share between
+    threads (it keeps no state between calls).
+
+    Attributes
+    ----------
+    system : control.NonlinearIOSystem
+        The diagram it was compiled from (not modified).
+    order : tuple of str
+        Block names in the order their outputs are evaluated.
+    source : str
+        The generated right-hand side, as Python source.
+    nstates, ninputs, noutputs : int
+    state_labels, input_labels, output_labels : list of str
+        Those of `system`.
+    """
+
+    _serial = 0
+    _serial_lock = threading.Lock()
+
+    def __init__(self, sys):
+        if not isinstance(sys, ct.NonlinearIOSystem):
+            raise TypeError(f"sys = {sys!r} is not allowed: must be a control.NonlinearIOSystem")
+        if ct.isdtime(sys, strict=True):
+            raise ValueError(f"sys = {sys.name!r} is discrete-time (dt = {sys.dt!r}): the "
+                             "compiled loop integrates continuous-time diagrams")
+        layout = interconnect_layout(sys)
+        self.system = sys
+        self.name = sys.name
+        self.nstates, self.ninputs, self.noutputs = sys.nstates, sys.ninputs, sys.noutputs
+        self.state_labels = list(sys.state_labels)
+        self.input_labels = list(sys.input_labels)
+        self.output_labels = list(sys.output_labels)
+        self._layout = layout
+        blocks, xi, ui, yi = [], 0, 0, 0
+        for block in layout.blocks:
+            if ct.isdtime(block, strict=True):
+                raise ValueError(f"block {block.name!r} is discrete-time (dt = {block.dt!r}): "
+                                 "the compiled loop integrates continuous-time diagrams")
+            kernel, feedthrough = _kernel_of(block, layout.params)
+            blocks.append(_Block(block.name, kernel, feedthrough,
+                                 range(xi, xi + block.nstates), range(ui, ui + block.ninputs),
+                                 range(yi, yi + block.noutputs)))
+            xi, ui, yi = xi + block.nstates, ui + block.ninputs, yi + block.noutputs
+        self._blocks = blocks
+        self._n_block_inputs, self._n_block_outputs = ui, yi
+        self._sources = [(_terms(layout.connect_map[i]), _terms(layout.input_map[i]))
+                         for i in range(ui)]
+        self._order = _order(blocks, layout.connect_map)
+        self.order = tuple(blocks[b].name for b in self._order)
+        self.source, self._rhs = self._generate()
+
+    # --- the generated right-hand side -------------------------------------------------
+
+    def _input_expression(self, i):
+        from_outputs, from_inputs = self._sources[i]
+        terms = [f"y{k}" if g == 1.0 else f"{g!r} * y{k}" for k, g in from_outputs]
+        terms += [f"u[{m}]" if g == 1.0 else f"{g!r} * u[{m}]" for m, g in from_inputs]
+        if not terms:
+            return "0.0"
+        return terms[0] if len(terms) == 1 else "(" + " + ".join(terms) + ")"
+
+    def _inputs_tuple(self, block):
+        items = [self._input_expression(i) for i in block.inputs]
+        return "(" + "".join(f"{e}, " for e in items) + ")"
+
+    def _generate(self):
+        namespace = {"_array": np.array}
+        lines = ["def rhs(t, x, u=()):", "    x = x.tolist()"]
+        for b in self._order:
+            block = self._blocks[b]
+            lines.append(f"    # {block.name!r}: outputs"
+                         + ("" if block.feedthrough else " (no feedthrough)"))
+            ys = [f"y{k}" for k in block.outputs]
+            if not ys:
+                continue
+            target = ", ".join(ys) + ("," if len(ys) == 1 else "")
+            xs = f"x[{block.states.start}:{block.states.stop}]" if block.states else "()"
+            if block.kernel.output is None:          # outputs are the first states
+                start = block.states.start
+                lines.append(f"    {target} = x[{start}:{start + len(ys)}]")
+                continue
+            namespace[f"out{b}"] = block.kernel.output
+            if block.feedthrough:
+                inputs = self._inputs_tuple(block)
+            else:
+                namespace[f"zeros{b}"] = (0.0,) * len(block.inputs)
+                inputs = f"zeros{b}"
+            lines.append(f"    {target} = out{b}(t, {xs}, {inputs})")
+        parts = []
+        for b, block in enumerate(self._blocks):
+            if not block.states:
+                continue
+            if block.kernel.update is None:
+                raise ValueError(f"block {block.name!r} has {len(block.states)} states but its "
+                                 "kernel has no update function")
+            namespace[f"upd{b}"] = block.kernel.update
+            lines.append(f"    # {block.name!r}: state derivatives")
+            lines.append(f"    d{b} = upd{b}(t, x[{block.states.start}:{block.states.stop}], "
+                         f"{self._inputs_tuple(block)})")
+            parts.append(f"*d{b}")
+        lines.append(f"    return _array([{', '.join(parts)}], dtype=float)")
+        source = "\n".join(lines) + "\n"
+        with CompiledLoop._serial_lock:
+            CompiledLoop._serial += 1
+            filename = f"<tceas-ctrl compiled loop {CompiledLoop._serial}>"
+        # so that a traceback through the generated function shows its lines
+        linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
+        exec(compile(source, filename, "exec"), namespace)
+        return source, namespace["rhs"]
+
+    # --- evaluation ------------------------------------------------------------------
+
+    def rhs(self, t, x, u=()):
+        """State derivative ``dx/dt`` at time `t`, state `x` (and constant inputs `u`).
+
+        Returns
+        -------
+        ndarray, shape (nstates,)
+        """
+        return self._rhs(t, np.asarray(x, dtype=float), u)
+
+    def jacobian(self, t, x, u=()):
+        """Finite-difference Jacobian ``d rhs / dx`` at ``(t, x)``, shape (nstates, nstates)."""
+        return finite_difference_jacobian(lambda t_, x_: self._rhs(t_, x_, u), t, x)
+
+    def signals(self, t, X, U=None):
+        """Every block's inputs and outputs along a trajectory, in one vectorized pass.
+
+        Parameters
+        ----------
+        t : array_like, shape (n,)
+        X : array_like, shape (nstates, n)
+        U : array_like, shape (ninputs, n), optional
+            External inputs (zero if omitted).
+
+        Returns
+        -------
+        block_inputs : ndarray, shape (sum of block inputs, n)
+        block_outputs : ndarray, shape (sum of block outputs, n)
+            Stacked in the order of the diagram's blocks, as python-control
+            stacks them.
+        """
+        t = np.asarray(t, dtype=float).reshape(-1)
+        n = t.size
+        X = np.asarray(X, dtype=float).reshape(self.nstates, n)
+        U = np.zeros((self.ninputs, n)) if U is None else np.asarray(
+            U, dtype=float).reshape(self.ninputs, n)
+        Y = np.zeros((self._n_block_outputs, n))
+        UB = np.zeros((self._n_block_inputs, n))
+
+        def block_inputs(block):
+            for i in block.inputs:
+                from_outputs, from_inputs = self._sources[i]
+                UB[i] = sum((g * Y[k] for k, g in from_outputs), np.zeros(n)) + sum(
+                    (g * U[m] for m, g in from_inputs), np.zeros(n))
+            return UB[block.inputs.start:block.inputs.stop]
+
+        for b in self._order:
+            block = self._blocks[b]
+            if not block.outputs:
+                continue
+            xs = X[block.states.start:block.states.stop]
+            kernel = block.kernel
+            if kernel.output is None:
+                Y[block.outputs.start:block.outputs.stop] = xs[:len(block.outputs)]
+                continue
+            us = block_inputs(block) if block.feedthrough else np.zeros((len(block.inputs), n))
+            if kernel.output_many is not None:
+                values = kernel.output_many(t, list(xs), list(us))
+                for j, k in enumerate(block.outputs):
+                    Y[k] = np.broadcast_to(np.asarray(values[j], dtype=float), (n,))
+            else:    # point by point, for blocks that have no vectorized form
+                for p in range(n):
+                    Y[block.outputs.start:block.outputs.stop, p] = kernel.output(
+                        float(t[p]), xs[:, p].tolist(), us[:, p].tolist())
+        for block in self._blocks:
+            block_inputs(block)
+        return UB, Y
+
+    def outputs(self, t, X, U=None):
+        """The diagram's outputs along a trajectory: shape (noutputs, n), one vectorized pass."""
+        UB, Y = self.signals(t, X, U)
+        return self._layout.output_map @ np.vstack([Y, UB])
+
+    def output(self, t, x, u=None):
+        """The diagram's outputs at one time and state, shape (noutputs,)."""
+        U = None if u is None else np.asarray(u, dtype=float).reshape(-1, 1)
+        return self.outputs([t], np.asarray(x, dtype=float).reshape(-1, 1), U)[:, 0]
+
+    def __repr__(self):
+        return f"<CompiledLoop {self.name!r}: {' -> '.join(self.order)}>"
+
+
+def finite_difference_jacobian(f, t, x, step=1.5e-8):
+    """Forward-difference Jacobian of ``f(t, x)`` with respect to `x`.
+
+    Each state is perturbed by ``step * max(1, |x_i|)`` (about the square
+    root of the float spacing, relative to the state's size).
+
+    Returns
+    -------
+    ndarray, shape (len(x), len(x))
+    """
+    x0 = np.asarray(x, dtype=float)
+    f0 = np.asarray(f(t, x0), dtype=float)
+    jac = np.empty((f0.size, x0.size))
+    for i in range(x0.size):
+        h = step * max(1.0, abs(x0[i]))
+        xi = x0.copy()
+        xi[i] += h
+        jac[:, i] = (np.asarray(f(t, xi), dtype=float) - f0) / h
+    return jac
+
+
+def compile_loop(sys):
+    """Compile a continuous-time block diagram into one right-hand-side function.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+        Usually a diagram from :func:`control.interconnect` (for example
+        :func:`tceas_ctrl.closed_loop`); a lone block also compiles.
+
+    Returns
+    -------
+    CompiledLoop
+
+    Raises
+    ------
+    AlgebraicLoopError
+        If blocks with direct feedthrough form a cycle; the message names them.
+    ValueError
+        For a discrete-time diagram or block.
+    TypeError
+        If `sys` is not a python-control system, or the installed
+        python-control lays out interconnections differently from the
+        supported version.
+
+    Examples
+    --------
+    >>> import tceas_ctrl as tc
+    >>> loop = tc.closed_loop("ARSTC", "positioning")
+    >>> compiled = compile_loop(loop)
+    >>> compiled.order
+    ('plant', 'adaptation', 'disturbance', 'reference', 'friction', 'controller')
+    >>> x = tc.initial_state(loop, t0=1.0)
+    >>> bool(abs(compiled.rhs(1.0, x) - loop.dynamics(1.0, x, [])).max() < 1e-9)
+    True
+    """
+    return CompiledLoop(sys)
