@@ -1,18 +1,21 @@
-"""Solver study: cost and metric convergence of the paper's runs.
+"""Solver study on the compiled engine: cost and metric convergence of the paper's twelve runs.
 
-For each of ARSTC, ARSC, ARC on the positioning and servo commands (10 s),
-without disturbance and with the default class E road, this runs
+For each candidate setting (a method and a tolerance set), every run of the
+reproduction (ARSTC, ARSC, ARC on the positioning and servo commands, 10 s,
+without disturbance and on the default class E road) is simulated
 
-* the defaults of :func:`tceas_ctrl.simulate`,
-* the same with every tolerance tightened tenfold (the convergence check),
-* other methods at the default tolerances (Radau and LSODA with the constant
-  Jacobian, BDF with SciPy's own),
+* with the candidate,
+* with the candidate's tolerances tightened tenfold (the convergence rule:
+  no metric may change by more than 1 %),
 
-and prints wall time, right-hand-side evaluations and the largest relative
-change of the six metrics (Me, Ae, Se per axis) against the tightened run.
+and compared with a reference run at the 0.1 release's tolerances tightened
+tenfold (the "today's tables" rule: within 1 % of them). It prints wall
+time, right-hand-side evaluations and the largest relative change of the six
+metrics (Me, Ae, Se per axis), and the candidate that meets both rules in the
+least total time.
 
-Run: ``python benchmarks/bench_solvers.py [--quick]`` (``--quick``: ARSTC
-positioning only). Takes about ten minutes.
+Run: ``python benchmarks/bench_solvers.py [--quick]`` (``--quick``: two runs
+per scenario). Takes about five minutes.
 """
 
 import sys
@@ -20,55 +23,66 @@ import time
 
 import tceas_ctrl as tc
 
-DEFAULT = tc.DEFAULT_SOLVER
-TIGHTER = {"rtol": DEFAULT["rtol"] / 10, "atol": {k: v / 10 for k, v in DEFAULT["atol"].items()}}
-ALTERNATIVES = {
-    "Radau, constant Jacobian": {"method": "Radau"},
-    "BDF, SciPy Jacobian": {"method": "BDF", "jacobian": "solver"},
-    "LSODA, constant Jacobian": {"method": "LSODA"},
-}
+#: The 0.1 release's defaults: BDF, rtol 1e-12, per-kind absolute tolerances.
+RELEASE_0_1 = {"rtol": 1e-12, "atol": {"angle": 1e-13, "speed": 1e-10, "estimate": 1e-14,
+                                       "vehicle": 1e-7, "other": 1e-9}}
 
 
-def run(loop, **settings):
+def scaled(tolerances, factor, method):
+    return {"method": method, "rtol": tolerances["rtol"] * factor,
+            "atol": {k: v * factor for k, v in tolerances["atol"].items()}}
+
+
+CANDIDATES = {f"{method}, tolerances x{factor:g}": scaled(RELEASE_0_1, factor, method)
+              for method in ("BDF", "LSODA", "Radau") for factor in (1, 10)}
+
+
+def run(loop, settings):
     start = time.perf_counter()
-    try:
-        resp = tc.simulate(loop, T=10.0, **settings)
-    except tc.SimulationError as exc:
-        return None, time.perf_counter() - start, str(exc)
-    return resp, time.perf_counter() - start, None
+    resp = tc.simulate(loop, T=10.0, **settings)
+    return resp, time.perf_counter() - start
 
 
 def main(quick=False):
-    cases = [("ARSTC", "positioning", d) for d in ("none", "road")] if quick else [
-        (c, r, d) for d in ("none", "road") for r in ("positioning", "servo")
-        for c in ("ARSTC", "ARSC", "ARC")]
-    print(f"defaults: {DEFAULT}")
-    print(f"{'run':24s}{'settings':28s}{'wall s':>8s}{'nfev':>9s}{'max rel. change':>17s}")
-    worst = 0.0
-    for controller, reference, disturbance in cases:
-        blocks = tc.blocks.road_disturbance(seed=0) if disturbance == "road" else None
-        loop = tc.closed_loop(controller, reference, blocks)
-        tight, wall_t, error = run(loop, **TIGHTER)
-        label = f"{controller} {reference} {disturbance}"
-        if error:
-            print(f"{label:24s}{'tolerances / 10':28s}{wall_t:8.1f}   FAILED: {error}")
-            continue
-        reference_metrics = tc.tracking_metrics(tight)
-        rows = [("defaults", {})] + list(ALTERNATIVES.items())
-        for name, settings in rows:
-            resp, wall, error = run(loop, **settings)
-            if error:
-                print(f"{label:24s}{name:28s}{wall:8.1f}   FAILED: {error}")
+    cases = [(c, r, d) for d in ("none", "road") for r in ("positioning", "servo")
+             for c in ("ARSTC", "ARSC", "ARC")]
+    if quick:
+        cases = [case for case in cases if case[0] != "ARSC" and case[1] == "servo"]
+    loops = {case: tc.closed_loop(case[0], case[1], tc.blocks.road_disturbance(seed=0)
+                                  if case[2] == "road" else None) for case in cases}
+    reference = {case: tc.tracking_metrics(run(loop, scaled(RELEASE_0_1, 0.1, "BDF"))[0])
+                 for case, loop in loops.items()}
+    print(f"{'candidate':26s}{'run':26s}{'wall s':>8s}{'nfev':>8s}{'vs /10':>10s}"
+          f"{'vs 0.1':>10s}")
+    summary = {}
+    for name, settings in CANDIDATES.items():
+        total, worst_tight, worst_ref = 0.0, 0.0, 0.0
+        for case, loop in loops.items():
+            try:
+                resp, wall = run(loop, settings)
+                tight, _ = run(loop, scaled(settings, 0.1, settings["method"]))
+            except tc.SimulationError as exc:
+                print(f"{name:26s}{' '.join(case):26s} FAILED: {exc}")
+                total = float("inf")
                 continue
-            change = tc.tracking_metrics(resp).relative_change(reference_metrics)
-            if name == "defaults":
-                worst = max(worst, change)
-            print(f"{label:24s}{name:28s}{wall:8.1f}{resp.solver['nfev']:9d}{change:17.2e}")
-        print(f"{label:24s}{'tolerances / 10':28s}{wall_t:8.1f}{tight.solver['nfev']:9d}"
-              f"{'(reference)':>17s}")
-        print(f"{'':24s}metrics (mrad): {reference_metrics.to_dict()}")
-    print(f"largest change of a metric, defaults vs tolerances / 10: {worst:.2e} "
-          f"({'converged' if worst < 0.01 else 'NOT converged'} at 1 %)")
+            metrics = tc.tracking_metrics(resp)
+            change_tight = metrics.relative_change(tc.tracking_metrics(tight))
+            change_ref = metrics.relative_change(reference[case])
+            total += wall
+            worst_tight, worst_ref = max(worst_tight, change_tight), max(worst_ref, change_ref)
+            print(f"{name:26s}{' '.join(case):26s}{wall:8.3f}{resp.solver['nfev']:8d}"
+                  f"{change_tight:10.2e}{change_ref:10.2e}", flush=True)
+        summary[name] = (total, worst_tight, worst_ref)
+    print("\nsummary (wall time of all runs, largest metric change):")
+    best = None
+    for name, (total, tight, ref) in summary.items():
+        ok = tight < 0.01 and ref < 0.01
+        print(f"  {name:26s}{total:8.2f} s   vs tightened {tight:.2e}   vs 0.1 {ref:.2e}   "
+              f"{'meets both rules' if ok else 'fails a rule'}")
+        if ok and (best is None or total < summary[best][0]):
+            best = name
+    print(f"fastest setting that meets both rules: {best}")
+    print(f"current default: {tc.DEFAULT_SOLVER}")
 
 
 if __name__ == "__main__":

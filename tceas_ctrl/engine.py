@@ -199,7 +199,7 @@ class CompiledLoop:
         return "(" + "".join(f"{e}, " for e in items) + ")"
 
     def _generate(self):
-        namespace = {"_array": np.array}
+        namespace = {}
         lines = ["def rhs(t, x, u=()):", "    x = x.tolist()"]
         for b in self._order:
             block = self._blocks[b]
@@ -233,7 +233,8 @@ class CompiledLoop:
             lines.append(f"    d{b} = upd{b}(t, x[{block.states.start}:{block.states.stop}], "
                          f"{self._inputs_tuple(block)})")
             parts.append(f"*d{b}")
-        lines.append(f"    return _array([{', '.join(parts)}], dtype=float)")
+        # a list: solve_ivp converts it (np.asarray) anyway
+        lines.append(f"    return [{', '.join(parts)}]")
         source = "\n".join(lines) + "\n"
         with CompiledLoop._serial_lock:
             CompiledLoop._serial += 1
@@ -252,11 +253,24 @@ class CompiledLoop:
         -------
         ndarray, shape (nstates,)
         """
-        return self._rhs(t, np.asarray(x, dtype=float), u)
+        return np.array(self._rhs(t, np.asarray(x, dtype=float), tuple(u)), dtype=float)
+
+    def function(self, u=()):
+        """``f(t, x)``: the right-hand side with constant inputs `u`, for an ODE solver.
+
+        `x` must be a float array; the derivative is returned as a list of
+        floats (an ODE solver converts it; :meth:`rhs` returns an array).
+        """
+        rhs = self._rhs
+        u = tuple(float(v) for v in np.asarray(u, dtype=float).reshape(-1))
+
+        def f(t, x):
+            return rhs(t, x, u)
+        return f
 
     def jacobian(self, t, x, u=()):
         """Finite-difference Jacobian ``d rhs / dx`` at ``(t, x)``, shape (nstates, nstates)."""
-        return finite_difference_jacobian(lambda t_, x_: self._rhs(t_, x_, u), t, x)
+        return finite_difference_jacobian(self.function(u), t, x)
 
     def signals(self, t, X, U=None):
         """Every block's inputs and outputs along a trajectory, in one vectorized pass.

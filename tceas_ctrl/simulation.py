@@ -10,8 +10,9 @@ vectorized pass; ``engine="interconnect"`` runs the same diagram through
 tolerance). What a loop's blocks are (initial state, kinds of state for the
 tolerances) comes from the wiring layer, :mod:`tceas_ctrl.wiring`.
 
-Solver choice, by measurement (``benchmarks/bench_solvers.py`` prints the
-figures; the user guide discusses them):
+Solver choice, by measurement on the compiled engine
+(``benchmarks/bench_solvers.py`` prints the figures; the user guide gives
+them):
 
 * The paper's gains put the closed-loop poles at -2200, -3600, -5000 and
   -8500 rad/s while the reference moves on a time scale of a second: the
@@ -20,29 +21,35 @@ figures; the user guide discusses them):
 * The controller cancels the model, so the closed-loop Jacobian is nearly
   constant; an implicit method with a finite-difference Jacobian taken once
   at the start (:func:`constant_jacobian`) converges its Newton iterations
-  at every step. BDF is the fastest without disturbance (1-2 s per 10 s run,
-  Radau 2-5 s, LSODA 1-3 s); on the class E road LSODA is faster for ARSTC
-  and ARSC (3-4 s against 5-6 s) and slower for ARC (7 s), Radau takes
-  12-29 s. BDF is the one default: never the slowest, converged everywhere.
+  at every step.
+* LSODA is the default: with the compiled right-hand side its per-step cost
+  (Fortran) beats BDF's and Radau's (Python) although it evaluates more
+  often. Over the twelve runs of the reproduction it takes about half of
+  BDF's time and a third of Radau's at the same tolerances.
 * The tracking errors are tiny (1e-11 to 1e-7 rad) beside angles of up to
   0.6 rad, so the tolerances must be absolute and per state kind
-  (:func:`state_kinds`): an error ``dw`` in a speed reaches the angle error
-  as ``dw / k1``, so speeds get a looser tolerance than angles; vehicle
-  states reach it only through the hull accelerations and get a much looser
-  one; estimates get one proportional to ``Gamma``. A single tight tolerance
-  on everything puts some states' tolerance below the roundoff of their
-  derivative (``eps |q| k1 (k2 + k2s)``, about 4e-9 rad/s^2 for the speeds,
-  ``Gamma`` times that over ``M`` for the estimates), where the implicit
-  solvers stall.
+  (:func:`tceas_ctrl.state_kinds`): an error ``dw`` in a speed reaches the
+  angle error as ``dw / k1``, so speeds get a looser tolerance than angles;
+  vehicle states reach it only through the hull accelerations and get a
+  much looser one; estimates get one proportional to ``Gamma``. A single
+  tight tolerance on everything puts some states' tolerance below the
+  roundoff of their derivative (``eps |q| k1 (k2 + k2s)``, about 4e-9
+  rad/s^2 for the speeds, ``Gamma`` times that over ``M`` for the
+  estimates), where the implicit solvers stall.
 * With the defaults, tightening every tolerance tenfold changes ``Me``,
   ``Ae``, ``Se`` of the paper's twelve runs (two commands, three
-  controllers, with and without the road) by less than 0.3 % (the test suite
+  controllers, with and without the road) by less than 0.1 % (the test suite
   checks the positioning and servo runs; the benchmark all of them).
+  Looser tolerances do not pass that rule reliably: tenfold looser BDF
+  changes a disturbance-free metric by 2 %, and LSODA's error is not
+  monotone in the tolerance there.
 """
 
 import numpy as np
 import control as ct
 import scipy.integrate
+import scipy.linalg
+import scipy.sparse
 
 from ._validation import as_real, check_choice, check_range
 from .engine import compile_loop, finite_difference_jacobian
@@ -79,8 +86,43 @@ class _FinishAtBound:
         return message
 
 
+_GETRF, _GETRS = scipy.linalg.lapack.dgetrf, scipy.linalg.lapack.dgetrs
+
+
+class _DirectLU:
+    """BDF's dense LU through LAPACK directly: the same factorization, less overhead.
+
+    SciPy's BDF factors and solves with :func:`scipy.linalg.lu_factor` and
+    :func:`scipy.linalg.lu_solve`, whose argument checks cost more than the
+    10x10 solves themselves (measured: a third of a disturbance-free run).
+    These call the same LAPACK routines (``dgetrf``, ``dgetrs``), so the
+    numbers are identical.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        if scipy.sparse.issparse(self.J) or self.y.dtype != np.float64:
+            return
+
+        def lu(A):
+            self.nlu += 1
+            factor, pivots, info = _GETRF(A, overwrite_a=True)
+            if info < 0:
+                raise ValueError(f"LAPACK dgetrf: illegal argument {-info}")
+            return factor, pivots
+
+        def solve_lu(LU, b):
+            x, info = _GETRS(LU[0], LU[1], b, overwrite_b=True)
+            if info < 0:
+                raise ValueError(f"LAPACK dgetrs: illegal argument {-info}")
+            return x
+
+        self.lu, self.solve_lu = lu, solve_lu
+
+
 _SOLVERS = {name: type(name, (_FinishAtBound, getattr(scipy.integrate, name)), {})
-            for name in ("RK23", "RK45", "DOP853", "Radau", "BDF")}
+            for name in ("RK23", "RK45", "DOP853", "Radau")}
+_SOLVERS["BDF"] = type("BDF", (_FinishAtBound, _DirectLU, scipy.integrate.BDF), {})
 
 
 class SimulationError(RuntimeError):
@@ -128,21 +170,35 @@ def _constant_input(sys, U):
 
 
 class _Watch:
-    """Count right-hand-side evaluations and the time reached; one per run (thread-safe)."""
+    """Count right-hand-side evaluations and the time reached; one per run (thread-safe).
+
+    ``watch.function`` is what the solver calls; the count lives in this
+    object, never on the user's system.
+    """
 
     def __init__(self, rhs, t0):
-        self.rhs, self.t, self.nfev = rhs, t0, 0
+        self.rhs, self._state = rhs, [t0, 0]
+        state = self._state
 
-    def __call__(self, t, x):
-        self.t = t
-        self.nfev += 1
-        return self.rhs(t, x)
+        def function(t, x):
+            state[0] = t
+            state[1] += 1
+            return rhs(t, x)
+        self.function = function
+
+    @property
+    def t(self):
+        return self._state[0]
+
+    @property
+    def nfev(self):
+        return self._state[1]
 
 
 def _interconnect_system(sys, watch):
     """`sys` behind python-control's public API, its right-hand side counted by `watch`."""
     def update(t, x, u, params):
-        return watch(t, x)
+        return watch.function(t, x)
 
     def output(t, x, u, params):
         return sys.output(t, x, u)
@@ -258,7 +314,7 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
 
     if engine == "compiled":
         compiled = compile_loop(sys)
-        watch = _Watch(lambda t, x: compiled.rhs(t, x, u), t0)
+        watch = _Watch(compiled.function(u), t0)
     else:
         watch = _Watch(lambda t, x: sys.dynamics(t, x, u), t0)
 
@@ -320,7 +376,7 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
 
 def _solve_compiled(sys, compiled, watch, timepts, X0, u, solver, kwargs):
     """solve_ivp on the compiled right-hand side; outputs in one vectorized pass."""
-    soln = scipy.integrate.solve_ivp(watch, (timepts[0], timepts[-1]), X0, method=solver,
+    soln = scipy.integrate.solve_ivp(watch.function, (timepts[0], timepts[-1]), X0, method=solver,
                                      t_eval=timepts, **kwargs)
     inputs = np.repeat(u.reshape(-1, 1), soln.t.size, axis=1)
     outputs = compiled.outputs(soln.t, soln.y, inputs) if soln.t.size else np.zeros(

@@ -132,19 +132,28 @@ class AdaptiveLaw:
 
     def derivative(self, qh, wh, wa, z2h, z2a, theta_hat):
         """Scalar fast path: ``Proj(Gamma tau)`` as a list of six floats."""
-        tau = self.tau(qh, wh, wa, z2h, z2a)
-        out = [0.0] * 6
-        for i in range(6):
-            update = self._gamma[i] * tau[i]
-            th = theta_hat[i]
-            if not ((th >= self._hi[i] and update > 0.0) or (th <= self._lo[i] and update < 0.0)):
-                out[i] = update
-        return out
+        # the projection zeroes an update that pushes an estimate at a bound outward
+        return [0.0 if (th >= hi and up > 0.0) or (th <= lo and up < 0.0) else up
+                for up, th, lo, hi in zip(self._scaled_tau(qh, wh, wa, z2h, z2a), theta_hat,
+                                          self._lo, self._hi)]
+
+    def _scaled_tau(self, qh, wh, wa, z2h, z2a):
+        """``Gamma tau`` (six floats)."""
+        M11, M22 = inertia(qh, self._c)
+        g = self._gamma
+        gh = -z2h / M11
+        ga = -z2a / M22
+        ph0, ph1, ph2 = tanh_regressor(wh, self._fh)
+        pa0, pa1, pa2 = tanh_regressor(wa, self._fa)
+        return (g[0] * (ph0 * gh), g[1] * (ph1 * gh), g[2] * (ph2 * gh),
+                g[3] * (pa0 * ga), g[4] * (pa1 * ga), g[5] * (pa2 * ga))
 
     def estimate(self, theta_hat, xp=SCALAR):
         """The estimate the controller uses: `theta_hat` clipped into the box.
 
         A kernel: six floats, or six arrays with ``xp=ARRAY``.
         """
-        clip = xp.clip
-        return [clip(th, lo, hi) for th, lo, hi in zip(theta_hat, self._lo, self._hi)]
+        if xp is SCALAR:      # the hot path, without a function call per entry
+            return [lo if th < lo else hi if th > hi else th
+                    for th, lo, hi in zip(theta_hat, self._lo, self._hi)]
+        return [xp.clip(th, lo, hi) for th, lo, hi in zip(theta_hat, self._lo, self._hi)]

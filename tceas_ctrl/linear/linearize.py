@@ -79,11 +79,19 @@ def linear_blocks(point, eps=1e-7):
     return blocks
 
 
-def _named(blocks, name):
+def _names_of(point, role):
+    """Names of the loop's blocks with `role` (found by role, never by name)."""
+    return [b.name for b in point.loop.syslist if _role(b) == role]
+
+
+def _by_role(point, blocks, role):
+    """The linear block made from the loop's block with `role`."""
+    names = _names_of(point, role)
     for b in blocks:
-        if b.name == name:
+        if b.name in names:
             return b
-    raise ValueError(f"the loop has no block {name!r}; blocks: {[b.name for b in blocks]}")
+    raise ValueError(f"the loop {point.loop.name!r} has no {role} block; its blocks: "
+                     f"{[b.name for b in point.loop.syslist]}")
 
 
 def linear_loop(point, inputs=("dh", "da"), outputs=("qh", "qa", "z1h", "z1a", "uh", "ua")):
@@ -103,7 +111,7 @@ def linear_loop(point, inputs=("dh", "da"), outputs=("qh", "qa", "z1h", "z1a", "
         With the loop's state names.
     """
     blocks = linear_blocks(point)
-    plant = _named(blocks, "plant")
+    plant = _by_role(point, blocks, "plant")
     for s in inputs:
         if s not in plant.input_labels:
             raise ValueError(f"inputs: {s!r} is not a plant input ({plant.input_labels})")
@@ -142,7 +150,7 @@ def loop_transfer(point, at="uh", other="closed", blocks=None):
     if other not in ("closed", "open"):
         raise ValueError(f"other = {other!r} is not allowed: must be 'closed' or 'open'")
     blocks = linear_blocks(point) if blocks is None else blocks
-    plant = _named(blocks, "plant")
+    plant = _by_role(point, blocks, "plant")
     renames = {at: f"{at}_in"}
     if other == "open":
         renames["ua" if at == "uh" else "uh"] = "held"
@@ -155,7 +163,7 @@ def loop_transfer(point, at="uh", other="closed", blocks=None):
 def loop_transfer_matrix(point, blocks=None):
     """The 2x2 loop transfer broken at both plant inputs (inputs ``uh_in, ua_in``)."""
     blocks = linear_blocks(point) if blocks is None else blocks
-    plant = _named(blocks, "plant")
+    plant = _by_role(point, blocks, "plant")
     blocks = [_rebuild(plant, inputs={"uh": "uh_in", "ua": "ua_in"}) if b is plant else b
               for b in blocks]
     G = _interconnect(blocks, ["uh_in", "ua_in"], ["uh", "ua"], "L_mimo")
@@ -165,7 +173,7 @@ def loop_transfer_matrix(point, blocks=None):
 
 def linear_plant(point, with_friction=True, blocks=None):
     """The open-loop plant (with its friction) linearized at `point`: ``uh, ua -> qh, qa``."""
-    blocks = [b for b in (linear_blocks(point) if blocks is None else blocks)
-              if b.name == "plant" or (with_friction and b.name == "friction")]
+    wanted = _names_of(point, "plant") + (_names_of(point, "friction") if with_friction else [])
+    blocks = [b for b in (linear_blocks(point) if blocks is None else blocks) if b.name in wanted]
     name = "plant_with_friction" if with_friction else "plant_alone"
     return _interconnect(blocks, ["uh", "ua"], ["qh", "qa"], name)
