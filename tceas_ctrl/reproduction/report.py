@@ -11,7 +11,7 @@ import numpy as np
 
 from ..params import AdaptationParams, ControllerGains, FrictionParams, THETA_NAMES
 from ..linear.analytic import analytic_loop
-from ..model.mechanics import matrices
+from ..model.mechanics import _terms, matrices, plant_constants
 from .paper import AXES, CONTROLLERS, PAPER_TABLES, REFERENCES, TABLE_RUNS
 
 __all__ = ["table_rows", "write_tables", "write_comparison", "check_claims", "write_report"]
@@ -196,11 +196,14 @@ def _prediction(results, scenario):
     disturbance peak, mean M)``.
     """
     loop = analytic_loop()
+    # the diagonal of M(q) at every sample from the scalar kernel and the
+    # constants folded once: matrices() would check its arguments and the
+    # parameters again at each of the 10 001 samples (same values, bit for bit)
+    constants = plant_constants()
     rows = []
     for reference in REFERENCES:
         run = results[(scenario, reference, "ARSTC")]
-        q = np.vstack([run.signal("qh"), run.signal("qa")])
-        M = np.array([np.diag(matrices(q[:, k], [0.0, 0.0])[0]) for k in range(q.shape[1])])
+        M = np.array([_terms(qh, 0.0, 0.0, constants)[:2] for qh in run.signal("qh").tolist()])
         for i, axis in enumerate("ha"):
             d = run.signal("dh" if axis == "h" else "da")
             f = run.signal("fc" if axis == "h" else "fs")
