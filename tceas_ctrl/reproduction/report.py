@@ -249,8 +249,8 @@ def write_report(results, out_dir, meta, scenario="road"):
     lines = ["# Reproduction of Yuan et al. (2025), section 4: figures 4-15, tables 1-4", ""]
     lines += [f"Command: `{meta['command']}`  ", f"tceas-ctrl {meta['version']}, "
               f"{meta['runs']} runs of {meta['T']:g} s on {meta['jobs']} worker process(es): "
-              f"{meta['wall']:.1f} s wall time in all (simulation {meta['sim_wall']:.1f} s of "
-              "CPU).", ""]
+              f"{meta['wall']:.1f} s wall time in all (summed wall time of the runs "
+              f"{meta['sim_wall']:.1f} s).", ""]
     lines += ["## What was run", "",
               "* The paper's three controllers (ARSTC, ARSC, ARC) with the paper's gains, "
               f"on its two commands (positioning, servo; {meta['T']:g} s; the paper's is 10 s), "
