@@ -3,15 +3,20 @@
 Each function takes the results ``{(scenario, reference, controller): RunResult}``
 and returns a :class:`matplotlib.figure.Figure` (built without pyplot, so
 the user's backend is left alone); :func:`save_figures` writes them as PNG
-and SVG.
+and SVG. :func:`figure_runs` names the runs a figure needs, so that
+:func:`save_figure` can draw it as soon as those are done, e.g. in a worker
+process while the other runs go on.
 """
 
+from pathlib import Path
+
+import matplotlib
 from matplotlib.figure import Figure
 
 from ..params import THETA_NAMES, FrictionParams
 from .paper import CONTROLLERS, FIGURES
 
-__all__ = ["figure", "save_figures"]
+__all__ = ["figure", "figure_runs", "save_figure", "save_figures"]
 
 _COLORS = {"ARSTC": "tab:red", "ARSC": "tab:blue", "ARC": "tab:green"}
 # ARSTC and ARSC can coincide: draw ARSC dashed on top so both stay visible
@@ -82,6 +87,18 @@ _DRAW = {"tracking": _tracking, "errors": _errors, "estimates": _estimates,
 
 
 _SIZES = {"tracking": (7, 5), "errors": (7, 4), "estimates": (7, 6), "inputs": (7, 5)}
+#: The controllers whose runs each kind of figure draws.
+_CONTROLLERS = {"tracking": ("ARSTC",), "errors": CONTROLLERS, "estimates": ("ARSTC",),
+                "inputs": CONTROLLERS}
+# SVG ids are salted with a random uuid and stamped with the date unless told
+# otherwise: a fixed salt and no date make the files reproducible byte for byte
+_SVG_SALT = "tceas-ctrl"
+_METADATA = {"svg": {"Date": None}}
+
+
+def _check(number):
+    if number not in FIGURES:
+        raise ValueError(f"number = {number!r} is not allowed: the paper's figures are 4-15")
 
 
 def figure(number, results, scenario="road", fig=None):
@@ -101,8 +118,7 @@ def figure(number, results, scenario="road", fig=None):
     -------
     matplotlib.figure.Figure
     """
-    if number not in FIGURES:
-        raise ValueError(f"number = {number!r} is not allowed: the paper's figures are 4-15")
+    _check(number)
     kind, reference, axis, caption = FIGURES[number]
     caption = f"Fig. {number} ({scenario} scenario): {caption}"
     if fig is None:
@@ -110,13 +126,57 @@ def figure(number, results, scenario="road", fig=None):
     return _DRAW[kind](results, scenario, reference, axis, caption, fig)
 
 
+def figure_runs(number, scenario="road"):
+    """The keys ``(scenario, reference, controller)`` of the runs figure `number` draws.
+
+    Parameters
+    ----------
+    number : int
+        The paper's figure, 4-15.
+    scenario : str, optional
+
+    Returns
+    -------
+    tuple of tuple
+
+    Examples
+    --------
+    >>> figure_runs(4)
+    (('road', 'positioning', 'ARSTC'),)
+    >>> len(figure_runs(6))
+    3
+    """
+    _check(number)
+    kind, reference, _, _ = FIGURES[number]
+    return tuple((scenario, reference, c) for c in _CONTROLLERS[kind])
+
+
+def save_figure(number, results, out_dir, scenario="road", formats=("png", "svg")):
+    """Draw figure `number` and write it to `out_dir` in every format.
+
+    `results` needs to hold only the runs of :func:`figure_runs`. The files
+    are the same whichever process writes them (the SVG has no date and a
+    fixed id salt).
+
+    Returns
+    -------
+    list of str
+        The file names written, ``figure_NN.<format>``.
+    """
+    fig = figure(number, results, scenario)
+    out_dir = Path(out_dir)
+    written = []
+    with matplotlib.rc_context({"svg.hashsalt": _SVG_SALT}):
+        for fmt in formats:
+            name = f"figure_{number:02d}.{fmt}"
+            fig.savefig(out_dir / name, dpi=120, metadata=_METADATA.get(fmt))
+            written.append(name)
+    return written
+
+
 def save_figures(results, out_dir, scenario="road", formats=("png", "svg")):
     """Write figures 4-15 to `out_dir`; return the list of file names written."""
     written = []
     for number in FIGURES:
-        fig = figure(number, results, scenario)
-        for fmt in formats:
-            name = f"figure_{number:02d}.{fmt}"
-            fig.savefig(out_dir / name, dpi=120)
-            written.append(name)
+        written += save_figure(number, results, out_dir, scenario, formats)
     return written
