@@ -1,15 +1,19 @@
 """Run the paper's study and write its figures, tables and report."""
 
+import contextlib
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
+
+import matplotlib
 
 from .. import __version__
 from ..simulation import DEFAULT_SOLVER
-from .figures import save_figures
-from .paper import CONTROLLERS, PAPER_TABLES, REFERENCES
+from .figures import figure_runs, save_figure
+from .paper import CONTROLLERS, FIGURES, PAPER_TABLES, REFERENCES
 from .report import write_comparison, write_report, write_tables
 from .runs import RunSpec, execute
 
@@ -48,22 +52,84 @@ class _Progress:
         self.stream.flush()
 
 
-def _run_all(specs, jobs, progress):
+def _timed_save_figure(number, results, out_dir, scenario):
+    """:func:`save_figure` in a worker: the file names and the wall time it took."""
+    start = time.perf_counter()
+    names = save_figure(number, results, out_dir, scenario)
+    return names, time.perf_counter() - start
+
+
+def _init_worker():
+    # figures are drawn without pyplot, but a worker must never reach for
+    # the parent's (possibly interactive) backend
+    matplotlib.use("Agg")
+
+
+def _pool(jobs):
+    return ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker)
+
+
+def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
+    """Run `specs`, in `pool` of `jobs` workers or in-process if it is None.
+
+    With `figures_to` (a directory), also write figures 4-15 of the road
+    scenario there. In a pool each figure is submitted as soon as the runs
+    it draws are done, ahead of the runs not yet started, so the drawing
+    overlaps the simulations; in-process they are drawn after the runs.
+
+    Returns
+    -------
+    results : dict
+        ``{key: RunResult}`` in the order of `specs` (whatever order the
+        runs finished in).
+    files : list of str
+        Figure files written, in figure order.
+    """
     bar = _Progress(len(specs), enabled=progress)
-    results = {}
-    if jobs == 1:
+    timing = {} if timing is None else timing
+    start = time.perf_counter()
+    results, drawn = {}, {}
+    if pool is None:
         for spec in specs:
             results[spec.key] = execute(spec)
             bar.step(" ".join(spec.key))
-        return results
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        # longest runs (road) first keeps the workers busy to the end
-        futures = {pool.submit(execute, spec): spec for spec in specs}
-        for future in as_completed(futures):
-            spec = futures[future]
-            results[spec.key] = future.result()
-            bar.step(" ".join(spec.key))
-    return results
+        timing["runs"] = time.perf_counter() - start
+        if figures_to is not None:
+            for number in FIGURES:
+                drawn[number] = _timed_save_figure(number, results, figures_to, "road")
+    else:
+        waiting = {} if figures_to is None else {n: set(figure_runs(n)) for n in FIGURES}
+        queue, running = deque(specs), {}
+        while queue or running:
+            # keep every worker busy with a run; ready figures were submitted
+            # already and so go first
+            while queue and sum(kind == "run" for kind, _ in running.values()) < jobs:
+                spec = queue.popleft()
+                running[pool.submit(execute, spec)] = ("run", spec)
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in done:
+                kind, item = running.pop(future)
+                if kind == "figure":
+                    drawn[item] = future.result()
+                    continue
+                results[item.key] = future.result()
+                bar.step(" ".join(item.key))
+                if len(results) == len(specs):
+                    timing["runs"] = time.perf_counter() - start
+                for number, needed in list(waiting.items()):
+                    needed.discard(item.key)
+                    if not needed:
+                        del waiting[number]
+                        subset = {k: results[k] for k in figure_runs(number)}
+                        running[pool.submit(_timed_save_figure, number, subset, figures_to,
+                                            "road")] = ("figure", number)
+    timing.setdefault("runs", time.perf_counter() - start)
+    files = []
+    if figures_to is not None:
+        timing["figures_summed"] = sum(wall for _, wall in drawn.values())
+        timing["figures_after_runs"] = time.perf_counter() - start - timing["runs"]
+        files = [name for number in FIGURES for name in drawn[number][0]]
+    return {spec.key: results[spec.key] for spec in specs}, files
 
 
 def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
@@ -93,8 +159,14 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     Returns
     -------
     dict
-        ``results`` (``{(scenario, reference, controller): RunResult}``),
-        ``files`` written, ``wall`` time in s.
+        ``results`` (``{(scenario, reference, controller): RunResult}``, in
+        a fixed order), ``files`` written, ``wall`` time in s and
+        ``timings``, wall times in s: ``runs`` (from the first run started
+        to the last one done, figures drawn alongside in a pool),
+        ``figures_summed`` (the figures' drawing times added up),
+        ``figures_after_runs`` (from the last run done to the last figure
+        written), ``calibrated_runs`` (if any), ``report`` (tables,
+        comparison and report) and ``wall``.
     """
     start = time.perf_counter()
     out = Path(out)
@@ -104,16 +176,21 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
             os.cpu_count() or 1)
     specs = study_specs(T, seed, road_class)
     specs.sort(key=lambda s: s.scenario != "road")        # the long runs first
-    results = _run_all(specs, jobs, progress)
-    meta = {"command": command, "version": __version__, "T": T, "dt": specs[0].dt, "seed": seed,
-            "road_class": road_class, "jobs": jobs, "solver": DEFAULT_SOLVER}
-    if calibrated:
-        ours = results[("road", "positioning", "ARSTC")].metrics["h"]["Me"]
-        scale = PAPER_TABLES[1]["ARSTC"][0] / ours
-        more = study_specs(T, seed, road_class, scenarios=("calibrated",), scale=scale)
-        results.update(_run_all(more, jobs, progress))
-        meta["calibration"] = {"scale": scale}
-    files = save_figures(results, out)
+    timings = {}
+    # one pool for every batch; with one job everything runs in this process
+    with (_pool(jobs) if jobs > 1 else contextlib.nullcontext()) as pool:
+        results, files = _run_all(specs, pool, jobs, progress, figures_to=out, timing=timings)
+        meta = {"command": command, "version": __version__, "T": T, "dt": specs[0].dt,
+                "seed": seed, "road_class": road_class, "jobs": jobs, "solver": DEFAULT_SOLVER}
+        if calibrated:
+            ours = results[("road", "positioning", "ARSTC")].metrics["h"]["Me"]
+            scale = PAPER_TABLES[1]["ARSTC"][0] / ours
+            more = study_specs(T, seed, road_class, scenarios=("calibrated",), scale=scale)
+            more_timing = {}
+            results.update(_run_all(more, pool, jobs, progress, timing=more_timing)[0])
+            timings["calibrated_runs"] = more_timing["runs"]
+            meta["calibration"] = {"scale": scale}
+    report_start = time.perf_counter()
     files += write_tables(results, out)
     files += write_tables(results, out, scenario="ideal")
     files += write_comparison(results, out)
@@ -121,4 +198,6 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     meta["sim_wall"] = sum(r.wall_time for r in results.values())
     meta["wall"] = time.perf_counter() - start
     files.append(write_report(results, out, meta).name)
-    return {"results": results, "files": files, "wall": time.perf_counter() - start}
+    end = time.perf_counter()
+    timings.update(report=end - report_start, wall=end - start)
+    return {"results": results, "files": files, "wall": end - start, "timings": timings}
