@@ -17,21 +17,12 @@ Layout, following the block diagram:
 * :mod:`tceas_ctrl.blocks`: the python-control blocks, one module each;
 * :mod:`tceas_ctrl.wiring`: :func:`closed_loop`, the one place they are wired;
 * :mod:`tceas_ctrl.simulation` and :mod:`tceas_ctrl.metrics`.
+
+The names are imported on first use (PEP 562), so that ``tceas-ctrl --help``
+and ``import tceas_ctrl.cli`` do not pay for python-control, SciPy and NumPy.
 """
 
-import importlib.metadata
-
-from . import blocks, laws, model, signals
-from .metrics import AxisMetrics, TrackingMetrics, tracking_metrics
-from .params import (THETA_NAMES, AdaptationParams, AxisFriction, ControllerGains,
-                     FrictionParams, PlantParams)
-from .simulation import DEFAULT_SOLVER, SimulationError, initial_state, simulate
-from .wiring import LOOP_OUTPUTS, closed_loop
-
-try:
-    __version__ = importlib.metadata.version("tceas-ctrl")
-except importlib.metadata.PackageNotFoundError:   # running from a source tree
-    __version__ = "0+unknown"
+import importlib
 
 __all__ = [
     "closed_loop", "simulate", "initial_state", "tracking_metrics",
@@ -39,3 +30,41 @@ __all__ = [
     "THETA_NAMES", "TrackingMetrics", "AxisMetrics", "SimulationError", "DEFAULT_SOLVER",
     "LOOP_OUTPUTS", "blocks", "laws", "model", "signals",
 ]
+
+#: Public name -> the submodule defining it.
+_ORIGIN = {
+    "AxisMetrics": "metrics", "TrackingMetrics": "metrics", "tracking_metrics": "metrics",
+    "THETA_NAMES": "params", "AdaptationParams": "params", "AxisFriction": "params",
+    "ControllerGains": "params", "FrictionParams": "params", "PlantParams": "params",
+    "DEFAULT_SOLVER": "simulation", "SimulationError": "simulation",
+    "initial_state": "simulation", "simulate": "simulation",
+    "LOOP_OUTPUTS": "wiring", "closed_loop": "wiring",
+}
+# the submodules an eager import of the names above used to leave as attributes
+_SUBMODULES = ("_validation", "blocks", "laws", "metrics", "model", "params", "signals",
+               "simulation", "wiring")
+
+
+def _version():
+    import importlib.metadata
+    try:
+        return importlib.metadata.version("tceas-ctrl")
+    except importlib.metadata.PackageNotFoundError:   # running from a source tree
+        return "0+unknown"
+
+
+def __getattr__(name):
+    if name in _ORIGIN:
+        value = getattr(importlib.import_module(f".{_ORIGIN[name]}", __name__), name)
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f".{name}", __name__)
+    elif name == "__version__":
+        value = _version()
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value      # later look-ups do not come here again
+    return value
+
+
+def __dir__():
+    return sorted({*globals(), *_ORIGIN, *_SUBMODULES, "__version__"})
