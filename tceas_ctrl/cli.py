@@ -2,6 +2,9 @@
 
 * ``tceas-ctrl reproduce --out DIR``: the paper's study (figures, tables, report);
 * ``tceas-ctrl linear-report --out DIR``: the linear analysis report.
+
+Only :mod:`argparse` is imported up front; each subcommand imports what it
+needs, so ``tceas-ctrl --help`` loads no python-control, SciPy or NumPy.
 """
 
 import argparse
@@ -80,13 +83,15 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     args = _parser().parse_args(argv)
     if args.command == "reproduce":
+        from pathlib import Path
+
         from .reproduction import reproduce
         summary = reproduce(args.out, T=args.T, seed=args.seed, road_class=args.road_class,
                             jobs=args.jobs, calibrated=args.calibrated,
                             progress=not args.no_progress,
                             command="tceas-ctrl " + " ".join(argv))
         print(f"wrote {len(summary['files'])} files to {args.out} in {summary['wall']:.1f} s")
-        print((__import__("pathlib").Path(args.out) / "table_1.md").read_text())
+        print((Path(args.out) / "table_1.md").read_text())
     elif args.command == "linear-report":
         from .linear.report import linear_report
         try:

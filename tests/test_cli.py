@@ -1,0 +1,78 @@
+"""The command line and the package's lazy top level: what they import, what they expose."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+import tceas_ctrl as tc
+
+HEAVY = ("control", "scipy", "numpy", "matplotlib")
+
+
+def _python(code):
+    """Run `code` in a fresh interpreter; return its stdout."""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def test_importing_the_cli_imports_nothing_heavy():
+    loaded = json.loads(_python(
+        "import json, sys; import tceas_ctrl.cli; "
+        f"print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"))
+    assert loaded == []
+
+
+def test_help_imports_nothing_heavy():
+    loaded = json.loads(_python(
+        "import contextlib, io, json, sys; from tceas_ctrl.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()) as text:\n"
+        "    try:\n"
+        "        main(['--help'])\n"
+        "    except SystemExit as exc:\n"
+        "        assert exc.code == 0, exc.code\n"
+        "assert 'reproduce' in text.getvalue()\n"
+        f"print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"))
+    assert loaded == []
+
+
+@pytest.mark.parametrize("command", [["-m", "tceas_ctrl", "--help"],
+                                     ["-m", "tceas_ctrl", "reproduce", "--help"]])
+def test_help_runs(command):
+    done = subprocess.run([sys.executable, *command], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("usage: tceas-ctrl")
+
+
+def test_the_lazy_package_exposes_every_name_in_a_fresh_interpreter():
+    found = json.loads(_python(
+        "import json, tceas_ctrl as tc\n"
+        "print(json.dumps({n: type(getattr(tc, n)).__name__ for n in tc.__all__}))"))
+    assert sorted(found) == sorted(tc.__all__)
+    assert {found[n] for n in ("blocks", "laws", "model", "signals")} == {"module"}
+
+
+def test_the_lazy_names_are_the_submodules_objects():
+    from tceas_ctrl import metrics, params, simulation, wiring
+    assert tc.closed_loop is wiring.closed_loop and tc.LOOP_OUTPUTS is wiring.LOOP_OUTPUTS
+    assert tc.simulate is simulation.simulate and tc.DEFAULT_SOLVER is simulation.DEFAULT_SOLVER
+    assert tc.PlantParams is params.PlantParams and tc.THETA_NAMES is params.THETA_NAMES
+    assert tc.tracking_metrics is metrics.tracking_metrics
+    assert tc.metrics is metrics and tc.params is params       # submodules as attributes
+    assert isinstance(tc.__version__, str) and tc.__version__
+
+
+def test_dir_and_star_import_and_unknown_names():
+    assert set(tc.__all__) | {"metrics", "params", "simulation", "wiring",
+                              "__version__"} <= set(dir(tc))
+    namespace = {}
+    exec("from tceas_ctrl import *", namespace)
+    assert set(tc.__all__) <= set(namespace)
+    with pytest.raises(AttributeError, match="has no attribute 'no_such_name'"):
+        tc.no_such_name
+    with pytest.raises(ImportError):
+        exec("from tceas_ctrl import no_such_name", {})
