@@ -3,16 +3,27 @@
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
-from tceas_ctrl.reproduction import analytic_loop, check_claims, reproduce
-from tceas_ctrl.reproduction.report import _compare, _order, _verdict
+from tceas_ctrl.model.mechanics import matrices
+from tceas_ctrl.reproduction import analytic_loop, check_claims, reproduce, study_specs
+from tceas_ctrl.reproduction.figures import figure, figure_runs
+from tceas_ctrl.reproduction.paper import FIGURES
+from tceas_ctrl.reproduction.report import _compare, _order, _prediction, _verdict
 
 
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("short")
     return out, reproduce(out, T=0.3, jobs=1, progress=False)
+
+
+@pytest.fixture(scope="module")
+def short_run_pool(tmp_path_factory):
+    """The same study on two workers: figures drawn in the pool."""
+    out = tmp_path_factory.mktemp("short_pool")
+    return out, reproduce(out, T=0.3, jobs=2, progress=False)
 
 
 def test_cli_smoke(tmp_path):
@@ -40,12 +51,71 @@ def test_cli_rejects_bad_arguments(tmp_path):
     assert done.returncode != 0 and "'-1' is not allowed: must be > 0" in done.stderr
 
 
-def test_same_seed_gives_identical_tables(short_run, tmp_path):
+def test_same_seed_gives_identical_tables(short_run, short_run_pool):
     out, _ = short_run
-    again = tmp_path / "again"
-    reproduce(again, T=0.3, jobs=2, progress=False)          # other process layout too
+    again, _ = short_run_pool                                 # other process layout too
     for n in range(1, 5):
         assert (again / f"table_{n}.csv").read_text() == (out / f"table_{n}.csv").read_text()
+
+
+def test_figures_drawn_in_the_pool_are_the_same_files(short_run, short_run_pool):
+    (out, one), (pooled, two) = short_run, short_run_pool
+    assert two["files"] == one["files"]                       # same names, same order
+    figures = sorted(p.name for p in out.glob("figure_*"))
+    assert figures == sorted(p.name for p in pooled.glob("figure_*"))
+    assert len(figures) == 2 * len(FIGURES)
+    for name in figures:                                      # PNG pixels and SVG text
+        assert (pooled / name).read_bytes() == (out / name).read_bytes(), name
+
+
+def test_results_come_in_a_fixed_order(short_run, short_run_pool):
+    specs = study_specs(T=0.3)
+    specs.sort(key=lambda s: s.scenario != "road")
+    order = [s.key for s in specs]
+    assert list(short_run[1]["results"]) == order
+    assert list(short_run_pool[1]["results"]) == order
+
+
+def test_timings_are_reported(short_run, short_run_pool):
+    for _, summary in (short_run, short_run_pool):
+        t = summary["timings"]
+        assert set(t) == {"runs", "figures_summed", "figures_after_runs", "report", "wall"}
+        assert all(v >= 0 for v in t.values())
+        assert t["wall"] == pytest.approx(summary["wall"])
+        assert t["runs"] + t["figures_after_runs"] + t["report"] <= t["wall"]
+    one = short_run[1]["timings"]
+    assert one["figures_after_runs"] == pytest.approx(one["figures_summed"], rel=0.05)
+
+
+def test_each_figure_needs_exactly_its_runs(short_run):
+    results = short_run[1]["results"]
+    for number in FIGURES:
+        keys = figure_runs(number)
+        figure(number, {k: results[k] for k in keys})         # enough to draw it
+        for left_out in keys:                                  # and nothing is spare
+            with pytest.raises(KeyError):
+                figure(number, {k: results[k] for k in keys if k != left_out})
+    with pytest.raises(ValueError, match="figures are 4-15"):
+        figure_runs(3)
+
+
+def test_prediction_uses_the_same_inertia_as_matrices(short_run):
+    results = short_run[1]["results"]
+    for reference, axis, predicted, _, _, _, mean_M in _prediction(results, "road"):
+        run = results[("road", reference, "ARSTC")]
+        i = "ha".index(axis)
+        M = np.array([matrices([qh, qa], [0.0, 0.0])[0][i, i]
+                      for qh, qa in zip(run.signal("qh"), run.signal("qa"))])
+        d = run.signal(f"d{axis}")
+        f = run.signal("fc" if axis == "h" else "fs")
+        loop = analytic_loop()[axis]
+        assert mean_M == float(np.mean(M))                         # bit for bit
+        assert predicted == 1e3 * np.max(np.abs((f - d) / M)) / (loop["k1"] * loop["kz"])
+
+
+def test_report_names_the_summed_wall_time(short_run):
+    report = (short_run[0] / "report.md").read_text()
+    assert "summed wall time of the runs" in report and "CPU" not in report
 
 
 def test_another_seed_gives_other_tables(short_run, tmp_path):
