@@ -1,7 +1,12 @@
 """Wall time of the full reproduction (12 runs of 10 s, figures, tables, report).
 
-Run: ``python benchmarks/bench_reproduce.py [--jobs N]``. Prints figures; the
-issue's target is 60 s on a 2-core machine.
+Run: ``python benchmarks/bench_reproduce.py [--jobs N] [--T SECONDS]``. Prints
+the wall time of each phase and what overlaps; the issue's target is 60 s
+on a 2-core machine.
+
+Every time printed is a wall time. The runs' own wall times are also
+summed: with N workers that sum exceeds the simulation phase's wall time by
+up to N times, it is not a CPU time.
 """
 
 import os
@@ -9,21 +14,43 @@ import sys
 import tempfile
 import time
 
-from tceas_ctrl.reproduction import reproduce
+start = time.perf_counter()
+from tceas_ctrl.reproduction import reproduce     # noqa: E402  (the import is timed)
+
+IMPORT = time.perf_counter() - start
+
+
+def _option(name, default, kind):
+    return kind(sys.argv[sys.argv.index(name) + 1]) if name in sys.argv else default
 
 
 def main():
-    jobs = int(sys.argv[sys.argv.index("--jobs") + 1]) if "--jobs" in sys.argv else None
+    jobs = _option("--jobs", None, int)
+    T = _option("--T", 10.0, float)
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
-        summary = reproduce(out, jobs=jobs, progress=False)
+        summary = reproduce(out, T=T, jobs=jobs, progress=False)
         wall = time.perf_counter() - start
+    t = summary["timings"]
     runs = summary["results"].values()
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    print(f"full reproduction: {wall:.1f} s wall on {jobs or cores} worker(s) "
-          f"({cores} cores available)")
-    print(f"  simulation CPU time {sum(r.wall_time for r in runs):.1f} s in {len(runs)} runs; "
-          "slowest runs:")
+    workers = jobs or cores
+    print(f"full reproduction, {len(runs)} runs of {T:g} s on {workers} worker(s) "
+          f"({cores} cores available); wall times:")
+    print(f"  import of tceas_ctrl.reproduction {IMPORT:6.1f} s (before the total below)")
+    print(f"  simulation phase                  {t['runs']:6.1f} s  first run started to last "
+          "run done" + (", figures drawn alongside" if workers > 1 else ""))
+    if workers > 1:
+        print(f"  figures, drawn in the pool        {t['figures_summed']:6.1f} s  summed over "
+              f"the 12 figures, overlapping the runs; {t['figures_after_runs']:.2f} s of wall "
+              "time after the last run")
+    else:
+        print(f"  figures, after the runs           {t['figures_after_runs']:6.1f} s")
+    print(f"  tables + report                   {t['report']:6.1f} s")
+    print(f"  total (reproduce)                 {t['wall']:6.1f} s  ({wall:.1f} s measured "
+          "around the call)")
+    print(f"  summed wall time of the runs      {sum(r.wall_time for r in runs):6.1f} s, "
+          "not a CPU time; slowest runs:")
     for r in sorted(runs, key=lambda r: -r.wall_time)[:4]:
         print(f"    {' '.join(r.spec.key):28s} {r.wall_time:5.1f} s, {r.solver['nfev']} "
               "right-hand-side evaluations")
