@@ -9,7 +9,9 @@ without disturbance and on the default class E road) is simulated
   no metric may change by more than 1 %),
 
 and compared with a reference run at the 0.1 release's tolerances tightened
-tenfold (the "today's tables" rule: within 1 % of them). It prints wall
+tenfold (the "today's tables" rule: within 1 % of them); and each candidate
+must not stall on the calibrated road (the road scaled to the paper's error
+size). It prints wall
 time, right-hand-side evaluations and the largest relative change of the six
 metrics (Me, Ae, Se per axis), and the candidate that meets both rules in the
 least total time.
@@ -21,7 +23,15 @@ per scenario). Takes about five minutes.
 import sys
 import time
 
+import numpy as np
+import scipy.integrate
+
 import tceas_ctrl as tc
+from tceas_ctrl.simulation import _SOLVERS
+
+#: A run that needs more evaluations than this has stalled (a normal 10 s road run needs
+#: about 15 000 to 40 000).
+STALL = 400_000
 
 #: The 0.1 release's defaults: BDF, rtol 1e-12, per-kind absolute tolerances.
 RELEASE_0_1 = {"rtol": 1e-12, "atol": {"angle": 1e-13, "speed": 1e-10, "estimate": 1e-14,
@@ -41,6 +51,41 @@ def run(loop, settings):
     start = time.perf_counter()
     resp = tc.simulate(loop, T=10.0, **settings)
     return resp, time.perf_counter() - start
+
+
+class _Stalled(Exception):
+    pass
+
+
+def robustness(settings, T=2.0):
+    """The calibrated road (every amplitude x 2950, errors near 0.2 mrad): time, or 'stalls'.
+
+    Integrated with solve_ivp directly on the compiled loop, so that a solver
+    that stalls can be stopped after STALL evaluations.
+    """
+    loop = tc.closed_loop("ARSTC", "servo", tc.blocks.road_disturbance(scale=2950.0))
+    compiled = tc.compile_loop(loop)
+    f, x0 = compiled.function(), tc.initial_state(loop)
+    count = [0]
+
+    def counted(t, x):
+        count[0] += 1
+        if count[0] > STALL:
+            raise _Stalled
+        return f(t, x)
+
+    jac = compiled.jacobian(0.0, x0)
+    method = settings["method"]
+    start = time.perf_counter()
+    try:
+        scipy.integrate.solve_ivp(
+            counted, (0.0, T), x0, method=_SOLVERS.get(method, method),
+            t_eval=np.linspace(0.0, T, int(round(T * 1000)) + 1), rtol=settings["rtol"],
+            atol=tc.absolute_tolerances(loop, settings["atol"]),
+            jac=(lambda t, y: jac) if method == "LSODA" else jac)
+    except _Stalled:
+        return f"stalls ({STALL} evaluations by t < {T:g} s)"
+    return f"{time.perf_counter() - start:.2f} s for {T:g} s"
 
 
 def main(quick=False):
@@ -72,16 +117,16 @@ def main(quick=False):
             worst_tight, worst_ref = max(worst_tight, change_tight), max(worst_ref, change_ref)
             print(f"{name:26s}{' '.join(case):26s}{wall:8.3f}{resp.solver['nfev']:8d}"
                   f"{change_tight:10.2e}{change_ref:10.2e}", flush=True)
-        summary[name] = (total, worst_tight, worst_ref)
-    print("\nsummary (wall time of all runs, largest metric change):")
+        summary[name] = (total, worst_tight, worst_ref, robustness(settings))
+    print("\nsummary (wall time of all runs, largest metric change, the calibrated road):")
     best = None
-    for name, (total, tight, ref) in summary.items():
-        ok = tight < 0.01 and ref < 0.01
+    for name, (total, tight, ref, robust) in summary.items():
+        ok = tight < 0.01 and ref < 0.01 and not robust.startswith("stalls")
         print(f"  {name:26s}{total:8.2f} s   vs tightened {tight:.2e}   vs 0.1 {ref:.2e}   "
-              f"{'meets both rules' if ok else 'fails a rule'}")
+              f"calibrated road: {robust}   {'meets every rule' if ok else 'fails a rule'}")
         if ok and (best is None or total < summary[best][0]):
             best = name
-    print(f"fastest setting that meets both rules: {best}")
+    print(f"fastest setting that meets the rules and does not stall: {best}")
     print(f"current default: {tc.DEFAULT_SOLVER}")
 
 

@@ -97,6 +97,19 @@ print("max difference of the right-hand sides:",
       np.max(np.abs(loop.dynamics(4.0, x, []) - reference_loop.dynamics(4.0, x, []))))
 
 # %% [markdown]
+# What the engine makes of it
+# ---------------------------
+# `simulate` compiles the diagram: the blocks whose outputs do not depend on
+# their inputs (plant, adaptation, disturbance, reference) first, then the
+# others in signal order, each once per evaluation. The generated function
+# is plain Python: read it.
+
+# %%
+compiled = tc.compile_loop(loop)
+print(compiled.order)
+print(compiled.source)
+
+# %% [markdown]
 # Swap one block
 # --------------
 # Replace the plant's tanh friction by LuGre friction (two bristle states).

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.signal import welch
 
 import tceas_ctrl as tc
-from tceas_ctrl.blocks import road_block, vehicle_block
+from tceas_ctrl.blocks import road_block, road_vehicle_block, vehicle_block
 from tceas_ctrl.signals import RoadProfile, iso8608_psd, iso8608_variance
 
 T = 2.0 if os.environ.get("TCEAS_CTRL_FAST") else 10.0
@@ -71,6 +71,20 @@ for ax, (name, unit) in zip(axes, (("hull_z_acc", "m/s^2"), ("hull_pitch_acc", "
     ax.plot(resp.time, resp.outputs[resp.output_labels.index(name)])
     ax.set_ylabel(f"{name}\n({unit})")
 axes[-1].set_xlabel("time (s)")
+
+# %% [markdown]
+# Nothing feeds back into the vehicle, so once it is on its steady state its
+# motion is the sum of its steady-state responses to the road's harmonics.
+# `road_vehicle_block` evaluates that sum directly (no states); it is what
+# `road_disturbance` uses by default.
+
+# %%
+closed_form = tc.compile_loop(road_vehicle_block(road)).outputs(
+    resp.time, np.zeros((0, resp.time.size)))
+i = resp.output_labels.index("hull_pitch_acc")
+print("largest difference, closed form vs integrated, hull_pitch_acc:",
+      np.max(np.abs(closed_form[i] - resp.outputs[i])), "rad/s^2 of",
+      np.max(np.abs(resp.outputs[i])))
 
 # %% [markdown]
 # Torques on the axes, in the loop
