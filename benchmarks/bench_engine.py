@@ -50,8 +50,9 @@ def main():
                     if engine == "compiled":
                         worst[scenario] = max(worst[scenario], wall)
                         cost = rhs_cost(tc.closed_loop(controller, reference, blocks))
+                        fraction = cost * 1e-6 * resp.solver["nfev"] / wall
                         share = (f"   right-hand side {cost:.1f} us x nfev = "
-                                 f"{100 * cost * 1e-6 * resp.solver['nfev'] / wall:.0f} % of the run")
+                                 f"{100 * fraction:.0f} % of the run")
                     print(f"{controller + ' ' + reference + ' ' + scenario:32s}{engine:>14s}"
                           f"{wall:9.3f}{resp.solver['nfev']:8d}{share}")
     for scenario, target in TARGETS.items():

@@ -82,20 +82,24 @@ def interconnect_layout(sys):
 
 
 def block_functions(block, params):
-    """``(update, output)`` of a block through python-control's public methods.
+    """``(update, output)`` of a block from its python-control functions.
 
-    They take and return float sequences, as kernels do; `params` are the
-    values python-control would pass inside the interconnect (the block's
-    own, updated with the diagram's), so both engines evaluate the same.
+    They take and return float sequences, as kernels do. They call the
+    block's ``updfcn`` and ``outfcn`` (public attributes of
+    :class:`control.NonlinearIOSystem`) with `params`, the values
+    python-control would pass inside the interconnect (the block's own,
+    updated with the diagram's), so both engines evaluate the same, and the
+    block itself is not touched. `output` is None when the block has no
+    output function (its outputs are its states).
     """
-    dynamics, output_method = block.dynamics, block.output
-
-    def update(t, x, u):
-        return dynamics(t, np.asarray(x, dtype=float), np.asarray(u, dtype=float),
-                        params).tolist()
-
-    def output(t, x, u):
-        return np.asarray(output_method(t, np.asarray(x, dtype=float),
-                                        np.asarray(u, dtype=float), params)).tolist()
-
+    updfcn, outfcn = block.updfcn, block.outfcn
+    update = output = None
+    if updfcn is not None:
+        def update(t, x, u):
+            return np.asarray(updfcn(t, np.asarray(x, dtype=float), np.asarray(u, dtype=float),
+                                     params), dtype=float).reshape(-1).tolist()
+    if outfcn is not None:
+        def output(t, x, u):
+            return np.asarray(outfcn(t, np.asarray(x, dtype=float), np.asarray(u, dtype=float),
+                                     params), dtype=float).reshape(-1).tolist()
     return update, output

@@ -1,8 +1,8 @@
 """The compiled loop: a block diagram evaluated once per call, in signal order.
 
 python-control's interconnect evaluates a diagram by sweeping every block's
-output function until the signals stop changing (three sweeps for the
-paper's loop: 24 output calls and 8 updates per right-hand side).
+output function until the signals stop changing (for the paper's loop,
+three sweeps over its six blocks per right-hand side).
 :func:`compile_loop` reads the same diagram (the blocks and the connection
 matrices of a :func:`control.interconnect` system) and writes one
 right-hand-side function that
@@ -17,10 +17,13 @@ right-hand-side function that
   algebraic loop), naming the blocks of the cycle.
 
 A block that is not one of tceas-ctrl's (no kernel) is called through its
-python-control ``dynamics`` and ``output`` methods, and a linear
+python-control update and output functions, and a linear
 :class:`control.StateSpace` through its matrices, so any continuous-time
-diagram compiles. After a simulation the outputs are reconstructed from the
-state trajectory in one vectorized pass (each kernel's ``output_many``).
+diagram without an algebraic loop compiles. Such a block is assumed to have
+feedthrough (its outputs may depend on its inputs) unless it has no output
+function or a zero ``D``; say otherwise with ``feedthrough={name: False}``.
+After a simulation the outputs are reconstructed from the state trajectory
+in one vectorized pass (each kernel's ``output_many``).
 
 The generated source is kept as :attr:`CompiledLoop.source`: print it to see
 what the diagram computes, in what order.
@@ -28,6 +31,7 @@ what the diagram computes, in what order.
 
 import linecache
 import threading
+import weakref
 from dataclasses import dataclass
 
 import control as ct
@@ -48,12 +52,20 @@ class AlgebraicLoopError(ValueError):
         Names of the blocks on the cycle, the first repeated at the end.
     """
 
-    def __init__(self, cycle):
+    def __init__(self, cycle, assumed=()):
         self.cycle = list(cycle)
-        super().__init__("algebraic loop: the outputs of " + " -> ".join(
+        message = ("algebraic loop: the outputs of " + " -> ".join(
             repr(name) for name in self.cycle) + " depend on each other at the same instant "
-            "(every block on the cycle has direct feedthrough); break it with a block that "
-            "has states, or mark a block's feedthrough correctly in its BlockInfo")
+            "(every block on the cycle has direct feedthrough)")
+        assumed = [name for name in dict.fromkeys(self.cycle) if name in assumed]
+        if assumed:
+            message += (f"; {assumed} are not tceas-ctrl blocks and were assumed to have "
+                        "feedthrough: if their outputs depend only on their states, say so with "
+                        f"feedthrough={{{assumed[0]!r}: False}} (compile_loop or simulate), or "
+                        "use simulate(..., engine='interconnect')")
+        else:
+            message += "; break it with a block that has states"
+        super().__init__(message)
 
 
 @dataclass(frozen=True)
@@ -69,10 +81,10 @@ class _Block:
 
 
 def _kernel_of(block, params):
-    """Kernel and feedthrough of a block: its own, or built from python-control's API."""
+    """``(kernel, feedthrough, declared)`` of a block: its own, or from python-control's API."""
     info = block_info(block)
     if info is not None:
-        return info.kernel, info.feedthrough
+        return info.kernel, info.feedthrough, True
     if isinstance(block, ct.StateSpace):
         A, B, C, D = (np.asarray(m, dtype=float) for m in (block.A, block.B, block.C, block.D))
 
@@ -86,18 +98,18 @@ def _kernel_of(block, params):
             return C @ np.asarray(x, dtype=float).reshape(-1, t.size) + D @ np.asarray(
                 u, dtype=float).reshape(-1, t.size)
 
-        return Kernel(output, update, output_many), bool(np.any(D))
+        return Kernel(output, update, output_many), bool(np.any(D)), True
     local = dict(block.params)
     local.update(params)
     update, output = block_functions(block, local)
-    if getattr(block, "outfcn", None) is None and block.nstates:
+    if output is None:
         # python-control's convention: no output function means y = x
-        return Kernel(None, update, None), False
+        return Kernel(None, update, None), False, True
     # unknown: assume the outputs may depend on the inputs
-    return Kernel(output, update if block.nstates else None, None), True
+    return Kernel(output, update if block.nstates else None, None), True, False
 
 
-def _order(blocks, connect_map):
+def _order(blocks, connect_map, assumed=()):
     """Evaluation order of the outputs; raises AlgebraicLoopError for a cycle."""
     owner = np.empty(connect_map.shape[1], dtype=int)
     for b, block in enumerate(blocks):
@@ -113,7 +125,7 @@ def _order(blocks, connect_map):
         for a in feeds[b]:
             if state.get(a) == "open":
                 cycle = path[path.index(a):] + [a]
-                raise AlgebraicLoopError([blocks[i].name for i in cycle])
+                raise AlgebraicLoopError([blocks[i].name for i in cycle], assumed)
             if a not in state:
                 visit(a, path + [a])
         state[b] = "done"
@@ -133,8 +145,8 @@ def _terms(row):
 class CompiledLoop:
     """A continuous-time block diagram compiled to one right-hand-side function.
 
-    Made by :func:`compile_loop`; immutable and safe to share between
-    threads (it keeps no state between calls).
+    Made by :func:`compile_loop`. It keeps no state between calls, so one
+    compiled loop may serve several threads.
 
     Attributes
     ----------
@@ -152,7 +164,7 @@ class CompiledLoop:
     _serial = 0
     _serial_lock = threading.Lock()
 
-    def __init__(self, sys):
+    def __init__(self, sys, feedthrough=None):
         if not isinstance(sys, ct.NonlinearIOSystem):
             raise TypeError(f"sys = {sys!r} is not allowed: must be a control.NonlinearIOSystem")
         if ct.isdtime(sys, strict=True):
@@ -166,13 +178,25 @@ class CompiledLoop:
         self.input_labels = list(sys.input_labels)
         self.output_labels = list(sys.output_labels)
         self._layout = layout
-        blocks, xi, ui, yi = [], 0, 0, 0
+        overrides = dict(feedthrough or {})
+        unknown = set(overrides) - {b.name for b in layout.blocks}
+        if unknown:
+            raise ValueError(f"feedthrough names {sorted(unknown)}, which are not blocks of "
+                             f"{sys.name!r}; its blocks: {[b.name for b in layout.blocks]}")
+        blocks, assumed, xi, ui, yi = [], [], 0, 0, 0
         for block in layout.blocks:
             if ct.isdtime(block, strict=True):
                 raise ValueError(f"block {block.name!r} is discrete-time (dt = {block.dt!r}): "
                                  "the compiled loop integrates continuous-time diagrams")
-            kernel, feedthrough = _kernel_of(block, layout.params)
-            blocks.append(_Block(block.name, kernel, feedthrough,
+            kernel, through, declared = _kernel_of(block, layout.params)
+            if block.name in overrides:
+                through = bool(overrides[block.name])
+                if not through and kernel.output is None and not block.nstates:
+                    raise ValueError(f"feedthrough[{block.name!r}] = False is not allowed for "
+                                     "a block without states or output function")
+            elif not declared:
+                assumed.append(block.name)
+            blocks.append(_Block(block.name, kernel, through,
                                  range(xi, xi + block.nstates), range(ui, ui + block.ninputs),
                                  range(yi, yi + block.noutputs)))
             xi, ui, yi = xi + block.nstates, ui + block.ninputs, yi + block.noutputs
@@ -180,7 +204,7 @@ class CompiledLoop:
         self._n_block_inputs, self._n_block_outputs = ui, yi
         self._sources = [(_terms(layout.connect_map[i]), _terms(layout.input_map[i]))
                          for i in range(ui)]
-        self._order = _order(blocks, layout.connect_map)
+        self._order = _order(blocks, layout.connect_map, assumed)
         self.order = tuple(blocks[b].name for b in self._order)
         self.source, self._rhs = self._generate()
 
@@ -200,7 +224,7 @@ class CompiledLoop:
 
     def _generate(self):
         namespace = {}
-        lines = ["def rhs(t, x, u=()):", "    x = x.tolist()"]
+        lines = ["def rhs(t, x, u):", "    x = x.tolist()"]
         for b in self._order:
             block = self._blocks[b]
             lines.append(f"    # {block.name!r}: outputs"
@@ -239,36 +263,47 @@ class CompiledLoop:
         with CompiledLoop._serial_lock:
             CompiledLoop._serial += 1
             filename = f"<tceas-ctrl compiled loop {CompiledLoop._serial}>"
-        # so that a traceback through the generated function shows its lines
+        # so that a traceback through the generated function shows its lines (until the
+        # compiled loop is gone)
         linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
+        weakref.finalize(self, linecache.cache.pop, filename, None)
         exec(compile(source, filename, "exec"), namespace)
         return source, namespace["rhs"]
 
+    def _inputs(self, u):
+        """Constant inputs as a tuple of floats (zeros if None)."""
+        if u is None:
+            return (0.0,) * self.ninputs
+        values = np.asarray(u, dtype=float).reshape(-1)
+        if values.size != self.ninputs:
+            raise ValueError(f"u has {values.size} values: {self.name!r} has {self.ninputs} "
+                             f"inputs {self.input_labels}")
+        return tuple(values.tolist())
+
     # --- evaluation ------------------------------------------------------------------
 
-    def rhs(self, t, x, u=()):
-        """State derivative ``dx/dt`` at time `t`, state `x` (and constant inputs `u`).
+    def rhs(self, t, x, u=None):
+        """State derivative ``dx/dt`` at time `t`, state `x` and inputs `u` (zero if omitted).
 
         Returns
         -------
         ndarray, shape (nstates,)
         """
-        return np.array(self._rhs(t, np.asarray(x, dtype=float), tuple(u)), dtype=float)
+        return np.array(self._rhs(t, np.asarray(x, dtype=float), self._inputs(u)), dtype=float)
 
-    def function(self, u=()):
+    def function(self, u=None):
         """``f(t, x)``: the right-hand side with constant inputs `u`, for an ODE solver.
 
         `x` must be a float array; the derivative is returned as a list of
         floats (an ODE solver converts it; :meth:`rhs` returns an array).
         """
-        rhs = self._rhs
-        u = tuple(float(v) for v in np.asarray(u, dtype=float).reshape(-1))
+        rhs, u = self._rhs, self._inputs(u)
 
         def f(t, x):
             return rhs(t, x, u)
         return f
 
-    def jacobian(self, t, x, u=()):
+    def jacobian(self, t, x, u=None):
         """Finite-difference Jacobian ``d rhs / dx`` at ``(t, x)``, shape (nstates, nstates)."""
         return finite_difference_jacobian(self.function(u), t, x)
 
@@ -361,7 +396,7 @@ def finite_difference_jacobian(f, t, x, step=1.5e-8):
     return jac
 
 
-def compile_loop(sys):
+def compile_loop(sys, feedthrough=None):
     """Compile a continuous-time block diagram into one right-hand-side function.
 
     Parameters
@@ -369,6 +404,11 @@ def compile_loop(sys):
     sys : control.NonlinearIOSystem
         Usually a diagram from :func:`control.interconnect` (for example
         :func:`tceas_ctrl.closed_loop`); a lone block also compiles.
+    feedthrough : dict, optional
+        ``{block name: bool}``: whether a block's outputs depend on its
+        inputs at the same instant, for blocks that are not tceas-ctrl's
+        (those are assumed to, unless they have no output function or a
+        zero ``D``). Overrides a block's own declaration too.
 
     Returns
     -------
@@ -396,4 +436,4 @@ def compile_loop(sys):
     >>> bool(abs(compiled.rhs(1.0, x) - loop.dynamics(1.0, x, [])).max() < 1e-9)
     True
     """
-    return CompiledLoop(sys)
+    return CompiledLoop(sys, feedthrough)

@@ -22,10 +22,11 @@ them):
   constant; an implicit method with a finite-difference Jacobian taken once
   at the start (:func:`constant_jacobian`) converges its Newton iterations
   at every step.
-* LSODA is the default: with the compiled right-hand side its per-step cost
-  (Fortran) beats BDF's and Radau's (Python) although it evaluates more
-  often. Over the twelve runs of the reproduction it takes about half of
-  BDF's time and a third of Radau's at the same tolerances.
+* BDF is the default. On the twelve runs of the reproduction LSODA takes
+  74 % of its time (its step logic is Fortran) and Radau 2.2 times, all
+  converged; but LSODA stalls on large disturbances (the calibrated road:
+  steps of 1e-10 s near a speed reversal), where BDF runs normally. BDF's
+  Newton matrix is factored through LAPACK directly (:class:`_DirectLU`).
 * The tracking errors are tiny (1e-11 to 1e-7 rad) beside angles of up to
   0.6 rad, so the tolerances must be absolute and per state kind
   (:func:`tceas_ctrl.state_kinds`): an error ``dw`` in a speed reaches the
@@ -38,7 +39,7 @@ them):
   estimates), where the implicit solvers stall.
 * With the defaults, tightening every tolerance tenfold changes ``Me``,
   ``Ae``, ``Se`` of the paper's twelve runs (two commands, three
-  controllers, with and without the road) by less than 0.1 % (the test suite
+  controllers, with and without the road) by at most 0.14 % (the test suite
   checks the positioning and servo runs; the benchmark all of them).
   Looser tolerances do not pass that rule reliably: tenfold looser BDF
   changes a disturbance-free metric by 2 %, and LSODA's error is not
@@ -169,11 +170,39 @@ def _constant_input(sys, U):
     return values
 
 
+def _input_grid(sys, U, timepts):
+    """`U` on the output grid, shape (ninputs, n): a constant, one value per input, or a grid."""
+    values = np.asarray(U, dtype=float)
+    if values.ndim == 2:
+        if values.shape != (sys.ninputs, timepts.size) or not np.all(np.isfinite(values)):
+            raise ValueError(f"U has shape {values.shape}: must be a constant, {sys.ninputs} "
+                             f"finite values, or finite values of shape ({sys.ninputs}, "
+                             f"{timepts.size}) on the output grid")
+        return values
+    return np.repeat(_constant_input(sys, U).reshape(-1, 1), timepts.size, axis=1)
+
+
+def _interpolated(timepts, grid):
+    """``u(t)``, linear between the grid points, as python-control interpolates inputs.
+
+    None if the inputs are constant (the caller binds them once).
+    """
+    if grid.shape[0] == 0 or np.all(grid == grid[:, :1]):
+        return None
+    last = timepts.size - 1
+
+    def u(t):
+        k = min(max(int(np.searchsorted(timepts, t, side="left")), 1), last)
+        w = (t - timepts[k - 1]) / (timepts[k] - timepts[k - 1])
+        return grid[:, k - 1] * (1.0 - w) + grid[:, k] * w
+    return u
+
+
 class _Watch:
     """Count right-hand-side evaluations and the time reached; one per run (thread-safe).
 
-    ``watch.function`` is what the solver calls; the count lives in this
-    object, never on the user's system.
+    ``watch.function(t, x)`` is what the solver calls; the count lives in
+    this object, never on the user's system.
     """
 
     def __init__(self, rhs, t0):
@@ -197,8 +226,10 @@ class _Watch:
 
 def _interconnect_system(sys, watch):
     """`sys` behind python-control's public API, its right-hand side counted by `watch`."""
+    count = watch.function
+
     def update(t, x, u, params):
-        return watch.function(t, x)
+        return count(t, x)
 
     def output(t, x, u, params):
         return sys.output(t, x, u)
@@ -212,7 +243,8 @@ ENGINES = ("compiled", "interconnect")
 
 
 def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=None,
-             rtol=None, atol=None, max_step=None, jacobian=None, U=0.0, engine="compiled"):
+             rtol=None, atol=None, max_step=None, jacobian=None, U=0.0, engine="compiled",
+             feedthrough=None):
     """Simulate `sys` from `t0` to `T` and return the response on a uniform grid.
 
     Parameters
@@ -242,7 +274,14 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         as given. Ignored by explicit methods. Default from
         :data:`DEFAULT_SOLVER`.
     U : float or array_like, optional
-        Constant external inputs, if `sys` has any (closed loops have none).
+        External inputs, if `sys` has any (closed loops have none): a
+        constant, one constant per input, or an array of shape
+        ``(ninputs, len(grid))`` on the output grid, linear in between (as
+        :func:`control.input_output_response` takes it).
+    feedthrough : dict, optional
+        For the compiled engine: ``{block name: bool}``, whether a block that
+        is not tceas-ctrl's has outputs that depend on its inputs (see
+        :func:`tceas_ctrl.compile_loop`).
     engine : {'compiled', 'interconnect'}, optional
         ``'compiled'`` (default): :func:`tceas_ctrl.engine.compile_loop`,
         every block once per evaluation, outputs in one vectorized pass.
@@ -255,16 +294,22 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     control.TimeResponseData
         With states. ``resp.solver`` records the settings, the engine, the
         number of right-hand-side evaluations (``nfev``) and the time
-        reached. `sys` is not modified, so several threads may simulate one
-        loop at once.
+        reached. Nothing is set on `sys` (the counters live in the call),
+        so several threads may simulate one loop at once. (The interconnect
+        engine goes through python-control, which refreshes each block's
+        current parameters on every call, as it always does.)
 
     Raises
     ------
     SimulationError
         If the solver stops early, the right-hand side raises, or any output
         or state is not finite; the message names the cause and the time.
+    tceas_ctrl.AlgebraicLoopError
+        If the compiled engine finds an algebraic loop (the message names the
+        blocks of the cycle).
     ValueError
-        For a bad horizon, grid, initial state or engine.
+        For a bad horizon, grid, initial state, engine, or a discrete-time
+        system.
 
     Examples
     --------
@@ -276,6 +321,10 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     if not isinstance(sys, ct.NonlinearIOSystem):
         raise TypeError(f"sys = {sys!r} is not allowed: must be a control.NonlinearIOSystem")
     engine = check_choice("engine", engine, ENGINES)
+    if ct.isdtime(sys, strict=True):
+        raise ValueError(f"sys = {sys.name!r} is discrete-time (dt = {sys.dt!r}): simulate "
+                         "integrates continuous-time systems; use "
+                         "control.input_output_response for a discrete-time one")
     t0 = as_real("t0", t0)
     T = as_real("T", T)
     if T <= t0:
@@ -287,7 +336,8 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         raise ValueError(f"dt = {dt!r} is not allowed: T - t0 = {T - t0!r} s must be a whole "
                          "multiple of dt")
     timepts = np.linspace(t0, T, n + 1)
-    u = _constant_input(sys, U)
+    inputs = _input_grid(sys, U, timepts)
+    u = _interpolated(timepts, inputs)
     if X0 is None:
         X0 = initial_state(sys, t0, theta_hat0)
     else:
@@ -313,10 +363,19 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         kwargs["max_step"] = check_range("max_step", max_step, 0.0, low_open=True, unit="s")
 
     if engine == "compiled":
-        compiled = compile_loop(sys)
-        watch = _Watch(compiled.function(u), t0)
+        compiled = compile_loop(sys, feedthrough)
+        if u is None:
+            watch = _Watch(compiled.function(inputs[:, 0]), t0)
+        else:
+            watch = _Watch(lambda t, x: compiled.rhs(t, x, u(t)), t0)
     else:
-        watch = _Watch(lambda t, x: sys.dynamics(t, x, u), t0)
+        if feedthrough is not None:
+            raise ValueError("feedthrough is for engine='compiled'; the interconnect finds "
+                             "the signals by iteration")
+        if u is None:
+            watch = _Watch(lambda t, x, _u=inputs[:, 0].copy(): sys.dynamics(t, x, _u), t0)
+        else:
+            watch = _Watch(lambda t, x: sys.dynamics(t, x, u(t)), t0)
 
     jacobian = settings["jacobian"]
     implicit = method in _IMPLICIT or (isinstance(method, type) and issubclass(
@@ -335,17 +394,16 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     solver = _SOLVERS.get(method, method)
 
     try:
-        if implicit and sys.nstates and jacobian == "constant":
-            jac = finite_difference_jacobian(watch.rhs, t0, X0)
+        if implicit and sys.nstates and isinstance(jacobian, str) and jacobian == "constant":
+            jac = finite_difference_jacobian(watch.function, t0, X0)
         if jac is not None:
             # LSODA wants a callable; Radau and BDF take the constant array.
             kwargs["jac"] = (lambda t, y, _j=jac: _j) if method == "LSODA" else jac
         if engine == "compiled":
-            resp = _solve_compiled(sys, compiled, watch, timepts, X0, u, solver, kwargs)
+            resp = _solve_compiled(sys, compiled, watch, timepts, X0, inputs, solver, kwargs)
         else:
             resp = ct.input_output_response(
-                _interconnect_system(sys, watch), timepts,
-                np.repeat(u.reshape(-1, 1), timepts.size, axis=1), X0, solve_ivp_method=solver,
+                _interconnect_system(sys, watch), timepts, inputs, X0, solve_ivp_method=solver,
                 solve_ivp_kwargs=kwargs, ignore_errors=True, return_states=True)
     except SimulationError:
         raise
@@ -374,11 +432,11 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     return resp
 
 
-def _solve_compiled(sys, compiled, watch, timepts, X0, u, solver, kwargs):
+def _solve_compiled(sys, compiled, watch, timepts, X0, inputs, solver, kwargs):
     """solve_ivp on the compiled right-hand side; outputs in one vectorized pass."""
     soln = scipy.integrate.solve_ivp(watch.function, (timepts[0], timepts[-1]), X0, method=solver,
                                      t_eval=timepts, **kwargs)
-    inputs = np.repeat(u.reshape(-1, 1), soln.t.size, axis=1)
+    inputs = inputs[:, :soln.t.size]
     outputs = compiled.outputs(soln.t, soln.y, inputs) if soln.t.size else np.zeros(
         (sys.noutputs, 0))
     return ct.TimeResponseData(

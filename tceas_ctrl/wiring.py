@@ -100,15 +100,18 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     control.InterconnectedSystem
         No inputs. States ``plant_qh, plant_qa, plant_wh, plant_wa``, then
         ``adaptation_thetahat[0..5]`` (ARSTC, ARC), then the states of any
-        friction or disturbance block (a vehicle: ``vehicle_z`` ...). Outputs :data:`LOOP_OUTPUTS`, then
+        friction or disturbance block (a state-space vehicle: ``vehicle_z``
+        ...). Outputs :data:`LOOP_OUTPUTS`, then
         ``thetahat[0..5]`` for ARSTC and ARC, then the hull signals
         ``hull_*`` if a vehicle block is in the loop.
 
     Raises
     ------
     ValueError
-        For an unknown controller name, or a block that lacks the signals
-        it must provide or needs a signal no block provides.
+        For an unknown controller name, a block that lacks the signals it
+        must provide or needs a signal no block provides, or road loads
+        (:func:`~tceas_ctrl.blocks.mount_load_block`) built for other plant
+        parameters than `plant_params`.
 
     Examples
     --------

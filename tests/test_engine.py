@@ -20,6 +20,13 @@ def _user_disturbance():
                     inputs=["qh", "wa"], outputs=["dh", "da", "fc", "fs"], name="user")
 
 
+def _user_mount_loads():
+    """The road's mount loads as a user block (no kernel): python-control functions only."""
+    loads = road_disturbance(seed=3)[1]
+    return ct.nlsys(None, lambda t, x, u, p: loads.output(t, x, u), inputs=loads.input_labels,
+                    outputs=loads.output_labels, name="user_loads")
+
+
 def _user_stateful_disturbance():
     """A user block with a state and no output function (outputs = states), plus a gain."""
     lag = ct.nlsys(lambda t, x, u, p: [-50.0 * x[0] + 50.0 * 400.0 * u[0]], None,
@@ -81,14 +88,25 @@ def test_compiled_equals_interconnect(name, rng):
                                    atol=1e-12 * max(1.0, np.abs(expected).max()))
 
 
-def test_evaluation_order_and_source():
-    compiled = compile_loop(tc.closed_loop("ARSTC", "servo"))
-    order = list(compiled.order)
-    # blocks without feedthrough first; friction before the controller that needs its speeds
-    assert order[:2] == ["plant", "adaptation"]
-    assert order.index("controller") > order.index("reference")
-    assert compiled.source.count("out5(") == 1 and "def rhs" in compiled.source
-    assert "ARSTC_loop" in repr(compiled)
+def _gain(name, source, k):
+    return ct.nlsys(None, lambda t, x, u, p: [k * u[0]], inputs=[source], outputs=[name],
+                    name=f"gain_{name}")
+
+
+def test_feedthrough_blocks_are_ordered_by_their_signals():
+    """A chain listed backwards (c reads b reads a reads the state) is evaluated forwards."""
+    source = ct.nlsys(lambda t, x, u, p: [-x[0] + u[0]], None, inputs=["yc"], outputs=["s"],
+                      states=["xs"], name="source")
+    blocks = [_gain("yc", "yb", 2.0), _gain("yb", "ya", 3.0), _gain("ya", "s", 5.0), source]
+    diagram = ct.interconnect(blocks, inputs=[], outputs=["ya", "yb", "yc"])
+    compiled = compile_loop(diagram, feedthrough={})
+    assert compiled.order == ("source", "gain_ya", "gain_yb", "gain_yc")
+    x = [0.7]
+    np.testing.assert_allclose(compiled.output(0.0, x), [3.5, 10.5, 21.0])
+    np.testing.assert_allclose(compiled.rhs(0.0, x), diagram.dynamics(0.0, x, []))
+    # each block once: one call per block in the generated source
+    assert all(compiled.source.count(f"out{b}(") == 1 for b in range(3))
+    assert "rhs" in compiled.source and repr(compiled).startswith("<CompiledLoop")
 
 
 def test_simulate_engines_agree():
@@ -113,7 +131,10 @@ def test_simulate_engines_agree():
 
 
 def test_simulate_from_several_threads_on_one_loop():
-    loop = tc.closed_loop("ARSTC", "positioning")
+    """A road loop (its harmonic sum caches per t) with a user block (called through
+    python-control): threads give a lone call's results and counts."""
+    loop = tc.closed_loop("ARSTC", "positioning", [*road_disturbance(seed=3)[:1],
+                                                   _user_mount_loads()])
     alone = tc.simulate(loop, T=0.5)
     results, errors = [None] * 4, []
 
@@ -132,7 +153,6 @@ def test_simulate_from_several_threads_on_one_loop():
     for resp in results:
         np.testing.assert_array_equal(resp.outputs, alone.outputs)
         assert resp.solver["nfev"] == alone.solver["nfev"]
-    assert not hasattr(loop, "_tceas_watch") and "_rhs" not in vars(loop)
 
 
 def test_algebraic_loop_is_refused_naming_the_cycle():
@@ -148,6 +168,49 @@ def test_algebraic_loop_is_refused_naming_the_cycle():
     assert info.value.cycle[0] == info.value.cycle[-1]
     with pytest.raises(AlgebraicLoopError, match="algebraic loop"):
         tc.simulate(diagram, T=0.1, X0=[])
+
+
+def test_assumed_feedthrough_can_be_declared():
+    """A user plant with an output function is assumed to have feedthrough; told otherwise,
+    the cycle it closes with a static controller compiles."""
+    plant = ct.nlsys(lambda t, x, u, p: [x[1], u[0]], lambda t, x, u, p: [x[0]],
+                     inputs=["f"], outputs=["y"], states=["p", "v"], name="user_plant")
+    control = ct.nlsys(None, lambda t, x, u, p: [-4.0 * u[0]], inputs=["y"], outputs=["f"],
+                       name="user_ctrl")
+    diagram = ct.interconnect([plant, control], inputs=[], outputs=["y"])
+    with pytest.raises(AlgebraicLoopError, match=r"\['user_plant', 'user_ctrl'\] are not "
+                                                 r"tceas-ctrl blocks|\['user_ctrl', "
+                                                 r"'user_plant'\] are not"):
+        compile_loop(diagram)
+    with pytest.raises(ValueError, match=r"feedthrough names \['nope'\]"):
+        compile_loop(diagram, feedthrough={"nope": False})
+    resp = tc.simulate(diagram, T=1.0, X0=[1.0, 0.0], method="RK45", rtol=1e-10, atol=1e-12,
+                       feedthrough={"user_plant": False})
+    np.testing.assert_allclose(resp.outputs[0], np.cos(2.0 * resp.time), atol=1e-8)
+    slow = tc.simulate(diagram, T=1.0, X0=[1.0, 0.0], method="RK45", rtol=1e-10, atol=1e-12,
+                       engine="interconnect")
+    np.testing.assert_allclose(resp.states, slow.states, rtol=1e-12, atol=1e-15)
+
+
+def test_user_blocks_are_not_touched():
+    block = ct.nlsys(lambda t, x, u, p: [p["k"] * u[0] - x[0]], lambda t, x, u, p: [x[0]],
+                     inputs=["u"], outputs=["y"], states=["x"], params={"k": 2.0}, name="b")
+    before = dict(getattr(block, "_current_params", {}))
+    compiled = compile_loop(block)
+    assert compiled.rhs(0.0, [1.0], [3.0]).tolist() == [5.0]
+    assert dict(getattr(block, "_current_params", {})) == before
+
+
+def test_compiled_loops_release_their_source_lines():
+    import gc
+    import linecache
+    compiled = compile_loop(tc.closed_loop("ARSC", "servo"))
+    names = [k for k in linecache.cache if k.startswith("<tceas-ctrl compiled loop")]
+    assert names
+    del compiled
+    gc.collect()
+    remaining = [k for k in linecache.cache if k.startswith("<tceas-ctrl compiled loop")]
+    assert len(remaining) == len(names) - 1
 
 
 def test_a_state_breaks_the_loop():
@@ -171,16 +234,51 @@ def test_external_inputs_and_a_lone_block():
     x, u = [0.1, 0.2, 0.01, -0.02], [40.0, 1.0, 0.5, -0.5, 10.0, 0.0, 0.0, 3.0]
     np.testing.assert_allclose(compiled.rhs(0.0, x, u), plant.dynamics(0.0, x, u), rtol=1e-14)
     np.testing.assert_allclose(compiled.output(0.0, x, u), plant.output(0.0, x, u))
+    np.testing.assert_allclose(compiled.rhs(0.0, x), plant.dynamics(0.0, x, np.zeros(8)))
+    with pytest.raises(ValueError, match="u has 3 values: 'plant' has 8 inputs"):
+        compiled.rhs(0.0, x, [1.0, 2.0, 3.0])
     resp = tc.simulate(plant, T=0.01, X0=x, U=u)
     slow = tc.simulate(plant, T=0.01, X0=x, U=u, engine="interconnect")
     np.testing.assert_allclose(resp.states, slow.states, rtol=1e-9)
     assert resp.inputs.shape == (8, 11)
 
 
+def test_inputs_that_vary_on_the_grid():
+    """U on the output grid, linear in between, as input_output_response takes it."""
+    integrator = ct.nlsys(lambda t, x, u, p: [u[0]], None, inputs=["u"], outputs=["y"],
+                          states=["x"], name="integrator")
+    grid = np.linspace(0.0, 1.0, 11)
+    U = np.sin(3.0 * grid).reshape(1, -1)
+    fast = tc.simulate(integrator, T=1.0, dt=0.1, X0=[0.0], U=U, method="RK45", rtol=1e-10,
+                       atol=1e-12)
+    slow = tc.simulate(integrator, T=1.0, dt=0.1, X0=[0.0], U=U, method="RK45", rtol=1e-10,
+                       atol=1e-12, engine="interconnect")
+    np.testing.assert_allclose(fast.states, slow.states, rtol=1e-9, atol=1e-12)
+    # the integral of the piecewise-linear input, by the trapezoid rule
+    expected = np.concatenate([[0.0], np.cumsum(0.5 * (U[0, 1:] + U[0, :-1]) * 0.1)])
+    np.testing.assert_allclose(fast.states[0], expected, atol=1e-9)
+    np.testing.assert_array_equal(np.atleast_2d(fast.inputs), U)
+    with pytest.raises(ValueError, match=r"U has shape \(1, 5\)"):
+        tc.simulate(integrator, T=1.0, dt=0.1, X0=[0.0], U=U[:, :5])
+
+
+def test_an_array_jacobian_is_used_as_given():
+    loop = tc.closed_loop("ARSC", "positioning")
+    jac = tc.simulation.constant_jacobian(loop, 0.0, tc.initial_state(loop))
+    given = tc.simulate(loop, T=0.2, jacobian=jac)
+    default = tc.simulate(loop, T=0.2)
+    np.testing.assert_array_equal(given.states, default.states)
+    assert given.solver["jacobian"] == "array"
+
+
 def test_discrete_time_is_refused():
     sampled = ct.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt=0.01, name="sampled")
     with pytest.raises(ValueError, match="'sampled' is discrete-time"):
         compile_loop(sampled)
+    for engine in tc.simulation.ENGINES:
+        with pytest.raises(ValueError, match="'sampled' is discrete-time .* use "
+                                             "control.input_output_response"):
+            tc.simulate(sampled, T=0.1, X0=[0.0], engine=engine)
 
 
 def test_kernel_errors_are_reported_with_the_time():

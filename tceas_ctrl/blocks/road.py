@@ -63,6 +63,10 @@ class _HarmonicSum:
             self._last = (t, last_y)
         return last_y
 
+    def kernel(self):
+        """The sum as the kernel of a block with no inputs and no states."""
+        return Kernel(output=lambda t, x, u: self(t), output_many=lambda t, x, u: self.many(t))
+
     def many(self, t):
         t = np.asarray(t, dtype=float).reshape(-1)
         out = np.empty((self.G.shape[0], t.size))
@@ -108,14 +112,8 @@ def road_block(profile=None, vehicle=None, name="road"):
         """Complex amplitudes ``U[j, i]`` with road_j(t) = Re sum_i U[j, i] e^{i w_i (t - t0)}."""
         return amps * np.exp(1j * (omega * t0 + offsets)), omega
 
-    def output(t, x, u):
-        return heights(t)
-
-    def output_many(t, x, u):
-        return heights.many(t)
-
-    return make_block(Kernel(output=output, output_many=output_many), (), ROAD_SIGNALS, (),
-                      name, "road", feedthrough=False, params=profile,
+    return make_block(heights.kernel(), (), ROAD_SIGNALS, (), name, "road", feedthrough=False,
+                      params=profile,
                       extra={"vehicle": vehicle, "harmonics": harmonics})
 
 
@@ -150,11 +148,13 @@ def vehicle_block(vehicle=None, name="vehicle"):
         return (A @ np.asarray(x) + B @ np.asarray(u)).tolist()
 
     def output(t, x, u):
-        return (C @ np.asarray(x)).tolist()           # D = 0: no feedthrough
+        return (C @ np.asarray(x) + D @ np.asarray(u)).tolist()
 
     def output_many(t, x, u):
-        return C @ np.asarray(x)
+        return C @ np.asarray(x) + D @ np.asarray(u)
 
+    # D = 0 (the road reaches the hull through the wheels): no feedthrough, so the
+    # compiled loop evaluates it first and passes zero inputs to its output
     block.tceas = BlockInfo(role="vehicle", kernel=Kernel(output, update, output_many),
                             feedthrough=bool(np.any(D)), initial_state=initial,
                             state_kinds=("vehicle",) * A.shape[0],
@@ -205,15 +205,8 @@ def road_vehicle_block(profile=None, vehicle=None, name="road_vehicle"):
     X = _steady_state(A, B, U, omega)
     hull = _HarmonicSum(C @ X + D @ U, omega)         # y = Re sum_i (C X_i + D U_i) e^{j w_i t}
 
-    def output(t, x, u):
-        return hull(t)
-
-    def output_many(t, x, u):
-        return hull.many(t)
-
-    return make_block(Kernel(output=output, output_many=output_many), (), HULL_SIGNALS, (),
-                      name, "vehicle", feedthrough=False, params=vehicle,
-                      extra={"profile": road.tceas.params})
+    return make_block(hull.kernel(), (), HULL_SIGNALS, (), name, "vehicle", feedthrough=False,
+                      params=vehicle, extra={"profile": road.tceas.params})
 
 
 def mount_load_block(plant=None, vehicle=None, fc=0.0, fs=0.0, name="mount_loads"):

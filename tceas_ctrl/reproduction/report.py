@@ -203,7 +203,8 @@ def _prediction(results, scenario):
     rows = []
     for reference in REFERENCES:
         run = results[(scenario, reference, "ARSTC")]
-        M = np.array([dynamics_terms(qh, 0.0, 0.0, constants)[:2] for qh in run.signal("qh").tolist()])
+        M = np.array([dynamics_terms(qh, 0.0, 0.0, constants)[:2]
+                      for qh in run.signal("qh").tolist()])
         for i, axis in enumerate("ha"):
             d = run.signal("dh" if axis == "h" else "da")
             f = run.signal("fc" if axis == "h" else "fs")

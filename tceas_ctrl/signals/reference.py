@@ -55,6 +55,10 @@ class ReferenceSignal:
         t = np.asarray(t, dtype=float).reshape(-1)
         return np.array([self.evaluate(float(ti)) for ti in t], dtype=float).reshape(-1, 6).T
 
+    def _vectorized_for(self, cls):
+        """Whether `cls`'s vectorized form applies: the subclass has not replaced `evaluate`."""
+        return type(self).evaluate is cls.evaluate
+
     def __call__(self, t):
         """Evaluate at a time or an array of times.
 
@@ -98,6 +102,8 @@ class PositioningReference(ReferenceSignal):
         return Ah * shape, Aa * shape, Ah * speed, Aa * speed, Ah * accel, Aa * accel
 
     def evaluate_many(self, t):
+        if not self._vectorized_for(PositioningReference):
+            return ReferenceSignal.evaluate_many(self, t)
         return np.array(PositioningReference.evaluate(self, np.asarray(t, dtype=float), ARRAY))
 
     def __repr__(self):
@@ -137,7 +143,9 @@ class ServoReference(PositioningReference):
         return self._add_sine(r, tau, SCALAR)
 
     def evaluate_many(self, t):
-        t = np.asarray(t, dtype=float)
+        if not self._vectorized_for(ServoReference):
+            return ReferenceSignal.evaluate_many(self, t)
+        t = np.asarray(t, dtype=float).reshape(-1)
         r = PositioningReference.evaluate(self, t, ARRAY)
         tau = t - self.t_switch
         on = tau > 0.0
@@ -203,6 +211,8 @@ class SampledReference(ReferenceSignal):
         return float(x[0]), float(x[1]), float(v[0]), float(v[1]), float(a[0]), float(a[1])
 
     def evaluate_many(self, t):
+        if not self._vectorized_for(SampledReference):
+            return ReferenceSignal.evaluate_many(self, t)
         t = np.asarray(t, dtype=float).reshape(-1)
         inside = (t >= self._t0) & (t < self._t1)
         held = np.where(t < self._t0, 0, 1)

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 import tceas_ctrl as tc
-from tceas_ctrl.blocks import road_block, road_disturbance, road_vehicle_block, vehicle_block
+from tceas_ctrl.blocks import (road_block, road_disturbance, road_vehicle_block,
+                               vehicle_block)
 from tceas_ctrl.signals.road import RoadProfile
 
 

@@ -85,3 +85,28 @@ def test_callable_reference():
 def test_bad_references(build, error, pattern):
     with pytest.raises(error, match=pattern):
         build()
+
+
+def test_vectorized_references_equal_the_scalar_ones():
+    from tceas_ctrl.signals.reference import (CallableReference, PositioningReference,
+                                              SampledReference, ServoReference)
+
+    class Shifted(PositioningReference):
+        """A subclass that changes evaluate only: its vectorized form must follow it."""
+
+        def evaluate(self, t):
+            return super().evaluate(t + 1.0)
+
+    servo = ServoReference()
+    t_switch = servo.t_switch
+    times = np.concatenate([np.linspace(-1.0, 12.0, 301),
+                            [t_switch, np.nextafter(t_switch, 0), np.nextafter(t_switch, 9)]])
+    grid = np.linspace(0.0, 10.0, 40)
+    signals = [PositioningReference(), servo, Shifted(),
+               SampledReference(grid, np.c_[np.sin(grid), np.cos(grid)]),
+               CallableReference(lambda t: ((0.1 * t, 0.0), (0.1, 0.0), (0.0, 0.0)))]
+    for signal in signals:
+        many = signal.evaluate_many(times)
+        one = np.array([signal.evaluate(float(t)) for t in times]).T
+        np.testing.assert_allclose(many, one, rtol=1e-14, atol=1e-15,
+                                   err_msg=type(signal).__name__)
