@@ -18,7 +18,7 @@ __all__ = ["table_rows", "write_tables", "write_comparison", "check_claims", "wr
 
 _METRICS = ("Me", "Ae", "Se")
 #: Differences below this relative size are ties: the metrics are converged to
-#: well under 1 % (tightening every tolerance tenfold moves them by < 0.3 %).
+#: well under 1 % (tightening every tolerance tenfold moves them by at most 0.14 %).
 TIE = 0.01
 
 
@@ -272,8 +272,9 @@ def write_report(results, out_dir, meta, scenario="road"):
               f"* Solver: {_solver_text(meta['solver'])}, output grid "
               f"{1e3 * meta['dt']:g} ms; metrics on that "
               "grid over "
-              "the whole run. Tightening every tolerance tenfold changes every metric by "
-              "less than 0.3 % (`benchmarks/bench_solvers.py`).",
+              "the whole run, compiled engine (`tceas_ctrl.compile_loop`). Tightening every "
+              "tolerance tenfold changes every metric by at most 0.14 % (measured by "
+              "`benchmarks/bench_solvers.py`, not in this run).",
               "* The paper's own co-simulation (RecurDyn multibody + Simulink, calibrated "
               "disturbance from unpublished measurements) is not available; nothing here "
               "is fitted to its numbers.", ""]
