@@ -289,7 +289,11 @@ class CompiledLoop:
         -------
         ndarray, shape (nstates,)
         """
-        return np.array(self._rhs(t, np.asarray(x, dtype=float), self._inputs(u)), dtype=float)
+        x = np.asarray(x, dtype=float).reshape(-1)
+        if x.size != self.nstates:
+            raise ValueError(f"x has {x.size} values: {self.name!r} has {self.nstates} states "
+                             f"{self.state_labels}")
+        return np.array(self._rhs(t, x, self._inputs(u)), dtype=float)
 
     def function(self, u=None):
         """``f(t, x)``: the right-hand side with constant inputs `u`, for an ODE solver.

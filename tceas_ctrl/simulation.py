@@ -173,6 +173,8 @@ def _constant_input(sys, U):
 def _input_grid(sys, U, timepts):
     """`U` on the output grid, shape (ninputs, n): a constant, one value per input, or a grid."""
     values = np.asarray(U, dtype=float)
+    if sys.ninputs == 0 and np.any(values != 0.0):
+        raise ValueError(f"U = {U!r} is not allowed: {sys.name!r} has no inputs")
     if values.ndim == 2:
         if values.shape != (sys.ninputs, timepts.size) or not np.all(np.isfinite(values)):
             raise ValueError(f"U has shape {values.shape}: must be a constant, {sys.ninputs} "

@@ -237,6 +237,10 @@ def test_external_inputs_and_a_lone_block():
     np.testing.assert_allclose(compiled.rhs(0.0, x), plant.dynamics(0.0, x, np.zeros(8)))
     with pytest.raises(ValueError, match="u has 3 values: 'plant' has 8 inputs"):
         compiled.rhs(0.0, x, [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match=r"x has 2 values: 'plant' has 4 states"):
+        compiled.rhs(0.0, [1.0, 2.0])
+    with pytest.raises(ValueError, match=r"U = \[\[1\.0, 2\.0\]\] is not allowed: 'ARSC_loop' has no inputs"):
+        tc.simulate(tc.closed_loop("ARSC"), T=0.1, U=[[1.0, 2.0]])
     resp = tc.simulate(plant, T=0.01, X0=x, U=u)
     slow = tc.simulate(plant, T=0.01, X0=x, U=u, engine="interconnect")
     np.testing.assert_allclose(resp.states, slow.states, rtol=1e-9)
