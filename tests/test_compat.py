@@ -67,3 +67,20 @@ def test_block_functions_pass_the_diagram_params():
                      inputs=["u"], outputs=["y"], states=["x"], params={"k": 1.0}, name="b")
     update, output = block_functions(block, {"k": 5.0})
     assert update(0.0, [1.0], [2.0]) == [10.0] and output(0.0, [1.0], [0.0]) == [5.0]
+
+
+def test_user_blocks_are_not_touched():
+    """The compiled engine calls a user block's functions with the diagram's merged
+    parameters (as python-control does) without python-control's per-call refresh of the
+    block's ``_current_params``, read here only to check that it stays as it was."""
+    a = ct.nlsys(lambda t, x, u, p: [p["k"] * u[0] - x[0]], lambda t, x, u, p: [x[0]],
+                 inputs=["u"], outputs=["y"], states=["x"], params={"k": 2.0}, name="a")
+    b = ct.nlsys(None, lambda t, x, u, p: [1.0 + 0.0 * u[0]], inputs=["y"], outputs=["u"],
+                 params={"k": 5.0}, name="b")
+    diagram = ct.interconnect([a, b], inputs=[], outputs=["y"])
+    before = dict(a._current_params)
+    compiled = compile_loop(diagram, feedthrough={"a": False})
+    fast = compiled.rhs(0.0, [1.0])
+    assert dict(a._current_params) == before
+    np.testing.assert_array_equal(fast, diagram.dynamics(0.0, [1.0], []))   # the merged k
+    assert dict(a._current_params) != before       # python-control's own call refreshes it

@@ -192,15 +192,6 @@ def test_assumed_feedthrough_can_be_declared():
     np.testing.assert_allclose(resp.states, slow.states, rtol=1e-12, atol=1e-15)
 
 
-def test_user_blocks_are_not_touched():
-    block = ct.nlsys(lambda t, x, u, p: [p["k"] * u[0] - x[0]], lambda t, x, u, p: [x[0]],
-                     inputs=["u"], outputs=["y"], states=["x"], params={"k": 2.0}, name="b")
-    before = dict(getattr(block, "_current_params", {}))
-    compiled = compile_loop(block)
-    assert compiled.rhs(0.0, [1.0], [3.0]).tolist() == [5.0]
-    assert dict(getattr(block, "_current_params", {})) == before
-
-
 def test_compiled_loops_release_their_source_lines():
     import gc
     import linecache
