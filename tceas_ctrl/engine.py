@@ -336,7 +336,10 @@ class CompiledLoop:
         Y = np.zeros((self._n_block_outputs, n))
         UB = np.zeros((self._n_block_inputs, n))
 
+        filled = set()       # blocks whose inputs UB already holds
+
         def block_inputs(block):
+            filled.add(block.name)
             for i in block.inputs:
                 from_outputs, from_inputs = self._sources[i]
                 UB[i] = sum((g * Y[k] for k, g in from_outputs), np.zeros(n)) + sum(
@@ -362,7 +365,8 @@ class CompiledLoop:
                     Y[block.outputs.start:block.outputs.stop, p] = kernel.output(
                         float(t[p]), xs[:, p].tolist(), us[:, p].tolist())
         for block in self._blocks:
-            block_inputs(block)
+            if block.name not in filled:
+                block_inputs(block)
         return UB, Y
 
     def outputs(self, t, X, U=None):
