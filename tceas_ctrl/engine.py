@@ -143,7 +143,7 @@ def _terms(row):
 
 
 class CompiledLoop:
-    """A continuous-time block diagram compiled to one right-hand-side function.
+    """A block diagram compiled to one right-hand-side (or next-state) function.
 
     Made by :func:`compile_loop`. It keeps no state between calls, so one
     compiled loop may serve several threads.
@@ -156,6 +156,12 @@ class CompiledLoop:
         Block names in the order their outputs are evaluated.
     source : str
         The generated right-hand side, as Python source.
+    discrete : bool
+        Whether the diagram is discrete-time; then :meth:`rhs` is the next
+        state and `dt` the sample time (0 for continuous time).
+    sources : tuple of str
+        Blocks without inputs or states (reference, road): functions of time
+        alone, which :meth:`source_table` evaluates ahead on many times.
     nstates, ninputs, noutputs : int
     state_labels, input_labels, output_labels : list of str
         Those of `system`.
@@ -167,9 +173,8 @@ class CompiledLoop:
     def __init__(self, sys, feedthrough=None):
         if not isinstance(sys, ct.NonlinearIOSystem):
             raise TypeError(f"sys = {sys!r} is not allowed: must be a control.NonlinearIOSystem")
-        if ct.isdtime(sys, strict=True):
-            raise ValueError(f"sys = {sys.name!r} is discrete-time (dt = {sys.dt!r}): the "
-                             "compiled loop integrates continuous-time diagrams")
+        self.discrete = bool(ct.isdtime(sys, strict=True))
+        self.dt = sys.dt if self.discrete else 0
         layout = interconnect_layout(sys)
         self.system = sys
         self.name = sys.name
@@ -185,9 +190,9 @@ class CompiledLoop:
                              f"{sys.name!r}; its blocks: {[b.name for b in layout.blocks]}")
         blocks, assumed, xi, ui, yi = [], [], 0, 0, 0
         for block in layout.blocks:
-            if ct.isdtime(block, strict=True):
-                raise ValueError(f"block {block.name!r} is discrete-time (dt = {block.dt!r}): "
-                                 "the compiled loop integrates continuous-time diagrams")
+            if ct.isdtime(block, strict=True) and not self.discrete:
+                raise ValueError(f"block {block.name!r} is discrete-time (dt = {block.dt!r}) in "
+                                 f"the continuous-time diagram {sys.name!r}")
             kernel, through, declared = _kernel_of(block, layout.params)
             if block.name in overrides:
                 through = bool(overrides[block.name])
@@ -202,16 +207,22 @@ class CompiledLoop:
             xi, ui, yi = xi + block.nstates, ui + block.ninputs, yi + block.noutputs
         self._blocks = blocks
         self._n_block_inputs, self._n_block_outputs = ui, yi
-        self._sources = [(_terms(layout.connect_map[i]), _terms(layout.input_map[i]))
-                         for i in range(ui)]
+        self._feeds = [(_terms(layout.connect_map[i]), _terms(layout.input_map[i]))
+                       for i in range(ui)]
         self._order = _order(blocks, layout.connect_map, assumed)
         self.order = tuple(blocks[b].name for b in self._order)
-        self.source, self._rhs = self._generate()
+        # blocks without inputs or states: functions of time alone, which a fixed-step
+        # integrator can tabulate ahead for all its stage times in one vectorized call
+        self._sources = [b for b in self._order if not blocks[b].inputs and not blocks[b].states
+                         and blocks[b].outputs and blocks[b].kernel.output is not None]
+        self.sources = tuple(blocks[b].name for b in self._sources)
+        self._generated = {}
+        self.source, self._rhs = self._generate(False, False)
 
     # --- the generated right-hand side -------------------------------------------------
 
     def _input_expression(self, i):
-        from_outputs, from_inputs = self._sources[i]
+        from_outputs, from_inputs = self._feeds[i]
         terms = [f"y{k}" if g == 1.0 else f"{g!r} * y{k}" for k, g in from_outputs]
         terms += [f"u[{m}]" if g == 1.0 else f"{g!r} * u[{m}]" for m, g in from_inputs]
         if not terms:
@@ -222,9 +233,23 @@ class CompiledLoop:
         items = [self._input_expression(i) for i in block.inputs]
         return "(" + "".join(f"{e}, " for e in items) + ")"
 
-    def _generate(self):
+    def _output_expression(self, j):
+        """Diagram output `j` as an expression of the block outputs and inputs."""
+        row = self._layout.output_map[j]
+        terms = []
+        for k, g in _terms(row):
+            expr = (f"y{k}" if k < self._n_block_outputs
+                    else self._input_expression(k - self._n_block_outputs))
+            terms.append(expr if g == 1.0 else f"{g!r} * {expr}")
+        if not terms:
+            return "0.0"
+        return terms[0] if len(terms) == 1 else "(" + " + ".join(terms) + ")"
+
+    def _generate(self, tabulated, with_outputs):
         namespace = {}
-        lines = ["def rhs(t, x, u):", "    x = x.tolist()"]
+        head = "def rhs(t, x, u, s):" if tabulated else "def rhs(t, x, u):"
+        lines = [head, "    x = x.tolist()" if not self.discrete else "    x = list(x)"]
+        column = 0
         for b in self._order:
             block = self._blocks[b]
             lines.append(f"    # {block.name!r}: outputs"
@@ -233,6 +258,10 @@ class CompiledLoop:
             if not ys:
                 continue
             target = ", ".join(ys) + ("," if len(ys) == 1 else "")
+            if tabulated and b in self._sources:      # read from the table
+                lines.append(f"    {target} = s[{column}:{column + len(ys)}]")
+                column += len(ys)
+                continue
             xs = f"x[{block.states.start}:{block.states.stop}]" if block.states else "()"
             if block.kernel.output is None:          # outputs are the first states
                 start = block.states.start
@@ -253,12 +282,18 @@ class CompiledLoop:
                 raise ValueError(f"block {block.name!r} has {len(block.states)} states but its "
                                  "kernel has no update function")
             namespace[f"upd{b}"] = block.kernel.update
-            lines.append(f"    # {block.name!r}: state derivatives")
+            lines.append(f"    # {block.name!r}: " + ("next state" if self.discrete
+                                                      else "state derivatives"))
             lines.append(f"    d{b} = upd{b}(t, x[{block.states.start}:{block.states.stop}], "
                          f"{self._inputs_tuple(block)})")
             parts.append(f"*d{b}")
         # a list: solve_ivp converts it (np.asarray) anyway
-        lines.append(f"    return [{', '.join(parts)}]")
+        result = f"[{', '.join(parts)}]"
+        if with_outputs:
+            outs = ", ".join(self._output_expression(j) for j in range(self.noutputs))
+            lines.append("    # the diagram's outputs")
+            result = f"{result}, [{outs}]"
+        lines.append(f"    return {result}")
         source = "\n".join(lines) + "\n"
         with CompiledLoop._serial_lock:
             CompiledLoop._serial += 1
@@ -269,6 +304,73 @@ class CompiledLoop:
         weakref.finalize(self, linecache.cache.pop, filename, None)
         exec(compile(source, filename, "exec"), namespace)
         return source, namespace["rhs"]
+
+    def generated(self, *, tabulated=False, outputs=False):
+        """The generated function itself, for a hot loop (a fixed-step integrator).
+
+        Parameters
+        ----------
+        tabulated : bool, optional
+            If True the function takes a fourth argument `s`, the outputs of
+            the :attr:`sources` at `t` (a column of :meth:`source_table`),
+            instead of evaluating those blocks.
+        outputs : bool, optional
+            If True the function returns ``(derivative, outputs)``: the
+            diagram's outputs as well (for a discrete-time diagram the first
+            item is the next state).
+
+        Returns
+        -------
+        callable
+            ``f(t, x, u)`` or ``f(t, x, u, s)``, with `x` a float array (a
+            sequence for a discrete-time diagram) and `u` a tuple of floats,
+            returning lists of floats. No argument checks: :meth:`rhs` and
+            :meth:`step` are the checked forms.
+        """
+        key = (bool(tabulated), bool(outputs))
+        if key not in self._generated:
+            self._generated[key] = self._generate(*key)[1]
+        return self._generated[key]
+
+    def source_table(self, t):
+        """Outputs of the :attr:`sources` (blocks of time alone) at the times `t`.
+
+        Returns
+        -------
+        ndarray, shape (outputs of the sources, len(t))
+            Column ``i`` is the `s` argument of ``generated(tabulated=True)``
+            at time ``t[i]``.
+        """
+        t = np.asarray(t, dtype=float).reshape(-1)
+        rows = []
+        for b in self._sources:
+            block = self._blocks[b]
+            if block.kernel.output_many is not None:
+                values = block.kernel.output_many(t, [], [])
+                rows += [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in values]
+            else:
+                rows += list(np.array([block.kernel.output(float(ti), [], []) for ti in t],
+                                      dtype=float).reshape(t.size, -1).T)
+        return np.array(rows, dtype=float).reshape(len(rows), t.size)
+
+    def step(self, t, x, u=None):
+        """One evaluation with the diagram's outputs: ``(dx, y)``.
+
+        For a continuous-time diagram `dx` is the state derivative at `t`;
+        for a discrete-time one it is the next state ``x[k+1]``. `y` is the
+        diagram's outputs at ``(t, x, u)``.
+
+        Returns
+        -------
+        dx : ndarray, shape (nstates,)
+        y : ndarray, shape (noutputs,)
+        """
+        x = np.asarray(x, dtype=float).reshape(-1)
+        if x.size != self.nstates:
+            raise ValueError(f"x has {x.size} values: {self.name!r} has {self.nstates} states "
+                             f"{self.state_labels}")
+        dx, y = self.generated(outputs=True)(t, x, self._inputs(u))
+        return np.array(dx, dtype=float), np.array(y, dtype=float)
 
     def _inputs(self, u):
         """Constant inputs as a tuple of floats (zeros if None)."""
@@ -341,7 +443,7 @@ class CompiledLoop:
         def block_inputs(block):
             filled.add(block.name)
             for i in block.inputs:
-                from_outputs, from_inputs = self._sources[i]
+                from_outputs, from_inputs = self._feeds[i]
                 UB[i] = sum((g * Y[k] for k, g in from_outputs), np.zeros(n)) + sum(
                     (g * U[m] for m, g in from_inputs), np.zeros(n))
             return UB[block.inputs.start:block.inputs.stop]
@@ -405,7 +507,12 @@ def finite_difference_jacobian(f, t, x, step=1.5e-8):
 
 
 def compile_loop(sys, feedthrough=None):
-    """Compile a continuous-time block diagram into one right-hand-side function.
+    """Compile a block diagram into one right-hand-side (or next-state) function.
+
+    A continuous-time diagram gives the state derivative; a discrete-time
+    one (every block at one ``dt``, as :func:`control.interconnect` requires)
+    gives the next state ``x[k+1]``, in the same signal order (the digital
+    controllers of :func:`tceas_ctrl.sampled_loop` run this way).
 
     Parameters
     ----------
@@ -427,7 +534,8 @@ def compile_loop(sys, feedthrough=None):
     AlgebraicLoopError
         If blocks with direct feedthrough form a cycle; the message names them.
     ValueError
-        For a discrete-time diagram or block.
+        For a discrete-time block in a continuous-time diagram, or a
+        `feedthrough` entry that names no block.
     TypeError
         If `sys` is not a python-control system, or the installed
         python-control lays out interconnections differently from the

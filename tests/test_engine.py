@@ -266,14 +266,36 @@ def test_an_array_jacobian_is_used_as_given():
     assert given.solver["jacobian"] == "array"
 
 
-def test_discrete_time_is_refused():
+def test_simulate_refuses_discrete_time():
     sampled = ct.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt=0.01, name="sampled")
-    with pytest.raises(ValueError, match="'sampled' is discrete-time"):
-        compile_loop(sampled)
     for engine in tc.simulation.ENGINES:
         with pytest.raises(ValueError, match="'sampled' is discrete-time .* use "
                                              "control.input_output_response"):
             tc.simulate(sampled, T=0.1, X0=[0.0], engine=engine)
+
+
+def test_a_discrete_diagram_steps_as_python_control_updates_it():
+    first = ct.ss([[0.5, 0.1], [0.0, 0.9]], [[1.0], [0.5]], [[1.0, 0.0]], [[0.2]], dt=0.01,
+                  inputs="r", outputs="y", name="first")
+    gain = ct.nlsys(None, lambda t, x, u, p: [np.tanh(u[0])], inputs="y", outputs="v",
+                    dt=0.01, name="gain")
+    diagram = ct.interconnect([first, gain], inputs="r", outputs=["y", "v"], name="digital")
+    compiled = compile_loop(diagram)
+    assert compiled.discrete and compiled.dt == 0.01
+    x, u = np.array([0.3, -0.2]), [0.7]
+    x_next, y = compiled.step(0.02, x, u)
+    np.testing.assert_allclose(x_next, diagram.dynamics(0.02, x, u), rtol=1e-15)
+    np.testing.assert_allclose(y, diagram.output(0.02, x, u), rtol=1e-15)
+
+
+def test_sources_are_tabulated_and_read_back():
+    loop = tc.closed_loop("ARSTC", "servo", tc.blocks.road_disturbance())
+    compiled = compile_loop(loop)
+    assert set(compiled.sources) == {"reference", "road_vehicle"}
+    x = tc.initial_state(loop, t0=0.3)
+    table = compiled.source_table([0.3, 0.4])
+    tabulated = compiled.generated(tabulated=True)(0.3, x, (), tuple(table[:, 0]))
+    np.testing.assert_allclose(tabulated, compiled.rhs(0.3, x), rtol=1e-13, atol=1e-12)
 
 
 def test_kernel_errors_are_reported_with_the_time():
