@@ -18,7 +18,9 @@ Layout, following the block diagram:
 * :mod:`tceas_ctrl.wiring`: :func:`closed_loop`, the one place they are wired,
   and what a loop's blocks are (initial state, kinds of state);
 * :mod:`tceas_ctrl.engine`: :func:`compile_loop`, the diagram as one function;
-* :mod:`tceas_ctrl.simulation` and :mod:`tceas_ctrl.metrics`.
+* :mod:`tceas_ctrl.simulation` and :mod:`tceas_ctrl.metrics`;
+* :mod:`tceas_ctrl.hybrid`: :func:`simulate_sampled`, the digital controller
+  (:func:`sampled_loop`) at its samples with the plant in between.
 
 The names are imported on first use (PEP 562), so that ``tceas-ctrl --help``
 and ``import tceas_ctrl.cli`` do not pay for python-control, SciPy and NumPy.
@@ -29,23 +31,27 @@ import importlib
 __all__ = [
     "closed_loop", "simulate", "initial_state", "tracking_metrics",
     "PlantParams", "AxisFriction", "FrictionParams", "ControllerGains", "AdaptationParams",
+    "DigitalParams",
     "THETA_NAMES", "TrackingMetrics", "AxisMetrics", "SimulationError", "DEFAULT_SOLVER",
     "LOOP_OUTPUTS", "blocks", "laws", "model", "signals", "compile_loop", "CompiledLoop",
-    "AlgebraicLoopError", "absolute_tolerances", "state_kinds",
+    "AlgebraicLoopError", "absolute_tolerances", "state_kinds", "sampled_loop", "SampledLoop",
+    "sampled_initial_state", "simulate_sampled",
 ]
 
 #: Public name -> the submodule defining it.
 _ORIGIN = {
     "AxisMetrics": "metrics", "TrackingMetrics": "metrics", "tracking_metrics": "metrics",
     "THETA_NAMES": "params", "AdaptationParams": "params", "AxisFriction": "params",
+    "DigitalParams": "params",
     "ControllerGains": "params", "FrictionParams": "params", "PlantParams": "params",
     "DEFAULT_SOLVER": "simulation", "SimulationError": "simulation", "simulate": "simulation",
     "LOOP_OUTPUTS": "wiring", "closed_loop": "wiring", "initial_state": "wiring",
-    "absolute_tolerances": "wiring", "state_kinds": "wiring",
+    "absolute_tolerances": "wiring", "state_kinds": "wiring", "sampled_loop": "wiring",
+    "SampledLoop": "wiring", "sampled_initial_state": "wiring", "simulate_sampled": "hybrid",
     "compile_loop": "engine", "CompiledLoop": "engine", "AlgebraicLoopError": "engine",
 }
 # the submodules an eager import of the names above used to leave as attributes
-_SUBMODULES = ("_validation", "backend", "blocks", "engine", "laws", "metrics", "model",
+_SUBMODULES = ("_validation", "backend", "blocks", "engine", "hybrid", "laws", "metrics", "model",
                "params", "signals", "simulation", "wiring")
 
 

@@ -248,7 +248,9 @@ class CompiledLoop:
     def _generate(self, tabulated, with_outputs):
         namespace = {}
         head = "def rhs(t, x, u, s):" if tabulated else "def rhs(t, x, u):"
-        lines = [head, "    x = x.tolist()" if not self.discrete else "    x = list(x)"]
+        # the fixed-step integrators keep their states as lists of floats already
+        lines = [head] + ([] if tabulated else [
+            "    x = x.tolist()" if not self.discrete else "    x = list(x)"])
         column = 0
         for b in self._order:
             block = self._blocks[b]
@@ -323,7 +325,8 @@ class CompiledLoop:
         -------
         callable
             ``f(t, x, u)`` or ``f(t, x, u, s)``, with `x` a float array (a
-            sequence for a discrete-time diagram) and `u` a tuple of floats,
+            sequence for a discrete-time diagram, a list of floats with
+            ``tabulated=True``) and `u` a tuple of floats,
             returning lists of floats. No argument checks: :meth:`rhs` and
             :meth:`step` are the checked forms.
         """

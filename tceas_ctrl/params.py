@@ -30,8 +30,13 @@ __all__ = [
     "FrictionParams",
     "ControllerGains",
     "AdaptationParams",
+    "DigitalParams",
+    "SPEED_ESTIMATORS",
     "THETA_NAMES",
 ]
+
+#: Speed estimators of the digital controller (see :mod:`tceas_ctrl.laws.sensing`).
+SPEED_ESTIMATORS = ("exact", "difference", "filtered", "observer")
 
 #: Order of the unknown friction amplitudes ``theta`` (spec section 5).
 THETA_NAMES = ("fs1h", "fc1h", "fb1h", "fs1a", "fc1a", "fb1a")
@@ -332,6 +337,23 @@ class ControllerGains(_Params):
         _set(self, "delta_d", check_range("ControllerGains.delta_d", self.delta_d, 0.0,
                                           unit="rad/s^2"))
 
+    def scaled(self, factor):
+        """The gains with ``k1``, ``k2`` and ``k2s`` all multiplied by `factor` (> 0).
+
+        Scaling every gain by ``S`` scales the loop's crossover frequency by
+        about ``S`` (spec section 12), which is how a slower sample rate is
+        accommodated.
+
+        Examples
+        --------
+        >>> ControllerGains().scaled(0.1).k1
+        (500.0, 850.0)
+        """
+        factor = check_range("factor", factor, 0.0, low_open=True)
+        return self.replace(k1=tuple(factor * k for k in self.k1),
+                            k2=tuple(factor * k for k in self.k2),
+                            k2s=tuple(factor * k for k in self.k2s))
+
     def theorem1_rate(self):
         """Return ``lambda1 = 2 * min eig(Lambda1)`` of the paper's theorem 1.
 
@@ -410,6 +432,112 @@ class AdaptationParams(_Params):
     def initial_estimate(self):
         """``theta_hat(0)`` as an array: `theta_hat0`, or `theta_min` if that is None."""
         return np.array(self.theta_min if self.theta_hat0 is None else self.theta_hat0)
+
+
+def _optional_pair(name, value, unit):
+    if value is None:
+        return None
+    values = as_vector(name, value, 2)
+    for i, (axis, v) in enumerate(zip("ha", values)):
+        check_range(f"{name}[{i}] ({axis} axis)", v, 0.0, low_open=True, unit=unit)
+    return values
+
+
+def _whole(name, value, low, high=None):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        if isinstance(value, (float, np.floating)) and float(value).is_integer():
+            value = int(value)
+        else:
+            raise TypeError(f"{name} = {value!r} is not allowed: must be a whole number")
+    value = int(value)
+    if value < low or (high is not None and value > high):
+        allowed = f">= {low}" + ("" if high is None else f" and <= {high}")
+        raise ValueError(f"{name} = {value!r} is not allowed: must be {allowed}")
+    return value
+
+
+@dataclass(frozen=True)
+class DigitalParams(_Params):
+    """How the controller runs on hardware: sampling, sensors, delay, voltage limits.
+
+    The defaults are an ideal digital controller: 10 kHz, exact sampled
+    angles and speeds, no delay, no limit.
+
+    Attributes
+    ----------
+    rate : float
+        Sample rate ``1 / Ts``, Hz. Default 10 000.
+    delay_samples : int
+        Computation delay in whole samples: 0 applies the voltage computed
+        from the samples at ``k Ts`` at ``k Ts``; 1 at ``(k + 1) Ts``.
+    encoder_bits : int or None
+        Resolution of the absolute encoder on each axis, bits per revolution
+        (1 to 32); each angle is rounded to the nearest multiple of
+        ``2 pi / 2**bits`` rad. None: exact angles.
+    encoder_noise : float
+        Standard deviation of a seeded Gaussian noise added to each measured
+        angle before quantization, rad. Default 0.
+    speed_estimator : {'exact', 'difference', 'filtered', 'observer'}
+        How the controller gets the speeds: the exact sampled speed
+        (reference case), the backward difference of measured angles, that
+        difference through a first-order low-pass, or a tracking observer
+        of the kinematic model (see :mod:`tceas_ctrl.laws.sensing`).
+    estimator_bandwidth : float or None
+        Cut-off of ``'filtered'`` and bandwidth of ``'observer'``, Hz; below
+        the Nyquist frequency ``rate / 2``. None: ``rate / 10``.
+    voltage_limit : tuple of float or None
+        ``(VH, VA)``: the applied voltage is clipped to ``[-V, V]`` per axis,
+        V. None: unlimited.
+    slew_limit : tuple of float or None
+        ``(SH, SA)``: largest change of the applied voltage per second,
+        V/s. None: unlimited.
+    seed : int
+        Seed of the encoder noise (>= 0).
+    """
+
+    rate: float = 10000.0
+    delay_samples: int = 0
+    encoder_bits: Optional[int] = None
+    encoder_noise: float = 0.0
+    speed_estimator: str = "exact"
+    estimator_bandwidth: Optional[float] = None
+    voltage_limit: Optional[tuple] = None
+    slew_limit: Optional[tuple] = None
+    seed: int = 0
+
+    def __post_init__(self):
+        _set(self, "rate", check_range("DigitalParams.rate", self.rate, 0.0, low_open=True,
+                                       unit="Hz"))
+        _set(self, "delay_samples", _whole("DigitalParams.delay_samples", self.delay_samples,
+                                           0, 1000))
+        if self.encoder_bits is not None:
+            _set(self, "encoder_bits", _whole("DigitalParams.encoder_bits", self.encoder_bits,
+                                              1, 32))
+        _set(self, "encoder_noise", check_range("DigitalParams.encoder_noise",
+                                                self.encoder_noise, 0.0, unit="rad"))
+        if self.speed_estimator not in SPEED_ESTIMATORS:
+            raise ValueError(f"DigitalParams.speed_estimator = {self.speed_estimator!r} is not "
+                             "allowed: must be one of " + ", ".join(map(repr, SPEED_ESTIMATORS)))
+        if self.estimator_bandwidth is not None:
+            _set(self, "estimator_bandwidth", check_range(
+                "DigitalParams.estimator_bandwidth", self.estimator_bandwidth, 0.0,
+                self.rate / 2.0, low_open=True, high_open=True, unit="Hz, below rate / 2"))
+        _set(self, "voltage_limit", _optional_pair("DigitalParams.voltage_limit",
+                                                   self.voltage_limit, "V"))
+        _set(self, "slew_limit", _optional_pair("DigitalParams.slew_limit", self.slew_limit,
+                                                "V/s"))
+        _set(self, "seed", _whole("DigitalParams.seed", self.seed, 0, 2**63 - 1))
+
+    @property
+    def Ts(self):
+        """Sample time ``1 / rate``, s."""
+        return 1.0 / self.rate
+
+    @property
+    def bandwidth(self):
+        """The estimator's cut-off or bandwidth in use, Hz (``rate / 10`` by default)."""
+        return self.rate / 10.0 if self.estimator_bandwidth is None else self.estimator_bandwidth
+
 
 
 # Nested dataclass fields, so that from_dict can rebuild them from plain dicts.

@@ -27,25 +27,38 @@ solver's tolerances (:func:`state_kinds`, :func:`absolute_tolerances`), so
 that :func:`tceas_ctrl.simulate` stays a generic solver wrapper.
 """
 
+from dataclasses import dataclass
+
 import control as ct
 import numpy as np
 
 from ._validation import as_real, check_choice, check_range, instance_or_default
-from .blocks import (CONTROL_INPUTS, DISTURBANCE_TORQUES, ERRORS, FRICTION_TORQUES,
-                     PLANT_STATES, REFERENCE_SIGNALS, THETA_HAT, adaptation_block,
-                     block_info, controller_block, disturbance_block, plant_block,
-                     reference_block, tanh_friction_block)
+from .blocks import (COMMANDED_VOLTAGES, CONTROL_INPUTS, DELAYED_VOLTAGES, DISTURBANCE_TORQUES,
+                     ERRORS, ESTIMATED_SPEEDS, FRICTION_TORQUES, MEASURED_ANGLES,
+                     MEASURED_ERRORS, PLANT_STATES, REFERENCE_SIGNALS, SATURATION_FLAGS,
+                     THETA_HAT, adaptation_block, block_info, controller_block, delay_block,
+                     digital_adaptation_block, digital_controller_block, disturbance_block,
+                     encoder_block, plant_block, reference_block, speed_estimator_block,
+                     tanh_friction_block, voltage_limit_block)
 from .blocks._base import STATE_KINDS
 from .laws.tracking import VARIANTS, Variant
-from .params import FrictionParams, PlantParams
+from .params import DigitalParams, FrictionParams, PlantParams
 
-__all__ = ["closed_loop", "LOOP_OUTPUTS", "initial_state", "state_kinds",
+__all__ = ["closed_loop", "sampled_loop", "SampledLoop", "sampled_initial_state", "LOOP_OUTPUTS", "DIGITAL_OUTPUTS",
+           "CONTINUOUS_OUTPUTS", "initial_state", "state_kinds",
            "absolute_tolerances", "blocks_of"]
 
 #: Outputs of every closed loop built by :func:`closed_loop` (plus ``thetahat[i]``
 #: for the adaptive controllers).
 LOOP_OUTPUTS = (PLANT_STATES + REFERENCE_SIGNALS + ERRORS + CONTROL_INPUTS
                 + FRICTION_TORQUES + DISTURBANCE_TORQUES)
+#: Outputs of the digital diagram of :func:`sampled_loop` (plus ``thetahat[i]``
+#: for the adaptive controllers): the signals of every sample.
+DIGITAL_OUTPUTS = (CONTROL_INPUTS + MEASURED_ANGLES + ESTIMATED_SPEEDS + COMMANDED_VOLTAGES
+                   + DELAYED_VOLTAGES + SATURATION_FLAGS + MEASURED_ERRORS + REFERENCE_SIGNALS)
+#: Outputs of the continuous diagram of :func:`sampled_loop` (plus ``hull_*``
+#: with a vehicle).
+CONTINUOUS_OUTPUTS = PLANT_STATES + FRICTION_TORQUES + DISTURBANCE_TORQUES
 
 
 def _check_block(name, block, outputs):
@@ -120,23 +133,164 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     >>> loop.state_labels[:4]
     ['plant_qh', 'plant_qa', 'plant_wh', 'plant_wa']
     """
+    variant, plant_params, model, shape, disturbances = _common_parts(
+        controller, disturbance, name, plant_params, friction_params, controller_model,
+        controller_friction)
+    ref = _reference(reference)
+    if friction is None:
+        friction = tanh_friction_block(friction_params)
+    _check_block("friction", friction, FRICTION_TORQUES)
+
+    blocks = [plant_block(plant_params)]
+    outputs = list(LOOP_OUTPUTS)
+    # hull motion, if a vehicle is in the loop
+    outputs += [s for b in disturbances for s in b.output_labels if s.startswith("hull_")]
+    if variant.adaptive:
+        blocks.append(adaptation_block(adaptation_params, model=model, friction=shape))
+        outputs += THETA_HAT
+    blocks += [friction, *disturbances, ref,
+               controller_block(variant, gains, model=model, friction=shape,
+                                adaptation=adaptation_params)]
+
+    _check_names(blocks)
+    _check_provided(blocks)
+    return ct.interconnect(blocks, inputs=[], outputs=outputs,
+                           name=name or f"{variant.name}_loop")
+
+
+@dataclass(frozen=True)
+class SampledLoop:
+    """A sampled-data loop: a digital diagram at ``Ts``, a continuous one, a hold between.
+
+    Made by :func:`sampled_loop`; simulated by :func:`tceas_ctrl.simulate_sampled`.
+    python-control refuses to interconnect systems of different timebases,
+    so the two diagrams stay apart and the simulation closes the loop: at
+    every sample ``t_k`` the digital diagram reads the plant's ``qh qa wh
+    wa``, and its ``uh ua`` are held over ``[t_k, t_k + Ts)`` (a zero-order
+    hold) as the continuous diagram's inputs.
+
+    Attributes
+    ----------
+    digital : control.InterconnectedSystem
+        Discrete-time (``dt = Ts``): reference, encoder, speed estimator,
+        controller, adaptation (ARSTC, ARC), delay, voltage limit. Inputs
+        ``qh qa wh wa`` (the true plant at the sample), outputs
+        :data:`DIGITAL_OUTPUTS` (and ``thetahat[0..5]``).
+    continuous : control.InterconnectedSystem
+        Plant, friction and disturbance. Inputs ``uh ua`` (held), outputs
+        :data:`CONTINUOUS_OUTPUTS` (and ``hull_*``).
+    params : DigitalParams
+        Rate, sensors, delay and limits.
+    name : str
+    """
+
+    digital: ct.InterconnectedSystem
+    continuous: ct.InterconnectedSystem
+    params: DigitalParams
+    name: str
+
+    @property
+    def Ts(self):
+        """Sample time, s."""
+        return self.params.Ts
+
+    @property
+    def reference(self):
+        """The reference signal (a :class:`~tceas_ctrl.signals.ReferenceSignal`)."""
+        return _reference_signal(blocks_of(self.digital))
+
+    def __repr__(self):
+        p = self.params
+        return (f"<SampledLoop {self.name!r}: {p.rate:g} Hz, delay {p.delay_samples}, "
+                f"encoder {p.encoder_bits or 'exact'}, speed {p.speed_estimator!r}, "
+                f"limit {p.voltage_limit}>")
+
+
+def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, *, digital=None,
+                 friction=None, plant_params=None, friction_params=None, gains=None,
+                 adaptation_params=None, controller_model=None, controller_friction=None,
+                 name=None):
+    """Wire the digital controller and the continuous plant of a sampled-data loop.
+
+    The same controllers, plant, friction and disturbances as
+    :func:`closed_loop` (same parameters), with the controller as it runs on
+    hardware: sampled at ``digital.rate``, reading encoder angles and
+    estimated speeds, its adaptive law a projected step per sample, its
+    voltage delayed by whole samples and limited.
+
+    Parameters
+    ----------
+    controller, reference, disturbance, friction, plant_params, friction_params, gains,
+    adaptation_params, controller_model, controller_friction, name
+        As for :func:`closed_loop`. A reference given as a block must be a
+        tceas-ctrl reference block (it is re-made at ``dt = Ts``) or a
+        discrete-time block at ``Ts``.
+    digital : DigitalParams, optional
+        Rate, encoder, speed estimator, delay, limits; the defaults (10 kHz,
+        exact sampled signals, no delay, no limit) if omitted.
+
+    Returns
+    -------
+    SampledLoop
+
+    Examples
+    --------
+    >>> import tceas_ctrl as tc
+    >>> loop = tc.sampled_loop("ARSTC", digital=tc.DigitalParams(rate=5000, encoder_bits=18))
+    >>> loop.digital.dt, loop.continuous.input_labels
+    (0.0002, ['uh', 'ua'])
+    """
+    digital = instance_or_default("digital", digital, DigitalParams)
+    variant, plant_params, model, shape, disturbances = _common_parts(
+        controller, disturbance, name, plant_params, friction_params, controller_model,
+        controller_friction)
+    Ts = digital.Ts
+    ref = _reference(reference, dt=Ts)
+    if ref.dt != Ts:
+        raise ValueError(f"reference block {ref.name!r} has dt = {ref.dt!r}: the digital "
+                         f"controller runs at Ts = {Ts!r}")
+    if friction is None:
+        friction = tanh_friction_block(friction_params)
+    _check_block("friction", friction, FRICTION_TORQUES)
+
+    cont_blocks = [plant_block(plant_params), friction, *disturbances]
+    _check_names(cont_blocks)
+    _check_provided(cont_blocks, external=CONTROL_INPUTS)
+    outputs = list(CONTINUOUS_OUTPUTS) + [s for b in disturbances for s in b.output_labels
+                                          if s.startswith("hull_")]
+    continuous = ct.interconnect(cont_blocks, inputs=list(CONTROL_INPUTS), outputs=outputs,
+                                 name=f"{name or variant.name}_continuous")
+
+    dig_blocks = [ref, encoder_block(digital), speed_estimator_block(digital),
+                  digital_controller_block(variant, gains, model=model, friction=shape,
+                                           adaptation=adaptation_params, digital=digital)]
+    outputs = list(DIGITAL_OUTPUTS)
+    if variant.adaptive:
+        dig_blocks.append(digital_adaptation_block(adaptation_params, model=model,
+                                                   friction=shape, digital=digital))
+        outputs += THETA_HAT
+    dig_blocks += [delay_block(digital), voltage_limit_block(digital)]
+    _check_names(dig_blocks)
+    _check_provided(dig_blocks, external=PLANT_STATES)
+    inputs = [s for s in PLANT_STATES if any(s in b.input_labels for b in dig_blocks)]
+    digital_diagram = ct.interconnect(dig_blocks, inputs=inputs, outputs=outputs,
+                                      name=f"{name or variant.name}_digital", dt=Ts)
+    return SampledLoop(digital_diagram, continuous, digital,
+                       name or f"{variant.name}_sampled_loop")
+
+
+def _common_parts(controller, disturbance, name, plant_params, friction_params, controller_model,
+                  controller_friction):
+    """Checked ``(variant, plant_params, model, shape, disturbances)`` of a loop."""
     variant = controller if isinstance(controller, Variant) else VARIANTS[
         check_choice("controller", controller, tuple(VARIANTS))]
     if name is not None and not isinstance(name, str):
         raise TypeError(f"name = {name!r} is not allowed: must be a string")
     plant_params = instance_or_default("plant_params", plant_params, PlantParams)
-    friction_params = instance_or_default("friction_params", friction_params, FrictionParams)
+    instance_or_default("friction_params", friction_params, FrictionParams)
     model = controller_model if controller_model is not None else plant_params
-    shape = controller_friction if controller_friction is not None else friction_params
-
-    if isinstance(reference, ct.InputOutputSystem):
-        _check_block("reference", reference, REFERENCE_SIGNALS)
-        ref = reference
-    else:
-        ref = reference_block(reference)
-    if friction is None:
-        friction = tanh_friction_block(friction_params)
-    _check_block("friction", friction, FRICTION_TORQUES)
+    shape = controller_friction if controller_friction is not None else (
+        friction_params if friction_params is not None else FrictionParams())
     if disturbance is None:
         disturbance = disturbance_block()
     disturbances = list(disturbance) if isinstance(disturbance, (list, tuple)) else [disturbance]
@@ -154,31 +308,38 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     if missing:
         names = ", ".join(repr(b.name) for b in disturbances)
         raise ValueError(f"disturbance block {names} lacks the output(s) {missing}")
+    return variant, plant_params, model, shape, disturbances
 
-    blocks = [plant_block(plant_params)]
-    outputs = list(LOOP_OUTPUTS)
-    # hull motion, if a vehicle is in the loop
-    outputs += [s for b in disturbances for s in b.output_labels if s.startswith("hull_")]
-    if variant.adaptive:
-        blocks.append(adaptation_block(adaptation_params, model=model, friction=shape))
-        outputs += THETA_HAT
-    blocks += [friction, *disturbances, ref,
-               controller_block(variant, gains, model=model, friction=shape,
-                                adaptation=adaptation_params)]
 
+def _reference(reference, dt=0):
+    if isinstance(reference, ct.InputOutputSystem):
+        _check_block("reference", reference, REFERENCE_SIGNALS)
+        if dt and not ct.isdtime(reference, strict=True):
+            info = block_info(reference)
+            if info is None or info.role != "reference":
+                raise ValueError(f"reference block {reference.name!r} is continuous-time: a "
+                                 "digital controller needs a reference signal, or a "
+                                 f"discrete-time block with dt = {dt!r}")
+            return reference_block(info.params, name=reference.name, dt=dt)
+        return reference
+    return reference_block(reference, dt=dt)
+
+
+def _check_names(blocks):
     names = [b.name for b in blocks]
     duplicated = sorted({n for n in names if names.count(n) > 1})
     if duplicated:
         raise ValueError(f"block name(s) {duplicated} appear twice in the loop {names}: "
                          "give the blocks distinct names")
-    provided = {s for b in blocks for s in b.output_labels}
+
+
+def _check_provided(blocks, external=()):
+    provided = {s for b in blocks for s in b.output_labels} | set(external)
     for b in blocks:
         missing = [s for s in b.input_labels if s not in provided]
         if missing:
             raise ValueError(f"block {b.name!r} needs the input(s) {missing}, which no block "
                              f"of the loop provides; provided signals: {sorted(provided)}")
-    return ct.interconnect(blocks, inputs=[], outputs=outputs,
-                           name=name or f"{variant.name}_loop")
 
 
 def blocks_of(sys):
@@ -254,9 +415,14 @@ def initial_state(sys, t0=0.0, theta_hat0=None):
     if theta_hat0 is not None and not _by_role(blocks, "adaptation"):
         raise ValueError(f"theta_hat0 = {theta_hat0!r} is given but {sys.name!r} has no "
                          "adaptation block (ARSC has none)")
+    return _initial_of(blocks, t0, {"reference": _reference_signal(blocks),
+                                    "theta_hat0": theta_hat0})
+
+
+def _initial_of(blocks, t0, context):
+    """The blocks' default initial states, concatenated."""
     roads = _by_role(blocks, "road")
-    context = {"reference": _reference_signal(blocks),
-               "road": block_info(roads[0]) if roads else None, "theta_hat0": theta_hat0}
+    context = {"road": block_info(roads[0]) if roads else None, **context}
     x0 = []
     for b in blocks:
         if b.nstates == 0:
@@ -267,6 +433,41 @@ def initial_state(sys, t0=0.0, theta_hat0=None):
                              "state: pass X0 to simulate")
         x0 += list(info.initial_state(t0, context))
     return np.array(x0, dtype=float)
+
+
+def sampled_initial_state(loop, t0=0.0, theta_hat0=None):
+    """Default initial states of a :class:`SampledLoop`: ``(continuous, digital)``.
+
+    The plant starts on the reference, as in :func:`initial_state`; the
+    speed estimator on the first measured angles and the reference's speed;
+    the adaptation at ``theta_hat(0)`` (or `theta_hat0`); the delay line and
+    a slew limiter on the first command, as if the controller had held it
+    before the start (no start-up kick from an empty delay line).
+
+    Returns
+    -------
+    x_continuous : ndarray, shape (loop.continuous.nstates,)
+    x_digital : ndarray, shape (loop.digital.nstates,)
+    """
+    if not isinstance(loop, SampledLoop):
+        raise TypeError(f"loop = {loop!r} is not allowed: must be a SampledLoop "
+                        "(tceas_ctrl.sampled_loop)")
+    t0 = as_real("t0", t0)
+    digital_blocks = blocks_of(loop.digital)
+    if theta_hat0 is not None and not _by_role(digital_blocks, "adaptation"):
+        raise ValueError(f"theta_hat0 = {theta_hat0!r} is given but {loop.name!r} has no "
+                         "adaptation block (ARSC has none)")
+    context = {"reference": loop.reference, "theta_hat0": theta_hat0}
+    xc = _initial_of(blocks_of(loop.continuous), t0, context)
+    plant = dict(zip(PLANT_STATES, xc[:4]))
+    encoder = block_info(_by_role(digital_blocks, "encoder")[0])
+    context["measured"] = list(encoder.kernel.output(t0, (), (plant["qh"], plant["qa"])))
+    u = [plant[s] for s in loop.digital.input_labels]
+    xd = _initial_of(digital_blocks, t0, context)
+    y = loop.digital.output(t0, xd, u)
+    labels = loop.digital.output_labels
+    context["command"] = [float(y[labels.index(s)]) for s in COMMANDED_VOLTAGES]
+    return xc, _initial_of(digital_blocks, t0, context)
 
 
 def _state_facts(sys):

@@ -294,7 +294,7 @@ def test_sources_are_tabulated_and_read_back():
     assert set(compiled.sources) == {"reference", "road_vehicle"}
     x = tc.initial_state(loop, t0=0.3)
     table = compiled.source_table([0.3, 0.4])
-    tabulated = compiled.generated(tabulated=True)(0.3, x, (), tuple(table[:, 0]))
+    tabulated = compiled.generated(tabulated=True)(0.3, x.tolist(), (), tuple(table[:, 0]))
     np.testing.assert_allclose(tabulated, compiled.rhs(0.3, x), rtol=1e-13, atol=1e-12)
 
 

@@ -12,6 +12,10 @@
 * ``road``: :func:`road_disturbance`, road -> vehicle -> mount loads ->
   ``dh da fc fs`` (road and vehicle in closed form by default,
   :func:`road_vehicle_block`).
+* ``digital``: the digital controller's discrete-time blocks at ``dt = Ts``:
+  :func:`encoder_block`, :func:`speed_estimator_block`,
+  :func:`digital_controller_block`, :func:`digital_adaptation_block`,
+  :func:`delay_block`, :func:`voltage_limit_block`.
 
 Every block carries one :class:`BlockInfo` (``block.tceas``, read with
 :func:`block_info`): its role, parameters, law, default initial state, kinds
@@ -22,11 +26,14 @@ Signals with the same name are connected by :func:`control.interconnect`;
 :func:`tceas_ctrl.closed_loop` does that wiring in one place.
 """
 
-from ._base import (CONTROL_INPUTS, DISTURBANCE_TORQUES, ERRORS, FRICTION_TORQUES,
-                    PLANT_INPUTS, PLANT_STATES, REFERENCE_SIGNALS, ROLES, STATE_KINDS, THETA_HAT,
-                    BlockInfo, Kernel, block_info)
+from ._base import (COMMANDED_VOLTAGES, CONTROL_INPUTS, DELAYED_VOLTAGES, DISTURBANCE_TORQUES,
+                    ERRORS, ESTIMATED_SPEEDS, FRICTION_TORQUES, MEASURED_ANGLES,
+                    MEASURED_ERRORS, PLANT_INPUTS, PLANT_STATES, REFERENCE_SIGNALS, ROLES,
+                    SATURATION_FLAGS, STATE_KINDS, THETA_HAT, BlockInfo, Kernel, block_info)
 from .adaptation import adaptation_block
 from .controller import controller_block
+from .digital import (delay_block, digital_adaptation_block, digital_controller_block,
+                      encoder_block, speed_estimator_block, voltage_limit_block)
 from .disturbance import disturbance_block
 from .friction import coulomb_viscous_friction_block, lugre_friction_block, tanh_friction_block
 from .plant import plant_block
@@ -41,4 +48,8 @@ __all__ = [
     "road_disturbance", "BlockInfo", "Kernel", "block_info", "ROLES", "STATE_KINDS",
     "REFERENCE_SIGNALS", "PLANT_STATES", "PLANT_INPUTS", "FRICTION_TORQUES",
     "DISTURBANCE_TORQUES", "CONTROL_INPUTS", "ERRORS", "THETA_HAT",
+    "encoder_block", "speed_estimator_block", "digital_controller_block",
+    "digital_adaptation_block", "delay_block", "voltage_limit_block", "MEASURED_ANGLES",
+    "ESTIMATED_SPEEDS", "COMMANDED_VOLTAGES", "DELAYED_VOLTAGES", "SATURATION_FLAGS",
+    "MEASURED_ERRORS",
 ]

@@ -42,9 +42,21 @@ THETA_HAT = tuple(f"thetahat[{i}]" for i in range(6))
 
 #: The roles a block can have (what it is in the block diagram).
 ROLES = ("plant", "friction", "disturbance", "reference", "controller", "adaptation", "road",
-         "vehicle", "other")
+         "vehicle", "encoder", "estimator", "delay", "voltage_limit", "other")
 #: Kinds of state, for per-kind solver tolerances (see :func:`tceas_ctrl.absolute_tolerances`).
 STATE_KINDS = ("angle", "speed", "estimate", "vehicle", "other")
+#: Angles the digital controller measures (encoder outputs), rad.
+MEASURED_ANGLES = ("qh_meas", "qa_meas")
+#: Speeds the digital controller estimates, rad/s.
+ESTIMATED_SPEEDS = ("wh_est", "wa_est")
+#: Voltages the digital controller commands (before delay and limit), V.
+COMMANDED_VOLTAGES = ("uh_cmd", "ua_cmd")
+#: Commanded voltages after the computation delay, V.
+DELAYED_VOLTAGES = ("uh_delayed", "ua_delayed")
+#: 1.0 where the voltage limiter changed the voltage at a sample, else 0.0.
+SATURATION_FLAGS = ("sat_h", "sat_a")
+#: The digital controller's errors, computed from the measured signals.
+MEASURED_ERRORS = ("z1h_meas", "z1a_meas", "z2h_meas", "z2a_meas")
 
 
 @dataclass(frozen=True)
@@ -147,11 +159,13 @@ def block_info(block):
 
 
 def make_block(kernel, inputs, outputs, states, name, role, *, feedthrough, initial_state=None,
-               state_kinds=None, tolerance_scales=None, params=None, law=None, extra=None):
+               state_kinds=None, tolerance_scales=None, params=None, law=None, extra=None,
+               dt=0):
     """Create a NonlinearIOSystem from a kernel, with named signals and its BlockInfo.
 
     The python-control functions call the same kernel as the compiled loop,
-    so the two engines evaluate the same arithmetic.
+    so the two engines evaluate the same arithmetic. ``dt > 0`` makes a
+    discrete-time block, whose update is the next state.
     """
     states = tuple(states or ())
     k_out, k_upd = kernel.output, kernel.update
@@ -165,7 +179,7 @@ def make_block(kernel, inputs, outputs, states, name, role, *, feedthrough, init
             return np.array(k_out(t, x.tolist(), u.tolist()), dtype=float)
     kwargs = {"states": list(states)} if states else {}    # static: leave states unset
     block = ct.nlsys(updfcn, outfcn, inputs=list(inputs), outputs=list(outputs), name=name,
-                     params={}, **kwargs)
+                     params={}, dt=dt, **kwargs)
     kinds = tuple(state_kinds) if state_kinds is not None else ("other",) * len(states)
     block.tceas = BlockInfo(
         role=role, kernel=kernel, feedthrough=feedthrough,

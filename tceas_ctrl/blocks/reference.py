@@ -6,7 +6,7 @@ from ._base import REFERENCE_SIGNALS, Kernel, make_block
 __all__ = ["reference_block"]
 
 
-def reference_block(signal="positioning", name="reference"):
+def reference_block(signal="positioning", name="reference", dt=0):
     """A reference signal as a python-control block with no inputs and no states.
 
     Parameters
@@ -18,6 +18,9 @@ def reference_block(signal="positioning", name="reference"):
         ``t -> (xd, vd, ad)``.
     name : str, optional
         Block name (default ``'reference'``).
+    dt : float, optional
+        Sample time of a digital controller's trajectory generator (the
+        signal evaluated at the samples); 0 (default): continuous time.
 
     Returns
     -------
@@ -41,4 +44,4 @@ def reference_block(signal="positioning", name="reference"):
         return evaluate_many(t)
 
     return make_block(Kernel(output=output, output_many=output_many), (), REFERENCE_SIGNALS, (),
-                      name, "reference", feedthrough=False, params=signal)
+                      name, "reference", feedthrough=False, params=signal, dt=dt)

@@ -18,6 +18,16 @@ has the two properties used in the proof (paper lemma, [25]):
 * P1: the estimate stays in the box ``[theta_min, theta_max]``;
 * P2: ``theta_tilde^T (Gamma^-1 Proj(Gamma tau) - tau) <= 0`` for every tau.
 
+The digital controller updates the estimate once per sample,
+``theta_hat[k+1] = clip(theta_hat[k] + Ts Gamma tau[k], theta_min,
+theta_max)`` (:meth:`AdaptiveLaw.discrete_step`): the Euler step projected
+onto the box, which keeps every estimate in the box exactly at any ``Gamma``
+and ``Ts``. The projection onto a box is the Euclidean projection onto a
+convex set, which is non-expansive, so P2's discrete analogue holds:
+``|theta_hat[k+1] - theta| <= |theta_hat[k] + Ts Gamma tau - theta|`` for
+every ``theta`` in the box (with a diagonal ``Gamma``, in the norm weighted
+by ``Gamma^-1``).
+
 An ODE solver can step slightly past a bound; the comparison uses ``>=`` and
 ``<=`` so the update stays zero there, and :meth:`AdaptiveLaw.estimate`
 clips the value the controller uses back into the box.
@@ -147,6 +157,30 @@ class AdaptiveLaw:
         pa0, pa1, pa2 = tanh_regressor(wa, self._fa)
         return (g[0] * (ph0 * gh), g[1] * (ph1 * gh), g[2] * (ph2 * gh),
                 g[3] * (pa0 * ga), g[4] * (pa1 * ga), g[5] * (pa2 * ga))
+
+    def discrete_step(self, qh, wh, wa, z2h, z2a, theta_hat, Ts):
+        """One sample of the digital law: ``clip(theta_hat + Ts Gamma tau, box)``.
+
+        Parameters
+        ----------
+        qh, wh, wa, z2h, z2a : float
+            The measured angle and speeds and the controller's ``z2`` at the sample.
+        theta_hat : sequence of six floats
+            The estimate at sample ``k``.
+        Ts : float
+            Sample time, s.
+
+        Returns
+        -------
+        list of six floats
+            The estimate at sample ``k + 1``, inside the box exactly.
+        """
+        out = []
+        for th, up, lo, hi in zip(theta_hat, self._scaled_tau(qh, wh, wa, z2h, z2a), self._lo,
+                                  self._hi):
+            v = th + Ts * up
+            out.append(lo if v < lo else hi if v > hi else v)
+        return out
 
     def estimate(self, theta_hat, xp=SCALAR):
         """The estimate the controller uses: `theta_hat` clipped into the box.
