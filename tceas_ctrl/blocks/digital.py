@@ -62,7 +62,7 @@ def encoder_block(digital=None, name="encoder"):
     --------
     >>> from tceas_ctrl.params import DigitalParams
     >>> enc = encoder_block(DigitalParams(encoder_bits=4))
-    >>> [round(v, 4) for v in enc.output(0.0, [], [0.2, 0.5])]    # steps of 0.3927 rad
+    >>> [round(float(v), 4) for v in enc.output(0.0, [], [0.19, 0.5])]    # steps of 0.3927 rad
     [0.0, 0.3927]
     """
     digital = _digital(digital)
