@@ -5,6 +5,9 @@
   loop transfers broken at a plant input;
 * :mod:`~tceas_ctrl.linear.margins`: margins on the state-space model, the
   sample rate a zero-order hold needs;
+* :mod:`~tceas_ctrl.linear.sampled`: the sampled-data loop in discrete time
+  (zero-order-hold plant, digital controller with its delay), its poles,
+  margins and critical sample rate;
 * :mod:`~tceas_ctrl.linear.analytic`: the exact-cancellation loop of spec
   section 12;
 * :mod:`~tceas_ctrl.linear.maps` and :mod:`~tceas_ctrl.linear.plots`:
@@ -18,6 +21,9 @@ from .linearize import (linear_blocks, linear_loop, linear_plant, loop_transfer,
 from .margins import DEFAULT_OMEGA, LoopMargins, loop_margins, zoh_sample_rate
 from .maps import MarginMap, friction_slope, margin_map
 from .report import LinearReportConfig, linear_report
+from .sampled import (SampledPoint, critical_sample_rate, is_stable, sampled_linear_loop,
+                      sampled_loop_transfer, sampled_margins, sampled_point, sampled_poles,
+                      simulated_critical_rate)
 from .points import (LoopPoint, OperatingPointError, frozen_point, points_from_response,
                      static_equilibrium)
 
@@ -26,4 +32,6 @@ __all__ = ["analytic_loop", "analytic_loop_system", "linear_blocks", "linear_loo
            "loop_margins", "zoh_sample_rate", "DEFAULT_OMEGA", "LoopPoint",
            "OperatingPointError", "frozen_point", "points_from_response",
            "static_equilibrium", "MarginMap", "margin_map", "friction_slope",
-           "LinearReportConfig", "linear_report"]
+           "LinearReportConfig", "linear_report", "SampledPoint", "sampled_point",
+           "sampled_linear_loop", "sampled_poles", "sampled_loop_transfer", "sampled_margins",
+           "critical_sample_rate", "simulated_critical_rate", "is_stable"]

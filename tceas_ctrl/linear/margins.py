@@ -64,6 +64,9 @@ class LoopMargins:
 
 
 def _response(L, w):
+    """``L`` at the frequency `w` (rad/s): ``s = j w``, or ``z = exp(j w Ts)`` in discrete time."""
+    if ct.isdtime(L, strict=True):
+        return complex(np.squeeze(L(np.exp(1j * w * L.dt))))
     return complex(np.squeeze(L(1j * w)))
 
 
