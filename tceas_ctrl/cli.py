@@ -1,7 +1,9 @@
 """The ``tceas-ctrl`` command line.
 
 * ``tceas-ctrl reproduce --out DIR``: the paper's study (figures, tables, report);
-* ``tceas-ctrl linear-report --out DIR``: the linear analysis report.
+* ``tceas-ctrl linear-report --out DIR``: the linear analysis report;
+* ``tceas-ctrl digital --out DIR``: the digital-implementation study, or one
+  digital configuration (``--rate``, ``--encoder-bits``, ...).
 
 Only :mod:`argparse` is imported up front; each subcommand imports what it
 needs, so ``tceas-ctrl --help`` loads no python-control, SciPy or NumPy.
@@ -20,6 +22,13 @@ def _positive_float(text):
     return value
 
 
+def _natural_int(text):
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be >= 0")
+    return value
+
+
 def _positive_int(text):
     value = int(text)
     if value < 1:
@@ -30,7 +39,8 @@ def _positive_int(text):
 def _parser():
     parser = argparse.ArgumentParser(
         prog="tceas-ctrl", description="Two-axis coupled electromechanical actuation "
-        "system: reproduction of the paper's study and linear analysis.")
+        "system: reproduction of the paper's study, linear analysis, and the digital "
+        "implementation study.")
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("reproduce", help="run the paper's study; write figures 4-15, "
                          "tables 1-4 and a report")
@@ -62,7 +72,79 @@ def _parser():
                      "rad/s")
     lin.add_argument("--remaining-pm", type=float, help="phase margin a sampled "
                      "implementation must keep, deg (default 45)")
+    dig = sub.add_parser(
+        "digital", help="the controller as it runs on hardware: the full study (no "
+        "configuration option), or one configuration (any of --rate ... --gain-scale)",
+        description="Without configuration options: the full study (stability.csv, "
+        "sweeps.csv, tables and claims under a realistic implementation, figures, "
+        "digital_report.md). With any of them: that one configuration on the paper's "
+        "runs, written to metrics.csv.")
+    dig.add_argument("--out", required=True, help="output directory")
+    config = dig.add_argument_group("one configuration")
+    config.add_argument("--rate", type=_positive_float, help="sample rate, Hz (default 10000)")
+    config.add_argument("--delay-samples", type=_natural_int,
+                        help="computation delay, whole samples (default 0)")
+    config.add_argument("--encoder-bits", type=_positive_int,
+                        help="encoder bits per revolution (omitted: exact angles)")
+    config.add_argument("--velocity", choices=["exact", "difference", "filtered", "observer"],
+                        help="speed estimator (default exact)")
+    config.add_argument("--voltage-limit", type=_positive_float, nargs=2, metavar=("VH", "VA"),
+                        help="voltage limit per axis, V (omitted: none)")
+    config.add_argument("--gain-scale", type=_positive_float,
+                        help="k1, k2 and k2s all multiplied by S (default 1)")
+    config.add_argument("--controller", choices=["ARSTC", "ARSC", "ARC"],
+                        help="one controller (default: all three)")
+    config.add_argument("--reference", choices=["positioning", "servo"],
+                        help="one command (default: both)")
+    config.add_argument("--no-road", action="store_true", help="no road disturbance")
+    dig.add_argument("--T", type=_positive_float, default=None,
+                     help="horizon, s (default 10; in the full study the sweeps' horizon, "
+                          "default 2)")
+    dig.add_argument("--seed", type=_natural_int, default=0, help="road seed (default 0)")
+    dig.add_argument("--jobs", type=_positive_int, default=None,
+                     help="worker processes (default: the available cores)")
+    dig.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
+
+
+_CONFIGURATION = ("rate", "delay_samples", "encoder_bits", "velocity", "voltage_limit",
+                  "gain_scale", "controller", "reference")
+
+
+def _digital(args, argv):
+    from .params import DigitalParams
+    command = "tceas-ctrl " + " ".join(argv)
+    if not any(getattr(args, name) is not None for name in _CONFIGURATION) and not args.no_road:
+        from .digital import digital_study
+        summary = digital_study(args.out, T_sweep=args.T or 2.0, seed=args.seed,
+                                jobs=args.jobs, progress=not args.no_progress, command=command)
+        print(f"wrote {len(summary['files'])} files to {args.out} in {summary['wall']:.1f} s; "
+              f"read {args.out}/digital_report.md")
+        return 0
+    from .digital import digital_configuration
+    try:
+        digital = DigitalParams(
+            rate=args.rate if args.rate is not None else 10000.0,
+            delay_samples=args.delay_samples or 0, encoder_bits=args.encoder_bits,
+            speed_estimator=args.velocity or "exact",
+            voltage_limit=tuple(args.voltage_limit) if args.voltage_limit else None)
+    except (TypeError, ValueError) as exc:
+        print(f"tceas-ctrl digital: error: {exc}", file=sys.stderr)
+        return 2
+    summary = digital_configuration(
+        args.out, digital, controllers=(args.controller,) if args.controller else
+        ("ARSTC", "ARSC", "ARC"), references=(args.reference,) if args.reference else
+        ("positioning", "servo"), gain_scale=args.gain_scale or 1.0, T=args.T or 10.0,
+        seed=args.seed, road=not args.no_road, jobs=args.jobs,
+        progress=not args.no_progress)
+    failed = [r for r in summary["results"] if r.extra["status"] != "ok"]
+    for r in failed:
+        print(f"{r.spec.controller} {r.spec.reference}: failed: {r.extra['cause']}",
+              file=sys.stderr)
+    print(f"wrote {args.out}/metrics.csv ({len(summary['results'])} runs, {len(failed)} "
+          f"failed) in {summary['wall']:.1f} s")
+    print((__import__("pathlib").Path(args.out) / "metrics.csv").read_text())
+    return 0
 
 
 def _linear_config(args):
@@ -102,6 +184,8 @@ def main(argv=None):
         summary = linear_report(args.out, config, command="tceas-ctrl " + " ".join(argv))
         print(f"wrote {len(summary['files'])} files to {args.out}; open "
               f"{args.out}/report.html")
+    elif args.command == "digital":
+        return _digital(args, argv)
     return 0
 
 

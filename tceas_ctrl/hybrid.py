@@ -20,7 +20,8 @@ checks the order). The midpoint rule (``method='rk2'``) is half the cost and
 second order.
 
 Blocks of time alone (reference, road and vehicle in closed form) are
-tabulated for all stage times ahead in one vectorized call
+tabulated for all stage times (the digital reference for all samples) ahead
+in one vectorized call
 (:meth:`~tceas_ctrl.engine.CompiledLoop.source_table`), so the road costs
 nothing per step.
 """
@@ -161,12 +162,13 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     iu = [dig.output_labels.index(s) for s in ("uh", "ua")]
     f = cont.generated(tabulated=True)
     f_direct = cont.generated()
-    d_step = dig.generated(outputs=True)
+    d_step = dig.generated(tabulated=True, outputs=True)
     h = Ts / substeps
     step = _stepper(f, method, h)
     stages = 2 * substeps          # half-steps per period
     stage_times = t0 + (0.5 * h) * np.arange(n_samples * stages + 1)
     table = [tuple(col) for col in cont.source_table(stage_times).T]
+    d_table = [tuple(col) for col in dig.source_table(t0 + Ts * np.arange(n_samples)).T]
 
     grid = np.linspace(t0, T, n_grid + 1)
     # sample index at or before each grid point, and the time since that sample
@@ -182,7 +184,7 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     try:
         for k in range(n_samples):
             t = t0 + k * Ts
-            xd_next, yd = d_step(t, xd, tuple(xc[i] for i in plant_index))
+            xd_next, yd = d_step(t, xd, tuple(xc[i] for i in plant_index), d_table[k])
             records.append(yd)
             u = (yd[iu[0]], yd[iu[1]])
             while g < grid.size and k_of[g] == k:      # grid points in this period

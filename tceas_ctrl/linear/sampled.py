@@ -28,7 +28,7 @@ nonlinear runs of :func:`tceas_ctrl.simulate_sampled`.
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import control as ct
 import numpy as np
@@ -84,6 +84,7 @@ def sampled_point(controller="ARSTC", digital=None, qh=0.1, qa=0.6, wh=0.0, wa=0
     ----------
     controller : {'ARSTC', 'ARSC', 'ARC'}
     digital : DigitalParams, optional
+        The encoder is taken as exact (no rounding, no noise) whatever it says.
     qh, qa : float
         Angles, rad.
     wh, wa : float
@@ -102,6 +103,8 @@ def sampled_point(controller="ARSTC", digital=None, qh=0.1, qa=0.6, wh=0.0, wa=0
     def ramp(t):
         return ((q[0] + w[0] * t, q[1] + w[1] * t), w, (0.0, 0.0))
 
+    # the linear analysis takes exact angles: the encoder's rounding has no derivative
+    digital = replace(digital or DigitalParams(), encoder_bits=None, encoder_noise=0.0)
     loop = sampled_loop(controller, CallableReference(ramp), digital=digital, **loop_kwargs)
     theta = None
     if any(s.startswith("thetahat") for s in loop.digital.output_labels):

@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 from ..params import THETA_NAMES, FrictionParams
 from .paper import CONTROLLERS, FIGURES
 
-__all__ = ["figure", "figure_runs", "save_figure", "save_figures"]
+__all__ = ["figure", "figure_runs", "save_figure", "save_figures", "write_figure"]
 
 _COLORS = {"ARSTC": "tab:red", "ARSC": "tab:blue", "ARC": "tab:green"}
 # ARSTC and ARSC can coincide: draw ARSC dashed on top so both stay visible
@@ -163,12 +163,26 @@ def save_figure(number, results, out_dir, scenario="road", formats=("png", "svg"
     list of str
         The file names written, ``figure_NN.<format>``.
     """
-    fig = figure(number, results, scenario)
+    return write_figure(figure(number, results, scenario), out_dir, f"figure_{number:02d}",
+                        formats)
+
+
+def write_figure(fig, out_dir, stem, formats=("png", "svg")):
+    """Write `fig` as ``<stem>.<format>`` for every format; byte-reproducible SVG.
+
+    The SVG carries no date and a fixed id salt, so the same figure gives
+    the same file whichever process writes it.
+
+    Returns
+    -------
+    list of str
+        The file names written.
+    """
     out_dir = Path(out_dir)
     written = []
     with matplotlib.rc_context({"svg.hashsalt": _SVG_SALT}):
         for fmt in formats:
-            name = f"figure_{number:02d}.{fmt}"
+            name = f"{stem}.{fmt}"
             fig.savefig(out_dir / name, dpi=120, metadata=_METADATA.get(fmt))
             written.append(name)
     return written

@@ -82,6 +82,16 @@ def write_tables(results, out_dir, scenario="road"):
     return written
 
 
+def _limit_note(results, scenario, reference):
+    """How the voltages were limited, for the 'bounded inputs' claim."""
+    shares = [results[(scenario, reference, c)].extra.get("saturated_fraction")
+              for c in CONTROLLERS]
+    if any(share is None for share in shares):
+        return " (no saturation is modelled; the paper gives no rating)"
+    return " (applied voltages, limited; samples at the limit: " + ", ".join(
+        f"{c} {100 * share:.1f} %" for c, share in zip(CONTROLLERS, shares)) + ")"
+
+
 def check_claims(results, scenario="road"):
     """The paper's qualitative claims, each checked on our runs.
 
@@ -153,8 +163,8 @@ def check_claims(results, scenario="road"):
             "claim": f"{reference}: control inputs stay bounded",
             "paper": None, "ours": "yes" if finite else "no",
             "detail": "; ".join(f"{c} max|uh| {p[0]:.1f} V, max|ua| {p[1]:.1f} V"
-                                for c, p in peaks.items())
-                      + " (no saturation is modelled; the paper gives no rating)"})
+                                for c, p in peaks.items()) + _limit_note(results, scenario,
+                                                                         reference)})
     # 6. estimates in the box (raw states)
     box = AdaptationParams()
     lo, hi = np.array(box.theta_min), np.array(box.theta_max)

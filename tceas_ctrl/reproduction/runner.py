@@ -1,16 +1,12 @@
 """Run the paper's study and write its figures, tables and report."""
 
-import contextlib
-import os
-import sys
 import time
 from collections import deque
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from pathlib import Path
 
-import matplotlib
-
 from .. import __version__
+from ..parallel import Progress, available_cores, worker_pool
 from ..simulation import DEFAULT_SOLVER
 from .figures import figure_runs, save_figure
 from .paper import CONTROLLERS, FIGURES, PAPER_TABLES, REFERENCES
@@ -27,46 +23,11 @@ def study_specs(T=10.0, seed=0, road_class="E", scenarios=("road", "ideal"), sca
             for s in scenarios for r in REFERENCES for c in CONTROLLERS]
 
 
-class _Progress:
-    """A one-line text progress bar on a stream (stderr by default)."""
-
-    def __init__(self, total, stream=None, enabled=True):
-        self.total, self.done, self.start = total, 0, time.perf_counter()
-        self.stream, self.enabled = stream or sys.stderr, enabled
-        self._draw("")
-
-    def step(self, label):
-        self.done += 1
-        self._draw(label)
-
-    def _draw(self, label):
-        if not self.enabled:
-            return
-        width = 30
-        filled = int(width * self.done / self.total)
-        bar = "#" * filled + "-" * (width - filled)
-        elapsed = time.perf_counter() - self.start
-        end = "\n" if self.done == self.total else ""
-        self.stream.write(f"\r[{bar}] {self.done}/{self.total} runs {elapsed:6.1f} s  "
-                          f"{label:<32s}{end}")
-        self.stream.flush()
-
-
 def _timed_save_figure(number, results, out_dir, scenario):
     """:func:`save_figure` in a worker: the file names and the wall time it took."""
     start = time.perf_counter()
     names = save_figure(number, results, out_dir, scenario)
     return names, time.perf_counter() - start
-
-
-def _init_worker():
-    # figures are drawn without pyplot, but a worker must never reach for
-    # the parent's (possibly interactive) backend
-    matplotlib.use("Agg")
-
-
-def _pool(jobs):
-    return ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker)
 
 
 def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
@@ -85,7 +46,7 @@ def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
     files : list of str
         Figure files written, in figure order.
     """
-    bar = _Progress(len(specs), enabled=progress)
+    bar = Progress(len(specs), enabled=progress)
     timing = {} if timing is None else timing
     start = time.perf_counter()
     results, drawn = {}, {}
@@ -172,13 +133,12 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if jobs is None:
-        jobs = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
-            os.cpu_count() or 1)
+        jobs = available_cores()
     specs = study_specs(T, seed, road_class)
     specs.sort(key=lambda s: s.scenario != "road")        # the long runs first
     timings = {}
     # one pool for every batch; with one job everything runs in this process
-    with (_pool(jobs) if jobs > 1 else contextlib.nullcontext()) as pool:
+    with worker_pool(jobs) as pool:
         results, files = _run_all(specs, pool, jobs, progress, figures_to=out, timing=timings)
         meta = {"command": command, "version": __version__, "T": T, "dt": specs[0].dt,
                 "seed": seed, "road_class": road_class, "jobs": jobs, "solver": DEFAULT_SOLVER}

@@ -1,0 +1,118 @@
+"""The gain design rule for a digital implementation, and the realistic configuration.
+
+Scaling ``k1, k2, k2s`` by ``S`` scales the exact-cancellation loop
+``L(s) = (k1 kz + (k1 + kz) s) / s^2`` in frequency by ``S`` (spec section
+12). A digital implementation lags the loop by the zero-order hold (half a
+sample), the computation delay (whole samples) and the speed estimator
+(half a sample for the backward difference), a phase lag proportional to
+``w_c Ts``. The design rule used here:
+
+    **the largest** ``S <= 1`` **at which the linearized sampled loop keeps a
+    phase margin of at least** :data:`DESIGN_PHASE_MARGIN` **(45 deg) on both
+    axes**, computed exactly in discrete time
+    (:func:`tceas_ctrl.linear.sampled_margins`, bisection on ``S``).
+
+It depends on the rate, the delay and the speed estimator, not on the
+encoder or the limit (the linear analysis takes exact angles). A fixed
+ratio (crossover at most ``fs / 10``) is the textbook shortcut; with one
+sample of delay and the backward difference it leaves only 6 deg of phase
+margin on the azimuth at 10 kHz, where the loop limit-cycles against a
+270 V limit, so the study uses the margin rule and reports the ratio
+``fs / f_c`` it gives.
+
+The realistic configuration (:data:`REALISTIC`) is one a servo drive of the
+vehicle class would have: a 10 kHz position loop, 20-bit absolute encoders
+on the axes, speeds from a tracking observer of 1 kHz bandwidth (the
+backward difference turns one encoder step into 0.06 rad/s of speed noise
+and, through the gains, tens of kilovolts of commanded voltage), one sample
+of computation delay, and a 1200 V limit. The limit is above the vehicle
+bus classes (270 V, 600 V) on purpose: in the ideal continuous loop the
+paper's azimuth already needs 834 V at the start of its command (1046 V
+with the road), so no 270 or 600 V amplifier can follow it; the study's
+voltage sweep shows what those buses give.
+"""
+
+import math
+from functools import lru_cache
+
+from .._validation import check_range
+from ..linear.analytic import analytic_loop
+from ..params import ControllerGains, DigitalParams
+
+__all__ = ["DESIGN_PHASE_MARGIN", "REALISTIC", "crossover_hz", "design_gain_scale",
+           "phase_margins"]
+
+#: Phase margin the design rule keeps, deg.
+DESIGN_PHASE_MARGIN = 45.0
+
+#: The study's realistic implementation.
+REALISTIC = DigitalParams(rate=10000.0, encoder_bits=20, speed_estimator="observer",
+                          delay_samples=1, voltage_limit=(1200.0, 1200.0))
+
+
+def crossover_hz(gains=None, controller="ARSTC"):
+    """Crossover frequency of the faster axis of the exact-cancellation loop, Hz."""
+    loop = analytic_loop(gains or ControllerGains(), controller)
+    return max(axis["crossover"] for axis in loop.values()) / (2.0 * math.pi)
+
+
+def phase_margins(digital, gain_scale, controller="ARSTC"):
+    """Discrete phase margins ``(h, a)`` of the sampled loop at rest, deg (-inf if unstable)."""
+    from ..linear.sampled import is_stable, sampled_margins, sampled_point, sampled_poles
+    point = sampled_point(controller, digital, gains=ControllerGains().scaled(gain_scale))
+    if not is_stable(sampled_poles(point)):
+        return (-math.inf, -math.inf)
+    return tuple(sampled_margins(point, at, points=1500).phase_margin for at in ("uh", "ua"))
+
+
+@lru_cache(maxsize=64)
+def _design(rate, delay, estimator, bandwidth, margin, controller, rtol):
+    digital = DigitalParams(rate=rate, delay_samples=delay, speed_estimator=estimator,
+                            estimator_bandwidth=bandwidth)
+
+    def ok(scale):
+        return min(phase_margins(digital, scale, controller)) >= margin
+
+    if ok(1.0):
+        return 1.0
+    low, high = 1e-3, 1.0
+    if not ok(low):
+        raise ValueError(f"no gain scale down to {low:g} keeps a {margin:g} deg phase margin "
+                         f"at {rate:g} Hz")
+    while high / low > 1.0 + rtol:
+        mid = math.sqrt(low * high)
+        low, high = (mid, high) if ok(mid) else (low, mid)
+    return low
+
+
+def design_gain_scale(digital=None, phase_margin=DESIGN_PHASE_MARGIN, controller="ARSTC",
+                      rtol=1e-3):
+    """The largest gain scale ``S <= 1`` that keeps `phase_margin` on both axes.
+
+    Parameters
+    ----------
+    digital : DigitalParams, optional
+        Rate, delay and speed estimator (the encoder and the limit do not
+        enter); :data:`REALISTIC` if omitted.
+    phase_margin : float, optional
+        deg.
+    controller : str, optional
+    rtol : float, optional
+        Relative tolerance of the bisection on ``S``.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> s = design_gain_scale(REALISTIC)
+    >>> 0.1 < s < 0.5
+    True
+    """
+    digital = REALISTIC if digital is None else digital
+    margin = check_range("phase_margin", phase_margin, 0.0, 90.0, low_open=True,
+                         high_open=True, unit="deg")
+    return _design(digital.rate, digital.delay_samples, digital.speed_estimator,
+                   digital.estimator_bandwidth, margin, controller, rtol)
+

@@ -1,0 +1,180 @@
+"""``digital_report.md``: the digital study's numbers in prose and tables.
+
+Every number here is read from the :class:`~tceas_ctrl.digital.DigitalStudy`;
+the renderer computes nothing the study does not hold, except ratios and
+ranges of its values.
+"""
+
+import math
+from pathlib import Path
+
+from ..reproduction.paper import AXES, CONTROLLERS, PAPER_TABLES, TABLE_RUNS
+
+__all__ = ["write_report", "render_report"]
+
+_SWEEP_TITLES = {"encoder_bits": "Encoder resolution (bits per revolution)",
+                 "speed_estimator": "Speed estimator",
+                 "rate": "Sample rate (Hz), gains by the design rule",
+                 "gain_scale": "Gain scale at the base rate",
+                 "voltage_limit": "Voltage limit (V; inf: none)"}
+
+
+def _g(x, digits=4):
+    if isinstance(x, str):
+        return x
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    if isinstance(x, float) and math.isinf(x):
+        return "inf"
+    return f"{x:.{digits}g}"
+
+
+def _table(header, rows):
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(_g(c) for c in row) + " |" for row in rows]
+    return lines
+
+
+def _configuration(p, scale):
+    bits = f"{p.encoder_bits}-bit encoders" if p.encoder_bits else "exact angles"
+    limit = (f"a {p.voltage_limit[0]:g} V / {p.voltage_limit[1]:g} V limit"
+             if p.voltage_limit else "no voltage limit")
+    return (f"{p.rate:g} Hz, {bits}, {p.speed_estimator} speed estimate, "
+            f"{p.delay_samples} sample(s) of delay, {limit}, gains x{scale:.3g}")
+
+
+def render_report(study):
+    """The report as a list of Markdown lines."""
+    meta, base = study.meta, study.base
+    answer = study.magnitude_answer()
+    lines = ["# The controller as it runs on hardware: the digital study", "",
+             f"Command: `{meta.get('command', 'tceas-ctrl digital')}`; tceas-ctrl "
+             f"{meta['version']}; road class {meta['road_class']}, seed {meta['seed']}; "
+             f"{meta['runs']} sampled-data runs plus the stability bisections on "
+             f"{meta['jobs']} worker(s), {meta['wall']:.0f} s wall for the runs "
+             f"(their own wall times add up to {meta['sim_wall_summed']:.0f} s).", ""]
+
+    lines += ["## Answer", ""]
+    pme, pae = answer["paper_me"], answer["paper_ae"]
+    ome, oae = answer["ours_me"], answer["ours_ae"]
+    overlap = oae[1] >= pae[0] and oae[0] <= pae[1]
+    lines += [
+        f"Under the realistic implementation ({_configuration(base, study.base_scale)}) "
+        f"our errors in the paper's runs are Me {_g(ome[0])} to {_g(ome[1])} mrad and Ae "
+        f"{_g(oae[0])} to {_g(oae[1])} mrad; the paper prints Me {_g(pme[0])} to "
+        f"{_g(pme[1])} mrad and Ae {_g(pae[0])} to {_g(pae[1])} mrad.", ""]
+    if overlap:
+        lines += ["Our Ae range overlaps the paper's: this implementation gives errors of "
+                  "the paper's size.", ""]
+    else:
+        lines += [f"The two ranges do not overlap: the paper's smallest Ae is "
+                  f"{_g(answer['ratio_ae'], 3)} times our largest.", ""]
+    band = answer["in_band"]
+    if band:
+        lines += [f"{len(band)} of the {len(study.sweeps)} sweep runs have an Ae within the "
+                  f"paper's range ({_g(pae[0])} to {_g(pae[1])} mrad) on both axes:", ""]
+        lines += _table(["sweep", "value", "controller", "Ae h", "Ae a", "at limit"],
+                        [[r["sweep"], r["value"], r["controller"], r["Ae_h"], r["Ae_a"],
+                          f"{100 * r['saturated_fraction']:.1f} %"] for r in band])
+        lines += [""]
+    else:
+        lines += ["No sweep run has an Ae within the paper's range on both axes.", ""]
+
+    lines += ["## Stability: the critical sample rate", "",
+              "At the paper's gains, exact sampled angles and speeds, no voltage limit. "
+              "Linear: the lowest rate at which every pole of the linearized sampled loop "
+              "(zero-order-hold plant, digital controller with its delay line) lies inside "
+              "the unit circle. Simulated: bisection on nonlinear runs of the positioning "
+              "command kicked by 1e-5 rad (stable when the kick has decayed).", ""]
+    rows, gaps = [], []
+    for r in study.stability:
+        lin, sim = r["critical_rate_linear_hz"], r["critical_rate_simulated_hz"]
+        gap = sim / lin - 1 if math.isfinite(lin) and math.isfinite(sim) else math.nan
+        gaps.append(abs(gap))
+        rows.append([r["controller"], r["delay_samples"], lin, sim, f"{100 * gap:+.2f} %"])
+    lines += _table(["controller", "delay (samples)", "linear (Hz)", "simulated (Hz)",
+                     "difference"], rows)
+    finite = [g for g in gaps if math.isfinite(g)]
+    lines += ["", f"The two agree within {100 * max(finite):.2f} % (the bisection's "
+                  f"tolerance is 1 %)." if finite else "", ""]
+
+    m = study.margins
+    ratio = base.rate / (study.base_scale * study.crossover_hz)
+    lines += ["## Design rule", "",
+              "Scaling `k1, k2, k2s` by `S` scales the loop's crossover by `S`; the "
+              "implementation's lag (hold, delay, speed estimate) grows with `w_c Ts`. The "
+              f"rule: the largest `S <= 1` at which the linearized sampled loop keeps a phase "
+              f"margin of at least {_g(meta['design_phase_margin'])} deg on both axes "
+              "(exact in discrete time, bisection on `S`). At the paper's gains the faster "
+              f"axis crosses over at {_g(study.crossover_hz)} Hz. For the realistic "
+              f"configuration the rule gives S = {_g(study.base_scale, 3)}, a crossover of "
+              f"`fs / {_g(ratio, 3)}`; its phase margins are "
+              f"{_g(m['h']['phase_margin'], 3)} deg (vertical) and "
+              f"{_g(m['a']['phase_margin'], 3)} deg (horizontal), its delay margins "
+              f"{_g(1e6 * m['h']['delay_margin'], 3)} and "
+              f"{_g(1e6 * m['a']['delay_margin'], 3)} us. (A fixed `fs / 10` would leave the "
+              "azimuth about 6 deg at 10 kHz with one sample of delay and the backward "
+              "difference.)", ""]
+    rate_rows = sorted({(r["value"], r["gain_scale"]) for r in study.sweeps
+                        if r["sweep"] == "rate"})
+    lines += ["Gains the rule allows per rate (the rate sweep):", ""]
+    lines += _table(["rate (Hz)", "gain scale S", "crossover (Hz)", "fs / crossover"],
+                    [[rate, s, s * study.crossover_hz, rate / (s * study.crossover_hz)]
+                     for rate, s in rate_rows])
+    lines += [""]
+    lines += ["Critical rate against gain scale (linear, ARSTC): the boundary of "
+              "`digital_stability_boundary.png`.", ""]
+    lines += _table(["gain scale", "delay 0 (Hz)", "delay 1 (Hz)"], [
+        [s, *[next(r["critical_rate_linear_hz"] for r in study.boundary
+                   if r["gain_scale"] == s and r["delay_samples"] == d) for d in (0, 1)]]
+        for s in sorted({r["gain_scale"] for r in study.boundary})])
+    lines += [""]
+
+    lines += ["## Sweeps", "",
+              f"From the realistic configuration, one thing changed at a time; positioning "
+              f"command on the road, {meta['T_sweep']:g} s. Ae per axis (mrad), the largest "
+              "commanded voltage (the voltage the controller needs), the share of samples "
+              "at the limit. Failed: the loop went unstable (cause in `sweeps.csv`).", ""]
+    for name, title in _SWEEP_TITLES.items():
+        rows = []
+        for r in (r for r in study.sweeps if r["sweep"] == name):
+            if r["status"] != "ok":
+                rows.append([r["value"], r["controller"], "failed", "-", "-", "-", "-"])
+                continue
+            rows.append([r["value"], r["controller"], r["Ae_h"], r["Ae_a"],
+                         max(r["Me_h"], r["Me_a"]), max(r["uh_cmd_max"], r["ua_cmd_max"]),
+                         f"{100 * r['saturated_fraction']:.1f} %"])
+        lines += [f"### {title}", ""]
+        lines += _table(["value", "controller", "Ae h", "Ae a", "max Me", "max |u_cmd| (V)",
+                         "at limit"], rows)
+        lines += [""]
+
+    lines += ["## The paper's tables under the realistic implementation", "",
+              f"Both commands on the road, {meta['T_claims']:g} s, {_configuration(base, study.base_scale)}. "
+              "Ours beside the paper's (mrad).", ""]
+    for number, table in study.tables().items():
+        reference, axis = TABLE_RUNS[number]
+        lines += [f"Table {number} ({reference}, {AXES[axis]} axis):", ""]
+        lines += _table(["controller", "Me", "Ae", "Se", "paper Me", "paper Ae", "paper Se"],
+                        [[c, *table[c], *PAPER_TABLES[number][c]] for c in CONTROLLERS])
+        lines += [""]
+
+    lines += ["## The paper's claims, re-checked", "",
+              "'tie' means the deciding difference is below 1 %."]
+    lines += [""] + _table(["claim", "paper's numbers", "ours", "detail"], [
+        [c["claim"], {True: "yes", False: "no", None: "figures"}[c["paper"]], c["ours"],
+         c["detail"]] for c in study.claims])
+    lines += ["", "## Not modelled", "",
+              "The quantities here come from the realistic configuration's choices, which "
+              "are stated in `tceas_ctrl.digital.design`. "
+              "Current loops and the amplifier's bandwidth, encoder interpolation errors, "
+              "structural modes, backlash and the co-simulation's multibody effects; the "
+              "linear analysis takes exact angles and an inactive voltage limit.", ""]
+    return lines
+
+
+def write_report(study, out_dir):
+    """Write ``digital_report.md``; return its path."""
+    path = Path(out_dir) / "digital_report.md"
+    path.write_text("\n".join(render_report(study)) + "\n")
+    return path

@@ -1,0 +1,130 @@
+"""One run of the digital study: its specification, its execution, its metrics.
+
+A :class:`DigitalRunSpec` is small and picklable (it goes to worker
+processes); :func:`execute_digital` builds the sampled-data loop in the
+worker, simulates it with :func:`tceas_ctrl.simulate_sampled`, and returns a
+:class:`~tceas_ctrl.reproduction.runs.RunResult` like the reproduction's
+(so that the paper's claims can be checked on it), with the status of the
+run and, for a run that failed (an unstable loop), its cause.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..blocks.road import road_disturbance
+from ..hybrid import simulate_sampled
+from ..metrics import tracking_metrics
+from ..params import ControllerGains, DigitalParams
+from ..reproduction.runs import RunResult
+from ..simulation import SimulationError
+from ..wiring import sampled_loop
+
+__all__ = ["DigitalRunSpec", "execute_digital", "metrics_rows", "METRICS_COLUMNS"]
+
+#: Columns of ``metrics.csv``.
+METRICS_COLUMNS = ("controller", "reference", "axis", "Me", "Ae", "Se", "umax",
+                   "saturated_fraction", "status")
+
+
+@dataclass(frozen=True)
+class DigitalRunSpec:
+    """What to run.
+
+    Attributes
+    ----------
+    controller : str
+        'ARSTC', 'ARSC' or 'ARC'.
+    reference : str
+        'positioning' or 'servo'.
+    digital : DigitalParams
+    gain_scale : float
+        ``k1, k2, k2s`` multiplied by it.
+    road : bool
+        The ISO 8608 road (class `road_class`, seed `seed`) or no disturbance.
+    T, dt : float
+        Horizon and output grid, s.
+    study : str
+        Which part of the study the run belongs to (a sweep's name).
+    value : object
+        The swept value.
+    """
+
+    controller: str
+    reference: str = "servo"
+    digital: DigitalParams = field(default_factory=DigitalParams)
+    gain_scale: float = 1.0
+    road: bool = True
+    road_class: str = "E"
+    seed: int = 0
+    T: float = 10.0
+    dt: float = 1e-3
+    study: str = ""
+    value: object = None
+
+    @property
+    def key(self):
+        """``(scenario, reference, controller)``, as the reproduction's results are keyed."""
+        return ("digital" if self.road else "digital_ideal", self.reference, self.controller)
+
+    def label(self):
+        return f"{self.study} {self.value} {self.controller}".strip()
+
+
+def execute_digital(spec):
+    """Simulate one run; a failed (unstable) run is returned with its cause, not raised.
+
+    Returns
+    -------
+    RunResult
+        ``extra`` holds ``status`` ('ok' or 'failed'), ``cause``, and for a
+        completed run ``uh_max``, ``ua_max`` (applied, V), ``uh_cmd_max``,
+        ``ua_cmd_max`` (commanded), ``saturated_fraction`` (share of samples
+        with either axis limited), ``uh_variation`` and ``ua_variation``
+        (total variation of the applied voltage per second).
+    """
+    start = time.perf_counter()
+    disturbance = road_disturbance(spec.road_class, seed=spec.seed) if spec.road else None
+    loop = sampled_loop(spec.controller, spec.reference, disturbance, digital=spec.digital,
+                        gains=ControllerGains().scaled(spec.gain_scale))
+    try:
+        resp = simulate_sampled(loop, T=spec.T, dt=spec.dt)
+    except SimulationError as exc:
+        return RunResult(spec=spec, time=np.zeros(0), signals={}, states={}, metrics={},
+                         solver={}, wall_time=time.perf_counter() - start,
+                         extra={"status": "failed", "cause": str(exc),
+                                "t_failed": exc.t_reached})
+    wall = time.perf_counter() - start
+    signals = {name: np.asarray(resp.outputs[i]) for i, name in enumerate(resp.output_labels)}
+    sampled = {name: np.asarray(resp.sampled.outputs[i])
+               for i, name in enumerate(resp.sampled.output_labels)}
+    states = {name: sampled[name] for name in sampled if name.startswith("thetahat")}
+    extra = {"status": "ok", "cause": ""}
+    for u in ("uh", "ua"):
+        extra[f"{u}_max"] = float(np.max(np.abs(sampled[u])))
+        extra[f"{u}_cmd_max"] = float(np.max(np.abs(sampled[f"{u}_cmd"])))
+        extra[f"{u}_variation"] = float(np.sum(np.abs(np.diff(sampled[u]))) / spec.T)
+    extra["saturated_fraction"] = float(np.mean(np.maximum(sampled["sat_h"],
+                                                           sampled["sat_a"])))
+    return RunResult(spec=spec, time=np.asarray(resp.time), signals=signals, states=states,
+                     metrics=tracking_metrics(resp).to_dict(), solver=dict(resp.solver),
+                     wall_time=wall, extra=extra)
+
+
+def metrics_rows(result):
+    """Rows of ``metrics.csv`` for one result: one per axis.
+
+    A failed run has status 'failed' and empty (NaN) metrics, never numbers.
+    """
+    spec, extra = result.spec, result.extra
+    rows = []
+    for axis in ("h", "a"):
+        m = result.metrics.get(axis, {})
+        rows.append({"controller": spec.controller, "reference": spec.reference, "axis": axis,
+                     "Me": m.get("Me", float("nan")), "Ae": m.get("Ae", float("nan")),
+                     "Se": m.get("Se", float("nan")),
+                     "umax": extra.get(f"u{axis}_max", float("nan")),
+                     "saturated_fraction": extra.get("saturated_fraction", float("nan")),
+                     "status": extra["status"]})
+    return rows

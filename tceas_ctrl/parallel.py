@@ -1,0 +1,102 @@
+"""Running many simulations: a progress bar, a worker pool, and a map over it.
+
+Shared by the reproduction (``tceas-ctrl reproduce``) and the digital study
+(``tceas-ctrl digital``).
+"""
+
+import contextlib
+import os
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+__all__ = ["Progress", "worker_pool", "available_cores", "run_many"]
+
+
+def available_cores():
+    """Cores this process may run on."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+class Progress:
+    """A one-line text progress bar with the time left, on a stream (stderr by default).
+
+    Parameters
+    ----------
+    total : int
+        Number of steps.
+    stream : file, optional
+    enabled : bool, optional
+        False draws nothing.
+    unit : str, optional
+        What a step is ("runs").
+    """
+
+    def __init__(self, total, stream=None, enabled=True, unit="runs"):
+        self.total, self.done, self.start = total, 0, time.perf_counter()
+        self.stream, self.enabled, self.unit = stream or sys.stderr, enabled, unit
+        self._draw("")
+
+    def step(self, label=""):
+        """One step done; `label` says which."""
+        self.done += 1
+        self._draw(label)
+
+    def _draw(self, label):
+        if not self.enabled or not self.total:
+            return
+        width = 30
+        filled = int(width * self.done / self.total)
+        bar = "#" * filled + "-" * (width - filled)
+        elapsed = time.perf_counter() - self.start
+        left = ""
+        if 0 < self.done < self.total:
+            left = f" ~{elapsed / self.done * (self.total - self.done):5.0f} s left"
+        end = "\n" if self.done == self.total else ""
+        self.stream.write(f"\r[{bar}] {self.done}/{self.total} {self.unit} {elapsed:6.1f} s"
+                          f"{left}  {label:<32s}{end}")
+        self.stream.flush()
+
+
+def _init_worker():
+    # workers draw figures without pyplot, but must never reach for the
+    # parent's (possibly interactive) backend
+    import matplotlib
+    matplotlib.use("Agg")
+
+
+def worker_pool(jobs):
+    """A process pool of `jobs` workers (a null context for one job: run in-process)."""
+    if jobs > 1:
+        return ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker)
+    return contextlib.nullcontext()
+
+
+def run_many(function, items, pool=None, jobs=1, progress=None, label=str):
+    """``[function(item) for item in items]``, in `pool` if given, in the order of `items`.
+
+    Longest first is the caller's business (order `items` so). `progress`
+    (a :class:`Progress`) steps once per item, labelled ``label(item)``.
+    """
+    items = list(items)
+    results = [None] * len(items)
+    if pool is None:
+        for i, item in enumerate(items):
+            results[i] = function(item)
+            if progress is not None:
+                progress.step(label(item))
+        return results
+    queue, running = list(enumerate(items))[::-1], {}
+    while queue or running:
+        while queue and len(running) < 2 * jobs:      # a short backlog per worker
+            i, item = queue.pop()
+            running[pool.submit(function, item)] = (i, item)
+        done, _ = wait(running, return_when=FIRST_COMPLETED)
+        for future in done:
+            i, item = running.pop(future)
+            results[i] = future.result()
+            if progress is not None:
+                progress.step(label(item))
+    return results
