@@ -99,7 +99,7 @@ def _parser():
     config.add_argument("--no-road", action="store_true", help="no road disturbance")
     dig.add_argument("--T", type=_positive_float, default=None,
                      help="horizon, s (default 10; in the full study the sweeps' horizon, "
-                          "default 2)")
+                          "default 1.5)")
     dig.add_argument("--seed", type=_natural_int, default=0, help="road seed (default 0)")
     dig.add_argument("--jobs", type=_positive_int, default=None,
                      help="worker processes (default: the available cores)")
@@ -116,7 +116,7 @@ def _digital(args, argv):
     command = "tceas-ctrl " + " ".join(argv)
     if not any(getattr(args, name) is not None for name in _CONFIGURATION) and not args.no_road:
         from .digital import digital_study
-        summary = digital_study(args.out, T_sweep=args.T or 2.0, seed=args.seed,
+        summary = digital_study(args.out, T_sweep=args.T or 1.5, seed=args.seed,
                                 jobs=args.jobs, progress=not args.no_progress, command=command)
         print(f"wrote {len(summary['files'])} files to {args.out} in {summary['wall']:.1f} s; "
               f"read {args.out}/digital_report.md")

@@ -141,7 +141,7 @@ def _design_scale(digital):
     return digital.rate, design_gain_scale(digital)
 
 
-def study_plan(base=REALISTIC, T_sweep=2.0, T_claims=10.0, seed=0, road_class="E",
+def study_plan(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E",
                scales=None):
     """The runs of the sweeps and of the claims.
 
@@ -220,7 +220,7 @@ def _sweep_row(name, value, result):
     return row
 
 
-def run_study(base=REALISTIC, T_sweep=2.0, T_claims=10.0, seed=0, road_class="E", jobs=None,
+def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=None,
               progress=True, stability_rtol=0.01):
     """Run the whole study and return its numbers.
 
@@ -307,7 +307,7 @@ def _write_csv(path, columns, rows):
     return path.name
 
 
-def digital_study(out, T_sweep=2.0, T_claims=10.0, seed=0, road_class="E", jobs=None,
+def digital_study(out, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=None,
                   progress=True, command="tceas-ctrl digital"):
     """Run the full study and write its files to `out`.
 

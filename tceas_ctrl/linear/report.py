@@ -21,7 +21,7 @@ from .. import __version__
 from .._validation import as_vector, check_choice, check_range
 from ..laws.tracking import VARIANTS
 from ..model.mechanics import matrices
-from ..params import ControllerGains
+from ..params import ControllerGains, DigitalParams
 from .analytic import analytic_loop, analytic_loop_system
 from .linearize import linear_blocks, linear_plant, loop_transfer, loop_transfer_matrix
 from .maps import friction_slope, margin_map
@@ -29,8 +29,13 @@ from .margins import loop_margins, zoh_sample_rate
 from .plots import (bode_figure, friction_slope_figure, margin_map_figure, nyquist_figure,
                     plant_bode_figure, singular_values_figure)
 from .points import frozen_point, static_equilibrium
+from .sampled import (critical_sample_rate, is_stable, sampled_margins, sampled_point,
+                      sampled_poles)
 
-__all__ = ["LinearReportConfig", "linear_report"]
+__all__ = ["LinearReportConfig", "linear_report", "SAMPLED_RATES"]
+
+#: Sample rates of the report's discrete-time margins, Hz.
+SAMPLED_RATES = (10000.0, 20000.0, 50000.0)
 
 
 @dataclass
@@ -162,6 +167,8 @@ _STYLE = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 
 def _f(x, digits=4):
     if isinstance(x, float) and math.isinf(x):
         return "inf"
+    if isinstance(x, float) and math.isnan(x):
+        return "-"
     return f"{x:.{digits}g}"
 
 
@@ -301,6 +308,39 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
                                                       "axis speed")
     pm_all = np.concatenate([mmap.field(at, "phase_margin").ravel() for at in ("uh", "ua")])
 
+    # the sampled loop, exactly in discrete time
+    doc.heading("The sampled loop in discrete time")
+    qh0, qa0 = cfg.points[0][:2]
+    critical = {d: critical_sample_rate(cfg.controller, d, qh=qh0, qa=qa0, gains=cfg.gains,
+                                        rtol=1e-3) for d in (0, 1)}
+    sampled_rows = []
+    for rate in SAMPLED_RATES:
+        for delay in (0, 1):
+            spoint = sampled_point(cfg.controller, DigitalParams(rate=rate, delay_samples=delay),
+                                   qh=qh0, qa=qa0, gains=cfg.gains)
+            stable = is_stable(sampled_poles(spoint))
+            row = {"rate_hz": rate, "delay_samples": delay, "stable": stable}
+            for at in ("uh", "ua"):
+                m = sampled_margins(spoint, at) if stable else None
+                row[f"pm_{at}_deg"] = m.phase_margin if m else math.nan
+                row[f"crossover_{at}_rad_s"] = m.gain_crossover if m else math.nan
+                row[f"delay_margin_{at}_s"] = m.delay_margin if m else math.nan
+            sampled_rows.append(row)
+    _write_csv(out / "sampled_margins.csv", sampled_rows)
+    doc.para(f"The linearized plant (with friction) discretized with the zero-order hold, the "
+             f"digital controller linearized at its samples with the delay as its delay line "
+             f"(z^-d), closed at qh = {qh0:g}, qa = {qa0:g} rad at rest, exact sampled angles "
+             f"and speeds: the loop is stable from {critical[0] / 1e3:.4g} kHz without delay "
+             f"and from {critical[1] / 1e3:.4g} kHz with one sample of delay (the lowest rate "
+             "at which every closed-loop pole lies inside the unit circle, by bisection). "
+             "Discrete-time margins, on the unit circle up to the Nyquist frequency, beside the "
+             "continuous ones above:")
+    doc.table(["rate (kHz)", "delay (samples)", "stable", "PM at uh (deg)", "PM at ua (deg)",
+               "delay margin uh (us)", "delay margin ua (us)"],
+              [[_f(r["rate_hz"] / 1e3), r["delay_samples"], "yes" if r["stable"] else "no",
+                _f(r["pm_uh_deg"]), _f(r["pm_ua_deg"]), _f(1e6 * r["delay_margin_uh_s"]),
+                _f(1e6 * r["delay_margin_ua_s"])] for r in sampled_rows])
+
     # interpretation
     doc.heading("Interpretation")
     h, a = analytic["h"], analytic["a"]
@@ -343,5 +383,6 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
         f"<style>{_STYLE}</style></head><body>" + "\n".join(doc.html) + "</body></html>")
     (out / "config.json").write_text(json.dumps(cfg.to_dict(), indent=2))
     files = doc.files + ["report.md", "report.html", "config.json", "operating_points.csv",
-                         "margins.csv", "friction_slope.csv", "margin_map.csv"]
+                         "margins.csv", "friction_slope.csv", "margin_map.csv",
+                         "sampled_margins.csv"]
     return {"files": files, "margins": margin_rows}

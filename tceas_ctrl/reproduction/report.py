@@ -254,6 +254,22 @@ def _solver_text(solver):
             f"{solver['rtol']:g}, absolute tolerances {atol} (estimates per unit of Gamma)")
 
 
+def _digital_section():
+    """What a digital implementation changes: the critical rates, and where the study is."""
+    from ..linear.sampled import critical_sample_rate
+    rates = {d: critical_sample_rate("ARSTC", d, rtol=1e-2) for d in (0, 1)}
+    return ["## The controller as it would run on hardware", "",
+            "These runs, like the paper's equations, are continuous in time, with exact "
+            "angles and speeds and no voltage limit. Sampled, the paper's ARSTC loop is "
+            f"stable only from {rates[0] / 1e3:.3g} kHz (no computation delay) or "
+            f"{rates[1] / 1e3:.3g} kHz (one sample of delay), from the poles of the linearized "
+            "sampled loop in discrete time. `tceas-ctrl digital --out DIR` runs the digital "
+            "study: encoders, speed estimators, delay, voltage limits, a gain design rule "
+            "for a sample rate, and the paper's tables and claims under a realistic "
+            "implementation; its `digital_report.md` says whether those explain the "
+            "paper's magnitudes.", ""]
+
+
 def write_report(results, out_dir, meta, scenario="road"):
     """Write ``report.md``; return its path."""
     loop = analytic_loop()
@@ -415,6 +431,7 @@ def write_report(results, out_dir, meta, scenario="road"):
               + ("; ".join(failed) if failed else "none") + ".",
               f"* Magnitudes: ours are {1 / max(ratios):.2g} to {1 / min(ratios):.2g} times "
               "smaller, for the reasons above.", ""]
+    lines += _digital_section()
     if meta.get("calibration"):
         cal = meta["calibration"]
         lines += ["## Calibrated scenario (one documented scale)", "",
