@@ -9,6 +9,8 @@ Target of the digital issue on a quiet 2-core machine: one 10 s run at
    diagram and the plant's integration.
 2. Convergence of the integrator: metrics and states of one road run
    against RK4 with 8 steps per period.
+3. With ``--study``: the wall time of the full ``tceas-ctrl digital`` study
+   (target: at most 3 min on 2 cores).
 """
 
 import time
@@ -18,13 +20,11 @@ import numpy as np
 
 import tceas_ctrl as tc
 from tceas_ctrl.blocks import road_disturbance
+from tceas_ctrl.digital import REALISTIC, design_gain_scale
 
 TARGET = 2.0
-#: a realistic configuration: 10 kHz, 20-bit encoders, backward-difference speeds, one
-#: sample of delay, 270 V bus, gains scaled so that the loop crosses over at fs / 10
-REALISTIC = tc.DigitalParams(rate=10000, encoder_bits=20, speed_estimator="difference",
-                             delay_samples=1, voltage_limit=(270.0, 270.0))
-GAINS = tc.ControllerGains().scaled(0.5)
+#: the digital study's realistic configuration, gains by its design rule
+GAINS = tc.ControllerGains().scaled(design_gain_scale(REALISTIC))
 
 
 def best_of(n, function):
@@ -91,5 +91,21 @@ def main():
                   f"{change:15.2e}")
 
 
+def study():
+    import subprocess
+    import sys
+    import tempfile
+    with tempfile.TemporaryDirectory() as out:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "tceas_ctrl", "digital", "--out", out,
+                        "--no-progress"], check=True)
+        wall = time.perf_counter() - start
+    print(f"target: full digital study <= 180 s on 2 cores: {wall:.0f} s, "
+          f"{'met' if wall <= 180 else 'NOT met'}")
+
+
 if __name__ == "__main__":
+    import sys
     main()
+    if "--study" in sys.argv:
+        study()

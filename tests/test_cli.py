@@ -40,7 +40,8 @@ def test_help_imports_nothing_heavy():
 
 
 @pytest.mark.parametrize("command", [["-m", "tceas_ctrl", "--help"],
-                                     ["-m", "tceas_ctrl", "reproduce", "--help"]])
+                                     ["-m", "tceas_ctrl", "reproduce", "--help"],
+                                     ["-m", "tceas_ctrl", "digital", "--help"]])
 def test_help_runs(command):
     done = subprocess.run([sys.executable, *command], capture_output=True, text=True,
                           timeout=120)
@@ -76,3 +77,46 @@ def test_dir_and_star_import_and_unknown_names():
         tc.no_such_name
     with pytest.raises(ImportError):
         exec("from tceas_ctrl import no_such_name", {})
+
+
+def test_digital_one_configuration_writes_metrics(tmp_path, capsys):
+    from tceas_ctrl.cli import main
+    code = main(["digital", "--out", str(tmp_path), "--rate", "5000", "--encoder-bits", "18",
+                 "--velocity", "observer", "--gain-scale", "0.1", "--controller", "ARC",
+                 "--reference", "servo", "--voltage-limit", "300", "900", "--delay-samples",
+                 "1", "--T", "0.2", "--no-progress", "--no-road"])
+    assert code == 0
+    lines = (tmp_path / "metrics.csv").read_text().splitlines()
+    assert lines[0] == "controller,reference,axis,Me,Ae,Se,umax,saturated_fraction,status"
+    rows = [line.split(",") for line in lines[1:]]
+    assert [(r[0], r[1], r[2], r[-1]) for r in rows] == [("ARC", "servo", "h", "ok"),
+                                                         ("ARC", "servo", "a", "ok")]
+    assert float(rows[0][6]) <= 300.0 and float(rows[1][6]) <= 900.0
+    assert "metrics.csv" in capsys.readouterr().out
+
+
+def test_digital_unstable_configuration_is_reported_not_raised(tmp_path, capsys):
+    from tceas_ctrl.cli import main
+    code = main(["digital", "--out", str(tmp_path), "--rate", "1000", "--controller",
+                 "ARSTC", "--reference", "positioning", "--T", "0.5", "--no-progress"])
+    assert code == 0
+    err = capsys.readouterr().err
+    assert "ARSTC positioning: failed:" in err and "unstable" in err
+    assert ",failed" in (tmp_path / "metrics.csv").read_text()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--rate", "0"], "argument --rate: '0' is not allowed: must be > 0"),
+    (["--encoder-bits", "0"], "argument --encoder-bits: '0' is not allowed: must be >= 1"),
+    (["--delay-samples", "-1"], "argument --delay-samples: '-1' is not allowed: must be >= 0"),
+    (["--voltage-limit", "0", "10"], "argument --voltage-limit: '0' is not allowed"),
+    (["--encoder-bits", "40"], "DigitalParams.encoder_bits = 40 is not allowed"),
+])
+def test_digital_bad_values_exit_2(tmp_path, capsys, args, message):
+    from tceas_ctrl.cli import main
+    try:
+        code = main(["digital", "--out", str(tmp_path), *args, "--no-progress"])
+    except SystemExit as exc:
+        code = exc.code
+    assert code == 2
+    assert message in capsys.readouterr().err
