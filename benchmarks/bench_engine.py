@@ -12,17 +12,9 @@ import timeit
 import numpy as np
 
 import tceas_ctrl as tc
+from _timing import best_of
 
 TARGETS = {"road": 1.0, "ideal": 0.2}
-
-
-def best_of(n, function):
-    times, result = [], None
-    for _ in range(n):
-        start = time.perf_counter()
-        result = function()
-        times.append(time.perf_counter() - start)
-    return min(times), result
 
 
 def rhs_cost(loop):

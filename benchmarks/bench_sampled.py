@@ -19,21 +19,13 @@ import timeit
 import numpy as np
 
 import tceas_ctrl as tc
+from _timing import best_of
 from tceas_ctrl.blocks import road_disturbance
 from tceas_ctrl.digital import REALISTIC, design_gain_scale
 
 TARGET = 2.0
 #: the digital study's realistic configuration, gains by its design rule
 GAINS = tc.ControllerGains().scaled(design_gain_scale(REALISTIC))
-
-
-def best_of(n, function):
-    times, result = [], None
-    for _ in range(n):
-        start = time.perf_counter()
-        result = function()
-        times.append(time.perf_counter() - start)
-    return min(times), result
 
 
 def split(loop):

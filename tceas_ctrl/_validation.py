@@ -76,3 +76,21 @@ def instance_or_default(name, value, cls):
     if not isinstance(value, cls):
         raise TypeError(f"{name} = {value!r} is not allowed: must be a {cls.__name__} or None")
     return value
+
+
+def uniform_grid(t0, T, dt):
+    """The output grid ``t0, t0 + dt, ..., T``, checked: ``(t0, T, grid)``.
+
+    ``T > t0`` and ``T - t0`` a whole multiple of ``dt > 0``, or ValueError
+    naming the parameter.
+    """
+    t0, T = as_real("t0", t0), as_real("T", T)
+    if T <= t0:
+        raise ValueError(f"T = {T!r} is not allowed: must be > t0 = {t0!r} (s)")
+    dt = check_range("dt", dt, 0.0, low_open=True, unit="s")
+    steps = (T - t0) / dt
+    n = int(round(steps))
+    if n < 1 or abs(steps - n) > 1e-9 * max(1.0, steps):
+        raise ValueError(f"dt = {dt!r} is not allowed: T - t0 = {T - t0!r} s must be a whole "
+                         "multiple of dt")
+    return t0, T, np.linspace(t0, T, n + 1)

@@ -31,7 +31,7 @@ import math
 import control as ct
 import numpy as np
 
-from ._validation import as_real, check_choice, check_range
+from ._validation import check_choice, uniform_grid
 from .engine import compile_loop
 from .simulation import SimulationError
 from .wiring import SampledLoop, sampled_initial_state
@@ -129,15 +129,7 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
         raise ValueError(f"substeps = {substeps!r} is not allowed: must be a whole number >= 1")
     substeps = int(substeps)
-    t0, T = as_real("t0", t0), as_real("T", T)
-    if T <= t0:
-        raise ValueError(f"T = {T!r} is not allowed: must be > t0 = {t0!r} (s)")
-    dt = check_range("dt", dt, 0.0, low_open=True, unit="s")
-    steps = (T - t0) / dt
-    n_grid = int(round(steps))
-    if n_grid < 1 or abs(steps - n_grid) > 1e-9 * max(1.0, steps):
-        raise ValueError(f"dt = {dt!r} is not allowed: T - t0 = {T - t0!r} s must be a whole "
-                         "multiple of dt")
+    t0, T, grid = uniform_grid(t0, T, dt)
     Ts = loop.Ts
     n_samples = max(1, math.ceil((T - t0) / Ts - 1e-9))
 
@@ -170,7 +162,6 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     table = [tuple(col) for col in cont.source_table(stage_times).T]
     d_table = [tuple(col) for col in dig.source_table(t0 + Ts * np.arange(n_samples)).T]
 
-    grid = np.linspace(t0, T, n_grid + 1)
     # sample index at or before each grid point, and the time since that sample
     k_of = np.minimum(np.floor((grid - t0) / Ts + 1e-9).astype(int), n_samples - 1)
     lag = grid - (t0 + k_of * Ts)

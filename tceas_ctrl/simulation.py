@@ -52,7 +52,7 @@ import scipy.integrate
 import scipy.linalg
 import scipy.sparse
 
-from ._validation import as_real, check_choice, check_range
+from ._validation import as_real, check_choice, check_range, uniform_grid
 from .engine import compile_loop, finite_difference_jacobian
 from .wiring import absolute_tolerances, initial_state
 
@@ -327,17 +327,7 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         raise ValueError(f"sys = {sys.name!r} is discrete-time (dt = {sys.dt!r}): simulate "
                          "integrates continuous-time systems; use "
                          "control.input_output_response for a discrete-time one")
-    t0 = as_real("t0", t0)
-    T = as_real("T", T)
-    if T <= t0:
-        raise ValueError(f"T = {T!r} is not allowed: must be > t0 = {t0!r} (s)")
-    dt = check_range("dt", dt, 0.0, low_open=True, unit="s")
-    steps = (T - t0) / dt
-    n = int(round(steps))
-    if n < 1 or abs(steps - n) > 1e-9 * max(1.0, steps):
-        raise ValueError(f"dt = {dt!r} is not allowed: T - t0 = {T - t0!r} s must be a whole "
-                         "multiple of dt")
-    timepts = np.linspace(t0, T, n + 1)
+    t0, T, timepts = uniform_grid(t0, T, dt)
     inputs = _input_grid(sys, U, timepts)
     u = _interpolated(timepts, inputs)
     if X0 is None:
