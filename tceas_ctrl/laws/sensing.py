@@ -88,17 +88,17 @@ class SampleNoise:
         self.std = check_range("std", std, 0.0)
         self.seed = int(seed)
         self.channels = int(channels)
-        self._chunk = None
-        self._values = None
+        self._cache = (None, None)       # (chunk, its values): replaced whole, thread-safe
 
     def __call__(self, k):
         """The noise at sample `k`: a list of `channels` floats."""
         c, i = divmod(int(k), self.CHUNK)
-        if c != self._chunk:
+        chunk, values = self._cache
+        if chunk != c:
             rng = np.random.default_rng([self.seed, c])
-            self._values = (self.std * rng.standard_normal((self.CHUNK, self.channels))).tolist()
-            self._chunk = c
-        return self._values[i]
+            values = (self.std * rng.standard_normal((self.CHUNK, self.channels))).tolist()
+            self._cache = (c, values)
+        return values[i]
 
 
 class ExactSpeed:
