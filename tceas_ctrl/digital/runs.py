@@ -46,9 +46,10 @@ class DigitalRunSpec:
     T, dt : float
         Horizon and output grid, s.
     study : str
-        Which part of the study the run belongs to (a sweep's name).
+        Which part of the study the run belongs to (a sweep's name); not
+        compared, so equal configurations of two sweeps are one run.
     value : object
-        The swept value.
+        The swept value (not compared either).
     """
 
     controller: str
@@ -60,8 +61,9 @@ class DigitalRunSpec:
     seed: int = 0
     T: float = 10.0
     dt: float = 1e-3
-    study: str = ""
-    value: object = None
+    # labels only: two sweeps that reach the same configuration share one run
+    study: str = field(default="", compare=False)
+    value: object = field(default=None, compare=False)
 
     @property
     def key(self):
