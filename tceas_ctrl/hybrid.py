@@ -109,8 +109,9 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     Raises
     ------
     SimulationError
-        If a block raises, a signal becomes non-finite, or an angle leaves
-        +-10 rad (an unstable loop); the message gives the time.
+        If a block raises, a signal becomes non-finite, or an angle (``qh``
+        or ``qa``) leaves +-10 rad (an unstable loop); the message gives the
+        time.
     ValueError, TypeError
         For a bad horizon, grid, initial state, method or step count.
 
@@ -152,6 +153,7 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     # which continuous outputs the digital diagram reads, and where u h/a come from
     plant_index = [cont.state_labels.index(f"plant_{s}") for s in dig.input_labels]
     iu = [dig.output_labels.index(s) for s in ("uh", "ua")]
+    angles = [(s, cont.state_labels.index(f"plant_{s}")) for s in ("qh", "qa")]
     f = cont.generated(tabulated=True)
     f_direct = cont.generated()
     d_step = dig.generated(tabulated=True, outputs=True)
@@ -188,10 +190,11 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
                 i = base + 2 * j
                 x = step(t + j * h, x, u, table[i], table[i + 1], table[i + 2])
             xc, xd = x, xd_next
-            if not (-_ANGLE_BOUND < xc[plant_index[0]] < _ANGLE_BOUND):
-                raise SimulationError(
-                    f"sampled simulation of {loop.name!r} is unstable: qh = "
-                    f"{xc[plant_index[0]]:.3g} rad at t = {t + Ts:.6g} s", t + Ts)
+            for name, i in angles:
+                if not -_ANGLE_BOUND < xc[i] < _ANGLE_BOUND:
+                    raise SimulationError(
+                        f"sampled simulation of {loop.name!r} is unstable: {name} = "
+                        f"{xc[i]:.3g} rad at t = {t + Ts:.6g} s", t + Ts)
         t = t0 + n_samples * Ts
         while g < grid.size:            # the end point, on the last sample
             X_grid[:, g] = xc
