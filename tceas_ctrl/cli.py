@@ -3,7 +3,9 @@
 * ``tceas-ctrl reproduce --out DIR``: the paper's study (figures, tables, report);
 * ``tceas-ctrl linear-report --out DIR``: the linear analysis report;
 * ``tceas-ctrl digital --out DIR``: the digital-implementation study, or one
-  digital configuration (``--rate``, ``--encoder-bits``, ...).
+  digital configuration (``--rate``, ``--encoder-bits``, ...);
+* ``tceas-ctrl campaign [SPEC] --out DIR``: a Monte Carlo robustness campaign
+  (resumable; local pool or a Dask cluster).
 
 Only :mod:`argparse` is imported up front; each subcommand imports what it
 needs, so ``tceas-ctrl --help`` loads no python-control, SciPy or NumPy.
@@ -104,7 +106,38 @@ def _parser():
     dig.add_argument("--jobs", type=_positive_int, default=None,
                      help="worker processes (default: the available cores)")
     dig.add_argument("--no-progress", action="store_true", help="no progress bar")
+    camp = sub.add_parser(
+        "campaign", help="Monte Carlo robustness campaign over model error, friction and "
+        "roads (resumable: run the same command again)",
+        description="Runs every draw of SPEC (a JSON or TOML file; the documented default "
+        "spec if omitted) with every controller, appends runs.csv as runs finish, and "
+        "writes summary.md, summary.csv and figures. Re-running the same command resumes.")
+    camp.add_argument("spec", nargs="?", help="spec file (.json or .toml)")
+    camp.add_argument("--out", required=True, help="output directory")
+    camp.add_argument("--draws", type=_positive_int, help="number of draws (overrides the spec)")
+    camp.add_argument("--T", type=_positive_float, help="horizon of each run, s")
+    camp.add_argument("--seed", type=_natural_int, help="seed of the draws")
+    camp.add_argument("--jobs", type=_positive_int, help="worker processes (default: the "
+                      "available cores)")
+    camp.add_argument("--scheduler", help="a Dask scheduler address, or 'local' for a Dask "
+                      "LocalCluster (needs the [dask] extra); default: a local process pool")
+    camp.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
+
+
+def _campaign(args):
+    from .campaign import SpecError, load_spec, run_campaign
+    try:
+        spec = load_spec(args.spec, draws=args.draws, T=args.T, seed=args.seed)
+        summary = run_campaign(spec, args.out, jobs=args.jobs, scheduler=args.scheduler,
+                               progress=not args.no_progress)
+    except SpecError as exc:
+        print(f"tceas-ctrl campaign: error: {exc}", file=sys.stderr)
+        return 2
+    failed = sum(1 for r in summary["rows"].values() if r["status"] != "ok")
+    print(f"ran {summary['ran']} runs ({len(summary['rows'])} in runs.csv, {failed} failed) "
+          f"in {summary['wall']:.1f} s; read {args.out}/summary.md")
+    return 0
 
 
 _CONFIGURATION = ("rate", "delay_samples", "encoder_bits", "velocity", "voltage_limit",
@@ -186,6 +219,8 @@ def main(argv=None):
               f"{args.out}/report.html")
     elif args.command == "digital":
         return _digital(args, argv)
+    elif args.command == "campaign":
+        return _campaign(args)
     return 0
 
 

@@ -1,0 +1,201 @@
+"""Run a campaign: locally in a process pool, or on a Dask cluster; resumable.
+
+Every (draw, controller) is one task. Rows are appended to ``runs.csv`` as
+the tasks finish (flushed, so an interrupted campaign keeps what it did);
+running the same command again reads ``runs.csv``, skips what is there, and
+runs the rest. When all are done ``runs.csv`` is rewritten sorted by draw
+and controller (through a temporary file, renamed), so the final table is
+the same whatever the executor, the number of workers, and the
+interruptions. ``spec.json`` records the spec; a directory holding another
+campaign is refused.
+"""
+
+import csv
+import json
+import os
+import time
+from pathlib import Path
+
+from ..parallel import Progress, available_cores
+from .runs import draw_values, execute_task, row_columns
+from .spec import SpecError
+
+__all__ = ["run_campaign", "read_runs"]
+
+
+def _cell(value):
+    if isinstance(value, float):
+        return repr(value)      # exact round trip
+    return value
+
+
+def read_runs(path, spec):
+    """Rows of an existing ``runs.csv`` as dicts with typed values (``{}`` if none)."""
+    path = Path(path)
+    if not path.is_file():
+        return {}
+    columns = row_columns(spec)
+    rows = {}
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        if tuple(reader.fieldnames or ()) != columns:
+            raise SpecError(f"{path} has columns {reader.fieldnames}, not those of this spec: "
+                            "use another --out")
+        for raw in reader:
+            row = {}
+            try:
+                for key, text in raw.items():
+                    if key in ("controller", "status", "cause", "road.class"):
+                        row[key] = text
+                    elif key in ("draw", "road.seed"):
+                        row[key] = int(text)
+                    else:
+                        row[key] = float(text)
+            except (TypeError, ValueError):
+                continue        # a line cut by an interruption: that task runs again
+            if row["controller"] in spec.controllers and 0 <= row["draw"] < spec.draws:
+                rows[(row["draw"], row["controller"])] = row
+    return rows
+
+
+def _write_sorted(path, spec, rows):
+    columns = row_columns(spec)
+    temporary = path.with_name(path.name + ".tmp")
+    with open(temporary, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=columns)
+        writer.writeheader()
+        order = {c: i for i, c in enumerate(spec.controllers)}
+        for key in sorted(rows, key=lambda k: (k[0], order[k[1]])):
+            writer.writerow({c: _cell(rows[key][c]) for c in columns})
+    os.replace(temporary, path)
+
+
+class _Local:
+    """concurrent.futures in worker processes (or in this process for one job)."""
+
+    def __init__(self, jobs):
+        self.jobs = jobs
+        self.pool = None
+
+    def __enter__(self):
+        if self.jobs > 1:
+            from concurrent.futures import ProcessPoolExecutor
+            self.pool = ProcessPoolExecutor(max_workers=self.jobs)
+        return self
+
+    def __exit__(self, *exc):
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
+
+    def map_unordered(self, function, tasks):
+        if self.pool is None:
+            for task in tasks:
+                yield function(task)
+            return
+        from concurrent.futures import FIRST_COMPLETED, wait
+        pending, running = list(tasks)[::-1], set()
+        while pending or running:
+            while pending and len(running) < 2 * self.jobs:
+                running.add(self.pool.submit(function, pending.pop()))
+            done, running = wait(running, return_when=FIRST_COMPLETED)
+            for future in done:
+                yield future.result()
+
+
+class _Dask:
+    """The same tasks on a Dask distributed cluster (``--scheduler``)."""
+
+    def __init__(self, address, jobs):
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise SpecError("--scheduler needs Dask: pip install 'tceas-ctrl[dask]'") from None
+        self._Client, self._LocalCluster = Client, LocalCluster
+        self.address, self.jobs = address, jobs
+        self.cluster = self.client = None
+
+    def __enter__(self):
+        if self.address == "local":
+            self.cluster = self._LocalCluster(n_workers=self.jobs, threads_per_worker=1,
+                                              processes=True, dashboard_address=None)
+            self.client = self._Client(self.cluster)
+        else:
+            self.client = self._Client(self.address)
+        return self
+
+    def __exit__(self, *exc):
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+    def map_unordered(self, function, tasks):
+        from dask.distributed import as_completed
+        futures = [self.client.submit(function, task, pure=False) for task in tasks]
+        for future in as_completed(futures):
+            yield future.result()
+
+
+def run_campaign(spec, out, jobs=None, scheduler=None, progress=True):
+    """Run every (draw, controller) of `spec` not yet in ``out/runs.csv``, then summarize.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+    out : str or path
+        Output directory: ``spec.json``, ``runs.csv``, the summary files.
+    jobs : int, optional
+        Local worker processes (default: the available cores); workers of a
+        ``--scheduler local`` cluster.
+    scheduler : str, optional
+        None: local process pool. ``'local'``: a Dask ``LocalCluster``; any
+        other string: the address of a Dask scheduler.
+    progress : bool, optional
+        Progress bar with the time left, on stderr.
+
+    Returns
+    -------
+    dict
+        ``rows`` (``{(draw, controller): row}``), ``ran`` (tasks run now),
+        ``files``, ``wall`` (s).
+    """
+    from .summary import write_summary
+
+    start = time.perf_counter()
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise SpecError(f"--out {str(out)!r} is a file, not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    recorded = out / "spec.json"
+    if recorded.is_file():
+        if json.loads(recorded.read_text()) != json.loads(json.dumps(spec.to_dict())):
+            raise SpecError(f"{out} holds a campaign of another spec (see its spec.json): use "
+                            "another --out, or the same spec and options to resume it")
+    else:
+        recorded.write_text(json.dumps(spec.to_dict(), indent=2))
+    path = out / "runs.csv"
+    rows = read_runs(path, spec)
+    draws = draw_values(spec)
+    tasks = [(spec, i, draws[i], c) for i in range(spec.draws) for c in spec.controllers
+             if (i, c) not in rows]
+    jobs = max(1, min(jobs or available_cores(), len(tasks) or 1))
+    executor = _Local(jobs) if scheduler is None else _Dask(scheduler, jobs)
+    columns = row_columns(spec)
+    if rows:        # drop a line an interruption may have cut, before appending
+        _write_sorted(path, spec, rows)
+    new_file = not path.is_file()
+    bar = Progress(len(tasks), enabled=progress and bool(tasks))
+    with open(path, "a", newline="") as f, executor:
+        writer = csv.DictWriter(f, fieldnames=columns)
+        if new_file:
+            writer.writeheader()
+        for row in executor.map_unordered(execute_task, tasks):
+            writer.writerow({c: _cell(row[c]) for c in columns})
+            f.flush()
+            rows[(row["draw"], row["controller"])] = row
+            bar.step(f"draw {row['draw']} {row['controller']} {row['status']}")
+    _write_sorted(path, spec, read_runs(path, spec))
+    rows = read_runs(path, spec)
+    files = ["spec.json", "runs.csv"] + write_summary(spec, rows, out)
+    return {"rows": rows, "ran": len(tasks), "files": files,
+            "wall": time.perf_counter() - start}
+

@@ -1,0 +1,114 @@
+"""One run of a campaign: a draw of the uncertain quantities, one controller.
+
+:func:`draw_values` gives every draw its own random stream
+(``numpy.random.SeedSequence(seed).spawn(draws)``), so draw ``i`` is the same
+whatever the number of draws run before it, the executor or the order; all
+controllers run on the same draw (a paired comparison). :func:`execute_task`
+builds the loop of one (draw, controller) and returns one row of
+``runs.csv``; a run that fails (invalid drawn parameters, a solver failure,
+an unstable loop) returns its row with status ``failed`` and the cause.
+"""
+
+import time
+
+import numpy as np
+
+from ..params import AxisFriction, ControllerGains, DigitalParams, FrictionParams, PlantParams
+
+__all__ = ["draw_values", "execute_task", "METRIC_COLUMNS", "row_columns"]
+
+#: Result columns of ``runs.csv`` (mrad; V; s).
+METRIC_COLUMNS = ("Me_h", "Ae_h", "Se_h", "Me_a", "Ae_a", "Se_a", "umax_h", "umax_a")
+
+
+def row_columns(spec):
+    """All columns of ``runs.csv`` for `spec`, in order."""
+    return ("draw", "controller", *spec.quantities, *METRIC_COLUMNS, "wall_s", "status",
+            "cause")
+
+
+def draw_values(spec):
+    """``[{quantity: value}]``, one dict per draw, reproducible from ``spec.seed``."""
+    children = np.random.SeedSequence(spec.seed).spawn(spec.draws)
+    draws = []
+    for child in children:
+        rng = np.random.default_rng(child)
+        draws.append({name: spec.uncertain[name].sample(rng) for name in spec.quantities})
+    return draws
+
+
+def _relative(params, prefix, values):
+    changes = {name.split(".", 1)[1]: getattr(params, name.split(".", 1)[1]) * (1.0 + e)
+               for name, e in values.items() if name.startswith(prefix + ".")}
+    return params.replace(**changes) if changes else params
+
+
+def _friction(values):
+    nominal = FrictionParams()
+    axes = {}
+    for axis in ("h", "a"):
+        base = getattr(nominal, axis)
+        changes = {name.rsplit(".", 1)[1]: getattr(base, name.rsplit(".", 1)[1]) * (1.0 + e)
+                   for name, e in values.items() if name.startswith(f"friction.{axis}.")}
+        axes[axis] = AxisFriction(**{**base.to_dict(), **changes})
+    return FrictionParams(**axes)
+
+
+def build(spec, values, controller):
+    """The loop of one run: a closed loop, or a sampled loop for the digital implementation."""
+    from ..blocks.road import road_disturbance
+    from ..model.vehicle import VehicleParams
+    from ..wiring import closed_loop, sampled_loop
+
+    plant = _relative(PlantParams(), "plant", values)
+    model = _relative(plant, "model", values)
+    friction = _friction(values)
+    vehicle = VehicleParams(speed=values["road.speed"] / 3.6) if "road.speed" in values \
+        else VehicleParams()
+    road = road_disturbance(values.get("road.class", "E"), seed=int(values.get("road.seed", 0)),
+                            vehicle=vehicle, plant_params=plant)
+    common = dict(plant_params=plant, friction_params=friction, controller_model=model,
+                  controller_friction=FrictionParams())
+    if spec.implementation == "continuous":
+        gains = ControllerGains().scaled(spec.gain_scale) if spec.gain_scale != "design" \
+            else ControllerGains()
+        return closed_loop(controller, spec.reference, road, gains=gains, **common)
+    digital = DigitalParams.from_dict(spec.digital)
+    if spec.gain_scale == "design":
+        from ..digital.design import design_gain_scale
+        scale = design_gain_scale(digital)
+    else:
+        scale = spec.gain_scale
+    return sampled_loop(controller, spec.reference, road, digital=digital,
+                        gains=ControllerGains().scaled(scale), **common)
+
+
+def execute_task(task):
+    """Run ``(spec, draw index, values, controller)``; return its ``runs.csv`` row (a dict)."""
+    from ..hybrid import simulate_sampled
+    from ..metrics import tracking_metrics
+    from ..simulation import simulate
+
+    spec, index, values, controller = task
+    row = {"draw": index, "controller": controller, **values}
+    start = time.perf_counter()
+    try:
+        loop = build(spec, values, controller)
+        if spec.implementation == "continuous":
+            resp = simulate(loop, T=spec.T, dt=spec.dt)
+            u = {a: np.asarray(resp.outputs[f"u{a}"]) for a in "ha"}
+        else:
+            resp = simulate_sampled(loop, T=spec.T, dt=spec.dt)
+            u = {a: np.asarray(resp.sampled.outputs[f"u{a}"]) for a in "ha"}
+        metrics = tracking_metrics(resp).to_dict()
+    except Exception as exc:   # recorded with its cause; the campaign goes on
+        row.update({c: float("nan") for c in METRIC_COLUMNS})
+        row.update(wall_s=time.perf_counter() - start, status="failed",
+                   cause=f"{type(exc).__name__}: {exc}".replace("\n", " "))
+        return row
+    for axis in ("h", "a"):
+        for metric in ("Me", "Ae", "Se"):
+            row[f"{metric}_{axis}"] = metrics[axis][metric]
+        row[f"umax_{axis}"] = float(np.max(np.abs(u[axis])))
+    row.update(wall_s=time.perf_counter() - start, status="ok", cause="")
+    return row

@@ -1,0 +1,212 @@
+"""The campaign's summary: numbers (:func:`summarize`), then ``summary.csv``,
+``summary.md`` and two figures rendered from them (:func:`write_summary`).
+
+* each metric's distribution per controller (median, 90th percentile, max);
+* the paired differences ARSTC - X on every draw, with a bootstrap 95 %
+  confidence interval of the mean (2000 resamples, seeded), and the shares
+  of draws on which ARSTC's error is smaller, or larger, by more than
+  :data:`TIE` (1 %, the metrics' numerical uncertainty; closer is a tie);
+* the worst draws of ARSTC (largest Ae), with their drawn values;
+* the sensitivity of ARSTC's Ae to each uncertain quantity: Spearman's rank
+  correlation over the draws (road class as its ISO index).
+"""
+
+import csv
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+__all__ = ["summarize", "write_summary", "TIE"]
+
+_METRICS = ("Me_h", "Ae_h", "Se_h", "Me_a", "Ae_a", "Se_a")
+#: Relative differences below this are ties: the metrics' numerical uncertainty
+#: (tightening every solver tolerance tenfold moves them by up to 0.14 %).
+TIE = 0.01
+_BOOTSTRAP = 2000
+
+
+def _ok(rows, controller):
+    return {d: r for (d, c), r in rows.items() if c == controller and r["status"] == "ok"}
+
+
+def _spearman(x, y):
+    """Spearman's rank correlation (ties by average rank); NaN for a constant input."""
+    def ranks(v):
+        order = np.argsort(v, kind="stable")
+        r = np.empty(len(v))
+        r[order] = np.arange(len(v))
+        for value in np.unique(v):          # average the ranks of ties
+            tied = v == value
+            r[tied] = r[tied].mean()
+        return r
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if x.size < 3 or np.ptp(x) == 0 or np.ptp(y) == 0:
+        return float("nan")
+    return float(np.corrcoef(ranks(x), ranks(y))[0, 1])
+
+
+def summarize(spec, rows):
+    """The summary's numbers, as a dict of lists of plain rows."""
+    controllers = spec.controllers
+    dist = []
+    for c in controllers:
+        ok = _ok(rows, c)
+        failed = sum(1 for (d, cc), r in rows.items() if cc == c and r["status"] != "ok")
+        for m in _METRICS:
+            v = np.array([r[m] for r in ok.values()])
+            dist.append({"controller": c, "metric": m, "runs": len(v), "failed": failed,
+                         "median": float(np.median(v)) if v.size else float("nan"),
+                         "p90": float(np.percentile(v, 90)) if v.size else float("nan"),
+                         "max": float(v.max()) if v.size else float("nan")})
+    paired = []
+    rng = np.random.default_rng([spec.seed, 7])
+    if "ARSTC" in controllers:
+        base = _ok(rows, "ARSTC")
+        for other in (c for c in controllers if c != "ARSTC"):
+            them = _ok(rows, other)
+            common = sorted(set(base) & set(them))
+            for m in _METRICS:
+                diff = np.array([base[d][m] - them[d][m] for d in common])
+                scale = np.array([max(base[d][m], them[d][m]) for d in common])
+                if diff.size:
+                    means = rng.choice(diff, (_BOOTSTRAP, diff.size)).mean(axis=1)
+                    low, high = np.percentile(means, [2.5, 97.5])
+                    # a difference within the numerical uncertainty is a tie
+                    better = float(np.mean(diff < -TIE * scale))
+                    worse = float(np.mean(diff > TIE * scale))
+                    relative = float(abs(diff.mean()) / np.mean(scale)) if np.mean(scale) else 0.0
+                else:
+                    low = high = better = worse = relative = float("nan")
+                paired.append({"pair": f"ARSTC - {other}", "metric": m, "draws": int(diff.size),
+                               "mean": float(diff.mean()) if diff.size else float("nan"),
+                               "ci_low": float(low), "ci_high": float(high),
+                               "relative": relative, "p_arstc_better": better,
+                               "p_arstc_worse": worse})
+    worst, sensitivity = [], []
+    lead = "ARSTC" if "ARSTC" in controllers else controllers[0]
+    ok = _ok(rows, lead)
+    for d in sorted(ok, key=lambda d: -max(ok[d]["Ae_h"], ok[d]["Ae_a"]))[:5]:
+        worst.append({"draw": d, "controller": lead, "Ae_h": ok[d]["Ae_h"],
+                      "Ae_a": ok[d]["Ae_a"], **{q: ok[d][q] for q in spec.quantities}})
+    draws = sorted(ok)
+    for q in spec.quantities:
+        x = [("ABCDEFGH".index(ok[d][q]) if q == "road.class" else ok[d][q]) for d in draws]
+        sensitivity.append({"quantity": q, "controller": lead,
+                            "rho_Ae_h": _spearman(x, [ok[d]["Ae_h"] for d in draws]),
+                            "rho_Ae_a": _spearman(x, [ok[d]["Ae_a"] for d in draws])})
+    return {"distribution": dist, "paired": paired, "worst": worst,
+            "sensitivity": sensitivity, "lead": lead}
+
+
+def _g(x):
+    if isinstance(x, str):
+        return x
+    if isinstance(x, (int, np.integer)):
+        return str(x)
+    return "-" if x != x else f"{x:.4g}"
+
+
+def _table(header, rows):
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return lines + ["| " + " | ".join(_g(v) for v in row) + " |" for row in rows]
+
+
+def _markdown(spec, numbers):
+    n_runs = spec.draws * len(spec.controllers)
+    failed = sum(r["failed"] for r in numbers["distribution"] if r["metric"] == "Me_h")
+    lines = ["# Campaign summary", "",
+             f"{spec.draws} draws x {len(spec.controllers)} controllers = {n_runs} runs "
+             f"({failed} failed, recorded in `runs.csv` with their cause); "
+             f"{spec.implementation} implementation, {spec.reference} command, "
+             f"T = {spec.T:g} s, seed {spec.seed}. Errors in mrad.", ""]
+    if numbers["paired"]:
+        lines += ["## Does ARSTC's advantage survive?", ""]
+        for p in numbers["paired"]:
+            if p["metric"] in ("Ae_h", "Ae_a"):
+                if p["relative"] < TIE:
+                    verdict = (f"a tie: the mean difference is {100 * p['relative']:.2g} % of "
+                               f"the error, below the {TIE:.0%} numerical uncertainty")
+                elif p["ci_high"] < 0 or p["ci_low"] > 0:
+                    verdict = "the interval excludes 0"
+                else:
+                    verdict = "the interval includes 0: no difference shown"
+                lines.append(
+                    f"* {p['pair']}, {p['metric']}: ARSTC is better by more than {TIE:.0%} "
+                    f"on {100 * p['p_arstc_better']:.0f} % of {p['draws']} draws and worse on "
+                    f"{100 * p['p_arstc_worse']:.0f} %; mean difference {_g(p['mean'])} mrad, "
+                    f"95 % CI [{_g(p['ci_low'])}, {_g(p['ci_high'])}] ({verdict}).")
+        lines += ["", "Paired differences (ARSTC - other) on every metric:", ""]
+        lines += _table(["pair", "metric", "draws", "mean", "CI low", "CI high",
+                         "P(ARSTC better)", "P(ARSTC worse)"],
+                        [[p["pair"], p["metric"], p["draws"], p["mean"], p["ci_low"],
+                          p["ci_high"], p["p_arstc_better"], p["p_arstc_worse"]]
+                         for p in numbers["paired"]])
+        lines += [""]
+    lines += ["## Distributions per controller", ""]
+    lines += _table(["controller", "metric", "runs", "median", "90th percentile", "max"],
+                    [[r["controller"], r["metric"], r["runs"], r["median"], r["p90"], r["max"]]
+                     for r in numbers["distribution"]])
+    lines += ["", f"## Worst draws ({numbers['lead']}, by the larger Ae)", ""]
+    q = list(spec.quantities)
+    lines += _table(["draw", "Ae_h", "Ae_a", *q], [[w["draw"], w["Ae_h"], w["Ae_a"],
+                                                   *[w[k] for k in q]]
+                                                  for w in numbers["worst"]])
+    lines += ["", f"## Sensitivity ({numbers['lead']}): Spearman rank correlation with Ae", ""]
+    lines += _table(["quantity", "rho (Ae_h)", "rho (Ae_a)"],
+                    [[s["quantity"], s["rho_Ae_h"], s["rho_Ae_a"]]
+                     for s in numbers["sensitivity"]])
+    lines += ["", "Figures: `ecdf.png` (each controller's Ae), `paired.png` (paired "
+              "differences).", ""]
+    return lines
+
+
+def _figures(spec, rows, numbers, out):
+    from ..reproduction.figures import write_figure
+    files = []
+    fig = Figure(figsize=(9, 3.8), layout="constrained")
+    for ax, m in zip(fig.subplots(1, 2), ("Ae_h", "Ae_a")):
+        for c in spec.controllers:
+            v = np.sort([r[m] for r in _ok(rows, c).values()])
+            ax.step(v, np.arange(1, v.size + 1) / max(v.size, 1), where="post", label=c)
+        ax.set(xscale="log", xlabel=f"{m} (mrad)", ylabel="share of draws", title=f"ECDF of {m}")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    files += write_figure(fig, out, "ecdf", formats=("png",))
+    if "ARSTC" in spec.controllers and len(spec.controllers) > 1:
+        fig = Figure(figsize=(9, 3.8), layout="constrained")
+        base = _ok(rows, "ARSTC")
+        for ax, m in zip(fig.subplots(1, 2), ("Ae_h", "Ae_a")):
+            for c in spec.controllers:
+                if c == "ARSTC":
+                    continue
+                them = _ok(rows, c)
+                diff = [base[d][m] - them[d][m] for d in sorted(set(base) & set(them))]
+                ax.hist(diff, bins=30, alpha=0.6, label=f"ARSTC - {c}")
+            ax.axvline(0.0, color="k", lw=0.8)
+            ax.set(xlabel=f"paired difference of {m} (mrad)", ylabel="draws")
+            ax.legend(fontsize=8)
+        files += write_figure(fig, out, "paired", formats=("png",))
+    return files
+
+
+def write_summary(spec, rows, out):
+    """Write ``summary.csv``, ``summary.md``, ``ecdf.png`` and ``paired.png``; return the names."""
+    out = Path(out)
+    numbers = summarize(spec, rows)
+    with open(out / "summary.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["section", "key", "metric", "statistic", "value"])
+        for r in numbers["distribution"]:
+            for stat in ("runs", "failed", "median", "p90", "max"):
+                writer.writerow(["distribution", r["controller"], r["metric"], stat, r[stat]])
+        for p in numbers["paired"]:
+            for stat in ("draws", "mean", "ci_low", "ci_high", "relative", "p_arstc_better",
+                         "p_arstc_worse"):
+                writer.writerow(["paired", p["pair"], p["metric"], stat, p[stat]])
+        for s in numbers["sensitivity"]:
+            for stat in ("rho_Ae_h", "rho_Ae_a"):
+                writer.writerow(["sensitivity", s["quantity"], stat.split("_", 1)[1],
+                                 "spearman", s[stat]])
+    (out / "summary.md").write_text("\n".join(_markdown(spec, numbers)) + "\n")
+    return ["summary.csv", "summary.md"] + _figures(spec, rows, numbers, out)

@@ -1,0 +1,132 @@
+"""Campaigns: the spec's checks, reproducible paired draws, resume, failures, executors."""
+
+import csv
+import json
+
+import pytest
+
+from tceas_ctrl.campaign import (CampaignSpec, SpecError, draw_values, load_spec, read_runs,
+                                 run_campaign)
+
+SMALL = {"draws": 3, "seed": 5, "controllers": ["ARSTC", "ARC"], "reference": "positioning",
+         "T": 0.2, "uncertain": {
+             "plant.mh": {"dist": "uniform", "low": -0.1, "high": 0.1},
+             "model.ma": {"dist": "normal", "std": 0.05},
+             "friction.a.fc1": {"dist": "uniform", "low": -0.3, "high": 0.3},
+             "road.class": {"dist": "choice", "values": ["D", "E"]},
+             "road.seed": {"dist": "integers", "low": 0, "high": 100}}}
+
+
+def _table(out):
+    """runs.csv without the wall times (the only column that may differ between runs)."""
+    with open(out / "runs.csv", newline="") as f:
+        return [{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader(f)]
+
+
+@pytest.fixture(scope="module")
+def one_job(tmp_path_factory):
+    out = tmp_path_factory.mktemp("one_job")
+    run_campaign(CampaignSpec.from_dict(SMALL), out, jobs=1, progress=False)
+    return out
+
+
+def test_draws_are_reproducible_and_independent_of_their_number():
+    spec = CampaignSpec.from_dict(SMALL)
+    more = CampaignSpec.from_dict({**SMALL, "draws": 6})
+    assert draw_values(spec) == draw_values(more)[:3]
+    assert draw_values(spec)[0] != draw_values(spec)[1]
+
+
+def test_every_controller_runs_on_the_same_draw(one_job):
+    rows = _table(one_job)
+    assert [(r["draw"], r["controller"]) for r in rows] == [
+        (str(d), c) for d in range(3) for c in ("ARSTC", "ARC")]
+    for d in range(3):
+        a, b = (r for r in rows if r["draw"] == str(d))
+        assert all(a[q] == b[q] for q in ("plant.mh", "model.ma", "road.class", "road.seed"))
+        assert a["status"] == b["status"] == "ok"
+    assert (one_job / "summary.md").is_file() and (one_job / "ecdf.png").is_file()
+
+
+def test_two_jobs_give_the_same_table(one_job, tmp_path):
+    run_campaign(CampaignSpec.from_dict(SMALL), tmp_path, jobs=2, progress=False)
+    assert _table(tmp_path) == _table(one_job)
+
+
+def test_resume_after_an_interruption(one_job, tmp_path):
+    spec = CampaignSpec.from_dict(SMALL)
+    run_campaign(spec, tmp_path, jobs=1, progress=False)
+    lines = (tmp_path / "runs.csv").read_text().splitlines(True)
+    # an interruption: two rows lost, the last one cut in the middle
+    (tmp_path / "runs.csv").write_text("".join(lines[:-3]) + lines[-3][:20])
+    summary = run_campaign(spec, tmp_path, jobs=2, progress=False)
+    assert summary["ran"] == 3
+    assert _table(tmp_path) == _table(one_job)
+    assert run_campaign(spec, tmp_path, progress=False)["ran"] == 0     # nothing left
+
+
+def test_a_failing_draw_is_recorded_with_its_cause(tmp_path):
+    spec = CampaignSpec.from_dict({**SMALL, "draws": 1, "controllers": ["ARC"],
+                                   "uncertain": {"plant.mh": {"dist": "fixed", "value": -2.0}}})
+    run_campaign(spec, tmp_path, jobs=1, progress=False)
+    row = read_runs(tmp_path / "runs.csv", spec)[(0, "ARC")]
+    assert row["status"] == "failed" and "PlantParams.mh" in row["cause"]
+    assert "1 failed" in (tmp_path / "summary.md").read_text()
+
+
+def test_another_spec_in_the_same_directory_is_refused(one_job):
+    with pytest.raises(SpecError, match="holds a campaign of another spec"):
+        run_campaign(CampaignSpec.from_dict({**SMALL, "seed": 6}), one_job, progress=False)
+
+
+@pytest.mark.parametrize("data, match", [
+    ({"draws": 0}, r"draws = 0 is not allowed: must be >= 1"),
+    ({"draws": 2.5}, r"draws = 2.5 is not allowed: must be a whole number"),
+    ({"controllers": ["ARSTC", "PID"]}, r"controllers = \['ARSTC', 'PID'\] is not allowed"),
+    ({"color": 1}, r"unknown key\(s\) \['color'\]"),
+    ({"uncertain": {"plant.mass": {"dist": "fixed", "value": 0.1}}},
+     r"uncertain.plant.mass is not a known quantity"),
+    ({"uncertain": {"plant.mh": {"dist": "beta"}}}, r"uncertain.plant.mh.dist = 'beta'"),
+    ({"uncertain": {"plant.mh": {"dist": "uniform", "low": 0.2, "high": 0.1}}},
+     r"high = 0.1 is not allowed: must be >= low"),
+    ({"uncertain": {"road.class": {"dist": "choice", "values": ["Z"]}}},
+     r"uncertain.road.class: must be a choice"),
+    ({"digital": {"rate": -1}}, r"digital: DigitalParams.rate = -1"),
+    ({"T": 0.25, "dt": 0.1}, r"T a whole multiple of dt"),
+])
+def test_spec_errors_name_the_field(data, match):
+    with pytest.raises(SpecError, match=match):
+        CampaignSpec.from_dict(data)
+
+
+def test_spec_files(tmp_path):
+    (tmp_path / "c.json").write_text(json.dumps(SMALL))
+    (tmp_path / "c.toml").write_text('draws = 3\nseed = 5\n[uncertain."plant.mh"]\n'
+                                     'dist = "uniform"\nlow = -0.1\nhigh = 0.1\n')
+    assert load_spec(tmp_path / "c.json") == CampaignSpec.from_dict(SMALL)
+    assert load_spec(tmp_path / "c.toml").uncertain["plant.mh"].args == (-0.1, 0.1)
+    assert load_spec(tmp_path / "c.json", draws=7).draws == 7
+    with pytest.raises(SpecError, match="does not exist"):
+        load_spec(tmp_path / "missing.json")
+    (tmp_path / "bad.json").write_text("{draws: ")
+    with pytest.raises(SpecError, match="cannot be read"):
+        load_spec(tmp_path / "bad.json")
+
+
+def test_a_dask_local_cluster_gives_the_same_table(one_job, tmp_path):
+    pytest.importorskip("dask.distributed")
+    run_campaign(CampaignSpec.from_dict(SMALL), tmp_path, jobs=2, scheduler="local",
+                 progress=False)
+    assert _table(tmp_path) == _table(one_job)
+
+
+def test_the_cli_runs_and_reports_spec_errors(tmp_path, capsys):
+    from tceas_ctrl.cli import main
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps(SMALL))
+    assert main(["campaign", str(spec), "--out", str(tmp_path / "c"), "--draws", "1",
+                 "--no-progress"]) == 0
+    assert "ran 2 runs" in capsys.readouterr().out
+    spec.write_text(json.dumps({**SMALL, "draws": -1}))
+    assert main(["campaign", str(spec), "--out", str(tmp_path / "d"), "--no-progress"]) == 2
+    assert "tceas-ctrl campaign: error: draws = -1" in capsys.readouterr().err
