@@ -19,8 +19,9 @@ __all__ = ["main"]
 
 def _positive_float(text):
     value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be > 0")
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a finite "
+                                         "number > 0")
     return value
 
 
@@ -155,6 +156,11 @@ def _digital(args, argv):
               f"read {args.out}/digital_report.md")
         return 0
     from .digital import digital_configuration
+    T = args.T or 10.0
+    if abs(T / 1e-3 - round(T / 1e-3)) > 1e-9 * T / 1e-3:
+        print(f"tceas-ctrl digital: error: --T {T!r} is not allowed: must be a whole multiple "
+              "of the 1 ms output grid", file=sys.stderr)
+        return 2
     try:
         digital = DigitalParams(
             rate=args.rate if args.rate is not None else 10000.0,
@@ -164,10 +170,14 @@ def _digital(args, argv):
     except (TypeError, ValueError) as exc:
         print(f"tceas-ctrl digital: error: {exc}", file=sys.stderr)
         return 2
+    if T < digital.Ts:
+        print(f"tceas-ctrl digital: error: --T {T!r} is not allowed: shorter than one sample "
+              f"period ({digital.Ts!r} s)", file=sys.stderr)
+        return 2
     summary = digital_configuration(
         args.out, digital, controllers=(args.controller,) if args.controller else
         ("ARSTC", "ARSC", "ARC"), references=(args.reference,) if args.reference else
-        ("positioning", "servo"), gain_scale=args.gain_scale or 1.0, T=args.T or 10.0,
+        ("positioning", "servo"), gain_scale=args.gain_scale or 1.0, T=T,
         seed=args.seed, road=not args.no_road, jobs=args.jobs,
         progress=not args.no_progress)
     failed = [r for r in summary["results"] if r.extra["status"] != "ok"]

@@ -11,7 +11,7 @@ sample ``t_k = t0 + k Ts``:
 
 Integrator, chosen by measurement (``benchmarks/bench_sampled.py``; the user
 guide gives the figures): with the voltage held the plant alone is not stiff
-(the eigenvalues of its Jacobian are below 1 /s in size, set by friction
+(the eigenvalues of its Jacobian are a few 1/s in size, set by friction
 slopes and the cylinder's geometry), so an explicit method with one step per
 period is stable at any rate of interest. Classical RK4 with one step per
 period is the default; halving its step changes the states by far less than
@@ -164,10 +164,12 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     table = [tuple(col) for col in cont.source_table(stage_times).T]
     d_table = [tuple(col) for col in dig.source_table(t0 + Ts * np.arange(n_samples)).T]
 
-    # sample index at or before each grid point, and the time since that sample
-    k_of = np.minimum(np.floor((grid - t0) / Ts + 1e-9).astype(int), n_samples - 1)
+    # sample index at or before each grid point (n_samples: the end state), and the
+    # time since that sample
+    k_of = np.minimum(np.floor((grid - t0) / Ts + 1e-9).astype(int), n_samples)
     lag = grid - (t0 + k_of * Ts)
     lag[np.abs(lag) < 1e-9 * Ts] = 0.0
+    partial_evaluations = [0]
     X_grid = np.empty((cont.nstates, grid.size))
     g = 0                         # next grid point to fill
 
@@ -182,7 +184,7 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
             u = (yd[iu[0]], yd[iu[1]])
             while g < grid.size and k_of[g] == k:      # grid points in this period
                 X_grid[:, g] = xc if lag[g] == 0.0 else _partial(
-                    f_direct, method, t, xc, u, lag[g], h)
+                    f_direct, method, t, xc, u, lag[g], h, partial_evaluations)
                 g += 1
             base = k * stages
             x = xc
@@ -191,6 +193,9 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
                 x = step(t + j * h, x, u, table[i], table[i + 1], table[i + 2])
             xc, xd = x, xd_next
             for name, i in angles:
+                if xc[i] != xc[i]:
+                    raise SimulationError(f"sampled simulation of {loop.name!r} gave a "
+                                          f"non-finite {name} at t = {t + Ts:.6g} s", t + Ts)
                 if not -_ANGLE_BOUND < xc[i] < _ANGLE_BOUND:
                     raise SimulationError(
                         f"sampled simulation of {loop.name!r} is unstable: {name} = "
@@ -213,13 +218,16 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
             i = int(np.argmax(bad))
             raise SimulationError(f"sampled simulation of {loop.name!r} gave a non-finite "
                                   f"{label} at t = {times[i]:.6g} s", float(times[i]))
-    return _response(loop, cont, dig, grid, X_grid, k_of, sampled, t0, Ts, method, substeps,
-                     n_samples)
+    resp = _response(loop, cont, dig, grid, X_grid, np.minimum(k_of, n_samples - 1), sampled,
+                     t0, Ts, method, substeps, n_samples)
+    resp.solver["nfev"] += partial_evaluations[0]
+    return resp
 
 
-def _partial(f, method, t, x, u, tau, h):
+def _partial(f, method, t, x, u, tau, h, counter):
     """State at ``t + tau`` (``0 < tau < Ts``) by steps of at most `h`, sources evaluated."""
     n = max(1, math.ceil(tau / h - 1e-9))
+    counter[0] += n * SAMPLED_METHODS[method][0]
     step_h = tau / n
     x = np.asarray(x, dtype=float)
     for j in range(n):

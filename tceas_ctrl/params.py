@@ -506,8 +506,7 @@ class DigitalParams(_Params):
     seed: int = 0
 
     def __post_init__(self):
-        _set(self, "rate", check_range("DigitalParams.rate", self.rate, 0.0, low_open=True,
-                                       unit="Hz"))
+        _set(self, "rate", check_range("DigitalParams.rate", self.rate, 1e-3, unit="Hz"))
         _set(self, "delay_samples", _whole("DigitalParams.delay_samples", self.delay_samples,
                                            0, 1000))
         if self.encoder_bits is not None:

@@ -106,7 +106,11 @@ def test_digital_unstable_configuration_is_reported_not_raised(tmp_path, capsys)
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--rate", "0"], "argument --rate: '0' is not allowed: must be > 0"),
+    (["--rate", "0"], "argument --rate: '0' is not allowed: must be a finite number > 0"),
+    (["--rate", "inf"], "argument --rate: 'inf' is not allowed"),
+    (["--rate", "5000", "--T", "0.0105"], "--T 0.0105 is not allowed: must be a whole "
+                                          "multiple of the 1 ms output grid"),
+    (["--rate", "50", "--T", "0.01"], "--T 0.01 is not allowed: shorter than one sample"),
     (["--encoder-bits", "0"], "argument --encoder-bits: '0' is not allowed: must be >= 1"),
     (["--delay-samples", "-1"], "argument --delay-samples: '-1' is not allowed: must be >= 0"),
     (["--voltage-limit", "0", "10"], "argument --voltage-limit: '0' is not allowed"),

@@ -6,7 +6,7 @@ import tceas_ctrl as tc
 
 
 @pytest.mark.parametrize("kwargs, error, match", [
-    ({"rate": 0.0}, ValueError, r"DigitalParams.rate = 0.0 is not allowed: must be > 0"),
+    ({"rate": 0.0}, ValueError, r"DigitalParams.rate = 0.0 is not allowed: must be >= 0.001"),
     ({"rate": -5.0}, ValueError, r"DigitalParams.rate = -5.0"),
     ({"rate": float("inf")}, ValueError, r"DigitalParams.rate = inf .* finite"),
     ({"encoder_bits": 0}, ValueError, r"DigitalParams.encoder_bits = 0 is not allowed: must be >= 1"),

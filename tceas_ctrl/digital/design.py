@@ -22,7 +22,8 @@ margin on the azimuth at 10 kHz, where the loop limit-cycles against a
 
 The realistic configuration (:data:`REALISTIC`) is one a servo drive of the
 vehicle class would have: a 10 kHz position loop, 20-bit absolute encoders
-on the axes, speeds from a tracking observer of 1 kHz bandwidth (the
+on the axes, speeds from a tracking observer of bandwidth ``rate / 10``
+(1 kHz; the rate sweep keeps that ratio) (the
 backward difference turns one encoder step into 0.06 rad/s of speed noise
 and, through the gains, tens of kilovolts of commanded voltage), one sample
 of computation delay, and a 1200 V limit. The limit is above the vehicle
@@ -113,6 +114,7 @@ def design_gain_scale(digital=None, phase_margin=DESIGN_PHASE_MARGIN, controller
     digital = REALISTIC if digital is None else digital
     margin = check_range("phase_margin", phase_margin, 0.0, 90.0, low_open=True,
                          high_open=True, unit="deg")
+    rtol = check_range("rtol", rtol, 0.0, 1.0, low_open=True)
     return _design(digital.rate, digital.delay_samples, digital.speed_estimator,
                    digital.estimator_bandwidth, margin, controller, rtol)
 

@@ -9,12 +9,14 @@ import math
 from pathlib import Path
 
 from ..reproduction.paper import AXES, CONTROLLERS, PAPER_TABLES, TABLE_RUNS
+from ..reproduction.report import TIE
 
 __all__ = ["write_report", "render_report"]
 
 _SWEEP_TITLES = {"encoder_bits": "Encoder resolution (bits per revolution)",
                  "speed_estimator": "Speed estimator",
-                 "rate": "Sample rate (Hz), gains by the design rule",
+                 "rate": "Sample rate (Hz), gains by the design rule, observer bandwidth "
+                         "rate / 10",
                  "gain_scale": "Gain scale at the base rate",
                  "voltage_limit": "Voltage limit (V; inf: none)"}
 
@@ -66,9 +68,12 @@ def render_report(study):
     if overlap:
         lines += ["Our Ae range overlaps the paper's: this implementation gives errors of "
                   "the paper's size.", ""]
-    else:
+    elif oae[1] < pae[0]:
         lines += [f"The two ranges do not overlap: the paper's smallest Ae is "
                   f"{_g(answer['ratio_ae'], 3)} times our largest.", ""]
+    else:
+        lines += [f"The two ranges do not overlap: our smallest Ae is "
+                  f"{_g(oae[0] / pae[1], 3)} times the paper's largest.", ""]
     band = answer["in_band"]
     if band:
         lines += [f"{len(band)} of the {len(study.sweeps)} sweep runs have an Ae within the "
@@ -85,7 +90,8 @@ def render_report(study):
               "Linear: the lowest rate at which every pole of the linearized sampled loop "
               "(zero-order-hold plant, digital controller with its delay line) lies inside "
               "the unit circle. Simulated: bisection on nonlinear runs of the positioning "
-              "command kicked by 1e-5 rad (stable when the kick has decayed).", ""]
+              f"command kicked by {_g(meta['stability_kick'])} rad (stable when the kick has "
+              "decayed).", ""]
     rows, gaps = [], []
     for r in study.stability:
         lin, sim = r["critical_rate_linear_hz"], r["critical_rate_simulated_hz"]
@@ -95,8 +101,9 @@ def render_report(study):
     lines += _table(["controller", "delay (samples)", "linear (Hz)", "simulated (Hz)",
                      "difference"], rows)
     finite = [g for g in gaps if math.isfinite(g)]
-    lines += ["", f"The two agree within {100 * max(finite):.2f} % (the bisection's "
-                  f"tolerance is 1 %)." if finite else "", ""]
+    lines += ["", f"The two agree within {100 * max(finite):.2f} % (the simulated "
+                  f"bisection's tolerance is {100 * meta['stability_rtol']:g} %)." if finite
+              else "", ""]
 
     m = study.margins
     ratio = base.rate / (study.base_scale * study.crossover_hz)
@@ -112,13 +119,15 @@ def render_report(study):
               f"{_g(m['h']['phase_margin'], 3)} deg (vertical) and "
               f"{_g(m['a']['phase_margin'], 3)} deg (horizontal), its delay margins "
               f"{_g(1e6 * m['h']['delay_margin'], 3)} and "
-              f"{_g(1e6 * m['a']['delay_margin'], 3)} us. (A fixed `fs / 10` would leave the "
-              "azimuth about 6 deg at 10 kHz with one sample of delay and the backward "
-              "difference.)", ""]
+              f"{_g(1e6 * m['a']['delay_margin'], 3)} us. (The textbook `fs / 10`, gains x"
+              f"{_g(meta['fixed_ratio_scale'], 3)}, would leave phase margins of "
+              f"{_g(meta['fixed_ratio_margins'][0], 3)} and "
+              f"{_g(meta['fixed_ratio_margins'][1], 3)} deg.)", ""]
     rate_rows = sorted({(r["value"], r["gain_scale"]) for r in study.sweeps
                         if r["sweep"] == "rate"})
     lines += ["Gains the rule allows per rate (the rate sweep):", ""]
-    lines += _table(["rate (Hz)", "gain scale S", "crossover (Hz)", "fs / crossover"],
+    lines += _table(["rate (Hz)", "gain scale S", "continuous crossover (Hz)",
+                     "fs / crossover"],
                     [[rate, s, s * study.crossover_hz, rate / (s * study.crossover_hz)]
                      for rate, s in rate_rows])
     lines += [""]
@@ -160,7 +169,7 @@ def render_report(study):
         lines += [""]
 
     lines += ["## The paper's claims, re-checked", "",
-              "'tie' means the deciding difference is below 1 %."]
+              f"'tie' means the deciding difference is below {TIE:.0%}."]
     lines += [""] + _table(["claim", "paper's numbers", "ours", "detail"], [
         [c["claim"], {True: "yes", False: "no", None: "figures"}[c["paper"]], c["ours"],
          c["detail"]] for c in study.claims])

@@ -38,7 +38,8 @@ from ..params import ControllerGains
 from ..parallel import Progress, available_cores, run_many, worker_pool
 from ..reproduction.paper import CONTROLLERS, PAPER_TABLES, REFERENCES
 from ..reproduction.report import check_claims, table_rows
-from .design import DESIGN_PHASE_MARGIN, REALISTIC, crossover_hz, design_gain_scale
+from .design import (DESIGN_PHASE_MARGIN, REALISTIC, crossover_hz, design_gain_scale,
+                     phase_margins)
 from .runs import METRICS_COLUMNS, DigitalRunSpec, execute_digital, metrics_rows
 
 __all__ = ["DigitalStudy", "study_plan", "run_study", "digital_study", "digital_configuration",
@@ -192,12 +193,16 @@ def study_plan(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E
     return sweeps, claims
 
 
+#: Initial kick of the simulated stability probes, rad.
+STABILITY_KICK = 1e-5
+
+
 def _stability_row(item):
     controller, delay, rtol = item
     return {"controller": controller, "delay_samples": delay,
             "critical_rate_linear_hz": critical_sample_rate(controller, delay),
-            "critical_rate_simulated_hz": simulated_critical_rate(controller, delay,
-                                                                  rtol=rtol)}
+            "critical_rate_simulated_hz": simulated_critical_rate(
+                controller, delay, rtol=rtol, kick=STABILITY_KICK)}
 
 
 def _boundary_row(item):
@@ -289,7 +294,11 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
         sweeps=[_sweep_row(name, value, by_spec[spec]) for name, value, spec in sweeps],
         realistic=realistic, claims=check_claims(realistic, "digital"), margins=margins,
         boundary=boundary, crossover_hz=crossover_hz())
-    study.meta = {"version": __version__, "T_sweep": T_sweep, "T_claims": T_claims,
+    ratio_scale = min(1.0, base.rate / (10.0 * crossover_hz()))
+    study.meta = {"stability_kick": STABILITY_KICK, "stability_rtol": stability_rtol,
+                  "fixed_ratio_scale": ratio_scale,
+                  "fixed_ratio_margins": phase_margins(base, ratio_scale),
+                  "version": __version__, "T_sweep": T_sweep, "T_claims": T_claims,
                   "seed": seed, "road_class": road_class, "jobs": jobs,
                   "design_phase_margin": DESIGN_PHASE_MARGIN, "runs": len(runs),
                   "sim_wall_summed": sum(r.wall_time for r in results),

@@ -23,8 +23,9 @@ Pure math, one function or class per concept; the digital blocks of
     (1 - alpha)``; ``alpha = 1 - p^2``, ``beta = (1 - p)^2`` put both roots
     at ``p = exp(-2 pi fb Ts)``, the discrete image of a double pole at the
     bandwidth ``fb``. It follows a constant speed without a steady error and
-    a ramp of speed with a lag of ``acceleration * Ts / beta`` (the price of
-    a model that ignores acceleration).
+    a ramp of speed (acceleration ``a``) with a lag of
+    ``(alpha - beta / 2) a Ts / beta`` (the price of a model that ignores
+    acceleration).
 
   An estimator's state is a list of floats per axis; ``initial(q0, w0)``
   is the state before sample 0, as if the axis had moved at ``w0`` for ever

@@ -234,7 +234,7 @@ def sampled_margins(point, at="uh", points=4000):
 INTEGRATOR_TOLERANCE = 1e-6
 
 
-def is_stable(poles):
+def is_stable(poles, integrators=None):
     """Whether discrete closed-loop poles are stable: ``|z| < 1`` but for ``z = 1`` modes.
 
     At rest the friction regressor vanishes (``phi(0) = 0``), so the six
@@ -243,16 +243,32 @@ def is_stable(poles):
     differences of the linearization. Poles within
     :data:`INTEGRATOR_TOLERANCE` of ``z = 1`` are therefore not counted;
     every other pole must lie strictly inside the unit circle.
+    `integrators`, if given, caps how many poles may be set aside (the
+    number of adaptation states), so that no other mode near ``z = 1`` is
+    hidden.
     """
     poles = np.asarray(poles, dtype=complex)
-    rest = poles[np.abs(poles - 1.0) > INTEGRATOR_TOLERANCE]
+    near = np.abs(poles - 1.0)
+    skip = near <= INTEGRATOR_TOLERANCE
+    if integrators is not None:      # at most that many, the nearest to z = 1
+        order = np.argsort(near)
+        skip = np.zeros(poles.size, dtype=bool)
+        skip[order[:int(integrators)]] = True
+        skip &= near <= INTEGRATOR_TOLERANCE
+    rest = poles[~skip]
     return bool(rest.size == 0 or np.max(np.abs(rest)) < 1.0)
 
 
 def _stable(controller, rate, delay, qh, qa, loop_kwargs):
     digital = DigitalParams(rate=rate, delay_samples=delay)
     point = sampled_point(controller, digital, qh=qh, qa=qa, **loop_kwargs)
-    return is_stable(sampled_poles(point))
+    return is_stable(sampled_poles(point), integrators=_adaptation_states(point))
+
+
+def _adaptation_states(point):
+    from ..blocks import block_info
+    return sum(b.nstates for b in point.loop.digital.syslist
+               if block_info(b) is not None and block_info(b).role == "adaptation")
 
 
 def _bisect(stable, low, high, rtol):
@@ -328,7 +344,9 @@ def simulated_critical_rate(controller="ARSTC", delay_samples=0, *, reference="p
 
     low = check_range("low", low, 0.0, low_open=True, unit="Hz")
     high = check_range("high", high, low, low_open=True, unit="Hz")
+    rtol = check_range("rtol", rtol, 0.0, 1.0, low_open=True)
     kick = check_range("kick", kick, 0.0, low_open=True, unit="rad")
+    samples = int(check_range("samples", samples, 400.0, unit="samples"))
 
     def stable(rate):
         loop = sampled_loop(controller, reference,
