@@ -44,13 +44,16 @@ def _parser():
         prog="tceas-ctrl", description="Two-axis coupled electromechanical actuation "
         "system: reproduction of the paper's study, linear analysis, and the digital "
         "implementation study.")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an error instead of one line")
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("reproduce", help="run the paper's study; write figures 4-15, "
                          "tables 1-4 and a report")
     rep.add_argument("--out", required=True, help="output directory")
     rep.add_argument("--T", type=_positive_float, default=10.0,
-                     help="horizon of each run, s (default 10, the paper's)")
-    rep.add_argument("--seed", type=int, default=0, help="road seed (default 0)")
+                     help="horizon of each run, s (default 10, the paper's; up to 100; the "
+                          "servo command departs from the positioning one after 3 s)")
+    rep.add_argument("--seed", type=_natural_int, default=0, help="road seed (default 0)")
     rep.add_argument("--road-class", default="E", choices=list("ABCDEFGH"),
                      help="ISO 8608 road class (default E, the paper's)")
     rep.add_argument("--jobs", type=_positive_int, default=None,
@@ -126,15 +129,12 @@ def _parser():
     return parser
 
 
-def _campaign(args):
-    from .campaign import SpecError, load_spec, run_campaign
-    try:
-        spec = load_spec(args.spec, draws=args.draws, T=args.T, seed=args.seed)
-        summary = run_campaign(spec, args.out, jobs=args.jobs, scheduler=args.scheduler,
-                               progress=not args.no_progress)
-    except SpecError as exc:
-        print(f"tceas-ctrl campaign: error: {exc}", file=sys.stderr)
-        return 2
+def _campaign(args, argv):
+    command = "tceas-ctrl " + " ".join(argv)
+    from .campaign import load_spec, run_campaign
+    spec = load_spec(args.spec, draws=args.draws, T=args.T, seed=args.seed)
+    summary = run_campaign(spec, args.out, jobs=args.jobs, scheduler=args.scheduler,
+                           progress=not args.no_progress, command=command)
     failed = sum(1 for r in summary["rows"].values() if r["status"] != "ok")
     print(f"ran {summary['ran']} runs ({len(summary['rows'])} in runs.csv, {failed} failed) "
           f"in {summary['wall']:.1f} s; read {args.out}/summary.md")
@@ -157,29 +157,23 @@ def _digital(args, argv):
         return 0
     from .digital import digital_configuration
     T = args.T or 10.0
-    if abs(T / 1e-3 - round(T / 1e-3)) > 1e-9 * T / 1e-3:
-        print(f"tceas-ctrl digital: error: --T {T!r} is not allowed: must be a whole multiple "
-              "of the 1 ms output grid", file=sys.stderr)
-        return 2
-    try:
-        digital = DigitalParams(
-            rate=args.rate if args.rate is not None else 10000.0,
-            delay_samples=args.delay_samples or 0, encoder_bits=args.encoder_bits,
-            speed_estimator=args.velocity or "exact",
-            voltage_limit=tuple(args.voltage_limit) if args.voltage_limit else None)
-    except (TypeError, ValueError) as exc:
-        print(f"tceas-ctrl digital: error: {exc}", file=sys.stderr)
-        return 2
+    if abs(T / 1e-3 - round(T / 1e-3)) > 1e-9 * T / 1e-3 or T > MAX_T:
+        raise ValueError(f"--T {T!r} is not allowed: must be a whole multiple of the 1 ms "
+                         f"output grid and <= {MAX_T:g} s")
+    digital = DigitalParams(
+        rate=args.rate if args.rate is not None else 10000.0,
+        delay_samples=args.delay_samples or 0, encoder_bits=args.encoder_bits,
+        speed_estimator=args.velocity or "exact",
+        voltage_limit=tuple(args.voltage_limit) if args.voltage_limit else None)
     if T < digital.Ts:
-        print(f"tceas-ctrl digital: error: --T {T!r} is not allowed: shorter than one sample "
-              f"period ({digital.Ts!r} s)", file=sys.stderr)
-        return 2
+        raise ValueError(f"--T {T!r} is not allowed: shorter than one sample period "
+                         f"({digital.Ts!r} s)")
     summary = digital_configuration(
         args.out, digital, controllers=(args.controller,) if args.controller else
         ("ARSTC", "ARSC", "ARC"), references=(args.reference,) if args.reference else
         ("positioning", "servo"), gain_scale=args.gain_scale or 1.0, T=T,
         seed=args.seed, road=not args.no_road, jobs=args.jobs,
-        progress=not args.no_progress)
+        progress=not args.no_progress, command=command)
     failed = [r for r in summary["results"] if r.extra["status"] != "ok"]
     for r in failed:
         print(f"{r.spec.controller} {r.spec.reference}: failed: {r.extra['cause']}",
@@ -193,6 +187,8 @@ def _digital(args, argv):
 def _linear_config(args):
     from .linear.report import LinearReportConfig
     from .params import ControllerGains
+    if args.config and not __import__("os").path.isfile(args.config):
+        raise ValueError(f"--config {args.config!r} is not allowed: no such file")
     cfg = LinearReportConfig.from_file(args.config) if args.config else LinearReportConfig()
     gains = {n: getattr(args, n) for n in ("k1", "k2", "k2s") if getattr(args, n)}
     changes = {"controller": args.controller, "qh_grid": args.qh_grid, "speeds": args.speeds,
@@ -203,11 +199,53 @@ def _linear_config(args):
     return LinearReportConfig(**data)
 
 
+#: Longest horizon of ``reproduce``, s: 1e5 points of the 1 ms grid per signal.
+MAX_T = 100.0
+
+
+def _check_reproduce(args):
+    """The reproduction's values, checked before the first run."""
+    if args.T > MAX_T:
+        raise ValueError(f"--T {args.T!r} is not allowed: must be <= {MAX_T:g} s (memory: each "
+                         "run keeps its signals on the 1 ms grid; split a longer study)")
+    if args.T <= 3.0:
+        print(f"tceas-ctrl: warning: --T {args.T:g} s ends before 3 s, where the servo command "
+              "departs from the positioning one: tables 3 and 4 will repeat tables 1 and 2 "
+              "(the report says so)", file=sys.stderr)
+    if abs(args.T / 1e-3 - round(args.T / 1e-3)) > 1e-9 * args.T / 1e-3:
+        raise ValueError(f"--T {args.T!r} is not allowed: must be a whole multiple of the "
+                         "1 ms output grid")
+
+
 def main(argv=None):
-    """Entry point of ``tceas-ctrl`` and ``python -m tceas_ctrl``."""
+    """Entry point of ``tceas-ctrl`` and ``python -m tceas_ctrl``.
+
+    Errors in the values given are reported as ``tceas-ctrl: error: ...`` with
+    exit status 2 (``--debug`` shows the traceback); Ctrl-C and SIGTERM stop
+    the workers, leave the output directory marked incomplete
+    (``MANIFEST.json``) and exit with status 130.
+    """
     argv = sys.argv[1:] if argv is None else argv
     args = _parser().parse_args(argv)
+    from .parallel import Interrupted, terminate_as_interrupt
+    try:
+        with terminate_as_interrupt():
+            return _run(args, argv)
+    except (KeyboardInterrupt, Interrupted) as exc:
+        print(f"tceas-ctrl: interrupted ({exc or 'Ctrl-C'}); the workers are stopped; "
+              f"{getattr(args, 'out', 'the output directory')} is marked incomplete in its "
+              "MANIFEST.json (the files already written are kept)", file=sys.stderr)
+        return 130
+    except (ValueError, TypeError, OSError) as exc:
+        if args.debug:
+            raise
+        print(f"tceas-ctrl: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _run(args, argv):
     if args.command == "reproduce":
+        _check_reproduce(args)
         from pathlib import Path
 
         from .reproduction import reproduce
@@ -219,18 +257,14 @@ def main(argv=None):
         print((Path(args.out) / "table_1.md").read_text())
     elif args.command == "linear-report":
         from .linear.report import linear_report
-        try:
-            config = _linear_config(args)
-        except (TypeError, ValueError) as exc:
-            print(f"tceas-ctrl linear-report: error: {exc}", file=sys.stderr)
-            return 2
+        config = _linear_config(args)
         summary = linear_report(args.out, config, command="tceas-ctrl " + " ".join(argv))
         print(f"wrote {len(summary['files'])} files to {args.out}; open "
               f"{args.out}/report.html")
     elif args.command == "digital":
         return _digital(args, argv)
     elif args.command == "campaign":
-        return _campaign(args)
+        return _campaign(args, argv)
     return 0
 
 

@@ -5,12 +5,15 @@ Shared by the reproduction (``tceas-ctrl reproduce``) and the digital study
 """
 
 import contextlib
+import multiprocessing
 import os
+import signal
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-__all__ = ["Progress", "worker_pool", "available_cores", "run_many"]
+__all__ = ["Progress", "worker_pool", "available_cores", "run_many", "stop_workers",
+           "Interrupted", "terminate_as_interrupt"]
 
 
 def available_cores():
@@ -65,13 +68,63 @@ def _init_worker():
     # parent's (possibly interactive) backend
     import matplotlib
     matplotlib.use("Agg")
+    # Ctrl-C is the parent's to handle: it stops the workers itself; SIGTERM (from
+    # the parent's stop_workers) ends a worker quietly, whatever handler it inherited
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
+def stop_workers():
+    """Terminate every child process of this process (after an interruption)."""
+    children = multiprocessing.active_children()
+    for child in children:
+        child.terminate()
+    for child in children:
+        child.join(timeout=2.0)
+        if child.is_alive():
+            child.kill()
+
+
+@contextlib.contextmanager
 def worker_pool(jobs):
-    """A process pool of `jobs` workers (a null context for one job: run in-process)."""
-    if jobs > 1:
-        return ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker)
-    return contextlib.nullcontext()
+    """A process pool of `jobs` workers (None for one job: run in-process).
+
+    On an exception in the ``with`` block (``KeyboardInterrupt`` from
+    Ctrl-C, :class:`Interrupted` from SIGTERM, an error), the queued tasks
+    are cancelled and the workers terminated, so no child process survives.
+    """
+    if jobs <= 1:
+        yield None
+        return
+    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker)
+    try:
+        yield pool
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        stop_workers()
+        raise
+    else:
+        pool.shutdown(wait=True)
+
+
+class Interrupted(Exception):
+    """SIGTERM received: raised in the main thread so that pools and files are cleaned up."""
+
+
+@contextlib.contextmanager
+def terminate_as_interrupt():
+    """Within the block, SIGTERM raises :class:`Interrupted` (as Ctrl-C raises KeyboardInterrupt)."""
+    def handler(signum, frame):
+        raise Interrupted("terminated (SIGTERM)")
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:          # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def run_many(function, items, pool=None, jobs=1, progress=None, label=str):

@@ -16,7 +16,8 @@ import os
 import time
 from pathlib import Path
 
-from ..parallel import Progress, available_cores
+from ..outputs import finish, prepare
+from ..parallel import Progress, available_cores, worker_pool
 from .runs import draw_values, execute_task, row_columns
 from .spec import SpecError
 
@@ -76,16 +77,14 @@ class _Local:
     def __init__(self, jobs):
         self.jobs = jobs
         self.pool = None
+        self._context = worker_pool(jobs)
 
     def __enter__(self):
-        if self.jobs > 1:
-            from concurrent.futures import ProcessPoolExecutor
-            self.pool = ProcessPoolExecutor(max_workers=self.jobs)
+        self.pool = self._context.__enter__()
         return self
 
     def __exit__(self, *exc):
-        if self.pool is not None:
-            self.pool.shutdown(cancel_futures=True)
+        return self._context.__exit__(*exc)
 
     def map_unordered(self, function, tasks):
         if self.pool is None:
@@ -135,7 +134,8 @@ class _Dask:
             yield future.result()
 
 
-def run_campaign(spec, out, jobs=None, scheduler=None, progress=True):
+def run_campaign(spec, out, jobs=None, scheduler=None, progress=True,
+                 command="tceas-ctrl campaign"):
     """Run every (draw, controller) of `spec` not yet in ``out/runs.csv``, then summarize.
 
     Parameters
@@ -151,6 +151,8 @@ def run_campaign(spec, out, jobs=None, scheduler=None, progress=True):
         other string: the address of a Dask scheduler.
     progress : bool, optional
         Progress bar with the time left, on stderr.
+    command : str, optional
+        Command line recorded in ``MANIFEST.json`` (see :mod:`tceas_ctrl.outputs`).
 
     Returns
     -------
@@ -161,10 +163,10 @@ def run_campaign(spec, out, jobs=None, scheduler=None, progress=True):
     from .summary import write_summary
 
     start = time.perf_counter()
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise SpecError(f"--out {str(out)!r} is a file, not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out = prepare(out, command, name="out")
+    except ValueError as exc:
+        raise SpecError(str(exc)) from None
     recorded = out / "spec.json"
     if recorded.is_file():
         if json.loads(recorded.read_text()) != json.loads(json.dumps(spec.to_dict())):
@@ -196,6 +198,7 @@ def run_campaign(spec, out, jobs=None, scheduler=None, progress=True):
     _write_sorted(path, spec, read_runs(path, spec))
     rows = read_runs(path, spec)
     files = ["spec.json", "runs.csv"] + write_summary(spec, rows, out)
+    finish(out, files, runs=len(rows))
     return {"rows": rows, "ran": len(tasks), "files": files,
             "wall": time.perf_counter() - start}
 

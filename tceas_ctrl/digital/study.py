@@ -29,11 +29,11 @@ import csv
 import math
 import time
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 
 from .. import __version__
 from ..linear.sampled import (critical_sample_rate, sampled_margins, sampled_point,
                               simulated_critical_rate)
+from ..outputs import finish, prepare
 from ..params import ControllerGains
 from ..parallel import Progress, available_cores, run_many, worker_pool
 from ..reproduction.paper import CONTROLLERS, PAPER_TABLES, REFERENCES
@@ -334,8 +334,7 @@ def digital_study(out, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=
     from .report import write_report
 
     start = time.perf_counter()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare(out, command)
     study = run_study(T_sweep=T_sweep, T_claims=T_claims, seed=seed, road_class=road_class,
                       jobs=jobs, progress=progress)
     files = [_write_csv(out / "stability.csv", ("controller", "delay_samples",
@@ -360,12 +359,13 @@ def digital_study(out, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=
     study.meta["command"] = command
     study.meta["wall_before_report"] = time.perf_counter() - start
     files.append(write_report(study, out).name)
+    finish(out, files)
     return {"study": study, "files": files, "wall": time.perf_counter() - start}
 
 
 def digital_configuration(out, digital, controllers=CONTROLLERS, references=REFERENCES,
                           gain_scale=1.0, T=10.0, seed=0, road=True, road_class="E",
-                          jobs=None, progress=True):
+                          jobs=None, progress=True, command="tceas-ctrl digital"):
     """Run one digital configuration for the given controllers and commands.
 
     Writes ``metrics.csv`` (:data:`~tceas_ctrl.digital.runs.METRICS_COLUMNS`;
@@ -377,8 +377,7 @@ def digital_configuration(out, digital, controllers=CONTROLLERS, references=REFE
         ``results`` (``[RunResult]``), ``files``, ``wall`` (s).
     """
     start = time.perf_counter()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare(out, command)
     specs = [DigitalRunSpec(c, r, digital=digital, gain_scale=gain_scale, T=T, seed=seed,
                             road=road, road_class=road_class, study="configuration",
                             value=r) for r in references for c in controllers]
@@ -389,4 +388,5 @@ def digital_configuration(out, digital, controllers=CONTROLLERS, references=REFE
                            label=lambda spec: f"{spec.controller} {spec.reference}")
     rows = [row for result in results for row in metrics_rows(result)]
     files = [_write_csv(out / "metrics.csv", METRICS_COLUMNS, rows)]
+    finish(out, files)
     return {"results": results, "files": files, "wall": time.perf_counter() - start}

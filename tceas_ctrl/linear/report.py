@@ -21,6 +21,7 @@ from .. import __version__
 from .._validation import as_vector, check_choice, check_range
 from ..laws.tracking import VARIANTS
 from ..model.mechanics import matrices
+from ..outputs import finish, prepare
 from ..params import ControllerGains, DigitalParams
 from .analytic import analytic_loop, analytic_loop_system
 from .linearize import linear_blocks, linear_plant, loop_transfer, loop_transfer_matrix
@@ -78,6 +79,9 @@ class LinearReportConfig:
         self.points = [as_vector(f"points[{i}]", p, 4) for i, p in enumerate(self.points)]
         if not self.points:
             raise ValueError("points is empty: give at least one (qh, qa, wh, wa)")
+        for name in ("qh_grid", "speeds"):
+            if not list(getattr(self, name)):
+                raise ValueError(f"{name} is empty: give at least one value")
         self.qh_grid = [check_range(f"qh_grid[{i}]", q, -0.7, 2.4, unit="rad")
                         for i, q in enumerate(self.qh_grid)]
         self.speeds = [check_range(f"speeds[{i}]", w, unit="rad/s")
@@ -188,8 +192,7 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
         ``files`` written and the computed ``margins`` rows.
     """
     cfg = config or LinearReportConfig()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare(out, command)
     doc = _Doc(out)
     kw = {"gains": cfg.gains}
     doc.heading(f"Linear analysis of the {cfg.controller} loop", 1)
@@ -385,4 +388,5 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
     files = doc.files + ["report.md", "report.html", "config.json", "operating_points.csv",
                          "margins.csv", "friction_slope.csv", "margin_map.csv",
                          "sampled_margins.csv"]
+    finish(out, files)
     return {"files": files, "margins": margin_rows}

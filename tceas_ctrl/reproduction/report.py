@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from ..signals.reference import ServoReference
 from ..params import AdaptationParams, ControllerGains, FrictionParams, THETA_NAMES
 from ..linear.analytic import analytic_loop
 from ..model.mechanics import dynamics_terms, matrices, plant_constants
@@ -304,6 +305,11 @@ def write_report(results, out_dir, meta, scenario="road"):
               "* The paper's own co-simulation (RecurDyn multibody + Simulink, calibrated "
               "disturbance from unpublished measurements) is not available; nothing here "
               "is fitted to its numbers.", ""]
+    switch = ServoReference().t_switch
+    if meta["T"] <= switch:
+        lines += [f"**Short horizon.** T = {meta['T']:g} s ends before {switch:g} s, where the "
+                  "servo command departs from the positioning one: tables 3 and 4 repeat "
+                  "tables 1 and 2, and nothing here says anything about servo tracking.", ""]
 
     lines += ["## Tables 1-4: ours beside the paper's", "",
               "Ratio = ours / paper. Values in mrad.", ""]

@@ -3,9 +3,9 @@
 import time
 from collections import deque
 from concurrent.futures import FIRST_COMPLETED, wait
-from pathlib import Path
 
 from .. import __version__
+from ..outputs import finish, prepare
 from ..parallel import Progress, available_cores, worker_pool
 from ..simulation import DEFAULT_SOLVER
 from .figures import figure_runs, save_figure
@@ -108,7 +108,8 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     road_class : str, optional
         ISO 8608 class (the paper's 'E').
     jobs : int, optional
-        Worker processes; the number of available cores if omitted.
+        Worker processes; the number of available cores if omitted, and never
+        more than the cores or the runs.
     calibrated : bool, optional
         Also run the labelled "calibrated" scenario: the road scaled by the one
         factor that makes ARSTC's table-1 Me equal the paper's.
@@ -130,10 +131,9 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
         comparison and report) and ``wall``.
     """
     start = time.perf_counter()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    if jobs is None:
-        jobs = available_cores()
+    out = prepare(out, command)
+    specs_count = len(study_specs(T, seed, road_class))
+    jobs = min(jobs or available_cores(), available_cores(), specs_count)
     specs = study_specs(T, seed, road_class)
     specs.sort(key=lambda s: s.scenario != "road")        # the long runs first
     timings = {}
@@ -158,6 +158,7 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     meta["sim_wall"] = sum(r.wall_time for r in results.values())
     meta["wall"] = time.perf_counter() - start
     files.append(write_report(results, out, meta).name)
+    finish(out, files, seed=seed, T=T, road_class=road_class)
     end = time.perf_counter()
     timings.update(report=end - report_start, wall=end - start)
     return {"results": results, "files": files, "wall": end - start, "timings": timings}

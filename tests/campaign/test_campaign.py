@@ -129,4 +129,4 @@ def test_the_cli_runs_and_reports_spec_errors(tmp_path, capsys):
     assert "ran 2 runs" in capsys.readouterr().out
     spec.write_text(json.dumps({**SMALL, "draws": -1}))
     assert main(["campaign", str(spec), "--out", str(tmp_path / "d"), "--no-progress"]) == 2
-    assert "tceas-ctrl campaign: error: draws = -1" in capsys.readouterr().err
+    assert "tceas-ctrl: error: draws = -1" in capsys.readouterr().err

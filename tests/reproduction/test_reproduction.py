@@ -39,7 +39,9 @@ def test_cli_smoke(tmp_path):
         assert (out / f"figure_{n:02d}.svg").exists()
     for n in range(1, 5):
         assert (out / f"table_{n}.csv").read_text().startswith("Indexes (mrad),Me,Ae,Se")
+    assert "ends before 3 s" in done.stderr                 # the short-horizon warning
     report = (out / "report.md").read_text()
+    assert "**Short horizon.**" in report
     for section in ("## Tables 1-4", "## The paper's claims", "## Why our errors",
                     "## What was reproduced"):
         assert section in report
@@ -48,7 +50,7 @@ def test_cli_smoke(tmp_path):
 def test_cli_rejects_bad_arguments(tmp_path):
     done = subprocess.run([sys.executable, "-m", "tceas_ctrl", "reproduce", "--out",
                            str(tmp_path), "--T", "-1"], capture_output=True, text=True)
-    assert done.returncode != 0 and "'-1' is not allowed: must be > 0" in done.stderr
+    assert done.returncode != 0 and "'-1' is not allowed: must be a finite number > 0" in done.stderr
 
 
 def test_same_seed_gives_identical_tables(short_run, short_run_pool):

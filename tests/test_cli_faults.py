@@ -1,0 +1,95 @@
+"""The command line under bad values and interruptions: one-line errors, no orphans."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+
+def _cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "tceas_ctrl", *args], capture_output=True,
+                          text=True, timeout=120, cwd=cwd)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["reproduce", "--T", "200"], "--T 200.0 is not allowed: must be <= 100 s"),
+    (["reproduce", "--T", "5.0005"], "whole multiple of the 1 ms output grid"),
+    (["reproduce", "--T", "inf"], "--T: 'inf' is not allowed"),
+    (["linear-report", "--config", "missing.json"], "--config 'missing.json' is not allowed"),
+    (["digital", "--rate", "1e-9"], "DigitalParams.rate = 1e-09 is not allowed"),
+    (["campaign", "--draws", "1", "--T", "0.0105"], "T a whole multiple of dt"),
+])
+def test_bad_values_give_one_line_and_status_2(tmp_path, args, message):
+    done = _cli(*args, "--out", str(tmp_path / "out"), cwd=tmp_path)
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr
+    # argparse's own checks say "tceas-ctrl <command>: error:", ours "tceas-ctrl: error:"
+    assert "error:" in done.stderr and message in done.stderr
+
+
+def test_an_existing_file_as_out_is_refused(tmp_path):
+    target = tmp_path / "file"
+    target.write_text("x")
+    done = _cli("reproduce", "--out", str(target))
+    assert done.returncode == 2 and "it is an existing file" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    done = _cli("--debug", "reproduce", "--T", "200", "--out", str(tmp_path / "o"))
+    assert done.returncode != 0 and "Traceback" in done.stderr
+
+
+def _children_of(pid):
+    """PIDs whose parent is `pid` (read from /proc)."""
+    found = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    if int(f.read().rsplit(")", 1)[1].split()[1]) == pid:
+                        found.append(int(entry))
+            except OSError:
+                continue
+    return found
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs /proc to list child processes")
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_reproduction_stops_and_is_marked_incomplete(tmp_path, sig):
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "tceas_ctrl", "reproduce", "--out", str(out),
+                             "--T", "10", "--jobs", "2", "--no-progress"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not _children_of(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    workers = _children_of(proc.pid)
+    assert workers, "the reproduction started no worker"
+    time.sleep(1.0)
+    proc.send_signal(sig)
+    start = time.monotonic()
+    _, err = proc.communicate(timeout=30)
+    assert time.monotonic() - start < 5.0
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    time.sleep(0.5)
+    alive = [w for w in workers if os.path.exists(f"/proc/{w}")
+             and open(f"/proc/{w}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"]
+    assert alive == []
+    manifest = json.loads((out / "MANIFEST.json").read_text())
+    assert manifest["complete"] is False
+
+
+def test_a_finished_directory_is_marked_complete(tmp_path):
+    from tceas_ctrl.cli import main
+    out = tmp_path / "digital"
+    assert main(["digital", "--out", str(out), "--rate", "5000", "--gain-scale", "0.1",
+                 "--controller", "ARC", "--reference", "positioning", "--T", "0.05",
+                 "--no-progress"]) == 0
+    manifest = json.loads((out / "MANIFEST.json").read_text())
+    assert manifest["complete"] is True and manifest["files"] == ["metrics.csv"]
