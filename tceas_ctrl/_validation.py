@@ -46,7 +46,17 @@ def as_vector(name, value, length):
 
 
 def as_array(name, value, shape):
-    """Return `value` as a finite float array of `shape`, or raise naming `name`."""
+    """Return `value` as a finite float array of `shape`, or raise naming `name`.
+
+    Strings and booleans are refused even where NumPy would convert them.
+    """
+    if isinstance(value, (str, bytes, bool)) or (
+            isinstance(value, (list, tuple)) and any(isinstance(v, (str, bytes, bool))
+                                                     for v in value)):
+        raise TypeError(f"{name} = {value!r} is not allowed: must be real numbers, not "
+                        "strings or booleans")
+    if isinstance(value, np.ndarray) and value.dtype.kind in "USb":
+        raise TypeError(f"{name} has dtype {value.dtype}: must be real numbers")
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

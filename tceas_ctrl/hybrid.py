@@ -34,7 +34,7 @@ import numpy as np
 from ._validation import check_choice, uniform_grid
 from .engine import compile_loop
 from .simulation import SimulationError
-from .wiring import SampledLoop, sampled_initial_state
+from .wiring import SampledLoop, check_initial_state, sampled_initial_state
 
 __all__ = ["simulate_sampled", "SAMPLED_METHODS"]
 
@@ -149,6 +149,7 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
                             ("X0[1] (digital)", xd0, dig.nstates)):
             if x.shape != (n,) or not np.all(np.isfinite(x)):
                 raise ValueError(f"{label} has shape {x.shape}: must be {n} finite values")
+        check_initial_state(loop.digital, xd0, name="X0[1]")
 
     # which continuous outputs the digital diagram reads, and where u h/a come from
     plant_index = [cont.state_labels.index(f"plant_{s}") for s in dig.input_labels]

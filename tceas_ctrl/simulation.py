@@ -54,7 +54,7 @@ import scipy.sparse
 
 from ._validation import as_real, check_choice, check_range, uniform_grid
 from .engine import compile_loop, finite_difference_jacobian
-from .wiring import absolute_tolerances, initial_state
+from .wiring import absolute_tolerances, check_initial_state, initial_state
 
 __all__ = ["simulate", "constant_jacobian", "SimulationError", "DEFAULT_SOLVER", "ENGINES"]
 
@@ -339,6 +339,7 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         if X0.shape != (sys.nstates,) or not np.all(np.isfinite(X0)):
             raise ValueError(f"X0 has shape {X0.shape}: must be {sys.nstates} finite values "
                              f"(states {sys.state_labels})")
+        check_initial_state(sys, X0)
     settings = dict(DEFAULT_SOLVER)
     for key, value in (("method", method), ("rtol", rtol), ("atol", atol),
                        ("jacobian", jacobian)):
@@ -349,7 +350,7 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
             isinstance(method, type) and issubclass(method, scipy.integrate.OdeSolver))):
         raise ValueError(f"method = {method!r} is not allowed: must be one of "
                          f"{sorted(_SOLVERS) + ['LSODA']} or a scipy OdeSolver subclass")
-    kwargs = {"rtol": check_range("rtol", settings["rtol"], 0.0, low_open=True),
+    kwargs = {"rtol": check_range("rtol", settings["rtol"], 0.0, 0.1, low_open=True),
               "atol": absolute_tolerances(sys, settings["atol"])}
     if max_step is not None:
         kwargs["max_step"] = check_range("max_step", max_step, 0.0, low_open=True, unit="s")

@@ -44,7 +44,8 @@ from .blocks._base import STATE_KINDS
 from .laws.tracking import VARIANTS, Variant
 from .params import DigitalParams, FrictionParams, PlantParams
 
-__all__ = ["closed_loop", "sampled_loop", "SampledLoop", "sampled_initial_state", "LOOP_OUTPUTS", "DIGITAL_OUTPUTS",
+__all__ = ["closed_loop", "sampled_loop", "SampledLoop", "sampled_initial_state",
+           "check_initial_state", "LOOP_OUTPUTS", "DIGITAL_OUTPUTS",
            "CONTINUOUS_OUTPUTS", "initial_state", "state_kinds",
            "absolute_tolerances", "blocks_of"]
 
@@ -288,6 +289,9 @@ def _common_parts(controller, disturbance, name, plant_params, friction_params, 
         raise TypeError(f"name = {name!r} is not allowed: must be a string")
     plant_params = instance_or_default("plant_params", plant_params, PlantParams)
     instance_or_default("friction_params", friction_params, FrictionParams)
+    # checked here so that an error names the user's argument, not the law's
+    instance_or_default("controller_model", controller_model, PlantParams)
+    instance_or_default("controller_friction", controller_friction, FrictionParams)
     model = controller_model if controller_model is not None else plant_params
     shape = controller_friction if controller_friction is not None else (
         friction_params if friction_params is not None else FrictionParams())
@@ -468,6 +472,33 @@ def sampled_initial_state(loop, t0=0.0, theta_hat0=None):
     labels = loop.digital.output_labels
     context["command"] = [float(y[labels.index(s)]) for s in COMMANDED_VOLTAGES]
     return xc, _initial_of(digital_blocks, t0, context)
+
+
+def check_initial_state(sys, x0, name="X0"):
+    """Check a given initial state against what the blocks allow.
+
+    The estimates of an adaptation block must lie in its box
+    ``[theta_min, theta_max]`` (as ``theta_hat0`` must): outside it the
+    projection's property P1 does not hold from the start.
+
+    Raises
+    ------
+    ValueError
+        Naming the entry of `x0`, its state and the box.
+    """
+    start = 0
+    for block in blocks_of(sys):
+        info = block_info(block)
+        if info is not None and info.role == "adaptation" and block.nstates:
+            lo, hi = info.params.theta_min, info.params.theta_max
+            for i in range(block.nstates):
+                value = float(x0[start + i])
+                if not lo[i] <= value <= hi[i]:
+                    raise ValueError(
+                        f"{name}[{start + i}] ({sys.state_labels[start + i]}) = {value!r} is "
+                        f"not allowed: an estimate must lie in [theta_min, theta_max] = "
+                        f"[{lo[i]!r}, {hi[i]!r}]")
+        start += block.nstates
 
 
 def _state_facts(sys):

@@ -250,3 +250,32 @@ def test_theta_hat0_without_adaptation():
 def test_not_a_system():
     with pytest.raises(TypeError, match="must be a control.NonlinearIOSystem"):
         tc.simulate("ARSTC")
+
+
+def test_estimates_outside_the_box_are_refused_through_x0_too():
+    loop = tc.closed_loop("ARSTC", "positioning")
+    x0 = tc.initial_state(loop)
+    x0[4] = -1.0
+    with pytest.raises(ValueError, match=r"X0\[4\] \(adaptation_thetahat\[0\]\) = -1.0 is not "
+                                         r"allowed: an estimate must lie in"):
+        tc.simulate(loop, T=0.01, X0=x0)
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"rtol": 10}, ValueError, r"rtol = 10.0 is not allowed: must be > 0 and <= 0.1"),
+])
+def test_solver_settings_out_of_range(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        tc.simulate(tc.closed_loop("ARC"), T=0.01, **kwargs)
+
+
+def test_user_argument_names_in_errors():
+    with pytest.raises(TypeError, match="controller_model = 'x' is not allowed"):
+        tc.closed_loop(controller_model="x")
+    with pytest.raises(TypeError, match="controller_friction = 3 is not allowed"):
+        tc.closed_loop(controller_friction=3)
+    with pytest.raises(TypeError, match=r"ControllerGains.k1 = \('5000', '8500'\) is not "
+                                        "allowed: must be real numbers"):
+        tc.ControllerGains(k1=("5000", "8500"))
+    with pytest.raises(TypeError, match="not strings or booleans"):
+        tc.ControllerGains(k2=(True, 1600.0))
