@@ -46,6 +46,8 @@ them):
   monotone in the tolerance there.
 """
 
+from types import MappingProxyType
+
 import numpy as np
 import control as ct
 import scipy.integrate
@@ -58,11 +60,14 @@ from .wiring import absolute_tolerances, check_initial_state, initial_state
 
 __all__ = ["simulate", "constant_jacobian", "SimulationError", "DEFAULT_SOLVER", "ENGINES"]
 
-#: Default solver settings of :func:`simulate` (chosen by measurement).
-DEFAULT_SOLVER = {"method": "BDF", "rtol": 1e-12,
-                  "atol": {"angle": 1e-13, "speed": 1e-10, "estimate": 1e-14, "vehicle": 1e-7,
-                           "other": 1e-9},
-                  "jacobian": "constant"}
+#: Default solver settings of :func:`simulate` (chosen by measurement). Read-only
+#: (a mapping proxy): pass ``method``, ``rtol``, ``atol`` or ``jacobian`` to
+#: :func:`simulate` to change them for a run.
+DEFAULT_SOLVER = MappingProxyType({
+    "method": "BDF", "rtol": 1e-12,
+    "atol": MappingProxyType({"angle": 1e-13, "speed": 1e-10, "estimate": 1e-14,
+                              "vehicle": 1e-7, "other": 1e-9}),
+    "jacobian": "constant"})
 
 _IMPLICIT = ("Radau", "BDF", "LSODA")
 

@@ -27,6 +27,7 @@ solver's tolerances (:func:`state_kinds`, :func:`absolute_tolerances`), so
 that :func:`tceas_ctrl.simulate` stays a generic solver wrapper.
 """
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import control as ct
@@ -550,7 +551,7 @@ def absolute_tolerances(sys, atol):
     -------
     ndarray, shape (sys.nstates,)
     """
-    if isinstance(atol, dict):
+    if isinstance(atol, Mapping):
         unknown = set(atol) - set(STATE_KINDS)
         if unknown:
             raise ValueError(f"atol keys {sorted(unknown)} are not allowed: use "

@@ -279,3 +279,10 @@ def test_user_argument_names_in_errors():
         tc.ControllerGains(k1=("5000", "8500"))
     with pytest.raises(TypeError, match="not strings or booleans"):
         tc.ControllerGains(k2=(True, 1600.0))
+
+
+def test_default_solver_is_read_only():
+    with pytest.raises(TypeError):
+        tc.DEFAULT_SOLVER["rtol"] = 1e-3
+    with pytest.raises(TypeError):
+        tc.DEFAULT_SOLVER["atol"]["angle"] = 1.0

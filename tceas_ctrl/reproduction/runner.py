@@ -141,7 +141,8 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     with worker_pool(jobs) as pool:
         results, files = _run_all(specs, pool, jobs, progress, figures_to=out, timing=timings)
         meta = {"command": command, "version": __version__, "T": T, "dt": specs[0].dt,
-                "seed": seed, "road_class": road_class, "jobs": jobs, "solver": DEFAULT_SOLVER}
+                "seed": seed, "road_class": road_class, "jobs": jobs,
+                "solver": {**DEFAULT_SOLVER, "atol": dict(DEFAULT_SOLVER["atol"])}}
         if calibrated:
             ours = results[("road", "positioning", "ARSTC")].metrics["h"]["Me"]
             scale = PAPER_TABLES[1]["ARSTC"][0] / ours
