@@ -339,6 +339,16 @@ def _check_names(blocks):
 
 
 def _check_provided(blocks, external=()):
+    drivers = {}
+    for b in blocks:
+        for signal in b.output_labels:
+            drivers.setdefault(signal, []).append(b.name)
+    for signal, names in drivers.items():
+        if len(names) > 1:
+            # control.interconnect would add them silently
+            raise ValueError(f"signal {signal!r} is an output of the blocks {names}: each "
+                             "signal must have one source; to add two disturbances, give "
+                             "one block whose output is their sum")
     provided = {s for b in blocks for s in b.output_labels} | set(external)
     for b in blocks:
         missing = [s for s in b.input_labels if s not in provided]

@@ -150,3 +150,10 @@ def test_road_loads_must_be_built_for_the_loops_plant():
     loop = tc.closed_loop("ARSTC", disturbance=tc.blocks.road_disturbance(
         seed=1, plant_params=heavy), plant_params=heavy)
     assert loop.syslist[0].tceas.params == heavy
+
+
+def test_a_signal_driven_by_two_blocks_is_refused():
+    from tceas_ctrl.blocks import disturbance_block, road_disturbance
+    with pytest.raises(ValueError, match=r"signal 'dh' is an output of the blocks "
+                                         r"\['mount_loads', 'disturbance'\]"):
+        tc.closed_loop("ARC", disturbance=[*road_disturbance(), disturbance_block(dh=1.0)])
