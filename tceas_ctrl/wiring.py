@@ -137,7 +137,7 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     """
     variant, plant_params, model, shape, disturbances = _common_parts(
         controller, disturbance, name, plant_params, friction_params, controller_model,
-        controller_friction)
+        controller_friction, gains, adaptation_params)
     ref = _reference(reference)
     if friction is None:
         friction = tanh_friction_block(friction_params)
@@ -245,7 +245,7 @@ def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, 
     digital = instance_or_default("digital", digital, DigitalParams)
     variant, plant_params, model, shape, disturbances = _common_parts(
         controller, disturbance, name, plant_params, friction_params, controller_model,
-        controller_friction)
+        controller_friction, gains, adaptation_params)
     Ts = digital.Ts
     ref = _reference(reference, dt=Ts)
     if ref.dt != Ts:
@@ -282,10 +282,17 @@ def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, 
 
 
 def _common_parts(controller, disturbance, name, plant_params, friction_params, controller_model,
-                  controller_friction):
+                  controller_friction, gains=None, adaptation_params=None):
     """Checked ``(variant, plant_params, model, shape, disturbances)`` of a loop."""
     variant = controller if isinstance(controller, Variant) else VARIANTS[
         check_choice("controller", controller, tuple(VARIANTS))]
+    if gains is not None and not variant.nonlinear_robust and gains.robust != "linear":
+        raise ValueError(f"gains.robust = {gains.robust!r} is given but {variant.name} has no "
+                         "nonlinear robust term: use robust='linear' (k2s is ignored too)")
+    if (adaptation_params is not None and not variant.adaptive
+            and (gains is None or gains.robust == "linear")):
+        raise ValueError(f"adaptation_params is given but {variant.name} has no adaptive law "
+                         "(and the linear robust term uses no box): leave it out")
     if name is not None and not isinstance(name, str):
         raise TypeError(f"name = {name!r} is not allowed: must be a string")
     plant_params = instance_or_default("plant_params", plant_params, PlantParams)

@@ -157,3 +157,21 @@ def test_a_signal_driven_by_two_blocks_is_refused():
     with pytest.raises(ValueError, match=r"signal 'dh' is an output of the blocks "
                                          r"\['mount_loads', 'disturbance'\]"):
         tc.closed_loop("ARC", disturbance=[*road_disturbance(), disturbance_block(dh=1.0)])
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"controller": "ARC", "gains": tc.ControllerGains(robust="smooth", eps=1.0, delta_d=1.0)},
+     "gains.robust = 'smooth' is given but ARC has no nonlinear robust term"),
+    ({"controller": "ARSC", "adaptation_params": tc.AdaptationParams()},
+     "adaptation_params is given but ARSC has no adaptive law"),
+])
+def test_options_a_controller_would_ignore_are_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        tc.closed_loop(**kwargs)
+
+
+def test_a_non_finite_disturbance_is_reported_with_signal_and_time():
+    from tceas_ctrl.blocks import disturbance_block
+    blk = disturbance_block(dh=lambda t: 0.0 if t < 0.05 else float("nan"))
+    with pytest.raises(tc.SimulationError, match=r"disturbance dh\(t = 0\.05\d*\) = nan"):
+        tc.simulate(tc.closed_loop("ARC", disturbance=blk), T=0.1)

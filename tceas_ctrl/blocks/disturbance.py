@@ -22,11 +22,22 @@ __all__ = ["disturbance_block"]
 
 def _on_grid(function, t):
     """A function of time on an array of times (one call per time: user functions are scalar)."""
-    return np.fromiter((function(ti) for ti in t.tolist()), dtype=float, count=t.size)
+    return np.fromiter((float(function(ti)) for ti in t.tolist()), dtype=float, count=t.size)
+
+
+def _finite(name, function):
+    """`function` with every value checked: a non-finite one raises, naming the signal and t."""
+    def checked(t):
+        value = function(t)
+        if not math.isfinite(value):
+            raise ValueError(f"disturbance {name}(t = {float(t)!r}) = {value!r}: the function "
+                             f"given for {name} must return finite values (N m)")
+        return value
+    return checked
 
 
 def _signal(name, value):
-    """A constant or a callable of t, checked once at t = 0."""
+    """A constant or a callable of t, checked once at t = 0 and for finiteness always."""
     if callable(value):
         try:
             probe = value(0.0)
@@ -36,7 +47,7 @@ def _signal(name, value):
                 or not math.isfinite(float(probe))):
             raise ValueError(f"{name}(0.0) = {probe!r} is not allowed: {name} must return a "
                              "finite float (N m)")
-        return value
+        return _finite(name, value)
     constant = as_real(name, value)
     return lambda t: constant
 
