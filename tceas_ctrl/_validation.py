@@ -88,11 +88,16 @@ def instance_or_default(name, value, cls):
     return value
 
 
+#: Largest output grid of a simulation: every output and state is kept on it
+#: (a closed loop has about 40 signals, so 2e6 points are about 0.7 GB).
+MAX_GRID_POINTS = 2_000_001
+
+
 def uniform_grid(t0, T, dt):
     """The output grid ``t0, t0 + dt, ..., T``, checked: ``(t0, T, grid)``.
 
-    ``T > t0`` and ``T - t0`` a whole multiple of ``dt > 0``, or ValueError
-    naming the parameter.
+    ``T > t0``, ``T - t0`` a whole multiple of ``dt > 0``, and at most
+    :data:`MAX_GRID_POINTS` points, or ValueError naming the parameter.
     """
     t0, T = as_real("t0", t0), as_real("T", T)
     if T <= t0:
@@ -103,4 +108,9 @@ def uniform_grid(t0, T, dt):
     if n < 1 or abs(steps - n) > 1e-9 * max(1.0, steps):
         raise ValueError(f"dt = {dt!r} is not allowed: T - t0 = {T - t0!r} s must be a whole "
                          "multiple of dt")
+    if n + 1 > MAX_GRID_POINTS:
+        raise ValueError(f"dt = {dt!r} and T - t0 = {T - t0!r} s give {n + 1} grid points, "
+                         f"above the {MAX_GRID_POINTS} allowed (every signal is kept on the "
+                         "grid): use a larger dt (the solver's steps do not depend on it) or "
+                         "split the run")
     return t0, T, np.linspace(t0, T, n + 1)

@@ -286,3 +286,9 @@ def test_default_solver_is_read_only():
         tc.DEFAULT_SOLVER["rtol"] = 1e-3
     with pytest.raises(TypeError):
         tc.DEFAULT_SOLVER["atol"]["angle"] = 1.0
+
+
+def test_an_output_grid_too_large_is_refused_before_allocating():
+    with pytest.raises(ValueError, match=r"give 100000001 grid points, above the 2000001 "
+                                         "allowed .* use a larger dt"):
+        tc.simulate(tc.closed_loop("ARC"), T=1.0, dt=1e-8)
