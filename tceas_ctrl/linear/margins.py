@@ -49,6 +49,17 @@ class LoopMargins:
     stability_margin : float
         ``min |1 + L(j w)|`` over the grid (the inverse of the peak
         sensitivity).
+    stable : bool
+        Whether the closed loop ``1 + L = 0`` is stable (its poles, from the
+        state-space model). The margins of an unstable loop are not margins.
+    grid : tuple of float
+        ``(lowest, highest)`` frequency searched, rad/s.
+
+    Notes
+    -----
+    Without a gain crossover in the grid (``|L|`` stays on one side of 1),
+    `gain_crossover`, `phase_margin` and `delay_margin` are NaN and
+    :attr:`note` says why; nothing is reported as an infinite margin.
     """
 
     gain_margin: float
@@ -58,6 +69,20 @@ class LoopMargins:
     phase_crossovers: tuple
     delay_margin: float
     stability_margin: float
+    stable: bool = True
+    grid: tuple = (math.nan, math.nan)
+    above_one: bool = False
+
+    @property
+    def note(self):
+        """Why the margins are not plain numbers ('' if they are)."""
+        if not self.stable:
+            return "the closed loop is unstable"
+        if math.isnan(self.gain_crossover):
+            side = "above" if self.above_one else "below"
+            return (f"no gain crossover in [{self.grid[0]:g}, {self.grid[1]:g}] rad/s "
+                    f"(|L| stays {side} 1)")
+        return ""
 
     def to_dict(self):
         return dict(self.__dict__)
@@ -125,7 +150,7 @@ def loop_margins(L, omega=None):
         pm = (pm + 180.0) % 360.0 - 180.0
         delay = math.radians(pm) / wgc
     else:
-        wgc, pm, delay = math.nan, math.inf, math.inf
+        wgc, pm, delay = math.nan, math.nan, math.nan
     # phase crossovers: L(j w) crosses the negative real axis
     cross = np.flatnonzero((np.diff(np.sign(H.imag)) != 0) & (H.real[:-1] < 0))
     wpc = tuple(float(_refine(lambda w: _response(L, w).imag, omega, int(k)))
@@ -144,7 +169,23 @@ def loop_margins(L, omega=None):
     return LoopMargins(gain_margin=float(upper), lower_gain_margin=float(lower),
                        phase_margin=float(pm), gain_crossover=float(wgc),
                        phase_crossovers=wpc, delay_margin=float(delay),
-                       stability_margin=sm)
+                       stability_margin=sm, stable=_closed_loop_stable(L),
+                       grid=(float(omega[0]), float(omega[-1])),
+                       above_one=bool(mag[0] > 1.0))
+
+
+def _closed_loop_stable(L):
+    """Stability of ``1 + L = 0`` from the state-space model of the SISO `L`."""
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (L.A, L.B, L.C, L.D))
+    if A.size == 0:
+        return True
+    closed = A - B @ C / (1.0 + D[0, 0])
+    poles = np.linalg.eigvals(closed)
+    if ct.isdtime(L, strict=True):
+        from .sampled import is_stable
+        return is_stable(poles)
+    # the adaptive law's integrators sit at s = 0 (see tceas_ctrl.linear.sampled)
+    return bool(np.all(poles.real[np.abs(poles) > 1e-6] < 0.0))
 
 
 def zoh_sample_rate(margins, remaining_phase_margin=45.0):
@@ -163,10 +204,14 @@ def zoh_sample_rate(margins, remaining_phase_margin=45.0):
     Returns
     -------
     float
-        Minimum sample rate, Hz (inf if no margin is left to spend).
+        Minimum sample rate, Hz (inf if no margin is left to spend; NaN if
+        the loop has no crossover in the grid or is unstable, see
+        :attr:`LoopMargins.note`).
     """
     pm_r = check_range("remaining_phase_margin", remaining_phase_margin, 0.0, 180.0,
                        unit="deg")
+    if margins.note:
+        return math.nan         # no crossover, or an unstable loop: no rate keeps a margin
     spare = math.radians(margins.phase_margin - pm_r)
     if spare <= 0:
         return math.inf

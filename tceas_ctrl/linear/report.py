@@ -233,6 +233,7 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
                     "phase_margin_deg": m.phase_margin, "delay_margin_us": 1e6 * m.delay_margin,
                     "gain_margin": m.gain_margin, "lower_gain_margin": m.lower_gain_margin,
                     "zoh_min_rate_hz": zoh_sample_rate(m, cfg.remaining_phase_margin),
+                    "note": m.note,
                     "analytic_crossover_rad_s": analytic[axis]["crossover"],
                     "analytic_phase_margin_deg": analytic[axis]["phase_margin"]})
     _write_csv(out / "margins.csv", margin_rows)
@@ -240,9 +241,11 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
                "PM (deg)", "delay margin (us)", "GM", "lower GM",
                f"ZOH rate for PM {cfg.remaining_phase_margin:g} deg (kHz)"],
               [[f"({r['qh']:g}, {r['qa']:g}, {r['wh']:g}, {r['wa']:g})", r["break_at"],
-                r["other_loop"], _f(r["gain_crossover_rad_s"], 6), _f(r["phase_margin_deg"], 6),
-                _f(r["delay_margin_us"]), _f(r["gain_margin"]), _f(r["lower_gain_margin"]),
-                _f(r["zoh_min_rate_hz"] / 1e3)] for r in margin_rows])
+                r["other_loop"], r["note"] or _f(r["gain_crossover_rad_s"], 6),
+                *(["-"] * 5 if r["note"] else [
+                    _f(r["phase_margin_deg"], 6), _f(r["delay_margin_us"]), _f(r["gain_margin"]),
+                    _f(r["lower_gain_margin"]), _f(r["zoh_min_rate_hz"] / 1e3)])]
+               for r in margin_rows])
     doc.para("Margins are computed on the state-space model: its frequency response on a "
              "dense grid, each crossing refined by root finding on L(jw), cross-checked "
              "against control.stability_margins on the same response (a transfer-function "
@@ -359,8 +362,11 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
         f"crossover {h['crossover']:.0f} rad/s ({h['crossover'] / (2 * math.pi):.0f} Hz) "
         f"vertical and {a['crossover']:.0f} rad/s ({a['crossover'] / (2 * math.pi):.0f} Hz) "
         f"horizontal, phase margin {h['phase_margin']:.1f} and {a['phase_margin']:.1f} deg. "
-        f"Over the map the phase margin varies between {pm_all.min():.4f} and "
-        f"{pm_all.max():.4f} deg.",
+        (f"Over the map the phase margin varies between {np.nanmin(pm_all):.4f} and "
+         f"{np.nanmax(pm_all):.4f} deg" if np.isfinite(pm_all).any() else
+         "No point of the map has a gain crossover in the frequency grid")
+        + (f" ({int(np.sum(~np.isfinite(pm_all)))} of {pm_all.size} loops have no gain "
+           "crossover in the grid or are unstable)." if not np.isfinite(pm_all).all() else "."),
         f"The delay margins are {1e6 * h['delay_margin']:.0f} us and "
         f"{1e6 * a['delay_margin']:.0f} us: a loop delay of "
         f"{1e6 * min(h['delay_margin'], a['delay_margin']):.0f} us destabilises the "

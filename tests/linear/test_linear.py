@@ -260,3 +260,16 @@ def test_cli_linear_report_rejects_a_bad_config(tmp_path):
     assert done.returncode == 2 and "unknown key(s) ['gain']" in done.stderr
 
 
+
+
+def test_no_crossover_and_unstable_loops_are_said_so():
+    import control as ct
+    from tceas_ctrl.linear import loop_margins, zoh_sample_rate
+    small = ct.ss(ct.tf([1.0], [1.0, 1.0]) * 0.1)        # |L| < 1 everywhere
+    m = loop_margins(small)
+    assert math.isnan(m.gain_crossover) and math.isnan(m.phase_margin)
+    assert m.note == "no gain crossover in [0.1, 1e+06] rad/s (|L| stays below 1)"
+    assert math.isnan(zoh_sample_rate(m))
+    unstable = ct.ss(ct.tf([10.0], [1.0, -1.0, 0.0]))   # an open-loop pole in the RHP
+    m = loop_margins(unstable)
+    assert not m.stable and m.note == "the closed loop is unstable"
