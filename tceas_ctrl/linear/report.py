@@ -362,7 +362,7 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
         f"crossover {h['crossover']:.0f} rad/s ({h['crossover'] / (2 * math.pi):.0f} Hz) "
         f"vertical and {a['crossover']:.0f} rad/s ({a['crossover'] / (2 * math.pi):.0f} Hz) "
         f"horizontal, phase margin {h['phase_margin']:.1f} and {a['phase_margin']:.1f} deg. "
-        (f"Over the map the phase margin varies between {np.nanmin(pm_all):.4f} and "
+        + (f"Over the map the phase margin varies between {np.nanmin(pm_all):.4f} and "
          f"{np.nanmax(pm_all):.4f} deg" if np.isfinite(pm_all).any() else
          "No point of the map has a gain crossover in the frequency grid")
         + (f" ({int(np.sum(~np.isfinite(pm_all)))} of {pm_all.size} loops have no gain "
