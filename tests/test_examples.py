@@ -33,7 +33,8 @@ def test_example_is_a_percent_script_with_a_title(path):
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
 def test_example_opens_as_a_notebook(path):
-    jupytext = pytest.importorskip("jupytext")
+    jupytext = pytest.importorskip("jupytext", reason="jupytext comes with the docs extra: "
+                                   "pip install '.[docs]'")
     notebook = jupytext.read(path)
     kinds = [cell.cell_type for cell in notebook.cells]
     assert kinds.count("markdown") >= 2 and kinds.count("code") >= 2

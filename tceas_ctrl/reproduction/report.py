@@ -178,8 +178,8 @@ def check_claims(results, scenario="road"):
         moved = max(moved, float(np.max(np.abs(x[:, -1] - x[:, 0]))))
     claims.append({"claim": "the estimates stay in [theta_min, theta_max]", "paper": None,
                    "ours": "yes" if inside else "no",
-                   "detail": f"largest change of an estimate in a run: "
-                                             f"{moved:.3g}"})
+                   "detail": "checked on every stored value of every run's estimates (the raw "
+                             f"states); largest change of an estimate in a run: {moved:.3g}"})
     # 7. servo tracking is less accurate than positioning
     for axis, (pos, servo) in {"h": (1, 3), "a": (2, 4)}.items():
         ours_p, ours_s = table_rows(results, pos, scenario), table_rows(results, servo, scenario)
@@ -201,7 +201,7 @@ def check_claims(results, scenario="road"):
 
 
 def _prediction(results, scenario):
-    """Quasi-static prediction of the error from the disturbance: z1 = -D / (k1 kz).
+    """Quasi-static prediction of the error from the disturbance: z1 = +D / (k1 kz).
 
     Returns rows ``(reference, axis, predicted Me, simulated Me, disturbance RMS,
     disturbance peak, mean M)``.
@@ -366,8 +366,9 @@ def write_report(results, out_dir, meta, scenario="road"):
     lines += [_md_table(["axis", "crossover (rad/s)", "phase margin (deg)",
                          "delay margin (us)", "largest ZOH period, Ts/2 = delay margin (us)"],
                         rows), "",
-              "A disturbance acceleration D far below the crossover leaves the quasi-static "
-              "error `z1 = -D / (k1 (k2 + k2s))`. Our simulated peaks follow that "
+              "A disturbance acceleration `D = (f - d) / M` far below the crossover leaves the "
+              "quasi-static error `z1 = +D / (k1 (k2 + k2s))` (from `z2' = -(k2 + k2s) z2 + D` "
+              "and `z2 = z1' + k1 z1`). Our simulated peaks follow that "
               "prediction from the disturbance signal of the same run:", ""]
     rows = []
     prediction = _prediction(results, scenario)

@@ -114,7 +114,8 @@ def test_spec_files(tmp_path):
 
 
 def test_a_dask_local_cluster_gives_the_same_table(one_job, tmp_path):
-    pytest.importorskip("dask.distributed")
+    pytest.importorskip("dask.distributed", reason="Dask is the [dask] extra: "
+                        "pip install '.[test,dask]'")
     run_campaign(CampaignSpec.from_dict(SMALL), tmp_path, jobs=2, scheduler="local",
                  progress=False)
     assert _table(tmp_path) == _table(one_job)
