@@ -44,24 +44,16 @@ print({k: v for k, v in resp.solver.items() if k != "atol"})
 # %% [markdown]
 # Plot
 # ----
-# Signals are looked up by name. The errors are tiny: this is the ideal
-# continuous loop with an exact model and no disturbance, and with the
-# paper's gains (crossover near 7000 rad/s) friction leaves only
-# nanoradians.
+# Signals are looked up by name (``resp.outputs["z1h"]``), and
+# :func:`tceas_ctrl.plot_loop` draws the usual three rows in one call: the
+# angle against its command, the tracking error (its unit follows the data),
+# the voltage. The errors are tiny: this is the ideal continuous loop with
+# an exact model and no disturbance, and with the paper's gains (crossover
+# near 7000 rad/s) friction leaves only nanoradians.
 
 # %%
-def signal(name):
-    return resp.outputs[resp.output_labels.index(name)]
-
-
-fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True, layout="constrained")
-for col, (axis, label) in enumerate((("h", "vertical"), ("a", "horizontal"))):
-    axes[0, col].plot(resp.time, signal(f"xd{axis}"), "k--", label="reference")
-    axes[0, col].plot(resp.time, signal(f"q{axis}"), label="ARSTC")
-    axes[0, col].set(title=f"{label} axis", ylabel="angle (rad)")
-    axes[0, col].legend()
-    axes[1, col].plot(resp.time, 1e3 * signal(f"z1{axis}"))
-    axes[1, col].set(xlabel="time (s)", ylabel="tracking error (mrad)")
+print("largest vertical error:", abs(resp.outputs["z1h"]).max(), "rad")
+cplt = tc.plot_loop(resp)
 
 # %% [markdown]
 # Metrics (paper tables 1-4)

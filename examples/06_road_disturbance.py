@@ -68,7 +68,7 @@ resp = tc.simulate(hull, T=T, method="RK45", rtol=1e-8, atol={"vehicle": 1e-9, "
 fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True, layout="constrained")
 for ax, (name, unit) in zip(axes, (("hull_z_acc", "m/s^2"), ("hull_pitch_acc", "rad/s^2"),
                                    ("hull_roll_acc", "rad/s^2"))):
-    ax.plot(resp.time, resp.outputs[resp.output_labels.index(name)])
+    ax.plot(resp.time, resp.outputs[name])
     ax.set_ylabel(f"{name}\n({unit})")
 axes[-1].set_xlabel("time (s)")
 
@@ -97,7 +97,7 @@ loop = tc.closed_loop("ARSTC", "positioning", tc.blocks.road_disturbance(seed=0)
 run = tc.simulate(loop, T=T)
 fig, ax = plt.subplots(figsize=(8, 3.5), layout="constrained")
 for name in ("dh", "da"):
-    ax.plot(run.time, 1e-3 * run.outputs[run.output_labels.index(name)], label=name)
+    ax.plot(run.time, 1e-3 * run.outputs[name], label=name)
 ax.set(xlabel="time (s)", ylabel="torque (kN m)")
 ax.legend()
 print(tc.tracking_metrics(run))

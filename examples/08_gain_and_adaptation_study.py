@@ -90,7 +90,7 @@ fig, ax = plt.subplots(figsize=(7, 4), layout="constrained")
 for f in factors:
     adaptation = tc.AdaptationParams(gamma=f * np.asarray(tc.AdaptationParams().gamma))
     resp = tc.simulate(tc.closed_loop("ARSTC", "servo", adaptation_params=adaptation), T=T)
-    estimate = resp.outputs[resp.output_labels.index("thetahat[0]")]
+    estimate = resp.outputs["thetahat[0]"]
     ax.plot(resp.time, estimate, label=f"Gamma x {f:g}")
 ax.axhline(truth[0], color="k", ls="--", label="true fs1h")
 ax.set(xlabel="time (s)", ylabel="estimate of fs1h (N m)", title="how large Gamma must be")

@@ -35,7 +35,7 @@ __all__ = [
     "THETA_NAMES", "TrackingMetrics", "AxisMetrics", "SimulationError", "DEFAULT_SOLVER",
     "LOOP_OUTPUTS", "blocks", "laws", "model", "signals", "compile_loop", "CompiledLoop",
     "AlgebraicLoopError", "absolute_tolerances", "state_kinds", "sampled_loop", "SampledLoop",
-    "sampled_initial_state", "simulate_sampled",
+    "sampled_initial_state", "simulate_sampled", "plot_loop",
 ]
 
 #: Public name -> the submodule defining it.
@@ -48,11 +48,12 @@ _ORIGIN = {
     "LOOP_OUTPUTS": "wiring", "closed_loop": "wiring", "initial_state": "wiring",
     "absolute_tolerances": "wiring", "state_kinds": "wiring", "sampled_loop": "wiring",
     "SampledLoop": "wiring", "sampled_initial_state": "wiring", "simulate_sampled": "hybrid",
+    "plot_loop": "plotting",
     "compile_loop": "engine", "CompiledLoop": "engine", "AlgebraicLoopError": "engine",
 }
 # the submodules an eager import of the names above used to leave as attributes
 _SUBMODULES = ("_validation", "backend", "blocks", "engine", "hybrid", "laws", "metrics", "model",
-               "params", "signals", "simulation", "wiring")
+               "params", "plotting", "signals", "simulation", "wiring")
 
 
 def _version():
