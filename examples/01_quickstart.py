@@ -61,3 +61,6 @@ cplt = tc.plot_loop(resp)
 
 # %%
 print(tc.tracking_metrics(resp))
+
+# %%
+plt.show()
