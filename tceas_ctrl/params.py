@@ -518,6 +518,11 @@ class DigitalParams(_Params):
             raise ValueError(f"DigitalParams.speed_estimator = {self.speed_estimator!r} is not "
                              "allowed: must be one of " + ", ".join(map(repr, SPEED_ESTIMATORS)))
         if self.estimator_bandwidth is not None:
+            if self.speed_estimator in ("exact", "difference"):
+                raise ValueError(f"DigitalParams.estimator_bandwidth = "
+                                 f"{self.estimator_bandwidth!r} is given but speed_estimator = "
+                                 f"{self.speed_estimator!r} has no bandwidth: use 'filtered' "
+                                 "or 'observer', or leave it out")
             _set(self, "estimator_bandwidth", check_range(
                 "DigitalParams.estimator_bandwidth", self.estimator_bandwidth, 0.0,
                 self.rate / 2.0, low_open=True, high_open=True, unit="Hz, below rate / 2"))

@@ -17,8 +17,10 @@ import tceas_ctrl as tc
     ({"slew_limit": (1e5,)}, ValueError, r"slew_limit has shape \(1,\)"),
     ({"encoder_noise": -1e-6}, ValueError, r"encoder_noise = -1e-06"),
     ({"speed_estimator": "kalman"}, ValueError, r"speed_estimator = 'kalman' is not allowed"),
-    ({"rate": 1000.0, "estimator_bandwidth": 500.0}, ValueError,
+    ({"rate": 1000.0, "speed_estimator": "observer", "estimator_bandwidth": 500.0}, ValueError,
      r"estimator_bandwidth = 500.0 is not allowed: must be > 0 and < 500"),
+    ({"estimator_bandwidth": 100.0}, ValueError,
+     r"estimator_bandwidth = 100.0 is given but speed_estimator = 'exact' has no bandwidth"),
     ({"seed": -1}, ValueError, r"DigitalParams.seed = -1"),
 ])
 def test_bad_values_are_refused_by_name(kwargs, error, match):
