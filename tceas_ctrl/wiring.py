@@ -148,11 +148,12 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     # hull motion, if a vehicle is in the loop
     outputs += [s for b in disturbances for s in b.output_labels if s.startswith("hull_")]
     if variant.adaptive:
-        blocks.append(adaptation_block(adaptation_params, model=model, friction=shape))
+        blocks.append(adaptation_block(adaptation_params, controller_model=model,
+                                       controller_friction=shape))
         outputs += THETA_HAT
     blocks += [friction, *disturbances, ref,
-               controller_block(variant, gains, model=model, friction=shape,
-                                adaptation=adaptation_params)]
+               controller_block(variant, gains, controller_model=model,
+                                controller_friction=shape, adaptation_params=adaptation_params)]
 
     _check_names(blocks)
     _check_provided(blocks)
@@ -264,12 +265,14 @@ def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, 
                                  name=f"{name or variant.name}_continuous")
 
     dig_blocks = [ref, encoder_block(digital), speed_estimator_block(digital),
-                  digital_controller_block(variant, gains, model=model, friction=shape,
-                                           adaptation=adaptation_params, digital=digital)]
+                  digital_controller_block(variant, gains, controller_model=model,
+                                           controller_friction=shape,
+                                           adaptation_params=adaptation_params,
+                                           digital=digital)]
     outputs = list(DIGITAL_OUTPUTS)
     if variant.adaptive:
-        dig_blocks.append(digital_adaptation_block(adaptation_params, model=model,
-                                                   friction=shape, digital=digital))
+        dig_blocks.append(digital_adaptation_block(adaptation_params, controller_model=model,
+                                                   controller_friction=shape, digital=digital))
         outputs += THETA_HAT
     dig_blocks += [delay_block(digital), voltage_limit_block(digital)]
     _check_names(dig_blocks)

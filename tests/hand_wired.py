@@ -50,9 +50,10 @@ def fused_closed_loop(controller="ARSTC", reference="positioning", *, dh=None, d
     plant_params = instance_or_default("plant_params", plant_params, PlantParams)
     friction_params = instance_or_default("friction_params", friction_params, FrictionParams)
     signal = as_reference(reference)
-    law = ControlLaw(variant, gains=gains, model=plant_params, friction=friction_params,
-                     adaptation=adaptation_params)
-    adaptive = AdaptiveLaw(adaptation_params, model=plant_params, friction=friction_params)
+    law = ControlLaw(variant, gains=gains, controller_model=plant_params,
+                     controller_friction=friction_params, adaptation_params=adaptation_params)
+    adaptive = AdaptiveLaw(adaptation_params, controller_model=plant_params,
+                           controller_friction=friction_params)
     c = plant_constants(plant_params)
     fh, fa = friction_params.h, friction_params.a
     dh, da, fc, fs = (f or _zero for f in (dh, da, fc, fs))

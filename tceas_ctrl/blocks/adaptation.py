@@ -7,16 +7,17 @@ from ._base import THETA_HAT, Kernel, make_block
 __all__ = ["adaptation_block"]
 
 
-def adaptation_block(params=None, model=None, friction=None, name="adaptation"):
+def adaptation_block(adaptation_params=None, controller_model=None, controller_friction=None,
+                     name="adaptation"):
     """The projected adaptive law ``theta_hat' = Proj(Gamma tau)`` as a block.
 
     Parameters
     ----------
-    params : AdaptationParams, optional
+    adaptation_params : AdaptationParams, optional
         ``Gamma``, the box and ``theta_hat(0)``; the paper's if omitted.
-    model : PlantParams, optional
+    controller_model : PlantParams, optional
         The plant model the controller believes (for ``M``).
-    friction : FrictionParams, optional
+    controller_friction : FrictionParams, optional
         Shape rates of the regressor.
     name : str, optional
         Block name (default ``'adaptation'``).
@@ -35,7 +36,8 @@ def adaptation_block(params=None, model=None, friction=None, name="adaptation"):
     >>> adaptation_block().state_labels[0]
     'thetahat[0]'
     """
-    law = AdaptiveLaw(params, model=model, friction=friction)
+    law = AdaptiveLaw(adaptation_params, controller_model=controller_model,
+                      controller_friction=controller_friction)
     derivative, estimate = law.derivative, law.estimate
 
     def update(t, x, u):

@@ -10,22 +10,22 @@ __all__ = ["controller_block"]
 _NO_ESTIMATE = (0.0,) * 6
 
 
-def controller_block(variant="ARSTC", gains=None, model=None, friction=None, adaptation=None,
-                     name="controller"):
+def controller_block(controller="ARSTC", gains=None, controller_model=None,
+                     controller_friction=None, adaptation_params=None, name="controller"):
     """A tracking controller as a static python-control block.
 
     Parameters
     ----------
-    variant : {'ARSTC', 'ARSC', 'ARC'}
+    controller : {'ARSTC', 'ARSC', 'ARC'}
         Which controller (see :mod:`tceas_ctrl.laws.tracking`).
     gains : ControllerGains, optional
         The paper's gains if omitted.
-    model : PlantParams, optional
+    controller_model : PlantParams, optional
         The plant model the controller believes; the true plant's default
         values if omitted (exact model knowledge, as in the paper).
-    friction : FrictionParams, optional
+    controller_friction : FrictionParams, optional
         Source of the regressor's shape rates (known to the controller).
-    adaptation : AdaptationParams, optional
+    adaptation_params : AdaptationParams, optional
         Only used for the box width of the optional smooth robust term.
     name : str, optional
         Block name (default ``'controller'``).
@@ -44,7 +44,9 @@ def controller_block(variant="ARSTC", gains=None, model=None, friction=None, ada
     >>> len(controller_block("ARSTC").input_labels), len(controller_block("ARSC").input_labels)
     (16, 10)
     """
-    law = ControlLaw(variant, gains=gains, model=model, friction=friction, adaptation=adaptation)
+    law = ControlLaw(controller, gains=gains, controller_model=controller_model,
+                     controller_friction=controller_friction,
+                     adaptation_params=adaptation_params)
     evaluate = law.evaluate
     inputs = REFERENCE_SIGNALS + PLANT_STATES
     if law.variant.friction_feedforward:

@@ -142,8 +142,9 @@ def speed_estimator_block(digital=None, name="speed_estimator"):
                       law=estimator, dt=digital.Ts)
 
 
-def digital_controller_block(variant="ARSTC", gains=None, model=None, friction=None,
-                             adaptation=None, digital=None, name="controller"):
+def digital_controller_block(controller="ARSTC", gains=None, controller_model=None,
+                             controller_friction=None, adaptation_params=None, digital=None,
+                             name="controller"):
     """ARSTC, ARSC or ARC evaluated at the samples on the measured signals.
 
     The same law as :func:`tceas_ctrl.blocks.controller_block` (same
@@ -158,7 +159,9 @@ def digital_controller_block(variant="ARSTC", gains=None, model=None, friction=N
         the controller sees, ``z1h_meas, z1a_meas, z2h_meas, z2a_meas``.
     """
     digital = _digital(digital)
-    law = ControlLaw(variant, gains=gains, model=model, friction=friction, adaptation=adaptation)
+    law = ControlLaw(controller, gains=gains, controller_model=controller_model,
+                     controller_friction=controller_friction,
+                     adaptation_params=adaptation_params)
     evaluate = law.evaluate
     inputs = REFERENCE_SIGNALS + MEASURED_ANGLES + ESTIMATED_SPEEDS
     if law.variant.friction_feedforward:
@@ -175,8 +178,8 @@ def digital_controller_block(variant="ARSTC", gains=None, model=None, friction=N
                       dt=digital.Ts)
 
 
-def digital_adaptation_block(params=None, model=None, friction=None, digital=None,
-                             name="adaptation"):
+def digital_adaptation_block(adaptation_params=None, controller_model=None,
+                             controller_friction=None, digital=None, name="adaptation"):
     """The adaptive law as one projected step per sample.
 
     ``theta_hat[k+1] = clip(theta_hat[k] + Ts Gamma tau[k], theta_min,
@@ -191,7 +194,8 @@ def digital_adaptation_block(params=None, model=None, friction=None, digital=Non
         z2a_meas``; states and outputs ``thetahat[0..5]``.
     """
     digital = _digital(digital)
-    law = AdaptiveLaw(params, model=model, friction=friction)
+    law = AdaptiveLaw(adaptation_params, controller_model=controller_model,
+                      controller_friction=controller_friction)
     step, Ts = law.discrete_step, digital.Ts
 
     def update(t, x, u):

@@ -16,12 +16,12 @@ __all__ = ["tanh_friction_block", "coulomb_viscous_friction_block", "lugre_frict
 _SPEEDS = ("wh", "wa")
 
 
-def tanh_friction_block(params=None, name="friction"):
+def tanh_friction_block(friction_params=None, name="friction"):
     """The paper's smooth tanh friction (spec section 5) as a static block.
 
     Parameters
     ----------
-    params : FrictionParams, optional
+    friction_params : FrictionParams, optional
         True plant friction; the paper's values if omitted.
     name : str, optional
         Block name (default ``'friction'``).
@@ -37,7 +37,7 @@ def tanh_friction_block(params=None, name="friction"):
     >>> [round(float(v), 3) for v in blk.output(0.0, [], [1.0, 0.0])]
     [57.591, 0.0]
     """
-    p = instance_or_default("params", params, FrictionParams)
+    p = instance_or_default("friction_params", friction_params, FrictionParams)
     h, a = p.h, p.a
 
     def output(t, x, u):

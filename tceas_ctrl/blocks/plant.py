@@ -8,12 +8,12 @@ from ._base import PLANT_INPUTS, PLANT_STATES, Kernel, make_block
 __all__ = ["plant_block"]
 
 
-def plant_block(params=None, name="plant"):
+def plant_block(plant_params=None, name="plant"):
     """The TCEAS plant as a python-control block.
 
     Parameters
     ----------
-    params : PlantParams, optional
+    plant_params : PlantParams, optional
         Physical parameters; the paper's if omitted.
     name : str, optional
         Block name (default ``'plant'``).
@@ -38,7 +38,7 @@ def plant_block(params=None, name="plant"):
     >>> plant.input_labels[:4], plant.state_labels
     (['uh', 'ua', 'Tfh', 'Tfa'], ['qh', 'qa', 'wh', 'wa'])
     """
-    params = instance_or_default("params", params, PlantParams)
+    params = instance_or_default("plant_params", plant_params, PlantParams)
     c = plant_constants(params)
 
     def update(t, x, u):

@@ -209,12 +209,12 @@ def road_vehicle_block(profile=None, vehicle=None, name="road_vehicle"):
                       params=vehicle, extra={"profile": road.tceas.params})
 
 
-def mount_load_block(plant=None, vehicle=None, fc=0.0, fs=0.0, name="mount_loads"):
+def mount_load_block(plant_params=None, vehicle=None, fc=0.0, fs=0.0, name="mount_loads"):
     """Disturbance torques on the axes from the hull's motion.
 
     Parameters
     ----------
-    plant : PlantParams, optional
+    plant_params : PlantParams, optional
         The true plant (masses and lengths of the elevating part).
     vehicle : VehicleParams, optional
         Mount position.
@@ -229,7 +229,7 @@ def mount_load_block(plant=None, vehicle=None, fc=0.0, fs=0.0, name="mount_loads
         Inputs ``qh, qa, hull_z_acc, hull_pitch, hull_pitch_acc, hull_roll,
         hull_roll_acc``; outputs ``dh, da, fc, fs``.
     """
-    loads = MountLoads(instance_or_default("plant", plant, PlantParams),
+    loads = MountLoads(instance_or_default("plant_params", plant_params, PlantParams),
                        instance_or_default("vehicle", vehicle, VehicleParams))
     torques = loads.torques
     f_fc, f_fs = _signal("fc", fc), _signal("fs", fs)

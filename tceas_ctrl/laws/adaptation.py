@@ -84,7 +84,7 @@ def project(theta_hat, update, theta_min, theta_max):
     return np.where(blocked, 0.0, update)
 
 
-def adaptation_function(q, qdot, z2, model=None, friction=None):
+def adaptation_function(q, qdot, z2, controller_model=None, controller_friction=None):
     """The unprojected adaptation function ``tau = -phi^T M^-T z2``.
 
     Parameters
@@ -93,8 +93,8 @@ def adaptation_function(q, qdot, z2, model=None, friction=None):
         Angles and speeds (``M`` depends on ``qh``, ``phi`` on the speeds).
     z2 : array_like, shape (2,)
         Second error ``x2 - alpha1``, rad/s.
-    model : PlantParams, optional
-    friction : FrictionParams, optional
+    controller_model : PlantParams, optional
+    controller_friction : FrictionParams, optional
         Shape rates of the regressor.
 
     Returns
@@ -104,7 +104,7 @@ def adaptation_function(q, qdot, z2, model=None, friction=None):
     q = as_array("q", q, (2,))
     qdot = as_array("qdot", qdot, (2,))
     z2 = as_array("z2", z2, (2,))
-    law = AdaptiveLaw(model=model, friction=friction)
+    law = AdaptiveLaw(controller_model=controller_model, controller_friction=controller_friction)
     return np.array(law.tau(q[0], qdot[0], qdot[1], z2[0], z2[1]))
 
 
@@ -113,18 +113,19 @@ class AdaptiveLaw:
 
     Parameters
     ----------
-    params : AdaptationParams, optional
+    adaptation_params : AdaptationParams, optional
         ``Gamma``, the box and ``theta_hat(0)``; the paper's if omitted.
-    model : PlantParams, optional
+        Stored as ``law.params``.
+    controller_model : PlantParams, optional
         Plant parameters the controller believes (for ``M``).
-    friction : FrictionParams, optional
+    controller_friction : FrictionParams, optional
         Shape rates of the regressor.
     """
 
-    def __init__(self, params=None, model=None, friction=None):
-        self.params = _typed("params", params, AdaptationParams)
-        self.model = _typed("model", model, PlantParams)
-        self.friction = _typed("friction", friction, FrictionParams)
+    def __init__(self, adaptation_params=None, controller_model=None, controller_friction=None):
+        self.params = _typed("adaptation_params", adaptation_params, AdaptationParams)
+        self.model = _typed("controller_model", controller_model, PlantParams)
+        self.friction = _typed("controller_friction", controller_friction, FrictionParams)
         self._c = plant_constants(self.model)
         self._gamma = self.params.gamma
         self._fh, self._fa = self.friction.h, self.friction.a

@@ -93,17 +93,17 @@ class ControlLaw:
 
     Parameters
     ----------
-    variant : {'ARSTC', 'ARSC', 'ARC'} or Variant
+    controller : {'ARSTC', 'ARSC', 'ARC'} or Variant
         Which controller.
     gains : ControllerGains, optional
         The paper's gains if omitted.
-    model : PlantParams, optional
+    controller_model : PlantParams, optional
         Plant parameters the controller uses for ``M, K, C, G``; the paper's
-        (exact model knowledge) if omitted.
-    friction : FrictionParams, optional
+        (exact model knowledge) if omitted. Stored as ``law.model``.
+    controller_friction : FrictionParams, optional
         Source of the regressor's shape rates ``fs2, fs3, fc2``, which the
-        controller knows. Its amplitudes are not used.
-    adaptation : AdaptationParams, optional
+        controller knows. Its amplitudes are not used. Stored as ``law.friction``.
+    adaptation_params : AdaptationParams, optional
         Needed only for the box width in the smooth robust term.
 
     Examples
@@ -115,15 +115,16 @@ class ControlLaw:
     42.678
     """
 
-    def __init__(self, variant="ARSTC", gains=None, model=None, friction=None, adaptation=None):
-        if isinstance(variant, Variant):
-            self.variant = variant
+    def __init__(self, controller="ARSTC", gains=None, controller_model=None,
+                 controller_friction=None, adaptation_params=None):
+        if isinstance(controller, Variant):
+            self.variant = controller
         else:
-            self.variant = VARIANTS[check_choice("controller", variant, tuple(VARIANTS))]
+            self.variant = VARIANTS[check_choice("controller", controller, tuple(VARIANTS))]
         self.gains = _typed("gains", gains, ControllerGains)
-        self.model = _typed("model", model, PlantParams)
-        self.friction = _typed("friction", friction, FrictionParams)
-        self.adaptation = _typed("adaptation", adaptation, AdaptationParams)
+        self.model = _typed("controller_model", controller_model, PlantParams)
+        self.friction = _typed("controller_friction", controller_friction, FrictionParams)
+        self.adaptation = _typed("adaptation_params", adaptation_params, AdaptationParams)
         g, v = self.gains, self.variant
         self._c = plant_constants(self.model)
         self._k1h, self._k1a = g.k1

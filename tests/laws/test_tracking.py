@@ -83,7 +83,7 @@ def test_smooth_robust_term_bounds_the_uncertainty(variant, rng):
     eps, delta_d = 1e-3, 0.5
     box = AdaptationParams()
     law = ControlLaw(variant, gains=ControllerGains(robust="smooth", eps=eps, delta_d=delta_d),
-                     adaptation=box)
+                     adaptation_params=box)
     none = ControlLaw(variant, gains=ControllerGains(k2s=(0.0, 0.0)))
     lo, hi = np.array(box.theta_min), np.array(box.theta_max)
     width = hi - lo if variant == "ARSTC" else np.maximum(abs(lo), abs(hi))
@@ -125,6 +125,6 @@ def test_bad_arguments():
         law([0, 0], [0, 0], [np.nan, 0], [0, 0], [0, 0])
     with pytest.raises(TypeError, match="gains"):
         ControlLaw(gains={"k1": 1})
-    with pytest.raises(TypeError, match="model"):
-        ControlLaw(model=FrictionParams())
-    assert ControlLaw(model=PlantParams(mh=2000.0)).model.mh == 2000.0
+    with pytest.raises(TypeError, match="controller_model = FrictionParams"):
+        ControlLaw(controller_model=FrictionParams())
+    assert ControlLaw(controller_model=PlantParams(mh=2000.0)).model.mh == 2000.0
