@@ -156,7 +156,6 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     iu = [dig.output_labels.index(s) for s in ("uh", "ua")]
     angles = [(s, cont.state_labels.index(f"plant_{s}")) for s in ("qh", "qa")]
     f = cont.generated(tabulated=True)
-    f_direct = cont.generated()
     d_step = dig.generated(tabulated=True, outputs=True)
     h = Ts / substeps
     step = _stepper(f, method, h)
@@ -185,7 +184,7 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
             u = (yd[iu[0]], yd[iu[1]])
             while g < grid.size and k_of[g] == k:      # grid points in this period
                 X_grid[:, g] = xc if lag[g] == 0.0 else _partial(
-                    f_direct, method, t, xc, u, lag[g], h, partial_evaluations)
+                    cont, f, method, t, xc, u, lag[g], h, partial_evaluations)
                 g += 1
             base = k * stages
             x = xc
@@ -225,22 +224,19 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     return resp
 
 
-def _partial(f, method, t, x, u, tau, h, counter):
-    """State at ``t + tau`` (``0 < tau < Ts``) by steps of at most `h`, sources evaluated."""
+def _partial(cont, f, method, t, x, u, tau, h, counter):
+    """State at ``t + tau`` (``0 < tau < Ts``) by the same steps, of at most `h`.
+
+    The sources are tabulated for these stage times only; `f` is the
+    tabulated right-hand side the periods use.
+    """
     n = max(1, math.ceil(tau / h - 1e-9))
     counter[0] += n * SAMPLED_METHODS[method][0]
     step_h = tau / n
-    x = np.asarray(x, dtype=float)
+    step = _stepper(f, method, step_h)
+    table = [tuple(col) for col in cont.source_table(t + 0.5 * step_h * np.arange(2 * n + 1)).T]
     for j in range(n):
-        tj = t + j * step_h
-        k1 = np.asarray(f(tj, x, u))
-        k2 = np.asarray(f(tj + step_h / 2, x + step_h / 2 * k1, u))
-        if method == "rk2":
-            x = x + step_h * k2
-            continue
-        k3 = np.asarray(f(tj + step_h / 2, x + step_h / 2 * k2, u))
-        k4 = np.asarray(f(tj + step_h, x + step_h * k3, u))
-        x = x + step_h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = step(t + j * step_h, x, u, table[2 * j], table[2 * j + 1], table[2 * j + 2])
     return x
 
 

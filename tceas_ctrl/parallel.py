@@ -12,7 +12,8 @@ import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-__all__ = ["Progress", "worker_pool", "available_cores", "run_many", "stop_workers",
+__all__ = ["Progress", "worker_pool", "available_cores", "run_many", "imap_unordered",
+           "stop_workers",
            "Interrupted", "terminate_as_interrupt"]
 
 
@@ -127,6 +128,27 @@ def terminate_as_interrupt():
         signal.signal(signal.SIGTERM, previous)
 
 
+def imap_unordered(function, items, pool=None, jobs=1):
+    """Yield ``(index, function(item))`` as each finishes; in-process if `pool` is None.
+
+    At most ``2 * jobs`` tasks are queued at once, so an interruption leaves
+    little to cancel.
+    """
+    items = list(items)
+    if pool is None:
+        for i, item in enumerate(items):
+            yield i, function(item)
+        return
+    queue, running = list(enumerate(items))[::-1], {}
+    while queue or running:
+        while queue and len(running) < 2 * jobs:      # a short backlog per worker
+            i, item = queue.pop()
+            running[pool.submit(function, item)] = i
+        done, _ = wait(running, return_when=FIRST_COMPLETED)
+        for future in done:
+            yield running.pop(future), future.result()
+
+
 def run_many(function, items, pool=None, jobs=1, progress=None, label=str):
     """``[function(item) for item in items]``, in `pool` if given, in the order of `items`.
 
@@ -135,21 +157,8 @@ def run_many(function, items, pool=None, jobs=1, progress=None, label=str):
     """
     items = list(items)
     results = [None] * len(items)
-    if pool is None:
-        for i, item in enumerate(items):
-            results[i] = function(item)
-            if progress is not None:
-                progress.step(label(item))
-        return results
-    queue, running = list(enumerate(items))[::-1], {}
-    while queue or running:
-        while queue and len(running) < 2 * jobs:      # a short backlog per worker
-            i, item = queue.pop()
-            running[pool.submit(function, item)] = (i, item)
-        done, _ = wait(running, return_when=FIRST_COMPLETED)
-        for future in done:
-            i, item = running.pop(future)
-            results[i] = future.result()
-            if progress is not None:
-                progress.step(label(item))
+    for i, result in imap_unordered(function, items, pool, jobs):
+        results[i] = result
+        if progress is not None:
+            progress.step(label(items[i]))
     return results

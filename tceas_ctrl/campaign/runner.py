@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from ..outputs import finish, prepare
-from ..parallel import Progress, available_cores, worker_pool
+from ..parallel import Progress, available_cores, imap_unordered, worker_pool
 from .runs import draw_values, execute_task, row_columns
 from .spec import SpecError
 
@@ -87,18 +87,8 @@ class _Local:
         return self._context.__exit__(*exc)
 
     def map_unordered(self, function, tasks):
-        if self.pool is None:
-            for task in tasks:
-                yield function(task)
-            return
-        from concurrent.futures import FIRST_COMPLETED, wait
-        pending, running = list(tasks)[::-1], set()
-        while pending or running:
-            while pending and len(running) < 2 * self.jobs:
-                running.add(self.pool.submit(function, pending.pop()))
-            done, running = wait(running, return_when=FIRST_COMPLETED)
-            for future in done:
-                yield future.result()
+        for _, result in imap_unordered(function, tasks, self.pool, self.jobs):
+            yield result
 
 
 class _Dask:
