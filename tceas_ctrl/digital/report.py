@@ -9,6 +9,7 @@ import math
 from pathlib import Path
 
 from ..reproduction.paper import AXES, CONTROLLERS, PAPER_TABLES, TABLE_RUNS
+from ..reporting import format_number as _g, markdown_table
 from ..reproduction.report import TIE
 
 __all__ = ["write_report", "render_report"]
@@ -21,20 +22,8 @@ _SWEEP_TITLES = {"encoder_bits": "Encoder resolution (bits per revolution)",
                  "voltage_limit": "Voltage limit (V; inf: none)"}
 
 
-def _g(x, digits=4):
-    if isinstance(x, str):
-        return x
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "-"
-    if isinstance(x, float) and math.isinf(x):
-        return "inf"
-    return f"{x:.{digits}g}"
-
-
 def _table(header, rows):
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(_g(c) for c in row) + " |" for row in rows]
-    return lines
+    return [markdown_table(header, rows)]
 
 
 def _configuration(p, scale):

@@ -6,10 +6,7 @@ tables as CSV: operating points, margins per point and loop-breaking point,
 the margin map, the friction's local slope.
 """
 
-import base64
 import csv
-import html
-import io
 import json
 import math
 from dataclasses import dataclass, field
@@ -23,6 +20,7 @@ from ..laws.tracking import VARIANTS
 from ..model.mechanics import matrices
 from ..outputs import finish, prepare
 from ..params import ControllerGains, DigitalParams
+from ..reporting import Document, format_number as _f
 from .analytic import analytic_loop, analytic_loop_system
 from .linearize import linear_blocks, linear_plant, loop_transfer, loop_transfer_matrix
 from .maps import friction_slope, margin_map
@@ -116,66 +114,6 @@ def _write_csv(path, rows):
         writer.writerows(rows)
 
 
-def _table(header, rows):
-    md = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    md += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    cells = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>"
-                   for row in rows)
-    return "\n".join(md), f"<table><thead><tr>{cells}</tr></thead><tbody>{body}</tbody></table>"
-
-
-class _Doc:
-    """Markdown and HTML built side by side."""
-
-    def __init__(self, out):
-        self.out, self.md, self.html, self.files = out, [], [], []
-
-    def heading(self, text, level=2):
-        self.md += ["#" * level + " " + text, ""]
-        self.html.append(f"<h{level}>{html.escape(text)}</h{level}>")
-
-    def para(self, text):
-        self.md += [text, ""]
-        self.html.append(f"<p>{html.escape(text)}</p>")
-
-    def items(self, texts):
-        self.md += [f"* {t}" for t in texts] + [""]
-        self.html.append("<ul>" + "".join(f"<li>{html.escape(t)}</li>" for t in texts) + "</ul>")
-
-    def table(self, header, rows):
-        md, tbl = _table(header, rows)
-        self.md += [md, ""]
-        self.html.append(tbl)
-
-    def figure(self, fig, name, caption):
-        path = self.out / f"{name}.png"
-        fig.savefig(path, dpi=110)
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format="png", dpi=110)
-        data = base64.b64encode(buffer.getvalue()).decode("ascii")
-        self.files.append(path.name)
-        self.md += [f"![{caption}]({path.name})", "", f"*{caption}*", ""]
-        self.html.append(f'<figure><img alt="{html.escape(caption)}" '
-                         f'src="data:image/png;base64,{data}"><figcaption>'
-                         f"{html.escape(caption)}</figcaption></figure>")
-
-
-_STYLE = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em;"
-          "line-height:1.4}table{border-collapse:collapse;margin:1em 0;font-size:90%}"
-          "td,th{border:1px solid #bbb;padding:.2em .5em;text-align:right}"
-          "th{background:#eee}img{max-width:100%}figure{margin:1em 0}"
-          "figcaption{font-style:italic;font-size:90%}")
-
-
-def _f(x, digits=4):
-    if isinstance(x, float) and math.isinf(x):
-        return "inf"
-    if isinstance(x, float) and math.isnan(x):
-        return "-"
-    return f"{x:.{digits}g}"
-
-
 def linear_report(out, config=None, command="tceas-ctrl linear-report"):
     """Write the linear analysis report to `out`.
 
@@ -193,7 +131,7 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
     """
     cfg = config or LinearReportConfig()
     out = prepare(out, command)
-    doc = _Doc(out)
+    doc = Document(out)
     kw = {"gains": cfg.gains}
     doc.heading(f"Linear analysis of the {cfg.controller} loop", 1)
     doc.para(f"Command: {command}. tceas-ctrl {__version__}. Gains k1 = {cfg.gains.k1}, "
@@ -386,10 +324,8 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
         + f"). Beside the loop's stiffness (k1 (k2 + k2s) M11 = {k_loop:.2g} N m/rad for the "
         "vertical axis) these slopes are negligible, which is why the margins do not move.",
     ])
-    (out / "report.md").write_text("\n".join(doc.md))
-    (out / "report.html").write_text(
-        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>Linear analysis</title>"
-        f"<style>{_STYLE}</style></head><body>" + "\n".join(doc.html) + "</body></html>")
+    (out / "report.md").write_text(doc.markdown())
+    (out / "report.html").write_text(doc.html_page("Linear analysis"))
     (out / "config.json").write_text(json.dumps(cfg.to_dict(), indent=2))
     files = doc.files + ["report.md", "report.html", "config.json", "operating_points.csv",
                          "margins.csv", "friction_slope.csv", "margin_map.csv",

@@ -13,6 +13,7 @@ from ..signals.reference import ServoReference
 from ..params import AdaptationParams, ControllerGains, FrictionParams, THETA_NAMES
 from ..linear.analytic import analytic_loop
 from ..model.mechanics import dynamics_terms, matrices, plant_constants
+from ..reporting import format_number as _g, markdown_table as _md_table
 from .paper import AXES, CONTROLLERS, PAPER_TABLES, REFERENCES, TABLE_RUNS
 
 __all__ = ["table_rows", "write_tables", "write_comparison", "check_claims", "write_report"]
@@ -51,16 +52,6 @@ def table_rows(results, number, scenario="road"):
     reference, axis = TABLE_RUNS[number]
     return {c: tuple(results[(scenario, reference, c)].metrics[axis][m] for m in _METRICS)
             for c in CONTROLLERS}
-
-
-def _md_table(header, rows):
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
-    return "\n".join(lines)
-
-
-def _g(x, digits=4):
-    return f"{x:.{digits}g}"
 
 
 def write_tables(results, out_dir, scenario="road"):
