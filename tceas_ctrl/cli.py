@@ -201,6 +201,11 @@ def _linear_config(args):
 
 #: Longest horizon of ``reproduce``, s: 1e5 points of the 1 ms grid per signal.
 MAX_T = 100.0
+#: Shortest horizon of ``reproduce``, s: 100 points of the 1 ms grid, below which the
+#: tables would be statistics of the first milliseconds of the transient.
+MIN_T = 0.1
+#: The paper's horizon, s: the calibrated scenario fits its table-1 Me, taken over 10 s.
+PAPER_T = 10.0
 
 
 def _check_reproduce(args):
@@ -208,6 +213,13 @@ def _check_reproduce(args):
     if args.T > MAX_T:
         raise ValueError(f"--T {args.T!r} is not allowed: must be <= {MAX_T:g} s (memory: each "
                          "run keeps its signals on the 1 ms grid; split a longer study)")
+    if args.T < MIN_T:
+        raise ValueError(f"--T {args.T!r} is not allowed: must be >= {MIN_T:g} s (at least "
+                         f"{MIN_T / 1e-3:.0f} samples of the 1 ms grid per metric)")
+    if args.calibrated and args.T != PAPER_T:
+        raise ValueError(f"--calibrated with --T {args.T:g} is not allowed: the calibrated "
+                         f"scale fits the paper's table-1 Me, which is taken over the paper's "
+                         f"{PAPER_T:g} s; use --T {PAPER_T:g}")
     if args.T <= 3.0:
         print(f"tceas-ctrl: warning: --T {args.T:g} s ends before 3 s, where the servo command "
               "departs from the positioning one: tables 3 and 4 will repeat tables 1 and 2 "

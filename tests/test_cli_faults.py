@@ -19,6 +19,8 @@ def _cli(*args, cwd=None):
     (["reproduce", "--T", "200"], "--T 200.0 is not allowed: must be <= 100 s"),
     (["reproduce", "--T", "5.0005"], "whole multiple of the 1 ms output grid"),
     (["reproduce", "--T", "inf"], "--T: 'inf' is not allowed"),
+    (["reproduce", "--T", "0.001"], r"--T 0.001 is not allowed: must be >= 0.1 s"),
+    (["reproduce", "--T", "2", "--calibrated"], "--calibrated with --T 2 is not allowed"),
     (["linear-report", "--config", "missing.json"], "--config 'missing.json' is not allowed"),
     (["digital", "--rate", "1e-9"], "DigitalParams.rate = 1e-09 is not allowed"),
     (["campaign", "--draws", "1", "--T", "0.0105"], "T a whole multiple of dt"),
