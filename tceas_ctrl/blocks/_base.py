@@ -15,6 +15,8 @@ compiled loop of :mod:`tceas_ctrl.engine` calls. :func:`block_info` reads
 it (None for a block that is not ours).
 """
 
+import dataclasses
+import types
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
@@ -158,6 +160,35 @@ def block_info(block):
     return info if isinstance(info, BlockInfo) else None
 
 
+def parameter_names(obj, depth=3):
+    """Names of the dataclass fields in `obj`, its fields and (for a law) its attributes."""
+    names = set()
+    if depth == 0 or obj is None or isinstance(obj, (str, bytes, int, float, np.ndarray)):
+        return names
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        for f in dataclasses.fields(obj):
+            names.add(f.name)
+            names |= parameter_names(getattr(obj, f.name), depth - 1)
+    elif isinstance(obj, (tuple, list)):
+        for item in obj:
+            names |= parameter_names(item, depth - 1)
+    elif hasattr(obj, "__dict__") and not isinstance(obj, (types.FunctionType, type)):
+        for key, value in vars(obj).items():
+            if not key.startswith("_"):
+                names |= parameter_names(value, depth - 1)
+    return names
+
+
+def _refuse_params(name, params, own):
+    """python-control passed ``params`` naming this block's parameters: refuse, not ignore."""
+    hit = sorted(own.intersection(params))
+    raise ValueError(
+        f"params {hit} reached block {name!r}, but tceas-ctrl blocks take no python-control "
+        "params (the values would be ignored): their parameters are bound when the block is "
+        "built, e.g. closed_loop(..., plant_params=PlantParams(...)) or "
+        "plant_block(plant_params=...); build a new loop instead of passing params=")
+
+
 def make_block(kernel, inputs, outputs, states, name, role, *, feedthrough, initial_state=None,
                state_kinds=None, tolerance_scales=None, params=None, law=None, extra=None,
                dt=0):
@@ -170,15 +201,23 @@ def make_block(kernel, inputs, outputs, states, name, role, *, feedthrough, init
     states = tuple(states or ())
     k_out, k_upd = kernel.output, kernel.update
 
-    updfcn = outfcn = None
-    if k_upd is not None:
-        def updfcn(t, x, u, _params):
-            return np.array(k_upd(t, x.tolist(), u.tolist()), dtype=float)
-    if k_out is not None:
-        def outfcn(t, x, u, _params):
-            return np.array(k_out(t, x.tolist(), u.tolist()), dtype=float)
+    # python-control hands every block of an interconnect the merged params of all
+    # blocks (a user's block may have some) plus those of the call: refuse those that
+    # name one of this block's own parameters, which would otherwise be ignored
+    own = frozenset(parameter_names(params) | parameter_names(law))
+    def updfcn(t, x, u, params):
+        if params and not own.isdisjoint(params):
+            _refuse_params(name, params, own)
+        return np.array(k_upd(t, x.tolist(), u.tolist()), dtype=float)
+
+    def outfcn(t, x, u, params):
+        if params and not own.isdisjoint(params):
+            _refuse_params(name, params, own)
+        return np.array(k_out(t, x.tolist(), u.tolist()), dtype=float)
+
     kwargs = {"states": list(states)} if states else {}    # static: leave states unset
-    block = ct.nlsys(updfcn, outfcn, inputs=list(inputs), outputs=list(outputs), name=name,
+    block = ct.nlsys(updfcn if k_upd is not None else None,
+                     outfcn if k_out is not None else None, inputs=list(inputs), outputs=list(outputs), name=name,
                      params={}, dt=dt, **kwargs)
     kinds = tuple(state_kinds) if state_kinds is not None else ("other",) * len(states)
     block.tceas = BlockInfo(

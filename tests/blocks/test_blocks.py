@@ -14,6 +14,7 @@ from tceas_ctrl.blocks import (CONTROL_INPUTS, ERRORS, PLANT_INPUTS, PLANT_STATE
 from tceas_ctrl.laws import AdaptiveLaw, ControlLaw
 from tceas_ctrl.model import forward_dynamics, friction_torque
 from tceas_ctrl.params import AdaptationParams, FrictionParams, PlantParams
+from tceas_ctrl.wiring import closed_loop, initial_state
 
 ALL_BLOCKS = [plant_block, tanh_friction_block, coulomb_viscous_friction_block,
               lugre_friction_block, reference_block, controller_block, adaptation_block,
@@ -51,8 +52,21 @@ def test_two_blocks_with_different_parameters_keep_their_own():
     out = both.output(0.0, [], w)
     assert out[0] == pytest.approx(friction_torque(w, weak.tceas.params)[0])
     assert out[1] == pytest.approx(friction_torque(w)[0])
-    # and python-control's params argument cannot reach into a block
-    np.testing.assert_array_equal(out, both.output(0.0, [], w, params={"fs1": 0.0, "h": 1.0}))
+    # and python-control's params argument is refused, not silently ignored
+    with pytest.raises(ValueError, match=r"params \['fs1'\] reached block 'weak', but "
+                       "tceas-ctrl blocks take no python-control params"):
+        both.output(0.0, [], w, params={"fs1": 0.0})
+    # names that are none of the blocks' parameters belong to other (user) blocks
+    np.testing.assert_array_equal(out, both.output(0.0, [], w, params={"k": 5.0}))
+
+
+def test_params_of_input_output_response_are_refused():
+    loop = closed_loop("ARC", "positioning")
+    with pytest.raises(ValueError, match="take no python-control params"):
+        ct.input_output_response(loop, np.linspace(0.0, 0.01, 3), 0.0, initial_state(loop),
+                                 params={"mh": 2.0})
+    with pytest.raises(ValueError, match="take no python-control params"):
+        ct.linearize(loop, initial_state(loop), [], params={"mh": 2.0})
 
 
 def test_plant_block_is_forward_dynamics(rng):
