@@ -474,6 +474,59 @@ class CompiledLoop:
                 block_inputs(block)
         return UB, Y
 
+    def first_nonfinite(self, t, x, u=None):
+        """Where a non-finite value first appears in the diagram at ``(t, x, u)``.
+
+        Evaluates every block once, in signal order, and returns the first
+        block whose outputs (or, failing that, state derivatives) are NaN or
+        infinite although its states and inputs are finite: the block that
+        made the value, not one it reached.
+
+        Returns
+        -------
+        str or None
+            For example ``"output 'dh' of block 'mydist' = nan at t = 0.0054 s
+            (its inputs are finite)"``; None if every signal is finite.
+        """
+        x = np.asarray(x, dtype=float).reshape(-1)
+        U = None if u is None else np.asarray(u, dtype=float).reshape(-1, 1)
+        with np.errstate(all="ignore"):
+            UB, Y = self.signals([t], x.reshape(-1, 1), U)
+        UB, Y = UB[:, 0], Y[:, 0]
+        labels = [lab for block in self._layout.blocks for lab in block.output_labels]
+
+        def finite(values):
+            return bool(np.all(np.isfinite(values)))
+
+        for b in self._order:
+            block = self._blocks[b]
+            ys = Y[block.outputs.start:block.outputs.stop]
+            if finite(ys):
+                continue
+            ins = UB[block.inputs.start:block.inputs.stop]
+            if not (finite(ins) and finite(x[block.states.start:block.states.stop])):
+                continue
+            k = block.outputs.start + int(np.flatnonzero(~np.isfinite(ys))[0])
+            return (f"output {labels[k]!r} of block {block.name!r} = {float(Y[k])!r} at t = {t:.6g} s "
+                    "(its states and inputs are finite)")
+        if not (finite(Y) and finite(UB) and finite(x)):
+            return None                       # non-finite states: made earlier in the run
+        for block in self._blocks:
+            if not block.states or block.kernel.update is None:
+                continue
+            ins = UB[block.inputs.start:block.inputs.stop]
+            with np.errstate(all="ignore"):
+                dx = np.array(block.kernel.update(
+                    t, x[block.states.start:block.states.stop].tolist(), ins.tolist()),
+                    dtype=float)
+            if not finite(dx):
+                label = self.state_labels[block.states.start + int(
+                    np.flatnonzero(~np.isfinite(dx))[0])]
+                what = "next value" if self.discrete else "derivative"
+                return (f"{what} of state {label!r} of block {block.name!r} is not finite "
+                        f"at t = {t:.6g} s (its states and inputs are finite)")
+        return None
+
     def outputs(self, t, X, U=None):
         """The diagram's outputs along a trajectory: shape (noutputs, n), one vectorized pass."""
         UB, Y = self.signals(t, X, U)

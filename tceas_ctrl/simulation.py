@@ -213,18 +213,24 @@ class _Watch:
     """
 
     def __init__(self, rhs, t0):
-        self.rhs, self._state = rhs, [t0, 0]
+        self.rhs, self._state = rhs, [t0, 0, None]
         state = self._state
 
         def function(t, x):
             state[0] = t
             state[1] += 1
+            state[2] = x          # a reference only: read when a run fails
             return rhs(t, x)
         self.function = function
 
     @property
     def t(self):
         return self._state[0]
+
+    @property
+    def x(self):
+        """The state of the last evaluation (None before the first)."""
+        return self._state[2]
 
     @property
     def nfev(self):
@@ -407,11 +413,13 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         raise
     except Exception as exc:
         raise SimulationError(f"simulation of {sys.name!r} raised {type(exc).__name__} at "
-                              f"t = {watch.t:.6g} s: {exc}", watch.t) from exc
+                              f"t = {watch.t:.6g} s: {exc}"
+                              + _diagnosis(sys, feedthrough, watch, inputs, u), watch.t) from exc
 
     if not resp.success:
         raise SimulationError(f"simulation of {sys.name!r} failed at t = {watch.t:.6g} s "
-                              f"(of {T:g} s): {resp.message}", watch.t)
+                              f"(of {T:g} s): {resp.message}"
+                              + _diagnosis(sys, feedthrough, watch, inputs, u), watch.t)
     if resp.time.size != timepts.size:
         raise SimulationError(f"simulation of {sys.name!r} stopped at t = {resp.time[-1]:.6g} s "
                               f"of {T:g} s", float(resp.time[-1]))
@@ -428,6 +436,18 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     resp.solver = {**settings, **kwargs, "jacobian": jacobian if isinstance(jacobian, str)
                    else "array", "engine": engine, "nfev": watch.nfev, "t_reached": watch.t}
     return resp
+
+
+def _diagnosis(sys, feedthrough, watch, inputs, u):
+    """``'; <where a NaN or inf was made>'`` at the last evaluation of a failed run, or ''."""
+    if watch.x is None:
+        return ""
+    try:
+        found = compile_loop(sys, feedthrough).first_nonfinite(
+            watch.t, np.array(watch.x, dtype=float), inputs[:, 0] if u is None else u(watch.t))
+    except Exception:         # a diagram the engine cannot compile: no diagnosis
+        return ""
+    return f"; the first non-finite signal: {found}" if found else ""
 
 
 def _solve_compiled(sys, compiled, watch, timepts, X0, inputs, solver, kwargs):

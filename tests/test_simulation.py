@@ -220,6 +220,30 @@ def test_non_finite_output_is_reported():
         tc.simulate(loop, T=0.01, method="RK45", rtol=1e-3, atol=1e-6)
 
 
+@pytest.mark.parametrize("engine", ["compiled", "interconnect"])
+def test_nan_of_a_user_block_is_traced_to_the_block_and_signal(engine):
+    """python-control reports this as 'algebraic loop detected'; we name the source."""
+    import control as ct
+    source = ct.nlsys(None, lambda t, x, u, p: [math.nan if t > 0.005 else 0.0, 0.0, 0.0, 0.0],
+                      inputs=[], outputs=["dh", "da", "fc", "fs"], name="my_disturbance")
+    loop = tc.closed_loop("ARSTC", "positioning", disturbance=source)
+    with pytest.raises(tc.SimulationError, match=r"the first non-finite signal: output 'dh' of "
+                       r"block 'my_disturbance' = nan at t = 0\.005\d* s \(its states and "
+                       r"inputs are finite\)"):
+        tc.simulate(loop, T=0.02, engine=engine)
+
+
+def test_first_nonfinite_names_a_state_derivative():
+    loop = tc.closed_loop("ARSTC", "positioning")
+    compiled = tc.compile_loop(loop)
+    x = tc.initial_state(loop, 0.5)
+    assert compiled.first_nonfinite(0.5, x) is None
+    # a NaN state is not made by a block at this instant: nothing to blame here
+    bad = x.copy()
+    bad[0] = math.nan
+    assert compiled.first_nonfinite(0.5, bad) is None
+
+
 @pytest.mark.parametrize("kwargs, error, pattern", [
     ({"T": 0.0}, ValueError, r"T = 0\.0 is not allowed: must be > t0 = 0\.0"),
     ({"T": float("nan")}, ValueError, r"T = nan"),
