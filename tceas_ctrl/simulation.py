@@ -56,7 +56,9 @@ import scipy.sparse
 
 from ._validation import as_real, check_choice, check_range, uniform_grid
 from .engine import compile_loop, finite_difference_jacobian
-from .wiring import absolute_tolerances, check_initial_state, initial_state
+from .blocks._base import block_info
+from .params import AdaptationParams
+from .wiring import absolute_tolerances, blocks_of, check_initial_state, initial_state
 
 __all__ = ["simulate", "constant_jacobian", "SimulationError", "DEFAULT_SOLVER", "ENGINES"]
 
@@ -419,7 +421,8 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     if not resp.success:
         raise SimulationError(f"simulation of {sys.name!r} failed at t = {watch.t:.6g} s "
                               f"(of {T:g} s): {resp.message}"
-                              + _diagnosis(sys, feedthrough, watch, inputs, u), watch.t)
+                              + _diagnosis(sys, feedthrough, watch, inputs, u)
+                              + _stiffness_hint(sys, resp.message), watch.t)
     if resp.time.size != timepts.size:
         raise SimulationError(f"simulation of {sys.name!r} stopped at t = {resp.time[-1]:.6g} s "
                               f"of {T:g} s", float(resp.time[-1]))
@@ -448,6 +451,28 @@ def _diagnosis(sys, feedthrough, watch, inputs, u):
     except Exception:         # a diagram the engine cannot compile: no diagnosis
         return ""
     return f"; the first non-finite signal: {found}" if found else ""
+
+
+#: Adaptation gains this many times the paper's largest make the estimates far faster
+#: than the loop (measured: 1e20 takes 6e5 evaluations for 20 ms, 1e100 fails at once).
+GAMMA_HINT_RATIO = 1e3
+
+
+def _stiffness_hint(sys, message):
+    """Why the step size collapsed, when the loop's adaptation gains explain it."""
+    if "step size" not in str(message):
+        return ""
+    largest = 0.0
+    for block in blocks_of(sys):
+        info = block_info(block)
+        if info is not None and info.role == "adaptation":
+            largest = max(largest, max(info.params.gamma))
+    paper = max(AdaptationParams().gamma)
+    if largest <= GAMMA_HINT_RATIO * paper:
+        return ""
+    return (f"; the adaptation gain Gamma reaches {largest:.3g}, {largest / paper:.3g} times the "
+            f"paper's largest ({paper:g}): the estimates then move far faster than the loop "
+            "and the solver's steps collapse; use gains within a few decades of the paper's")
 
 
 def _solve_compiled(sys, compiled, watch, timepts, X0, inputs, solver, kwargs):

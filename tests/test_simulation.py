@@ -233,6 +233,15 @@ def test_nan_of_a_user_block_is_traced_to_the_block_and_signal(engine):
         tc.simulate(loop, T=0.02, engine=engine)
 
 
+def test_a_huge_adaptation_gain_is_named_in_the_failure():
+    from tceas_ctrl.params import AdaptationParams
+    loop = tc.closed_loop("ARSTC", "positioning",
+                          adaptation_params=AdaptationParams(gamma=(1e300,) * 6))
+    with pytest.raises(tc.SimulationError, match=r"step size.*the adaptation gain Gamma reaches "
+                       r"1e\+300, 9\.09e\+297 times the paper's largest \(110\)"):
+        tc.simulate(loop, T=0.02)
+
+
 def test_first_nonfinite_names_a_state_derivative():
     loop = tc.closed_loop("ARSTC", "positioning")
     compiled = tc.compile_loop(loop)
