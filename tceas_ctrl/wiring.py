@@ -312,7 +312,7 @@ def _common_parts(controller, disturbance, name, plant_params, friction_params, 
     for block in disturbances:
         _check_block("disturbance", block, ())
         info = block_info(block)
-        loads_plant = info.extra.get("plant") if info is not None else None
+        loads_plant = info.extra.get("plant_params") if info is not None else None
         if loads_plant is not None and loads_plant != plant_params:
             raise ValueError(
                 f"disturbance block {block.name!r} was built for other plant parameters than "

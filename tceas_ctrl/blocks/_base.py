@@ -129,8 +129,8 @@ class BlockInfo:
     law : object, optional
         The bound law of a controller or adaptation block.
     extra : dict
-        Role-specific facts (a road block's ``harmonics`` and ``vehicle``;
-        a disturbance block's ``plant`` parameters).
+        Role-specific facts (a road block's ``harmonics`` and
+        ``vehicle_params``; a mount-load block's ``plant_params``).
     """
 
     role: str

@@ -76,14 +76,14 @@ class _HarmonicSum:
         return out
 
 
-def road_block(profile=None, vehicle=None, name="road"):
+def road_block(road_profile=None, vehicle_params=None, name="road"):
     """Road heights under the eight wheels as a block with no inputs.
 
     Parameters
     ----------
-    profile : RoadProfile, optional
+    road_profile : RoadProfile, optional
         Default: class E, seed 0.
-    vehicle : VehicleParams, optional
+    vehicle_params : VehicleParams, optional
         Speed and wheel positions.
     name : str, optional
 
@@ -92,13 +92,13 @@ def road_block(profile=None, vehicle=None, name="road"):
     control.NonlinearIOSystem
         Outputs ``road_1L, road_1R, ..., road_4R`` (m). Its
         ``block.tceas`` holds the profile (``params``) and, in ``extra``, the
-        vehicle and ``harmonics(t0)`` (the complex amplitudes per wheel,
+        ``vehicle_params`` and ``harmonics(t0)`` (the complex amplitudes per wheel,
         used for the vehicle's steady state).
     """
-    profile = profile if profile is not None else RoadProfile()
+    profile = road_profile if road_profile is not None else RoadProfile()
     if not isinstance(profile, RoadProfile):
-        raise TypeError(f"profile = {profile!r} is not allowed: must be a RoadProfile")
-    vehicle = instance_or_default("vehicle", vehicle, VehicleParams)
+        raise TypeError(f"road_profile = {profile!r} is not allowed: must be a RoadProfile")
+    vehicle = instance_or_default("vehicle_params", vehicle_params, VehicleParams)
     pos = wheel_positions(vehicle)
     amps, k, _ = profile.harmonics(0)
     side = np.array([0 if y > 0 else 1 for y in pos[:, 1]])
@@ -114,15 +114,15 @@ def road_block(profile=None, vehicle=None, name="road"):
 
     return make_block(heights.kernel(), (), ROAD_SIGNALS, (), name, "road", feedthrough=False,
                       params=profile,
-                      extra={"vehicle": vehicle, "harmonics": harmonics})
+                      extra={"vehicle_params": vehicle, "harmonics": harmonics})
 
 
-def vehicle_block(vehicle=None, name="vehicle"):
+def vehicle_block(vehicle_params=None, name="vehicle"):
     """The vehicle model as a linear block: road heights in, hull motion out.
 
     Parameters
     ----------
-    vehicle : VehicleParams, optional
+    vehicle_params : VehicleParams, optional
     name : str, optional
 
     Returns
@@ -132,7 +132,7 @@ def vehicle_block(vehicle=None, name="vehicle"):
         ``hull_z, hull_pitch, hull_roll, hull_z_acc, hull_pitch_acc,
         hull_roll_acc``, 22 states.
     """
-    vehicle = instance_or_default("vehicle", vehicle, VehicleParams)
+    vehicle = instance_or_default("vehicle_params", vehicle_params, VehicleParams)
     A, B, C, D = vehicle_matrices(vehicle)
     block = ct.ss(A, B, C, D, inputs=list(ROAD_SIGNALS), outputs=list(HULL_SIGNALS),
                   states=list(VEHICLE_STATES), name=name)
@@ -173,14 +173,14 @@ def _steady_state(A, B, U, omega):
                             for i, w in enumerate(omega)])
 
 
-def road_vehicle_block(profile=None, vehicle=None, name="road_vehicle"):
+def road_vehicle_block(road_profile=None, vehicle_params=None, name="road_vehicle"):
     """Road and vehicle in closed form: the hull's periodic steady-state motion.
 
     Parameters
     ----------
-    profile : RoadProfile, optional
+    road_profile : RoadProfile, optional
         Default: class E, seed 0.
-    vehicle : VehicleParams, optional
+    vehicle_params : VehicleParams, optional
     name : str, optional
 
     Returns
@@ -198,25 +198,25 @@ def road_vehicle_block(profile=None, vehicle=None, name="road_vehicle"):
     For a diagram where something does feed back, use the state-space
     :func:`vehicle_block`.
     """
-    road = road_block(profile, vehicle)
-    vehicle = road.tceas.extra["vehicle"]
+    road = road_block(road_profile, vehicle_params)
+    vehicle = road.tceas.extra["vehicle_params"]
     A, B, C, D = vehicle_matrices(vehicle)
     U, omega = road.tceas.extra["harmonics"](0.0)
     X = _steady_state(A, B, U, omega)
     hull = _HarmonicSum(C @ X + D @ U, omega)         # y = Re sum_i (C X_i + D U_i) e^{j w_i t}
 
     return make_block(hull.kernel(), (), HULL_SIGNALS, (), name, "vehicle", feedthrough=False,
-                      params=vehicle, extra={"profile": road.tceas.params})
+                      params=vehicle, extra={"road_profile": road.tceas.params})
 
 
-def mount_load_block(plant_params=None, vehicle=None, fc=0.0, fs=0.0, name="mount_loads"):
+def mount_load_block(plant_params=None, vehicle_params=None, fc=0.0, fs=0.0, name="mount_loads"):
     """Disturbance torques on the axes from the hull's motion.
 
     Parameters
     ----------
     plant_params : PlantParams, optional
         The true plant (masses and lengths of the elevating part).
-    vehicle : VehicleParams, optional
+    vehicle_params : VehicleParams, optional
         Mount position.
     fc, fs : float or callable, optional
         Actuator modelling errors passed through (N m), constants or
@@ -230,7 +230,7 @@ def mount_load_block(plant_params=None, vehicle=None, fc=0.0, fs=0.0, name="moun
         hull_roll_acc``; outputs ``dh, da, fc, fs``.
     """
     loads = MountLoads(instance_or_default("plant_params", plant_params, PlantParams),
-                       instance_or_default("vehicle", vehicle, VehicleParams))
+                       instance_or_default("vehicle_params", vehicle_params, VehicleParams))
     torques = loads.torques
     f_fc, f_fs = _signal("fc", fc), _signal("fs", fs)
 
@@ -245,11 +245,12 @@ def mount_load_block(plant_params=None, vehicle=None, fc=0.0, fs=0.0, name="moun
 
     return make_block(Kernel(output=output, output_many=output_many),
                       ("qh", "qa") + _HULL_INPUTS, DISTURBANCE_TORQUES, (), name, "disturbance",
-                      feedthrough=True, params=loads, extra={"plant": loads.plant})
+                      feedthrough=True, params=loads, extra={"plant_params": loads.plant_params})
 
 
-def road_disturbance(road_class="E", seed=0, vehicle=None, plant_params=None, n_bins=200,
-                     coherence=0.5, scale=1.0, fc=0.0, fs=0.0, vehicle_model="closed_form"):
+def road_disturbance(road_class="E", seed=0, *, plant_params=None, vehicle_params=None,
+                     n_bins=200, coherence=0.5, scale=1.0, fc=0.0, fs=0.0,
+                     vehicle_model="closed_form"):
     """The road blocks, consistent with one another.
 
     Parameters
@@ -258,11 +259,11 @@ def road_disturbance(road_class="E", seed=0, vehicle=None, plant_params=None, n_
         ISO 8608 class; default 'E' (the paper's).
     seed : int, optional
         Seed of the road profile.
-    vehicle : VehicleParams, optional
-        Default: the documented heavy 8x8 at 30 km/h.
     plant_params : PlantParams, optional
         The true plant (must be the loop's; :func:`tceas_ctrl.closed_loop`
         checks it).
+    vehicle_params : VehicleParams, optional
+        Default: the documented heavy 8x8 at 30 km/h.
     n_bins, coherence, scale : optional
         See :class:`~tceas_ctrl.signals.road.RoadProfile`.
     fc, fs : float or callable, optional
@@ -290,7 +291,7 @@ def road_disturbance(road_class="E", seed=0, vehicle=None, plant_params=None, n_
     32
     """
     model = check_choice("vehicle_model", vehicle_model, ("closed_form", "state_space"))
-    vehicle = instance_or_default("vehicle", vehicle, VehicleParams)
+    vehicle = instance_or_default("vehicle_params", vehicle_params, VehicleParams)
     profile = RoadProfile(road_class, seed=seed, n_bins=n_bins, coherence=coherence,
                           scale=scale)
     loads = mount_load_block(plant_params, vehicle, fc=fc, fs=fs)

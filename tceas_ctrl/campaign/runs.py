@@ -66,7 +66,7 @@ def build(spec, values, controller):
     vehicle = VehicleParams(speed=values["road.speed"] / 3.6) if "road.speed" in values \
         else VehicleParams()
     road = road_disturbance(values.get("road.class", "E"), seed=int(values.get("road.seed", 0)),
-                            vehicle=vehicle, plant_params=plant)
+                            plant_params=plant, vehicle_params=vehicle)
     common = dict(plant_params=plant, friction_params=friction, controller_model=model,
                   controller_friction=FrictionParams())
     if spec.implementation == "continuous":

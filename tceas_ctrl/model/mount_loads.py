@@ -64,10 +64,10 @@ __all__ = ["mount_torques", "MountLoads"]
 class MountLoads:
     """The torque formulas bound to plant and vehicle parameters (fast scalar path)."""
 
-    def __init__(self, plant=None, vehicle=None):
-        p = instance_or_default("plant", plant, PlantParams)
-        v = instance_or_default("vehicle", vehicle, VehicleParams)
-        self.plant, self.vehicle = p, v
+    def __init__(self, plant_params=None, vehicle_params=None):
+        p = instance_or_default("plant_params", plant_params, PlantParams)
+        v = instance_or_default("vehicle_params", vehicle_params, VehicleParams)
+        self.plant_params, self.vehicle_params = p, v
         self._g, self._La = p.g, p.La
         self._half = 0.5 * p.mh * p.Lh         # mh Lh / 2
         self._J = p.mh * p.Lh**2 / 3.0
@@ -99,7 +99,7 @@ class MountLoads:
         return dh, da
 
 
-def mount_torques(q, hull, plant=None, vehicle=None):
+def mount_torques(q, hull, plant_params=None, vehicle_params=None):
     """Disturbance torques ``[dh, da]`` from hull motion, N m.
 
     Parameters
@@ -110,8 +110,8 @@ def mount_torques(q, hull, plant=None, vehicle=None):
         ``[z'', theta, theta'', phi, phi'']``: heave acceleration (m/s^2),
         pitch (rad, nose down), its acceleration, roll (rad, left up), its
         acceleration.
-    plant : PlantParams, optional
-    vehicle : VehicleParams, optional
+    plant_params : PlantParams, optional
+    vehicle_params : VehicleParams, optional
         Only the mount position is used.
 
     Returns
@@ -129,5 +129,5 @@ def mount_torques(q, hull, plant=None, vehicle=None):
     """
     q = as_array("q", q, (2,))
     hull = as_array("hull", hull, (5,))
-    return np.array(MountLoads(plant, vehicle).torques(q[0], q[1], *hull.tolist()))
+    return np.array(MountLoads(plant_params, vehicle_params).torques(q[0], q[1], *hull.tolist()))
 

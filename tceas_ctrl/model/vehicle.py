@@ -126,18 +126,18 @@ class VehicleParams(_Params):
         return self.axle_positions[0] - self.axle_positions[-1]
 
 
-def wheel_positions(params):
+def wheel_positions(vehicle_params):
     """``(x_j, y_j)`` of the eight wheel stations, in :data:`WHEEL_STATIONS` order, m."""
-    return np.array([(x, side * params.half_track) for x in params.axle_positions
-                     for side in (1.0, -1.0)])
+    return np.array([(x, side * vehicle_params.half_track)
+                     for x in vehicle_params.axle_positions for side in (1.0, -1.0)])
 
 
-def vehicle_matrices(params=None):
+def vehicle_matrices(vehicle_params=None):
     """State-space matrices ``(A, B, C, D)`` of the vehicle model.
 
     Parameters
     ----------
-    params : VehicleParams, optional
+    vehicle_params : VehicleParams, optional
 
     Returns
     -------
@@ -156,9 +156,10 @@ def vehicle_matrices(params=None):
     >>> bool(np.all(np.linalg.eigvals(A).real < 0))
     True
     """
-    p = params if params is not None else VehicleParams()
+    p = vehicle_params if vehicle_params is not None else VehicleParams()
     if not isinstance(p, VehicleParams):
-        raise TypeError(f"params = {p!r} is not allowed: must be a VehicleParams or None")
+        raise TypeError(f"vehicle_params = {p!r} is not allowed: must be a VehicleParams or "
+                        "None")
     pos = wheel_positions(p)
     # Hull point above each wheel: T @ [z, theta, phi]
     T = np.column_stack([np.ones(8), -pos[:, 0], pos[:, 1]])
@@ -190,8 +191,8 @@ def vehicle_matrices(params=None):
     return A, B, C, D
 
 
-def _modal_frequencies(params=None):
+def _modal_frequencies(vehicle_params=None):
     """Undamped natural frequencies of the vehicle model, Hz (quoted in the docs, tested)."""
-    A = vehicle_matrices(params)[0]
+    A = vehicle_matrices(vehicle_params)[0]
     K = -A[11:, :11]
     return np.sort(np.sqrt(np.abs(np.linalg.eigvals(K)))) / (2 * math.pi)

@@ -74,4 +74,4 @@ def test_road_disturbance_passes_actuator_errors():
 
 def test_road_block_rejects_a_wrong_profile():
     with pytest.raises(TypeError, match="must be a RoadProfile"):
-        road_block(profile="E")
+        road_block(road_profile="E")

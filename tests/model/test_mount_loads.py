@@ -65,4 +65,4 @@ def test_bad_arguments():
     with pytest.raises(ValueError, match=r"hull has shape \(4,\)"):
         mount_torques([0, 0], [0, 0, 0, 0])
     with pytest.raises(TypeError, match="must be a PlantParams"):
-        MountLoads(plant=VehicleParams())
+        MountLoads(plant_params=VehicleParams())
