@@ -57,6 +57,14 @@ def as_array(name, value, shape):
                         "strings or booleans")
     if isinstance(value, np.ndarray) and value.dtype.kind in "USb":
         raise TypeError(f"{name} has dtype {value.dtype}: must be real numbers")
+    if isinstance(value, (list, tuple)):
+        try:
+            kind = np.asarray(value).dtype.kind      # nested lists: strings or booleans inside
+        except (TypeError, ValueError):
+            kind = "O"
+        if kind in "USb":
+            raise TypeError(f"{name} = {value!r} is not allowed: must be real numbers, not "
+                            "strings or booleans")
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

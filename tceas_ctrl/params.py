@@ -22,7 +22,7 @@ from typing import Optional
 
 import numpy as np
 
-from ._validation import as_vector, check_range
+from ._validation import as_array, as_vector, check_range
 
 __all__ = [
     "PlantParams",
@@ -395,11 +395,9 @@ class AdaptationParams(_Params):
     theta_hat0: Optional[tuple] = None
 
     def __post_init__(self):
-        gamma = np.asarray(self.gamma, dtype=float) if not isinstance(self.gamma, str) else None
-        if gamma is not None and gamma.shape == (6, 6):
-            if not np.all(np.isfinite(gamma)):
-                raise ValueError(f"AdaptationParams.gamma = {self.gamma!r} is not allowed: "
-                                 "every entry must be finite")
+        full = not isinstance(self.gamma, (str, bytes)) and np.shape(self.gamma) == (6, 6)
+        gamma = as_array("AdaptationParams.gamma", self.gamma, (6, 6)) if full else None
+        if gamma is not None:
             if np.any(gamma - np.diag(np.diag(gamma))):
                 raise ValueError("AdaptationParams.gamma is not diagonal: the element-wise "
                                  "projection needs a diagonal positive-definite Gamma")

@@ -125,6 +125,13 @@ def test_adaptation_validation(kwargs, pattern):
         AdaptationParams(**kwargs)
 
 
+@pytest.mark.parametrize("gamma", [("x",) * 6, (True,) * 6, [[True] * 6] * 6, "60"])
+def test_adaptation_gains_refuse_strings_and_booleans(gamma):
+    with pytest.raises(TypeError, match=r"AdaptationParams.gamma = .* is not allowed: must be "
+                                        r"real numbers, not strings or booleans"):
+        AdaptationParams(gamma=gamma)
+
+
 def test_adaptation_accepts_a_diagonal_matrix():
     a = AdaptationParams(gamma=np.diag([1.0, 2, 3, 4, 5, 6]))
     assert a.gamma == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
