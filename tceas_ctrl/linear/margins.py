@@ -14,14 +14,21 @@ from dataclasses import dataclass
 
 import control as ct
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from .._validation import check_range
 
-__all__ = ["LoopMargins", "loop_margins", "zoh_sample_rate", "DEFAULT_OMEGA"]
+__all__ = ["LoopMargins", "loop_margins", "zoh_sample_rate", "DEFAULT_OMEGA", "NOISE_GAIN",
+           "LoopRobustness", "loop_robustness", "disk_gain_interval"]
 
 #: Frequency grid of the margin search, rad/s.
 DEFAULT_OMEGA = np.logspace(-1, 6, 3000)
+
+#: Gain factors below this are not margins: a lower gain margin of 1e-8 (the
+#: loop gain would have to fall 160 dB) comes from a phase that grazes
+#: -180 deg where ``|L|`` is 1e8, and the finite-difference linearization
+#: (relative step 1e-7) does not resolve the loop to that level.
+NOISE_GAIN = 1e-6
 
 
 @dataclass(frozen=True)
@@ -54,6 +61,16 @@ class LoopMargins:
         state-space model). The margins of an unstable loop are not margins.
     grid : tuple of float
         ``(lowest, highest)`` frequency searched, rad/s.
+    above_one : bool
+        Whether ``|L|`` is above 1 at the grid's lowest frequency.
+    noise_gains : tuple of float
+        Lower gain margins below :data:`NOISE_GAIN` that were set aside as
+        numerical noise (not counted in `lower_gain_margin`).
+    unstable_pole : float
+        Largest real part (1/s) of the closed-loop poles, or largest ``|z|``
+        in discrete time, when the closed loop is unstable; NaN otherwise.
+    discrete : bool
+        Whether `L` was a discrete-time loop.
 
     Notes
     -----
@@ -72,17 +89,40 @@ class LoopMargins:
     stable: bool = True
     grid: tuple = (math.nan, math.nan)
     above_one: bool = False
+    noise_gains: tuple = ()
+    unstable_pole: float = math.nan
+    discrete: bool = False
 
     @property
     def note(self):
-        """Why the margins are not plain numbers ('' if they are)."""
+        """Why the margins are not plain numbers ('' if they are).
+
+        An unstable closed loop comes first (its margins, e.g. a negative
+        delay margin, are not margins), then a gain crossover outside the
+        frequency grid.
+        """
         if not self.stable:
-            return "the closed loop is unstable"
+            where = ""
+            if math.isfinite(self.unstable_pole):
+                where = (f" (a pole at |z| = {self.unstable_pole:.3g})" if self.discrete else
+                         f" (a pole at Re s = {self.unstable_pole:+.3g} 1/s)")
+            return "the closed loop is unstable" + where
         if math.isnan(self.gain_crossover):
             side = "above" if self.above_one else "below"
-            return (f"no gain crossover in [{self.grid[0]:g}, {self.grid[1]:g}] rad/s "
-                    f"(|L| stays {side} 1)")
+            return (f"no gain crossover in the grid [{self.grid[0]:g}, {self.grid[1]:g}] rad/s "
+                    f"(the loop gain stays {side} 1)")
         return ""
+
+    @property
+    def lower_gain_margin_note(self):
+        """'' if `lower_gain_margin` is a margin, else why there is none."""
+        if self.lower_gain_margin > 0.0:
+            return ""
+        if self.noise_gains:
+            values = ", ".join(f"{g:.2g}" for g in self.noise_gains)
+            verb = "is" if len(self.noise_gains) == 1 else "are"
+            return f"none: {values} {verb} numerical noise (below {NOISE_GAIN:g})"
+        return "none: no phase crossover with the loop gain above 1"
 
     def to_dict(self):
         return dict(self.__dict__)
@@ -157,7 +197,8 @@ def loop_margins(L, omega=None):
                 for k in cross)
     gains = [1.0 / abs(_response(L, w)) for w in wpc]
     upper = min([g for g in gains if g > 1.0], default=math.inf)
-    lower = max([g for g in gains if g < 1.0], default=0.0)
+    noise = tuple(sorted(float(g) for g in gains if g < NOISE_GAIN))
+    lower = max([g for g in gains if NOISE_GAIN <= g < 1.0], default=0.0)
     sm = float(np.min(np.abs(1.0 + H)))
     if np.isfinite(pm):
         window = (omega > wgc / 10) & (omega < wgc * 10)      # one decade either side
@@ -166,26 +207,192 @@ def loop_margins(L, omega=None):
         if len(check) and np.min(np.abs(np.asarray(check) - pm)) > 0.1:
             raise ArithmeticError(f"phase margin {pm:.4f} deg disagrees with "
                                   f"control.stability_margins ({check}): refine omega")
+    stable, worst = _closed_loop_stability(L)
     return LoopMargins(gain_margin=float(upper), lower_gain_margin=float(lower),
                        phase_margin=float(pm), gain_crossover=float(wgc),
                        phase_crossovers=wpc, delay_margin=float(delay),
-                       stability_margin=sm, stable=_closed_loop_stable(L),
+                       stability_margin=sm, stable=stable,
                        grid=(float(omega[0]), float(omega[-1])),
-                       above_one=bool(mag[0] > 1.0))
+                       above_one=bool(mag[0] > 1.0), noise_gains=noise,
+                       unstable_pole=worst, discrete=bool(ct.isdtime(L, strict=True)))
 
 
-def _closed_loop_stable(L):
-    """Stability of ``1 + L = 0`` from the state-space model of the SISO `L`."""
+def _closed_loop_stability(L):
+    """``(stable, worst)`` of ``1 + L = 0`` from the state-space model of the SISO `L`.
+
+    `worst` is the largest real part (or ``|z|``) of the poles that make it
+    unstable, NaN if it is stable.
+    """
     A, B, C, D = (np.asarray(m, dtype=float) for m in (L.A, L.B, L.C, L.D))
     if A.size == 0:
-        return True
+        return True, math.nan
     closed = A - B @ C / (1.0 + D[0, 0])
     poles = np.linalg.eigvals(closed)
     if ct.isdtime(L, strict=True):
         from .sampled import is_stable
-        return is_stable(poles)
+        stable = is_stable(poles)
+        return stable, (math.nan if stable else float(np.max(np.abs(poles))))
     # the adaptive law's integrators sit at s = 0 (see tceas_ctrl.linear.sampled)
-    return bool(np.all(poles.real[np.abs(poles) > 1e-6] < 0.0))
+    rest = poles.real[np.abs(poles) > 1e-6]
+    stable = bool(np.all(rest < 0.0))
+    return stable, (math.nan if stable else float(np.max(rest)))
+
+
+@dataclass(frozen=True)
+class LoopRobustness:
+    """Sensitivity peaks, balanced disk margin and bandwidth of one SISO loop.
+
+    With ``S = 1 / (1 + L)`` and ``T = L / (1 + L)``:
+
+    Attributes
+    ----------
+    ms, ms_frequency : float
+        ``||S||_inf`` and where it is reached, rad/s.
+    mt, mt_frequency : float
+        ``||T||_inf`` and where it is reached, rad/s.
+    disk_alpha, disk_frequency : float
+        The balanced (skew 0) disk margin ``alpha = 1 / ||S - 1/2||_inf``
+        and the frequency of the worst disk, rad/s.
+    disk_gain : tuple of float
+        The gain interval it guarantees, see :func:`disk_gain_interval`.
+    disk_phase : float
+        The phase it guarantees, ``+- 2 atan(alpha / 2)``, deg.
+    bandwidth : float
+        Closed-loop bandwidth, rad/s: the lowest frequency at which ``|T|``
+        falls below ``1/sqrt(2)`` (-3 dB); NaN if it does not in the grid.
+    at_edge : tuple of str
+        Names of the peaks (``'ms'``, ``'mt'``, ``'disk'``) found at an end
+        of the grid: the supremum is then approached there (e.g. ``|S| -> 1``
+        as ``w -> inf`` for a strictly proper loop), not reached inside.
+    stable : bool
+        Whether the closed loop is stable; if not, none of these is a margin.
+    grid : tuple of float
+        ``(lowest, highest)`` frequency searched, rad/s.
+    """
+
+    ms: float
+    ms_frequency: float
+    mt: float
+    mt_frequency: float
+    disk_alpha: float
+    disk_frequency: float
+    disk_gain: tuple
+    disk_phase: float
+    bandwidth: float
+    at_edge: tuple = ()
+    stable: bool = True
+    grid: tuple = (math.nan, math.nan)
+
+    def to_dict(self):
+        return dict(self.__dict__)
+
+
+def disk_gain_interval(alpha):
+    """The gain interval of a balanced disk margin `alpha`: ``[(2-a)/(2+a), (2+a)/(2-a)]``.
+
+    Parameters
+    ----------
+    alpha : float
+        Balanced (skew 0) disk margin, >= 0.
+
+    Returns
+    -------
+    tuple of float
+        ``(low, high)``; ``(0, inf)`` for ``alpha >= 2`` (the disk is then a
+        half-plane or its outside: no positive gain change destabilises).
+
+    Examples
+    --------
+    >>> disk_gain_interval(1.0)
+    (0.3333333333333333, 3.0)
+    """
+    alpha = check_range("alpha", alpha, 0.0)
+    if alpha >= 2.0:
+        return 0.0, math.inf
+    return (2.0 - alpha) / (2.0 + alpha), (2.0 + alpha) / (2.0 - alpha)
+
+
+def _peak(f, omega, values):
+    """``(sup, w, at_edge)`` of ``f(w)`` sampled as `values` on `omega`, refined near the maximum."""
+    k = int(np.argmax(values))
+    if k == 0 or k == omega.size - 1:
+        return float(values[k]), float(omega[k]), True
+    lo, hi = math.log(omega[k - 1]), math.log(omega[k + 1])
+    best = minimize_scalar(lambda x: -f(math.exp(x)), bounds=(lo, hi), method="bounded",
+                           options={"xatol": 1e-10})
+    if -best.fun > values[k]:
+        return float(-best.fun), float(math.exp(best.x)), False
+    return float(values[k]), float(omega[k]), False
+
+
+def loop_robustness(L, omega=None):
+    """Sensitivity peaks, balanced disk margin and bandwidth of the SISO loop `L`.
+
+    All on the state-space frequency response over `omega`, each peak then
+    refined by a bounded search between the grid's neighbours, the
+    bandwidth by root finding. The balanced disk margin follows Seiler,
+    Packard and Gahinet, "An introduction to disk margins", IEEE Control
+    Systems Magazine 40(5), 2020: for skew ``sigma = 0``,
+    ``alpha = 1 / ||S - 1/2||_inf``; the loop stays stable for any gain and
+    phase change ``f`` inside the disk ``(2 + alpha d) / (2 - alpha d)``,
+    ``|d| <= 1``, which holds the gains :func:`disk_gain_interval` and the
+    phases ``+- 2 atan(alpha / 2)``.
+
+    Parameters
+    ----------
+    L : control.StateSpace
+        SISO loop transfer (negative feedback), continuous or discrete time.
+    omega : array_like, optional
+        Grid, rad/s (:data:`DEFAULT_OMEGA` by default; up to Nyquist in
+        discrete time).
+
+    Returns
+    -------
+    LoopRobustness
+
+    Examples
+    --------
+    >>> from tceas_ctrl.linear import analytic_loop_system
+    >>> r = loop_robustness(analytic_loop_system("h"))
+    >>> round(r.disk_alpha, 3), round(r.disk_phase, 1)
+    (1.471, 72.7)
+    """
+    if not isinstance(L, ct.StateSpace) or not L.issiso():
+        raise TypeError(f"L = {L!r} is not allowed: must be a SISO control.StateSpace")
+    omega = DEFAULT_OMEGA if omega is None else np.asarray(omega, dtype=float)
+    resp = ct.frequency_response(L, omega)
+    H = np.squeeze(resp.magnitude) * np.exp(1j * np.squeeze(resp.phase))
+    S = 1.0 / (1.0 + H)
+    T = H * S
+
+    def s_of(w):
+        return abs(1.0 / (1.0 + _response(L, w)))
+
+    def t_of(w):
+        h = _response(L, w)
+        return abs(h / (1.0 + h))
+
+    def d_of(w):
+        return abs(1.0 / (1.0 + _response(L, w)) - 0.5)
+
+    ms, wms, edge_s = _peak(s_of, omega, np.abs(S))
+    mt, wmt, edge_t = _peak(t_of, omega, np.abs(T))
+    dmax, wd, edge_d = _peak(d_of, omega, np.abs(S - 0.5))
+    alpha = 1.0 / dmax
+    below = np.flatnonzero((np.abs(T[:-1]) >= math.sqrt(0.5)) & (np.abs(T[1:]) < math.sqrt(0.5)))
+    if below.size:
+        k = int(below[0])
+        bandwidth = brentq(lambda w: t_of(w) - math.sqrt(0.5), omega[k], omega[k + 1],
+                           xtol=1e-13 * omega[k + 1], rtol=1e-14)
+    else:
+        bandwidth = math.nan
+    edges = tuple(name for name, e in (("ms", edge_s), ("mt", edge_t), ("disk", edge_d)) if e)
+    return LoopRobustness(ms=ms, ms_frequency=wms, mt=mt, mt_frequency=wmt, disk_alpha=alpha,
+                          disk_frequency=wd, disk_gain=disk_gain_interval(alpha),
+                          disk_phase=math.degrees(2.0 * math.atan(alpha / 2.0)),
+                          bandwidth=float(bandwidth), at_edge=edges,
+                          stable=_closed_loop_stability(L)[0],
+                          grid=(float(omega[0]), float(omega[-1])))
 
 
 def zoh_sample_rate(margins, remaining_phase_margin=45.0):
