@@ -1,9 +1,14 @@
 """The linear analysis report: ``tceas-ctrl linear-report --out DIR``.
 
-Writes a self-contained ``report.html`` (figures embedded, opens offline),
-the same content as ``report.md`` (figures as PNG files beside it), and the
-tables as CSV: operating points, margins per point and loop-breaking point,
-the margin map, the friction's local slope.
+Analysis apart from rendering: :func:`analyse_linear` computes every number
+of the report into a :class:`LinearAnalysis`; :func:`render_linear` writes
+it into a :class:`~tceas_ctrl.reporting.Document` (Markdown and HTML at
+once) and every sentence of its prose is computed from that dataclass, from
+the same rows its tables print; :func:`linear_report` analyses, renders and
+writes ``report.html`` (self-contained, figures embedded, opens offline),
+``report.md`` (figures as PNG files beside it) and the tables as CSV:
+operating points, margins per point and loop-breaking point, the margin
+map, the friction's local slope, the sampled loop's margins.
 """
 
 import csv
@@ -12,6 +17,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import control as ct
 import numpy as np
 
 from .. import __version__
@@ -24,17 +30,25 @@ from ..reporting import Document, format_number as _f
 from .analytic import analytic_loop, analytic_loop_system
 from .linearize import linear_blocks, linear_plant, loop_transfer, loop_transfer_matrix
 from .maps import friction_slope, margin_map
-from .margins import loop_margins, zoh_sample_rate
+from .margins import DEFAULT_OMEGA, NOISE_GAIN, loop_margins, loop_robustness, zoh_sample_rate
 from .plots import (bode_figure, friction_slope_figure, margin_map_figure, nyquist_figure,
                     plant_bode_figure, singular_values_figure)
 from .points import frozen_point, static_equilibrium
 from .sampled import (critical_sample_rate, is_stable, sampled_margins, sampled_point,
                       sampled_poles)
 
-__all__ = ["LinearReportConfig", "linear_report", "SAMPLED_RATES"]
+__all__ = ["LinearReportConfig", "LinearAnalysis", "LoopRow", "SampledRow", "analyse_linear",
+           "render_linear", "interpretation", "linear_report", "SAMPLED_RATES", "FRICTION_SPEEDS",
+           "PLANT_SPEEDS"]
 
 #: Sample rates of the report's discrete-time margins, Hz.
 SAMPLED_RATES = (10000.0, 20000.0, 50000.0)
+
+#: Speeds of the friction-slope table, rad/s.
+FRICTION_SPEEDS = (0.0, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
+
+#: Speeds (both axes) of the open-loop plant's Bode plot and poles, rad/s.
+PLANT_SPEEDS = (0.0, 0.01, 0.5)
 
 
 @dataclass
@@ -114,12 +128,641 @@ def _write_csv(path, rows):
         writer.writerows(rows)
 
 
+def _response(L, omega=DEFAULT_OMEGA):
+    return ct.frequency_response(L, omega).complex.squeeze()
+
+
+def _relative_difference(H1, H2):
+    return float(np.max(np.abs(H1 - H2) / np.abs(H1)))
+
+
+@dataclass
+class LoopRow:
+    """One loop of the margin tables: a point, where it is broken, the other loop.
+
+    Attributes
+    ----------
+    point : tuple of float
+        ``(qh, qa, wh, wa)``.
+    break_at : {'uh', 'ua'}
+    other : {'closed', 'open'}
+    margins : LoopMargins
+    robustness : LoopRobustness
+    zoh_rate : float
+        Hz, :func:`~tceas_ctrl.linear.zoh_sample_rate` (NaN with a note).
+    same_as_closed : bool
+        For an ``'open'`` row: its ``L`` equals the closed row's to within
+        `tolerance` over the grid (the report prints the two as one row).
+    difference : float
+        Largest relative difference of ``L`` between other loop open and
+        closed over :data:`~tceas_ctrl.linear.DEFAULT_OMEGA`.
+    tolerance : float
+        The linearization's resolution of ``L`` at this point: the largest
+        relative change of the closed ``L`` over the grid between relative
+        finite-difference steps of 1e-7 and 1e-6.
+    cause : str
+        For an unstable row with the other loop open whose unstable pole is
+        a pole of the held axis alone (its angle and speed block of the
+        plant with friction): that pole, said in words; '' otherwise.
+    """
+
+    point: tuple
+    break_at: str
+    other: str
+    margins: object
+    robustness: object
+    zoh_rate: float
+    same_as_closed: bool = False
+    difference: float = math.nan
+    tolerance: float = math.nan
+    cause: str = ""
+
+    @property
+    def note(self):
+        """The margins' note, with the cause of an instability if it is known."""
+        return self.margins.note + (f"; {self.cause}" if self.cause else "")
+
+    @property
+    def valid(self):
+        """Whether its margins are margins (a stable loop with a crossover in the grid)."""
+        return not self.margins.note
+
+    def csv_row(self, analytic):
+        m, r = self.margins, self.robustness
+        axis = "h" if self.break_at == "uh" else "a"
+        qh, qa, wh, wa = self.point
+        return {"qh": qh, "qa": qa, "wh": wh, "wa": wa, "break_at": self.break_at,
+                "other_loop": self.other, "gain_crossover_rad_s": m.gain_crossover,
+                "phase_margin_deg": m.phase_margin, "delay_margin_us": 1e6 * m.delay_margin,
+                "gain_margin": m.gain_margin, "lower_gain_margin": m.lower_gain_margin,
+                "zoh_min_rate_hz": self.zoh_rate, "note": self.note, "stable": m.stable,
+                "ms": r.ms, "mt": r.mt, "disk_alpha": r.disk_alpha,
+                "disk_gain_low": r.disk_gain[0], "disk_gain_high": r.disk_gain[1],
+                "disk_phase_deg": r.disk_phase, "bandwidth_rad_s": r.bandwidth,
+                "same_as_closed": self.same_as_closed,
+                "difference_to_closed": self.difference, "identical_tolerance": self.tolerance,
+                "analytic_crossover_rad_s": analytic[axis]["crossover"],
+                "analytic_phase_margin_deg": analytic[axis]["phase_margin"]}
+
+
+@dataclass
+class SampledRow:
+    """The sampled loop at one rate and delay: stability and, if stable, its margins."""
+
+    rate: float
+    delay: int
+    stable: bool
+    margins: dict          # {'uh': LoopMargins or None, 'ua': ...}
+
+    def csv_row(self):
+        row = {"rate_hz": self.rate, "delay_samples": self.delay, "stable": self.stable}
+        for at in ("uh", "ua"):
+            m = self.margins[at]
+            ok = m is not None and not m.note
+            row[f"pm_{at}_deg"] = m.phase_margin if ok else math.nan
+            row[f"crossover_{at}_rad_s"] = m.gain_crossover if ok else math.nan
+            row[f"delay_margin_{at}_s"] = m.delay_margin if ok else math.nan
+        return row
+
+
+@dataclass
+class LinearAnalysis:
+    """Every number of the linear report, computed by :func:`analyse_linear`.
+
+    Attributes
+    ----------
+    config : LinearReportConfig
+    operating_points : list of dict
+        ``qh qa wh wa`` and the voltages holding the plant at rest there.
+    loops : list of LoopRow
+        Every point, both loop-breaking points, other loop closed and open.
+    analytic : dict
+        :func:`~tceas_ctrl.linear.analytic_loop`.
+    analytic_margins, analytic_robustness : dict
+        ``{'h': ..., 'a': ...}`` of the analytic loops.
+    friction_speeds : tuple of float
+    friction_slopes : ndarray, shape (2, n)
+        Signed local slope at `friction_speeds`, N m s/rad.
+    plant_poles : dict
+        ``{speed: poles}`` of the open-loop plant with friction at qh, qa of
+        the first point.
+    margin_map : MarginMap
+    sampled : list of SampledRow
+        At the first point's angles, at rest.
+    critical_rates : dict
+        ``{delay: Hz}``: lowest stable sample rate.
+    loop_stiffness : float
+        ``k1 (k2 + k2s) M11`` of the vertical axis, N m/rad.
+    figures : dict
+        The systems the figures are drawn from (loops and plants).
+    """
+
+    config: object
+    operating_points: list
+    loops: list
+    analytic: dict
+    analytic_margins: dict
+    analytic_robustness: dict
+    friction_speeds: tuple
+    friction_slopes: np.ndarray
+    plant_poles: dict
+    margin_map: object
+    sampled: list
+    critical_rates: dict
+    loop_stiffness: float
+    figures: dict = field(default_factory=dict)
+
+    def rows(self, at=None, other=None, valid=None):
+        """The loop rows, optionally only those broken at `at`, with `other`, valid or not."""
+        return [r for r in self.loops if (at is None or r.break_at == at)
+                and (other is None or r.other == other)
+                and (valid is None or r.valid == valid)]
+
+    def printed_rows(self):
+        """The rows the margin tables print: an open row equal to its closed row is left out."""
+        return [r for r in self.loops if not (r.other == "open" and r.same_as_closed)]
+
+    def closed_row(self, point, at):
+        return next(r for r in self.loops if r.point == point and r.break_at == at
+                    and r.other == "closed")
+
+    def open_row(self, point, at):
+        return next(r for r in self.loops if r.point == point and r.break_at == at
+                    and r.other == "open")
+
+    def phase_margin_range(self, rows=None):
+        """``(min, max)`` phase margin over `rows` with valid margins (NaN if none)."""
+        pm = [r.margins.phase_margin for r in (rows if rows is not None else self.loops)
+              if r.valid]
+        return (min(pm), max(pm)) if pm else (math.nan, math.nan)
+
+    def crosscheck(self, at):
+        """Largest relative crossover and PM differences to the analytic loop (valid closed rows)."""
+        axis = "h" if at == "uh" else "a"
+        rows = self.rows(at=at, other="closed", valid=True)
+        if not rows:
+            return math.nan, math.nan
+        ref = self.analytic[axis]
+        return (max(abs(r.margins.gain_crossover / ref["crossover"] - 1) for r in rows),
+                max(abs(r.margins.phase_margin - ref["phase_margin"]) for r in rows))
+
+
+def _held_axis_poles(point, blocks, at):
+    """Poles of the other axis alone (its angle-speed block of the plant with friction)."""
+    P = linear_plant(point, blocks=blocks)
+    names = ("qa", "wa") if at == "uh" else ("qh", "wh")
+    idx = [next(i for i, s in enumerate(P.state_labels) if s.split("_")[-1] == n)
+           for n in names]
+    return np.linalg.eigvals(np.asarray(P.A)[np.ix_(idx, idx)])
+
+
+def _cause(margins, held_poles, at):
+    """Why a loop with the other axis open is unstable, if the held axis' own pole explains it."""
+    if margins.stable or not math.isfinite(margins.unstable_pole):
+        return ""
+    p = margins.unstable_pole
+    match = [z for z in held_poles if abs(z.real - p) <= 1e-3 * max(abs(p), 1e-12)]
+    if not match:
+        return ""
+    axis = "horizontal" if at == "uh" else "vertical"
+    return (f"the held {axis} axis' own mode: alone, its plant with friction has a pole at "
+            f"s = {match[0].real:+.3g} 1/s")
+
+
+def analyse_linear(config=None):
+    """Compute every number of the linear report.
+
+    Parameters
+    ----------
+    config : LinearReportConfig, optional
+
+    Returns
+    -------
+    LinearAnalysis
+
+    Examples
+    --------
+    >>> cfg = LinearReportConfig(points=[(0.1, 0.6, 0.0, 0.0)], qh_grid=[0.1], speeds=[0.0])
+    >>> analysis = analyse_linear(cfg)                      # doctest: +SKIP
+    >>> round(analysis.loops[0].margins.phase_margin, 1)    # doctest: +SKIP
+    78.3
+    """
+    cfg = config or LinearReportConfig()
+    if not isinstance(cfg, LinearReportConfig):
+        raise TypeError(f"config = {cfg!r} is not allowed: must be a LinearReportConfig")
+    kw = {"gains": cfg.gains}
+    operating_points = []
+    for qh, qa, wh, wa in cfg.points:
+        eq = static_equilibrium(qh, qa)
+        operating_points.append({"qh": qh, "qa": qa, "wh": wh, "wa": wa,
+                                 "uh_hold": float(eq.inputs[0]),
+                                 "ua_hold": float(eq.inputs[1])})
+
+    loops, first = [], None
+    for p in cfg.points:
+        point = frozen_point(cfg.controller, *p, **kw)
+        blocks = linear_blocks(point)
+        coarse = linear_blocks(point, eps=1e-6)
+        if first is None:
+            first = (point, blocks)
+        for at in ("uh", "ua"):
+            closed = loop_transfer(point, at, "closed", blocks)
+            opened = loop_transfer(point, at, "open", blocks)
+            Hc = _response(closed)
+            tolerance = _relative_difference(Hc, _response(loop_transfer(point, at, "closed",
+                                                                         coarse)))
+            difference = _relative_difference(Hc, _response(opened))
+            for other, L in (("closed", closed), ("open", opened)):
+                m = loop_margins(L)
+                cause = (_cause(m, _held_axis_poles(point, blocks, at), at)
+                         if other == "open" and not m.stable else "")
+                loops.append(LoopRow(
+                    tuple(float(v) for v in p), at, other, m, loop_robustness(L),
+                    zoh_sample_rate(m, cfg.remaining_phase_margin),
+                    same_as_closed=other == "open" and difference <= tolerance,
+                    difference=difference, tolerance=tolerance, cause=cause))
+
+    analytic = analytic_loop(cfg.gains, cfg.controller)
+    analytic_systems = {axis: analytic_loop_system(axis, cfg.gains, cfg.controller)
+                        for axis in "ha"}
+    analytic_margins = {axis: loop_margins(L) for axis, L in analytic_systems.items()}
+    analytic_robustness = {axis: loop_robustness(L) for axis, L in analytic_systems.items()}
+
+    slopes = friction_slope(FRICTION_SPEEDS)
+    point, blocks = first
+    figures = {"loops": {f"L at {at} (other loop closed)": loop_transfer(point, at, "closed",
+                                                                          blocks)
+                         for at in ("uh", "ua")},
+               "point_label": point.label, "mimo": loop_transfer_matrix(point, blocks)}
+    figures["loops"]["analytic L (h)"] = analytic_systems["h"]
+    figures["loops"]["analytic L (a)"] = analytic_systems["a"]
+    qh0, qa0 = cfg.points[0][:2]
+    plants = {w: linear_plant(frozen_point(cfg.controller, qh0, qa0, w, w, **kw))
+              for w in PLANT_SPEEDS}
+    figures["plants"] = plants
+    figures["plant_angles"] = (qh0, qa0)
+    plant_poles = {w: np.linalg.eigvals(P.A) for w, P in plants.items()}
+
+    mmap = margin_map(cfg.controller, cfg.qh_grid, cfg.speeds, cfg.qa, **kw)
+
+    critical = {d: critical_sample_rate(cfg.controller, d, qh=qh0, qa=qa0, gains=cfg.gains,
+                                        rtol=1e-3) for d in (0, 1)}
+    sampled = []
+    for rate in SAMPLED_RATES:
+        for delay in (0, 1):
+            spoint = sampled_point(cfg.controller, DigitalParams(rate=rate, delay_samples=delay),
+                                   qh=qh0, qa=qa0, gains=cfg.gains)
+            stable = is_stable(sampled_poles(spoint))
+            sampled.append(SampledRow(rate, delay, stable,
+                                      {at: sampled_margins(spoint, at) if stable else None
+                                       for at in ("uh", "ua")}))
+    h = analytic["h"]
+    stiffness = h["k1"] * h["kz"] * matrices([qh0, qa0], [0.0, 0.0])[0][0, 0]
+    return LinearAnalysis(cfg, operating_points, loops, analytic, analytic_margins,
+                          analytic_robustness, tuple(FRICTION_SPEEDS), slopes, plant_poles,
+                          mmap, sampled, critical, float(stiffness), figures)
+
+
+# -- rendering ---------------------------------------------------------------------------
+
+def _point_label(p):
+    return "(" + ", ".join(f"{v:g}" for v in p) + ")"
+
+
+def _other_label(row, analysis):
+    if row.other == "closed":
+        twin = analysis.open_row(row.point, row.break_at)
+        if twin.same_as_closed:
+            return "closed = open"
+    return row.other
+
+
+def _lower_gm(m):
+    return _f(m.lower_gain_margin) if m.lower_gain_margin > 0 else m.lower_gain_margin_note
+
+
+def _margin_cells(row, cfg):
+    m = row.margins
+    if m.note:
+        return [row.note] + ["-"] * 6
+    return [_f(m.gain_crossover / (2 * math.pi), 6), _f(m.gain_crossover, 6),
+            _f(m.phase_margin, 6), _f(1e6 * m.delay_margin), _f(m.gain_margin), _lower_gm(m),
+            _f(row.zoh_rate / 1e3)]
+
+
+def _peak_cell(value, name, r):
+    return _f(value) + (" (at the grid's end)" if name in r.at_edge else "")
+
+
+def _robustness_cells(row):
+    r = row.robustness
+    if not r.stable:
+        return [row.note] + ["-"] * 5
+    return [_peak_cell(r.ms, "ms", r), _peak_cell(r.mt, "mt", r),
+            _peak_cell(r.disk_alpha, "disk", r),
+            f"[{_f(r.disk_gain[0])}, {_f(r.disk_gain[1])}]", _f(r.disk_phase),
+            _f(r.bandwidth / (2 * math.pi))]
+
+
+def _poles_sentence(speed, poles):
+    real = np.sort(poles.real)
+    at_zero = int(np.sum(np.abs(poles) < 1e-9))
+    zeros = "one pole" if at_zero == 1 else f"{at_zero} poles"
+    unstable = poles[poles.real > 1e-9]
+    if unstable.size:
+        listed = ", ".join(f"{z.real:+.3g}{z.imag:+.3g}j" if abs(z.imag) > 1e-12 else
+                           f"{z.real:+.3g}" for z in unstable)
+        return (f"at {speed:g} rad/s unstable ({'a pole' if unstable.size == 1 else 'poles'} "
+                f"at s = {listed} 1/s)")
+    if at_zero:
+        return (f"at {speed:g} rad/s marginally stable ({zeros} at s = 0, the "
+                f"others with real parts up to {real[real < -1e-9].max():.3g} 1/s)"
+                if np.any(real < -1e-9) else f"at {speed:g} rad/s: all poles at s = 0")
+    return f"at {speed:g} rad/s stable (real parts up to {real.max():.3g} 1/s)"
+
+
+def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
+    """Write `analysis` into `doc`: headings, tables, figures and prose.
+
+    Parameters
+    ----------
+    analysis : LinearAnalysis
+    doc : tceas_ctrl.reporting.Document
+    command : str, optional
+        Recorded in the report.
+
+    Returns
+    -------
+    Document
+        `doc`.
+    """
+    a, cfg = analysis, analysis.config
+    doc.heading(f"Linear analysis of the {cfg.controller} loop", 1)
+    doc.para(f"Command: {command}. tceas-ctrl {__version__}. Gains k1 = {cfg.gains.k1}, "
+             f"k2 = {cfg.gains.k2}, k2s = {cfg.gains.k2s}.")
+
+    doc.heading("Operating points analysed")
+    doc.para("The frozen points analysed below (the loop tracks a ramp through (q, qdot) with "
+             "zero error, so the speeds need not be zero), with the voltages that hold the "
+             "plant at rest at their angles (control.find_operating_point on the plant with "
+             "its friction, result checked).")
+    doc.table(["qh (rad)", "qa (rad)", "wh (rad/s)", "wa (rad/s)", "uh holding at rest (V)",
+               "ua holding at rest (V)"],
+              [[r["qh"], r["qa"], r["wh"], r["wa"], _f(r["uh_hold"]), _f(r["ua_hold"])]
+               for r in a.operating_points])
+
+    doc.heading("Margins per axis and loop-breaking point")
+    printed = a.printed_rows()
+    merged = [r for r in a.loops if r.other == "open" and r.same_as_closed]
+    doc.table(["point (qh, qa, wh, wa)", "break at", "other loop", "crossover (Hz)",
+               "crossover (rad/s)", "PM (deg)", "delay margin (us)", "GM", "lower GM",
+               f"ZOH rate for PM {cfg.remaining_phase_margin:g} deg (kHz)"],
+              [[_point_label(r.point), r.break_at, _other_label(r, a), *_margin_cells(r, cfg)]
+               for r in printed])
+    tolerances = [r.tolerance for r in a.rows(other="open")]
+    notes = [
+        f"'closed = open': the loop transfer with the other axis open equals the one with it "
+        f"closed to within the linearization's resolution, so one row stands for both "
+        f"({len(merged)} of {len(a.rows(other='open'))} pairs). The resolution is computed "
+        "at each point: the largest relative change of L over the grid between "
+        f"finite-difference steps 1e-7 and 1e-6 (here {_f(min(tolerances), 2)} to "
+        f"{_f(max(tolerances), 2)}); the merged pairs differ by at most "
+        f"{_f(max([r.difference for r in merged], default=math.nan), 2)}."
+        if merged else
+        "No loop with the other axis open equals the one with it closed to within the "
+        "linearization's resolution: both are printed.",
+        "Margins are computed on the state-space model: its frequency response on a "
+        f"grid of {DEFAULT_OMEGA.size} frequencies over [{DEFAULT_OMEGA[0]:g}, "
+        f"{DEFAULT_OMEGA[-1]:g}] rad/s, each crossing refined by root finding on L(jw), "
+        "cross-checked against control.stability_margins on the same response (a "
+        "transfer-function conversion of the linearized loop is avoided). A loop whose "
+        "closed loop is unstable has no margins (its pole is given); a loop with no gain "
+        "crossover in the grid says so.",
+        "A lower gain margin below 1 marks a phase crossover where |L| > 1: the loop would go "
+        "unstable if its gain fell by that factor. Factors below "
+        f"{NOISE_GAIN:g} (the loop gain falling by more than {-20 * math.log10(NOISE_GAIN):g} "
+        "dB) come from a phase grazing -180 deg where |L| is huge and are beyond the "
+        "linearization's accuracy: they are reported as none, with their value.",
+    ]
+    doc.items(notes)
+
+    doc.heading("Sensitivity peaks, disk margins and bandwidth", 3)
+    doc.table(["point (qh, qa, wh, wa)", "break at", "other loop", "Ms (peak of S)",
+               "Mt (peak of T)", "disk margin alpha", "disk gain interval",
+               "disk phase (+- deg)", "bandwidth of T (Hz)"],
+              [[_point_label(r.point), r.break_at, _other_label(r, a), *_robustness_cells(r)]
+               for r in printed])
+    doc.para("S = 1/(1 + L), T = L/(1 + L), peaks on the same grid, refined between "
+             "neighbours. The balanced disk margin (skew 0) is alpha = 1/max|S - 1/2| "
+             "(Seiler, Packard and Gahinet, 'An introduction to disk margins', IEEE Control "
+             "Systems Magazine 40(5), 2020): the loop stays stable under any simultaneous gain "
+             "change in [(2 - alpha)/(2 + alpha), (2 + alpha)/(2 - alpha)] and phase change "
+             "within +-2 atan(alpha/2). Bandwidth: the lowest frequency where |T| falls below "
+             "-3 dB. 'At the grid's end': the supremum is approached there (|S| tends to 1 as "
+             "the frequency grows for this strictly proper loop), not reached inside.")
+
+    # continuous and sampled, side by side
+    qh0, qa0 = cfg.points[0][:2]
+    doc.heading(f"Continuous and sampled loop at qh = {qh0:g}, qa = {qa0:g} rad, at rest", 3)
+    rest = (float(qh0), float(qa0), 0.0, 0.0)
+    continuous = {at: next((r.margins for r in a.rows(at=at, other="closed")
+                            if r.point == rest), None) for at in ("uh", "ua")}
+    if continuous["uh"] is None:
+        continuous = {at: loop_margins(a.figures["loops"][f"L at {at} (other loop closed)"])
+                      for at in ("uh", "ua")}
+
+    def cells(margins):
+        out = []
+        for at in ("uh", "ua"):
+            m = margins[at]
+            out += (["-"] * 3 if m is None else [m.note, "-", "-"] if m.note else
+                    [_f(m.gain_crossover / (2 * math.pi)), _f(m.phase_margin),
+                     _f(1e6 * m.delay_margin)])
+        return out
+
+    rows = [["continuous", "-", "-", "yes" if all(m.stable for m in continuous.values())
+             else "no", *cells(continuous)]]
+    for s in a.sampled:
+        rows.append(["sampled (exact, z)", _f(s.rate / 1e3), s.delay,
+                     "yes" if s.stable else "no",
+                     *(cells(s.margins) if s.stable else ["unstable: no margins"] + ["-"] * 5)])
+    doc.table(["loop", "rate (kHz)", "delay (samples)", "stable", "crossover uh (Hz)",
+               "PM uh (deg)", "delay margin uh (us)", "crossover ua (Hz)", "PM ua (deg)",
+               "delay margin ua (us)"], rows)
+    doc.para("The sampled rows: the linearized plant (with friction) discretized with the "
+             "zero-order hold, the digital controller linearized at its samples with the delay "
+             "as its delay line (z^-d), exact sampled angles and speeds, margins on the unit "
+             "circle up to the Nyquist frequency. The loop is stable from "
+             f"{a.critical_rates[0] / 1e3:.4g} kHz without delay and from "
+             f"{a.critical_rates[1] / 1e3:.4g} kHz with one sample of delay (the lowest rate "
+             "at which every closed-loop pole lies inside the unit circle, by bisection).")
+
+    doc.heading("Cross-check against the exact-cancellation loop (spec section 12)")
+    rows = []
+    for at, axis in (("uh", "h"), ("ua", "a")):
+        worst_w, worst_pm = a.crosscheck(at)
+        ref, rob = a.analytic[axis], a.analytic_robustness[axis]
+        rows.append([at, _f(ref["crossover"], 6), _f(ref["phase_margin"], 5),
+                     _f(1e6 * ref["delay_margin"]), _f(rob.disk_alpha), _f(rob.mt),
+                     _f(rob.bandwidth / (2 * math.pi)), f"{worst_w:.2e}", f"{worst_pm:.2e}"])
+    doc.table(["loop", "analytic crossover (rad/s)", "analytic PM (deg)",
+               "analytic delay margin (us)", "analytic disk alpha", "analytic Mt",
+               "analytic bandwidth (Hz)", "largest relative crossover difference",
+               "largest PM difference (deg)"], rows)
+    doc.para("The differences are over the rows above with the other loop closed and valid "
+             "margins.")
+
+    doc.heading("The friction's local slope")
+    slopes = a.friction_slopes
+    doc.table(["speed (rad/s)", "dTfh/dwh (N m s/rad)", "dTfa/dwa (N m s/rad)"],
+              [[w, _f(slopes[0, k]), _f(slopes[1, k])] for k, w in enumerate(a.friction_speeds)])
+    grid = np.logspace(-4, 1, 300)
+    doc.figure(friction_slope_figure(grid, friction_slope(grid)), "friction_slope",
+               "The friction's local slope against speed, signed (symmetric-log axis): "
+               "negative, shaded, in the Stribeck region")
+
+    f = a.figures
+    doc.heading(f"Loop transfers at {f['point_label']}")
+    doc.figure(bode_figure(f["loops"]), "bode",
+               "Bode plot of the loop transfers (magnitude in dB, frequency in Hz, rad/s on "
+               "top), crossover and phase margin marked; the analytic loops dashed and "
+               "dash-dotted with markers")
+    doc.figure(nyquist_figure({k: v for k, v in f["loops"].items()
+                               if not k.startswith("analytic")}),
+               "nyquist", "Nyquist curves near -1 (dashed: negative frequencies)")
+    doc.figure(singular_values_figure(f["mimo"]), "singular_values",
+               "Singular values of the 2x2 loop L, its sensitivity S and complementary "
+               "sensitivity T")
+    qh_p, qa_p = f["plant_angles"]
+    doc.figure(plant_bode_figure({f"speed {w:g} rad/s": P for w, P in f["plants"].items()}),
+               "plant_bode", f"Open-loop plant with friction, at rest and moving "
+                             f"(qh = {qh_p:g}, qa = {qa_p:g} rad)")
+
+    doc.heading("Margin map over operating points")
+    doc.figure(margin_map_figure(a.margin_map), "margin_map",
+               "Phase and delay margins over qh and axis speed (gaps: unstable or no "
+               "crossover in the grid)")
+    doc.heading("Interpretation")
+    doc.items(interpretation(a))
+    return doc
+
+
+def _map_rows(mmap):
+    return [m for at in mmap.margins for row in mmap.margins[at] for m in row]
+
+
+def interpretation(analysis):
+    """The report's conclusions, each sentence computed from `analysis`.
+
+    Returns
+    -------
+    list of str
+    """
+    a, cfg = analysis, analysis.config
+    out = []
+    printed = a.printed_rows()
+    valid = [r for r in printed if r.valid]
+    worst_w = max(a.crosscheck(at)[0] for at in ("uh", "ua"))
+    h, v = a.analytic["h"], a.analytic["a"]
+    first = (f"The controller cancels the model, so the linearized loop is the analytic one: "
+             f"crossover {h['crossover']:.0f} rad/s ({h['crossover'] / (2 * math.pi):.0f} Hz) "
+             f"vertical and {v['crossover']:.0f} rad/s ({v['crossover'] / (2 * math.pi):.0f} Hz)"
+             f" horizontal, phase margin {h['phase_margin']:.1f} and {v['phase_margin']:.1f} "
+             f"deg; the linearized crossovers differ from it by at most {worst_w:.1e} "
+             "(relative). ")
+    if valid:
+        lo, hi = a.phase_margin_range(printed)
+        first += (f"Over the margin table the phase margin varies between {_f(lo, 6)} and "
+                  f"{_f(hi, 6)} deg")
+    else:
+        first += "No loop of the margin table has valid margins"
+    invalid = [r for r in printed if not r.valid]
+    if invalid:
+        others = sorted({r.other for r in invalid})
+        first += (f"; {len(invalid)} of its {len(printed)} rows have none ("
+                  + "; ".join(sorted({r.margins.note.split(' (')[0] for r in invalid}))
+                  + (", all with the other axis open" if others == ["open"] else "")
+                  + (f", {sum(bool(r.cause) for r in invalid)} of them from the held axis' "
+                     "own unstable mode" if any(r.cause for r in invalid) else "") + ")")
+    map_rows = _map_rows(a.margin_map)
+    map_pm = [m.phase_margin for m in map_rows if not m.note]
+    if map_pm:
+        first += (f"; over the margin map (margin_map.csv) between {_f(min(map_pm), 6)} and "
+                  f"{_f(max(map_pm), 6)} deg")
+    bad_map = [m for m in map_rows if m.note]
+    if bad_map:
+        first += f", {len(bad_map)} of its {len(map_rows)} loops without margins"
+    out.append(first + ".")
+
+    if valid:
+        worst = min(valid, key=lambda r: r.margins.delay_margin)
+        best = max(valid, key=lambda r: r.margins.delay_margin)
+        out.append(f"The delay margins of the table range from "
+                   f"{_f(1e6 * worst.margins.delay_margin)} us (broken at {worst.break_at}, "
+                   f"point {_point_label(worst.point)}) to {_f(1e6 * best.margins.delay_margin)}"
+                   f" us: a loop delay of {_f(1e6 * worst.margins.delay_margin)} us "
+                   f"destabilises the {'vertical' if worst.break_at == 'uh' else 'horizontal'}"
+                   " axis.")
+        alphas = [r.robustness.disk_alpha for r in valid]
+        weakest = min(valid, key=lambda r: r.robustness.disk_alpha).robustness
+        out.append(f"The balanced disk margins are alpha = {_f(min(alphas))} to "
+                   f"{_f(max(alphas))}: every loop tolerates a simultaneous gain change in "
+                   f"[{_f(weakest.disk_gain[0])}, {_f(weakest.disk_gain[1])}] and phase "
+                   f"change of +-{_f(weakest.disk_phase)} deg; Mt is at most "
+                   f"{_f(max(r.robustness.mt for r in valid))} and the closed-loop bandwidth "
+                   f"is {_f(min(r.robustness.bandwidth for r in valid) / (2 * math.pi))} to "
+                   f"{_f(max(r.robustness.bandwidth for r in valid) / (2 * math.pi))} Hz.")
+
+    rates = {ax: zoh_sample_rate(a.analytic_margins[ax], cfg.remaining_phase_margin)
+             for ax in "ha"}
+    missing = [ax for ax in "ha" if a.analytic_margins[ax].note]
+    if missing:
+        out.append("The zero-order-hold rate is not computed for the "
+                   + " and ".join("vertical" if ax == "h" else "horizontal" for ax in missing)
+                   + " analytic loop: " + "; ".join(a.analytic_margins[ax].note
+                                                    for ax in missing) + ".")
+    else:
+        dm = min(a.analytic[ax]["delay_margin"] for ax in "ha")
+
+        def need(r):
+            return "more phase margin than the loop has" if math.isinf(r) else \
+                f"at least {r / 1e3:.3g} kHz"
+        out.append(f"Keeping {cfg.remaining_phase_margin:g} deg of phase margin with a "
+                   f"zero-order hold (its delay approximated by half a period) needs "
+                   f"{need(rates['h'])} (vertical) and {need(rates['a'])} (horizontal); the "
+                   f"exact discrete-time loop is stable from {a.critical_rates[0] / 1e3:.4g} "
+                   f"kHz without delay and {a.critical_rates[1] / 1e3:.4g} kHz with one "
+                   f"sample. A 1 kHz zero-order hold (about 500 us of delay) would "
+                   + ("exceed" if 500e-6 > dm else "stay within")
+                   + f" the smaller analytic delay margin, {1e6 * dm:.0f} us.")
+
+    s = a.friction_slopes
+    k_min = int(np.argmin(s.min(axis=0)))
+    axis_min = int(np.argmin(s[:, k_min]))
+    poles = "; ".join(_poles_sentence(w, p) for w, p in a.plant_poles.items())
+    qh0, qa0 = cfg.points[0][:2]
+    text = (f"The friction's slope is {s[0, 0]:.4g} and {s[1, 0]:.4g} N m s/rad at rest "
+            f"(vertical, horizontal) and {s[0, -1]:.3g} and {s[1, -1]:.3g} at "
+            f"{a.friction_speeds[-1]:g} rad/s")
+    if s.min() < 0:
+        text += (f"; it is most negative, {s[axis_min, k_min]:.4g} N m s/rad, at "
+                 f"{a.friction_speeds[k_min]:g} rad/s "
+                 f"({'vertical' if axis_min == 0 else 'horizontal'}, the Stribeck region)")
+    text += (f". The open-loop plant with friction (qh = {qh0:g}, qa = {qa0:g} rad, both axes "
+             f"at the speed) is {poles}. Beside the loop's stiffness (k1 (k2 + k2s) M11 = "
+             f"{a.loop_stiffness:.2g} N m/rad for the vertical axis) these slopes are small, "
+             "which is why the margins hardly move with the speed.")
+    out.append(text)
+    return out
+
+
 def linear_report(out, config=None, command="tceas-ctrl linear-report"):
-    """Write the linear analysis report to `out`.
+    """Write the linear analysis report to `out`: :func:`analyse_linear`, then :func:`render_linear`.
 
     Parameters
     ----------
     out : str or path
+        Output directory (created; marked complete in its manifest at the end).
     config : LinearReportConfig, optional
     command : str, optional
         Recorded in the report.
@@ -127,203 +770,27 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
     Returns
     -------
     dict
-        ``files`` written and the computed ``margins`` rows.
+        ``files`` written, the computed ``margins`` rows (as in
+        ``margins.csv``) and the ``analysis`` (:class:`LinearAnalysis`).
+
+    Raises
+    ------
+    ValueError
+        If `out` cannot be written (see :func:`tceas_ctrl.outputs.prepare`).
     """
     cfg = config or LinearReportConfig()
     out = prepare(out, command)
-    doc = Document(out)
-    kw = {"gains": cfg.gains}
-    doc.heading(f"Linear analysis of the {cfg.controller} loop", 1)
-    doc.para(f"Command: {command}. tceas-ctrl {__version__}. Gains k1 = {cfg.gains.k1}, "
-             f"k2 = {cfg.gains.k2}, k2s = {cfg.gains.k2s}.")
-
-    # operating points
-    doc.heading("Operating points")
-    doc.para("Static equilibria (control.find_operating_point on the plant with its friction, "
-             "result checked) and the frozen points analysed below: the loop tracks a ramp "
-             "through (q, qdot) with zero error, so the speeds need not be zero.")
-    op_rows = []
-    for qh, qa, wh, wa in cfg.points:
-        eq = static_equilibrium(qh, qa)
-        op_rows.append({"qh": qh, "qa": qa, "wh": wh, "wa": wa,
-                        "uh_hold": float(eq.inputs[0]), "ua_hold": float(eq.inputs[1])})
-    _write_csv(out / "operating_points.csv", op_rows)
-    doc.table(["qh (rad)", "qa (rad)", "wh (rad/s)", "wa (rad/s)", "uh at rest (V)",
-               "ua at rest (V)"],
-              [[r["qh"], r["qa"], r["wh"], r["wa"], _f(r["uh_hold"]), _f(r["ua_hold"])]
-               for r in op_rows])
-
-    # margins at every point and loop-breaking point
-    doc.heading("Margins per axis and loop-breaking point")
-    analytic = analytic_loop(cfg.gains, cfg.controller)
-    margin_rows, first = [], None
-    for qh, qa, wh, wa in cfg.points:
-        point = frozen_point(cfg.controller, qh, qa, wh, wa, **kw)
-        blocks = linear_blocks(point)
-        if first is None:
-            first = (point, blocks)
-        for at, axis in (("uh", "h"), ("ua", "a")):
-            for other in ("closed", "open"):
-                m = loop_margins(loop_transfer(point, at, other, blocks))
-                margin_rows.append({
-                    "qh": qh, "qa": qa, "wh": wh, "wa": wa, "break_at": at,
-                    "other_loop": other, "gain_crossover_rad_s": m.gain_crossover,
-                    "phase_margin_deg": m.phase_margin, "delay_margin_us": 1e6 * m.delay_margin,
-                    "gain_margin": m.gain_margin, "lower_gain_margin": m.lower_gain_margin,
-                    "zoh_min_rate_hz": zoh_sample_rate(m, cfg.remaining_phase_margin),
-                    "note": m.note,
-                    "analytic_crossover_rad_s": analytic[axis]["crossover"],
-                    "analytic_phase_margin_deg": analytic[axis]["phase_margin"]})
+    analysis = analyse_linear(cfg)
+    doc = render_linear(analysis, Document(out), command)
+    margin_rows = [r.csv_row(analysis.analytic) for r in analysis.loops]
+    _write_csv(out / "operating_points.csv", analysis.operating_points)
     _write_csv(out / "margins.csv", margin_rows)
-    doc.table(["point (qh, qa, wh, wa)", "break at", "other loop", "crossover (rad/s)",
-               "PM (deg)", "delay margin (us)", "GM", "lower GM",
-               f"ZOH rate for PM {cfg.remaining_phase_margin:g} deg (kHz)"],
-              [[f"({r['qh']:g}, {r['qa']:g}, {r['wh']:g}, {r['wa']:g})", r["break_at"],
-                r["other_loop"], r["note"] or _f(r["gain_crossover_rad_s"], 6),
-                *(["-"] * 5 if r["note"] else [
-                    _f(r["phase_margin_deg"], 6), _f(r["delay_margin_us"]), _f(r["gain_margin"]),
-                    _f(r["lower_gain_margin"]), _f(r["zoh_min_rate_hz"] / 1e3)])]
-               for r in margin_rows])
-    doc.para("Margins are computed on the state-space model: its frequency response on a "
-             "dense grid, each crossing refined by root finding on L(jw), cross-checked "
-             "against control.stability_margins on the same response (a transfer-function "
-             "conversion of the linearized loop is avoided). A lower gain margin below 1 "
-             "marks a phase crossover where |L| > 1: the loop would go unstable if its gain "
-             "fell by that factor.")
-
-    # analytic cross-check
-    doc.heading("Cross-check against the exact-cancellation loop (spec section 12)")
-    rows = []
-    for at, axis in (("uh", "h"), ("ua", "a")):
-        lin = [r for r in margin_rows if r["break_at"] == at]
-        worst_w = max(abs(r["gain_crossover_rad_s"] / analytic[axis]["crossover"] - 1)
-                      for r in lin)
-        worst_pm = max(abs(r["phase_margin_deg"] - analytic[axis]["phase_margin"]) for r in lin)
-        rows.append([at, _f(analytic[axis]["crossover"], 6),
-                     _f(analytic[axis]["phase_margin"], 5),
-                     _f(1e6 * analytic[axis]["delay_margin"]), f"{worst_w:.2e}",
-                     f"{worst_pm:.2e}"])
-    doc.table(["loop", "analytic crossover (rad/s)", "analytic PM (deg)",
-               "analytic delay margin (us)", "largest relative crossover difference",
-               "largest PM difference (deg)"], rows)
-
-    # friction slope
-    doc.heading("The friction's local slope")
-    speeds = [0.0, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0]
-    slopes = friction_slope(speeds)
-    _write_csv(out / "friction_slope.csv", [{"speed": w, "slope_h": slopes[0, k],
-                                              "slope_a": slopes[1, k]}
-                                             for k, w in enumerate(speeds)])
-    doc.table(["speed (rad/s)", "dTfh/dwh (N m s/rad)", "dTfa/dwa (N m s/rad)"],
-              [[w, _f(slopes[0, k]), _f(slopes[1, k])] for k, w in enumerate(speeds)])
-    grid = np.logspace(-4, 1, 300)
-    doc.figure(friction_slope_figure(grid, np.abs(friction_slope(grid))), "friction_slope",
-               "Magnitude of the friction's local slope against speed (negative in the "
-               "Stribeck dip)")
-
-    # plots at the first point
-    point, blocks = first
-    L = {f"L at {at} (other loop closed)": loop_transfer(point, at, "closed", blocks)
-         for at in ("uh", "ua")}
-    L["analytic L (h)"] = analytic_loop_system("h", cfg.gains, cfg.controller)
-    L["analytic L (a)"] = analytic_loop_system("a", cfg.gains, cfg.controller)
-    doc.heading(f"Loop transfers at {point.label}")
-    doc.figure(bode_figure(L), "bode", "Bode plot of the loop transfers, crossover and phase "
-                                       "margin marked")
-    doc.figure(nyquist_figure({k: v for k, v in L.items() if not k.startswith("analytic")}),
-               "nyquist", "Nyquist curves near -1 (dashed: negative frequencies)")
-    doc.figure(singular_values_figure(loop_transfer_matrix(point, blocks)), "singular_values",
-               "Singular values of the 2x2 loop L, its sensitivity S and complementary "
-               "sensitivity T")
-    plants = {}
-    for qh, qa, wh, wa in ((0.1, 0.6, 0.0, 0.0), (0.1, 0.6, 0.01, 0.01),
-                           (0.1, 0.6, 0.5, 0.5)):
-        p = frozen_point(cfg.controller, qh, qa, wh, wa, **kw)
-        plants[f"speed {wh:g} rad/s"] = linear_plant(p)
-    doc.figure(plant_bode_figure(plants), "plant_bode",
-               "Open-loop plant with friction, at rest and moving (qh = 0.1, qa = 0.6 rad)")
-    poles = {k: np.sort(np.linalg.eigvals(P.A).real) for k, P in plants.items()}
-
-    # margin map
-    doc.heading("Margin map over operating points")
-    mmap = margin_map(cfg.controller, cfg.qh_grid, cfg.speeds, cfg.qa, **kw)
-    _write_csv(out / "margin_map.csv", mmap.rows())
-    doc.figure(margin_map_figure(mmap), "margin_map", "Phase and delay margins over qh and "
-                                                      "axis speed")
-    pm_all = np.concatenate([mmap.field(at, "phase_margin").ravel() for at in ("uh", "ua")])
-
-    # the sampled loop, exactly in discrete time
-    doc.heading("The sampled loop in discrete time")
-    qh0, qa0 = cfg.points[0][:2]
-    critical = {d: critical_sample_rate(cfg.controller, d, qh=qh0, qa=qa0, gains=cfg.gains,
-                                        rtol=1e-3) for d in (0, 1)}
-    sampled_rows = []
-    for rate in SAMPLED_RATES:
-        for delay in (0, 1):
-            spoint = sampled_point(cfg.controller, DigitalParams(rate=rate, delay_samples=delay),
-                                   qh=qh0, qa=qa0, gains=cfg.gains)
-            stable = is_stable(sampled_poles(spoint))
-            row = {"rate_hz": rate, "delay_samples": delay, "stable": stable}
-            for at in ("uh", "ua"):
-                m = sampled_margins(spoint, at) if stable else None
-                row[f"pm_{at}_deg"] = m.phase_margin if m else math.nan
-                row[f"crossover_{at}_rad_s"] = m.gain_crossover if m else math.nan
-                row[f"delay_margin_{at}_s"] = m.delay_margin if m else math.nan
-            sampled_rows.append(row)
-    _write_csv(out / "sampled_margins.csv", sampled_rows)
-    doc.para(f"The linearized plant (with friction) discretized with the zero-order hold, the "
-             f"digital controller linearized at its samples with the delay as its delay line "
-             f"(z^-d), closed at qh = {qh0:g}, qa = {qa0:g} rad at rest, exact sampled angles "
-             f"and speeds: the loop is stable from {critical[0] / 1e3:.4g} kHz without delay "
-             f"and from {critical[1] / 1e3:.4g} kHz with one sample of delay (the lowest rate "
-             "at which every closed-loop pole lies inside the unit circle, by bisection). "
-             "Discrete-time margins, on the unit circle up to the Nyquist frequency, beside the "
-             "continuous ones above:")
-    doc.table(["rate (kHz)", "delay (samples)", "stable", "PM at uh (deg)", "PM at ua (deg)",
-               "delay margin uh (us)", "delay margin ua (us)"],
-              [[_f(r["rate_hz"] / 1e3), r["delay_samples"], "yes" if r["stable"] else "no",
-                _f(r["pm_uh_deg"]), _f(r["pm_ua_deg"]), _f(1e6 * r["delay_margin_uh_s"]),
-                _f(1e6 * r["delay_margin_ua_s"])] for r in sampled_rows])
-
-    # interpretation
-    doc.heading("Interpretation")
-    h, a = analytic["h"], analytic["a"]
-    rate_h = zoh_sample_rate(loop_margins(analytic_loop_system("h", cfg.gains,
-                                                               cfg.controller)),
-                             cfg.remaining_phase_margin)
-    rate_a = zoh_sample_rate(loop_margins(analytic_loop_system("a", cfg.gains,
-                                                               cfg.controller)),
-                             cfg.remaining_phase_margin)
-    k_loop = h["k1"] * h["kz"] * matrices([0.1, 0.6], [0.0, 0.0])[0][0, 0]
-    doc.items([
-        f"The controller cancels the model, so the loop is the analytic one at every point: "
-        f"crossover {h['crossover']:.0f} rad/s ({h['crossover'] / (2 * math.pi):.0f} Hz) "
-        f"vertical and {a['crossover']:.0f} rad/s ({a['crossover'] / (2 * math.pi):.0f} Hz) "
-        f"horizontal, phase margin {h['phase_margin']:.1f} and {a['phase_margin']:.1f} deg. "
-        + (f"Over the map the phase margin varies between {np.nanmin(pm_all):.4f} and "
-         f"{np.nanmax(pm_all):.4f} deg" if np.isfinite(pm_all).any() else
-         "No point of the map has a gain crossover in the frequency grid")
-        + (f" ({int(np.sum(~np.isfinite(pm_all)))} of {pm_all.size} loops have no gain "
-           "crossover in the grid or are unstable)." if not np.isfinite(pm_all).all() else "."),
-        f"The delay margins are {1e6 * h['delay_margin']:.0f} us and "
-        f"{1e6 * a['delay_margin']:.0f} us: a loop delay of "
-        f"{1e6 * min(h['delay_margin'], a['delay_margin']):.0f} us destabilises the "
-        f"{'vertical' if h['delay_margin'] < a['delay_margin'] else 'horizontal'} axis.",
-        f"Keeping {cfg.remaining_phase_margin:g} deg of phase margin with a zero-order-hold "
-        f"implementation needs at least {rate_h / 1e3:.3g} kHz (vertical) and "
-        f"{rate_a / 1e3:.3g} kHz (horizontal); a 1 kHz zero-order hold (a delay of about "
-        "half its period, 500 us) would "
-        + ("exceed the delay margin: the loop would be unstable."
-           if 500e-6 > min(h["delay_margin"], a["delay_margin"]) else
-           "stay within the delay margin."),
-        f"The friction's slope is {slopes[0, 0]:.0f} and {slopes[1, 0]:.0f} N m s/rad at rest "
-        f"and only {slopes[0, -1]:.0f} and {slopes[1, -1]:.0f} at 1 rad/s; in the Stribeck dip "
-        f"it turns negative ({slopes[1, 3]:.0f} N m s/rad at 0.01 rad/s, horizontal): the "
-        "open-loop plant is then unstable (largest real part of its poles: "
-        + ", ".join(f"{k}: {v[-1]:.3g} 1/s" for k, v in poles.items())
-        + f"). Beside the loop's stiffness (k1 (k2 + k2s) M11 = {k_loop:.2g} N m/rad for the "
-        "vertical axis) these slopes are negligible, which is why the margins do not move.",
-    ])
+    _write_csv(out / "friction_slope.csv",
+               [{"speed": w, "slope_h": analysis.friction_slopes[0, k],
+                 "slope_a": analysis.friction_slopes[1, k]}
+                for k, w in enumerate(analysis.friction_speeds)])
+    _write_csv(out / "margin_map.csv", analysis.margin_map.rows())
+    _write_csv(out / "sampled_margins.csv", [r.csv_row() for r in analysis.sampled])
     (out / "report.md").write_text(doc.markdown())
     (out / "report.html").write_text(doc.html_page("Linear analysis"))
     (out / "config.json").write_text(json.dumps(cfg.to_dict(), indent=2))
@@ -331,4 +798,4 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
                          "margins.csv", "friction_slope.csv", "margin_map.csv",
                          "sampled_margins.csv"]
     finish(out, files)
-    return {"files": files, "margins": margin_rows}
+    return {"files": files, "margins": margin_rows, "analysis": analysis}

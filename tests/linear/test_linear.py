@@ -10,13 +10,12 @@ import numpy as np
 import pytest
 
 import tceas_ctrl as tc
-from tceas_ctrl.linear import (LinearReportConfig, OperatingPointError, analytic_loop,
+from tceas_ctrl.linear import (OperatingPointError, analytic_loop,
                                analytic_loop_system, frozen_point, linear_blocks, linear_loop,
                                linear_plant, loop_margins, loop_transfer,
                                loop_transfer_matrix, points_from_response,
                                static_equilibrium, zoh_sample_rate)
 from tceas_ctrl.linear.maps import friction_slope, margin_map
-from tceas_ctrl.linear.report import linear_report
 from tceas_ctrl.model import forward_dynamics, matrices
 from tceas_ctrl.model.cylinder import kinematic_ratio
 
@@ -200,17 +199,6 @@ def test_bad_arguments():
         linear_loop(point, inputs=["xdh"])
 
 
-SMALL = dict(points=[(0.1, 0.6, 0.0, 0.0), (0.3, 0.6, 0.2, 0.2)], qh_grid=[0.0, 0.4],
-             speeds=[0.0, 0.1])
-
-
-@pytest.fixture(scope="module")
-def report_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("linear")
-    linear_report(out, LinearReportConfig(**SMALL))
-    return out
-
-
 def test_report_files(report_dir):
     for name in ("report.html", "report.md", "margins.csv", "margin_map.csv",
                  "operating_points.csv", "friction_slope.csv", "bode.png", "config.json"):
@@ -237,9 +225,9 @@ def test_report_opens_in_headless_chromium(report_dir, tmp_path):
     assert "Uncaught" not in done.stderr
 
 
-def test_cli_linear_report_with_config(tmp_path):
+def test_cli_linear_report_with_config(tmp_path, small_config):
     config = tmp_path / "config.json"
-    config.write_text(json.dumps({**SMALL, "controller": "ARC",
+    config.write_text(json.dumps({**small_config, "controller": "ARC",
                                   "gains": {"k1": [4000, 7000]}}))
     out = tmp_path / "out"
     done = subprocess.run([sys.executable, "-m", "tceas_ctrl", "linear-report", "--out",
@@ -268,8 +256,11 @@ def test_no_crossover_and_unstable_loops_are_said_so():
     small = ct.ss(ct.tf([1.0], [1.0, 1.0]) * 0.1)        # |L| < 1 everywhere
     m = loop_margins(small)
     assert math.isnan(m.gain_crossover) and math.isnan(m.phase_margin)
-    assert m.note == "no gain crossover in [0.1, 1e+06] rad/s (|L| stays below 1)"
+    assert m.note == ("no gain crossover in the grid [0.1, 1e+06] rad/s (the loop gain stays "
+                      "below 1)")
     assert math.isnan(zoh_sample_rate(m))
-    unstable = ct.ss(ct.tf([10.0], [1.0, -1.0, 0.0]))   # an open-loop pole in the RHP
+    unstable = ct.ss(ct.tf([10.0], [1.0, -1.0, 0.0]))   # closed loop s^2 - s + 10: Re s = 0.5
     m = loop_margins(unstable)
-    assert not m.stable and m.note == "the closed loop is unstable"
+    assert not m.stable and m.note == "the closed loop is unstable (a pole at Re s = +0.5 1/s)"
+    assert m.unstable_pole == pytest.approx(0.5)
+    assert math.isnan(zoh_sample_rate(m))
