@@ -21,39 +21,73 @@ def _H(sys, omega):
     return np.squeeze(resp.magnitude) * np.exp(1j * np.squeeze(resp.phase))
 
 
+#: Line styles of the reference (analytic) curves, in turn: each one its own.
+_REFERENCE_STYLES = (dict(ls="--", lw=1.2, color="k", marker="o", ms=4, markevery=0.08),
+                     dict(ls="-.", lw=1.2, color="0.4", marker="s", ms=4, markevery=(0.04, 0.08)),
+                     dict(ls=":", lw=1.5, color="k", marker="^", ms=4, markevery=0.08))
+
+
+def _hz_axis(ax):
+    """A secondary x axis in rad/s above an axis in Hz."""
+    top = ax.secondary_xaxis("top", functions=(lambda f: 2 * np.pi * f,
+                                               lambda w: w / (2 * np.pi)))
+    top.set_xlabel("frequency (rad/s)")
+    return top
+
+
 def bode_figure(loops, omega=None, title="Loop transfer", fig=None):
     """Bode plot of loop transfers with gain crossover and phase margin marked.
+
+    Magnitude in dB and phase in deg against frequency in Hz (rad/s on the
+    top axis). Loops whose label starts with ``'analytic'`` are references:
+    thin, each with its own line style and markers, no margin marks.
 
     Parameters
     ----------
     loops : dict
         ``{label: L}`` of SISO state-space loop transfers.
     omega : array_like, optional
+        rad/s.
+    title : str, optional
+    fig : matplotlib.figure.Figure, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
-    omega = np.logspace(1, 6, 1500) if omega is None else omega
-    fig = fig if fig is not None else Figure(figsize=(7, 6), layout="constrained")
+    omega = np.logspace(1, 6, 1500) if omega is None else np.asarray(omega, dtype=float)
+    hz = omega / (2 * np.pi)
+    fig = fig if fig is not None else Figure(figsize=(7.5, 6.5), layout="constrained")
     mag_ax, ph_ax = fig.subplots(2, 1, sharex=True)
-    for n, (label, L) in enumerate(loops.items()):
+    n_marked = n_reference = 0
+    for label, L in loops.items():
         H = _H(L, omega)
+        reference = label.startswith("analytic")
+        if reference:
+            style = _REFERENCE_STYLES[n_reference % len(_REFERENCE_STYLES)]
+            n_reference += 1
+        else:
+            style = dict(lw=2.5, alpha=0.8)
+        line, = mag_ax.semilogx(hz, 20 * np.log10(np.abs(H)), label=label, **style)
+        ph_ax.semilogx(hz, np.degrees(np.unwrap(np.angle(H))),
+                       **{**style, "color": line.get_color()})
+        if reference:
+            continue
         m = loop_margins(L)
-        reference = label.startswith("analytic")          # drawn thin and dashed, unlabelled
-        style = dict(ls="--", lw=1.0, color="k") if reference else dict(lw=2.0)
-        line, = mag_ax.loglog(omega, np.abs(H), label=label, **style)
-        ph_ax.semilogx(omega, np.degrees(np.unwrap(np.angle(H))), **{**style, "color":
-                                                                      line.get_color()})
-        if math.isfinite(m.gain_crossover) and not reference:
-            mag_ax.plot(m.gain_crossover, 1.0, "o", color=line.get_color())
-            ph_ax.vlines(m.gain_crossover, -180, -180 + m.phase_margin,
-                         color=line.get_color(), lw=2)
-            ph_ax.annotate(f"PM {m.phase_margin:.1f} deg\nat {m.gain_crossover:.0f} rad/s",
-                           (m.gain_crossover, -180 + m.phase_margin / 2),
-                           textcoords="offset points", xytext=(6, -30 * n), fontsize=8,
-                           color=line.get_color())
-    mag_ax.axhline(1.0, color="k", lw=0.5)
+        if math.isfinite(m.gain_crossover) and m.stable:
+            fc = m.gain_crossover / (2 * np.pi)
+            mag_ax.plot(fc, 0.0, "o", color=line.get_color(), ms=7)
+            ph_ax.vlines(fc, -180, -180 + m.phase_margin, color=line.get_color(), lw=2)
+            ph_ax.annotate(f"PM {m.phase_margin:.1f} deg\nat {fc:.0f} Hz",
+                           (fc, -180 + m.phase_margin / 2), textcoords="offset points",
+                           xytext=(6, -30 * n_marked), fontsize=8, color=line.get_color())
+            n_marked += 1
+    mag_ax.axhline(0.0, color="k", lw=0.5)
     ph_ax.axhline(-180.0, color="k", lw=0.5)
-    mag_ax.set(ylabel="|L|", title=title)
-    ph_ax.set(ylabel="phase (deg)", xlabel="frequency (rad/s)")
-    mag_ax.legend(fontsize=8)
+    mag_ax.set(ylabel="|L| (dB)", title=title)
+    _hz_axis(mag_ax)
+    ph_ax.set(ylabel="phase (deg)", xlabel="frequency (Hz)")
+    mag_ax.legend(fontsize=8, loc="upper right")
     return fig
 
 
@@ -108,18 +142,29 @@ def singular_values_figure(L, omega=None, title="MIMO singular values", fig=None
 
 
 def margin_map_figure(mmap, fig=None):
-    """Phase margin and delay margin against ``qh`` for each speed and loop."""
-    fig = fig if fig is not None else Figure(figsize=(9, 6), layout="constrained")
+    """Phase margin and delay margin against ``qh`` for each speed and loop.
+
+    Plain tick labels (no offset such as ``1e-5 + ...``: the spread is
+    small and the reader wants the values) and the legend below the axes,
+    where it hides no point. Loops that are unstable or have no crossover
+    in the grid are gaps.
+    """
+    fig = fig if fig is not None else Figure(figsize=(9, 6.5), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True)
     for col, at in enumerate(("uh", "ua")):
         pm, dm = mmap.field(at, "phase_margin"), mmap.field(at, "delay_margin")
+        valid = np.array([[not m.note for m in row] for row in mmap.margins[at]])
+        pm, dm = np.where(valid, pm, np.nan), np.where(valid, dm, np.nan)
         for i, w in enumerate(mmap.speeds):
             axes[0, col].plot(mmap.qh, pm[i], "o-", label=f"speed {w:g} rad/s")
             axes[1, col].plot(mmap.qh, 1e6 * dm[i], "o-")
         axes[0, col].set(title=f"loop broken at {at} ({mmap.other} other loop)",
                          ylabel="phase margin (deg)")
         axes[1, col].set(xlabel="qh (rad)", ylabel="delay margin (us)")
-    axes[0, 0].legend(fontsize=8)
+    for ax in axes.ravel():
+        ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
     fig.suptitle(f"{mmap.controller}: margins over operating points (qa = {mmap.qa:g} rad)")
     return fig
 
@@ -140,14 +185,37 @@ def plant_bode_figure(plants, omega=None, title="Open-loop plant with friction",
 
 
 def friction_slope_figure(speeds, slopes, fig=None):
-    """Local friction slope against speed for both axes."""
-    fig = fig if fig is not None else Figure(figsize=(7, 4), layout="constrained")
+    """Local friction slope against speed for both axes, signed.
+
+    The slope axis is symmetric-logarithmic (linear within +-1 N m s/rad)
+    so the Stribeck region, where the slope is negative, shows below zero;
+    it is shaded.
+
+    Parameters
+    ----------
+    speeds : array_like
+        rad/s, positive (log axis).
+    slopes : array_like, shape (2, len(speeds))
+        ``dTf/dw`` of the vertical and horizontal axes, N m s/rad (signed).
+    fig : matplotlib.figure.Figure, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    speeds, slopes = np.asarray(speeds, dtype=float), np.asarray(slopes, dtype=float)
+    fig = fig if fig is not None else Figure(figsize=(7, 4.5), layout="constrained")
     ax = fig.subplots()
-    ax.loglog(speeds, slopes[0], label="vertical (h)")
-    ax.loglog(speeds, slopes[1], label="horizontal (a)")
-    ax.set(xlabel="speed (rad/s)", ylabel="dTf/dw (N m s/rad)",
+    for k, (label, ls) in enumerate((("vertical (h)", "-"), ("horizontal (a)", "--"))):
+        line, = ax.plot(speeds, slopes[k], ls=ls, label=label)
+        negative = slopes[k] < 0
+        if negative.any():
+            ax.fill_between(speeds, 0, slopes[k], where=negative, color=line.get_color(),
+                            alpha=0.2, label=f"{label}: negative slope (Stribeck)")
+    ax.axhline(0.0, color="k", lw=0.7)
+    ax.set_xscale("log")
+    ax.set_yscale("symlog", linthresh=1.0)
+    ax.set(xlabel="speed (rad/s)", ylabel="dTf/dw (N m s/rad, symlog)",
            title="Local slope of the tanh friction")
-    ax.legend()
+    ax.legend(fontsize=8)
     return fig
-
-
