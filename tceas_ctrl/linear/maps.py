@@ -37,19 +37,27 @@ class MarginMap:
         return np.array([[getattr(m, name) for m in row] for row in self.margins[at]])
 
     def rows(self):
-        """Flat rows for a CSV table."""
+        """Flat rows for a CSV table.
+
+        A loop whose closed loop is unstable, or that has no gain crossover
+        in the grid, has NaN margins and its reason in ``note`` (an unstable
+        loop's negative delay margin is not a margin).
+        """
         out = []
         for at in self.margins:
             for i, w in enumerate(self.speeds):
                 for j, q in enumerate(self.qh):
                     m = self.margins[at][i][j]
+                    valid = not m.note
                     out.append({"controller": self.controller, "break_at": at,
                                 "other_loop": self.other, "qh": q, "qa": self.qa,
-                                "speed": w, "gain_crossover": m.gain_crossover,
-                                "phase_margin": m.phase_margin,
-                                "delay_margin": m.delay_margin,
-                                "gain_margin": m.gain_margin,
-                                "lower_gain_margin": m.lower_gain_margin})
+                                "speed": w,
+                                "gain_crossover": m.gain_crossover if valid else np.nan,
+                                "phase_margin": m.phase_margin if valid else np.nan,
+                                "delay_margin": m.delay_margin if valid else np.nan,
+                                "gain_margin": m.gain_margin if valid else np.nan,
+                                "lower_gain_margin": m.lower_gain_margin if valid else np.nan,
+                                "stable": m.stable, "note": m.note})
         return out
 
 

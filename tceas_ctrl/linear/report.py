@@ -188,17 +188,28 @@ class LoopRow:
         return not self.margins.note
 
     def csv_row(self, analytic):
+        """One row of ``margins.csv``: margins NaN (and the reason in ``note``) when not margins."""
         m, r = self.margins, self.robustness
+        ok, robust = self.valid, r.stable
+
+        def keep(x, valid=ok):
+            return x if valid else math.nan
         axis = "h" if self.break_at == "uh" else "a"
         qh, qa, wh, wa = self.point
         return {"qh": qh, "qa": qa, "wh": wh, "wa": wa, "break_at": self.break_at,
-                "other_loop": self.other, "gain_crossover_rad_s": m.gain_crossover,
-                "phase_margin_deg": m.phase_margin, "delay_margin_us": 1e6 * m.delay_margin,
-                "gain_margin": m.gain_margin, "lower_gain_margin": m.lower_gain_margin,
+                "other_loop": self.other, "gain_crossover_rad_s": keep(m.gain_crossover),
+                "phase_margin_deg": keep(m.phase_margin),
+                "delay_margin_us": keep(1e6 * m.delay_margin),
+                "gain_margin": keep(m.gain_margin),
+                "lower_gain_margin": keep(m.lower_gain_margin),
+                "lower_gain_margin_note": m.lower_gain_margin_note if ok else "",
                 "zoh_min_rate_hz": self.zoh_rate, "note": self.note, "stable": m.stable,
-                "ms": r.ms, "mt": r.mt, "disk_alpha": r.disk_alpha,
-                "disk_gain_low": r.disk_gain[0], "disk_gain_high": r.disk_gain[1],
-                "disk_phase_deg": r.disk_phase, "bandwidth_rad_s": r.bandwidth,
+                "ms": keep(r.ms, robust), "mt": keep(r.mt, robust),
+                "disk_alpha": keep(r.disk_alpha, robust),
+                "disk_gain_low": keep(r.disk_gain[0], robust),
+                "disk_gain_high": keep(r.disk_gain[1], robust),
+                "disk_phase_deg": keep(r.disk_phase, robust),
+                "bandwidth_rad_s": keep(r.bandwidth, robust),
                 "same_as_closed": self.same_as_closed,
                 "difference_to_closed": self.difference, "identical_tolerance": self.tolerance,
                 "analytic_crossover_rad_s": analytic[axis]["crossover"],

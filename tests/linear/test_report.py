@@ -182,3 +182,23 @@ def test_friction_slope_figure_is_signed():
     ax = fig.axes[0]
     assert ax.get_yscale() == "symlog"
     assert min(np.min(line.get_ydata()) for line in ax.get_lines()) < 0
+
+
+def test_csv_rows_hold_no_margins_of_unstable_loops():
+    import control as ct
+    from tceas_ctrl.linear import analytic_loop
+    from tceas_ctrl.linear.maps import MarginMap
+    from tceas_ctrl.linear.margins import loop_robustness
+    from tceas_ctrl.linear.report import LoopRow
+    L = ct.ss(ct.tf([10.0], [1.0, -1.0, 0.0]))           # closed loop s^2 - s + 10: unstable
+    m = loop_margins(L)
+    assert m.delay_margin < 0                             # what must not be printed
+    row = LoopRow((0.1, 0.6, 0.0, 0.0), "uh", "open", m, loop_robustness(L), math.nan)
+    csv = row.csv_row(analytic_loop())
+    assert math.isnan(csv["delay_margin_us"]) and math.isnan(csv["phase_margin_deg"])
+    assert math.isnan(csv["disk_alpha"]) and not csv["stable"]
+    assert csv["note"].startswith("the closed loop is unstable")
+    mmap = MarginMap("ARSTC", np.array([0.1]), np.array([0.0]), 0.6, "closed",
+                     {"uh": [[m]]})
+    (only,) = mmap.rows()
+    assert math.isnan(only["delay_margin"]) and only["note"] == m.note
