@@ -262,8 +262,10 @@ class LinearAnalysis:
         At the first point's angles, at rest.
     critical_rates : dict
         ``{delay: Hz}``: lowest stable sample rate.
-    loop_stiffness : float
-        ``k1 (k2 + k2s) M11`` of the vertical axis, N m/rad.
+    loop_damping : tuple of float
+        ``(k1 + k2 + k2s) M_ii`` of the vertical and horizontal axes at the
+        first point at rest, N m s/rad: the damping the loop imposes, in the
+        friction slope's units.
     figures : dict
         The systems the figures are drawn from (loops and plants).
     """
@@ -280,7 +282,7 @@ class LinearAnalysis:
     margin_map: object
     sampled: list
     critical_rates: dict
-    loop_stiffness: float
+    loop_damping: tuple
     figures: dict = field(default_factory=dict)
 
     def rows(self, at=None, other=None, valid=None):
@@ -427,11 +429,12 @@ def analyse_linear(config=None):
             sampled.append(SampledRow(rate, delay, stable,
                                       {at: sampled_margins(spoint, at) if stable else None
                                        for at in ("uh", "ua")}))
-    h = analytic["h"]
-    stiffness = h["k1"] * h["kz"] * matrices([qh0, qa0], [0.0, 0.0])[0][0, 0]
+    M = matrices([qh0, qa0], [0.0, 0.0])[0]
+    damping = tuple(float((analytic[ax]["k1"] + analytic[ax]["kz"]) * M[i, i])
+                    for i, ax in enumerate("ha"))
     return LinearAnalysis(cfg, operating_points, loops, analytic, analytic_margins,
                           analytic_robustness, tuple(FRICTION_SPEEDS), slopes, plant_poles,
-                          mmap, sampled, critical, float(stiffness), figures)
+                          mmap, sampled, critical, damping, figures)
 
 
 # -- rendering ---------------------------------------------------------------------------
@@ -760,8 +763,10 @@ def interpretation(analysis):
                  f"{a.friction_speeds[k_min]:g} rad/s "
                  f"({'vertical' if axis_min == 0 else 'horizontal'}, the Stribeck region)")
     text += (f". The open-loop plant with friction (qh = {qh0:g}, qa = {qa0:g} rad, both axes "
-             f"at the speed) is {poles}. Beside the loop's stiffness (k1 (k2 + k2s) M11 = "
-             f"{a.loop_stiffness:.2g} N m/rad for the vertical axis) these slopes are small, "
+             f"at the speed) is {poles}. Beside the damping the loop imposes ((k1 + k2 + k2s) "
+             f"M_ii = {a.loop_damping[0]:.2g} and {a.loop_damping[1]:.2g} N m s/rad) these "
+             f"slopes are small (at most "
+             f"{max(np.abs(s[i]).max() / a.loop_damping[i] for i in (0, 1)):.1e} of it), "
              "which is why the margins hardly move with the speed.")
     out.append(text)
     return out
