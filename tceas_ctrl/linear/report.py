@@ -38,7 +38,7 @@ from .sampled import (critical_sample_rate, is_stable, sampled_margins, sampled_
                       sampled_poles)
 
 __all__ = ["LinearReportConfig", "LinearAnalysis", "LoopRow", "SampledRow", "analyse_linear",
-           "render_linear", "interpretation", "linear_report", "SAMPLED_RATES", "FRICTION_SPEEDS",
+           "render_linear", "interpretation", "linear_report", "SAMPLED_RATES", "FRICTION_SPEEDS", "RESOLUTION_STEPS",
            "PLANT_SPEEDS"]
 
 #: Sample rates of the report's discrete-time margins, Hz.
@@ -46,6 +46,10 @@ SAMPLED_RATES = (10000.0, 20000.0, 50000.0)
 
 #: Speeds of the friction-slope table, rad/s.
 FRICTION_SPEEDS = (0.0, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
+
+#: Relative finite-difference steps of the two linearizations whose difference is the
+#: resolution of ``L`` (the tolerance of "identical" loops).
+RESOLUTION_STEPS = (1e-7, 1e-6)
 
 #: Speeds (both axes) of the open-loop plant's Bode plot and poles, rad/s.
 PLANT_SPEEDS = (0.0, 0.01, 0.5)
@@ -158,8 +162,8 @@ class LoopRow:
         closed over :data:`~tceas_ctrl.linear.DEFAULT_OMEGA`.
     tolerance : float
         The linearization's resolution of ``L`` at this point: the largest
-        relative change of the closed ``L`` over the grid between relative
-        finite-difference steps of 1e-7 and 1e-6.
+        relative change of the closed ``L`` over the grid between the relative
+        finite-difference steps :data:`RESOLUTION_STEPS`.
     cause : str
         For an unstable row with the other loop open whose unstable pole is
         a pole of the held axis alone (its angle and speed block of the
@@ -226,6 +230,7 @@ class SampledRow:
     margins: dict          # {'uh': LoopMargins or None, 'ua': ...}
 
     def csv_row(self):
+        """One row of ``sampled_margins.csv`` (NaN margins when unstable or without crossover)."""
         row = {"rate_hz": self.rate, "delay_samples": self.delay, "stable": self.stable}
         for at in ("uh", "ua"):
             m = self.margins[at]
@@ -249,8 +254,9 @@ class LinearAnalysis:
         Every point, both loop-breaking points, other loop closed and open.
     analytic : dict
         :func:`~tceas_ctrl.linear.analytic_loop`.
-    analytic_margins, analytic_robustness : dict
-        ``{'h': ..., 'a': ...}`` of the analytic loops.
+    analytic_margins, analytic_robustness, analytic_zoh_rates : dict
+        ``{'h': ..., 'a': ...}`` of the analytic loops (the rates in Hz, NaN
+        with a note of the margins).
     friction_speeds : tuple of float
     friction_slopes : ndarray, shape (2, n)
         Signed local slope at `friction_speeds`, N m s/rad.
@@ -260,6 +266,9 @@ class LinearAnalysis:
     margin_map : MarginMap
     sampled : list of SampledRow
         At the first point's angles, at rest.
+    continuous_at_rest : dict
+        ``{'uh': LoopMargins, 'ua': ...}`` of the continuous loop (other
+        loop closed) at those angles at rest, beside the sampled rows.
     critical_rates : dict
         ``{delay: Hz}``: lowest stable sample rate.
     loop_damping : tuple of float
@@ -267,7 +276,10 @@ class LinearAnalysis:
         first point at rest, N m s/rad: the damping the loop imposes, in the
         friction slope's units.
     figures : dict
-        The systems the figures are drawn from (loops and plants).
+        What the figures are drawn from: ``loops`` (the Bode and Nyquist
+        loops, with the analytic ones), ``mimo`` (the 2x2 loop), ``plants``
+        (``{speed: plant}``), ``friction`` (speeds and signed slopes) and
+        labels.
     """
 
     config: object
@@ -276,11 +288,13 @@ class LinearAnalysis:
     analytic: dict
     analytic_margins: dict
     analytic_robustness: dict
+    analytic_zoh_rates: dict
     friction_speeds: tuple
     friction_slopes: np.ndarray
     plant_poles: dict
     margin_map: object
     sampled: list
+    continuous_at_rest: dict
     critical_rates: dict
     loop_damping: tuple
     figures: dict = field(default_factory=dict)
@@ -296,10 +310,12 @@ class LinearAnalysis:
         return [r for r in self.loops if not (r.other == "open" and r.same_as_closed)]
 
     def closed_row(self, point, at):
+        """The row of `point` broken at `at` with the other loop closed."""
         return next(r for r in self.loops if r.point == point and r.break_at == at
                     and r.other == "closed")
 
     def open_row(self, point, at):
+        """The row of `point` broken at `at` with the other loop open."""
         return next(r for r in self.loops if r.point == point and r.break_at == at
                     and r.other == "open")
 
@@ -374,8 +390,8 @@ def analyse_linear(config=None):
     loops, first = [], None
     for p in cfg.points:
         point = frozen_point(cfg.controller, *p, **kw)
-        blocks = linear_blocks(point)
-        coarse = linear_blocks(point, eps=1e-6)
+        blocks = linear_blocks(point, eps=RESOLUTION_STEPS[0])
+        coarse = linear_blocks(point, eps=RESOLUTION_STEPS[1])
         if first is None:
             first = (point, blocks)
         for at in ("uh", "ua"):
@@ -400,6 +416,8 @@ def analyse_linear(config=None):
                         for axis in "ha"}
     analytic_margins = {axis: loop_margins(L) for axis, L in analytic_systems.items()}
     analytic_robustness = {axis: loop_robustness(L) for axis, L in analytic_systems.items()}
+    analytic_rates = {axis: zoh_sample_rate(m, cfg.remaining_phase_margin)
+                      for axis, m in analytic_margins.items()}
 
     slopes = friction_slope(FRICTION_SPEEDS)
     point, blocks = first
@@ -429,15 +447,30 @@ def analyse_linear(config=None):
             sampled.append(SampledRow(rate, delay, stable,
                                       {at: sampled_margins(spoint, at) if stable else None
                                        for at in ("uh", "ua")}))
+    rest = (float(qh0), float(qa0), 0.0, 0.0)
+    continuous = {at: next((r.margins for r in loops if r.point == rest and r.break_at == at
+                            and r.other == "closed"), None) for at in ("uh", "ua")}
+    if any(m is None for m in continuous.values()):
+        rest_point = frozen_point(cfg.controller, *rest, **kw)
+        rest_blocks = linear_blocks(rest_point)
+        continuous = {at: loop_margins(loop_transfer(rest_point, at, "closed", rest_blocks))
+                      for at in ("uh", "ua")}
     M = matrices([qh0, qa0], [0.0, 0.0])[0]
     damping = tuple(float((analytic[ax]["k1"] + analytic[ax]["kz"]) * M[i, i])
                     for i, ax in enumerate("ha"))
+    speeds = np.logspace(-4, 1, 300)
+    figures["friction"] = (speeds, friction_slope(speeds))
     return LinearAnalysis(cfg, operating_points, loops, analytic, analytic_margins,
-                          analytic_robustness, tuple(FRICTION_SPEEDS), slopes, plant_poles,
-                          mmap, sampled, critical, damping, figures)
+                          analytic_robustness, analytic_rates, tuple(FRICTION_SPEEDS), slopes, plant_poles,
+                          mmap, sampled, continuous, critical, damping, figures)
 
 
 # -- rendering ---------------------------------------------------------------------------
+
+def _short(x):
+    """``1e-07`` as ``1e-7``."""
+    return f"{x:g}".replace("e-0", "e-").replace("e+0", "e+")
+
 
 def _point_label(p):
     return "(" + ", ".join(f"{v:g}" for v in p) + ")"
@@ -539,7 +572,9 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
         f"closed to within the linearization's resolution, so one row stands for both "
         f"({len(merged)} of {len(a.rows(other='open'))} pairs). The resolution is computed "
         "at each point: the largest relative change of L over the grid between "
-        f"finite-difference steps 1e-7 and 1e-6 (here {_f(min(tolerances), 2)} to "
+        f"finite-difference steps {_short(RESOLUTION_STEPS[0])} and "
+        f"{_short(RESOLUTION_STEPS[1])} (here "
+        f"{_f(min(tolerances), 2)} to "
         f"{_f(max(tolerances), 2)}); the merged pairs differ by at most "
         f"{_f(max([r.difference for r in merged], default=math.nan), 2)}."
         if merged else
@@ -578,12 +613,7 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
     # continuous and sampled, side by side
     qh0, qa0 = cfg.points[0][:2]
     doc.heading(f"Continuous and sampled loop at qh = {qh0:g}, qa = {qa0:g} rad, at rest", 3)
-    rest = (float(qh0), float(qa0), 0.0, 0.0)
-    continuous = {at: next((r.margins for r in a.rows(at=at, other="closed")
-                            if r.point == rest), None) for at in ("uh", "ua")}
-    if continuous["uh"] is None:
-        continuous = {at: loop_margins(a.figures["loops"][f"L at {at} (other loop closed)"])
-                      for at in ("uh", "ua")}
+    continuous = a.continuous_at_rest
 
     def cells(margins):
         out = []
@@ -630,8 +660,7 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
     slopes = a.friction_slopes
     doc.table(["speed (rad/s)", "dTfh/dwh (N m s/rad)", "dTfa/dwa (N m s/rad)"],
               [[w, _f(slopes[0, k]), _f(slopes[1, k])] for k, w in enumerate(a.friction_speeds)])
-    grid = np.logspace(-4, 1, 300)
-    doc.figure(friction_slope_figure(grid, friction_slope(grid)), "friction_slope",
+    doc.figure(friction_slope_figure(*a.figures["friction"]), "friction_slope",
                "The friction's local slope against speed, signed (symmetric-log axis): "
                "negative, shaded, in the Stribeck region")
 
@@ -727,8 +756,7 @@ def interpretation(analysis):
                    f"is {_f(min(r.robustness.bandwidth for r in valid) / (2 * math.pi))} to "
                    f"{_f(max(r.robustness.bandwidth for r in valid) / (2 * math.pi))} Hz.")
 
-    rates = {ax: zoh_sample_rate(a.analytic_margins[ax], cfg.remaining_phase_margin)
-             for ax in "ha"}
+    rates = a.analytic_zoh_rates
     missing = [ax for ax in "ha" if a.analytic_margins[ax].note]
     if missing:
         out.append("The zero-order-hold rate is not computed for the "
