@@ -485,30 +485,34 @@ def _other_label(row, analysis):
 
 
 def _lower_gm(m):
-    return _f(m.lower_gain_margin) if m.lower_gain_margin > 0 else m.lower_gain_margin_note
+    if m.lower_gain_margin > 0:
+        return _f(m.lower_gain_margin)
+    return "none (noise)" if m.noise_gains else "none"
 
 
-def _margin_cells(row, cfg):
+def _margin_cells(row):
+    """The margin table's cells of `row` after its labels: numbers, then a note."""
     m = row.margins
     if m.note:
-        return [row.note] + ["-"] * 6
+        return ["-"] * 7 + [row.note]
+    noise = m.lower_gain_margin_note if m.noise_gains else ""
     return [_f(m.gain_crossover / (2 * math.pi), 6), _f(m.gain_crossover, 6),
             _f(m.phase_margin, 6), _f(1e6 * m.delay_margin), _f(m.gain_margin), _lower_gm(m),
-            _f(row.zoh_rate / 1e3)]
+            _f(row.zoh_rate / 1e3), f"lower GM {noise}" if noise else ""]
 
 
 def _peak_cell(value, name, r):
-    return _f(value) + (" (at the grid's end)" if name in r.at_edge else "")
+    return _f(value) + (" (end)" if name in r.at_edge else "")
 
 
 def _robustness_cells(row):
     r = row.robustness
     if not r.stable:
-        return [row.note] + ["-"] * 5
+        return ["-"] * 6 + ["unstable: no margins (see the margin table)"]
     return [_peak_cell(r.ms, "ms", r), _peak_cell(r.mt, "mt", r),
             _peak_cell(r.disk_alpha, "disk", r),
             f"[{_f(r.disk_gain[0])}, {_f(r.disk_gain[1])}]", _f(r.disk_phase),
-            _f(r.bandwidth / (2 * math.pi))]
+            _f(r.bandwidth / (2 * math.pi)), ""]
 
 
 def _poles_sentence(speed, poles):
@@ -563,8 +567,8 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
     merged = [r for r in a.loops if r.other == "open" and r.same_as_closed]
     doc.table(["point (qh, qa, wh, wa)", "break at", "other loop", "crossover (Hz)",
                "crossover (rad/s)", "PM (deg)", "delay margin (us)", "GM", "lower GM",
-               f"ZOH rate for PM {cfg.remaining_phase_margin:g} deg (kHz)"],
-              [[_point_label(r.point), r.break_at, _other_label(r, a), *_margin_cells(r, cfg)]
+               f"ZOH rate for PM {cfg.remaining_phase_margin:g} deg (kHz)", "note"],
+              [[_point_label(r.point), r.break_at, _other_label(r, a), *_margin_cells(r)]
                for r in printed])
     tolerances = [r.tolerance for r in a.rows(other="open")]
     notes = [
@@ -588,17 +592,18 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
         "closed loop is unstable has no margins (its pole is given); a loop with no gain "
         "crossover in the grid says so.",
         "A lower gain margin below 1 marks a phase crossover where |L| > 1: the loop would go "
-        "unstable if its gain fell by that factor. Factors below "
-        f"{NOISE_GAIN:g} (the loop gain falling by more than {-20 * math.log10(NOISE_GAIN):g} "
-        "dB) come from a phase grazing -180 deg where |L| is huge and are beyond the "
-        "linearization's accuracy: they are reported as none, with their value.",
+        "unstable if its gain fell by that factor; 'none': no phase crossover with |L| > 1. "
+        f"Factors below {NOISE_GAIN:g} (the loop gain falling by more than "
+        f"{-20 * math.log10(NOISE_GAIN):g} dB) come from a phase grazing -180 deg where |L| "
+        "is huge and are beyond the linearization's accuracy: 'none (noise)', their value "
+        "in the note.",
     ]
     doc.items(notes)
 
     doc.heading("Sensitivity peaks, disk margins and bandwidth", 3)
     doc.table(["point (qh, qa, wh, wa)", "break at", "other loop", "Ms (peak of S)",
                "Mt (peak of T)", "disk margin alpha", "disk gain interval",
-               "disk phase (+- deg)", "bandwidth of T (Hz)"],
+               "disk phase (+- deg)", "bandwidth of T (Hz)", "note"],
               [[_point_label(r.point), r.break_at, _other_label(r, a), *_robustness_cells(r)]
                for r in printed])
     doc.para("S = 1/(1 + L), T = L/(1 + L), peaks on the same grid, refined between "
@@ -607,8 +612,9 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
              "Systems Magazine 40(5), 2020): the loop stays stable under any simultaneous gain "
              "change in [(2 - alpha)/(2 + alpha), (2 + alpha)/(2 - alpha)] and phase change "
              "within +-2 atan(alpha/2). Bandwidth: the lowest frequency where |T| falls below "
-             "-3 dB. 'At the grid's end': the supremum is approached there (|S| tends to 1 as "
-             "the frequency grows for this strictly proper loop), not reached inside.")
+             "-3 dB. '(end)': found at the grid's end, the supremum is approached there (|S| "
+             "tends to 1 as the frequency grows for a strictly proper loop), not reached "
+             "inside.")
 
     # continuous and sampled, side by side
     qh0, qa0 = cfg.points[0][:2]

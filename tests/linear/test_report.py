@@ -83,8 +83,10 @@ def test_identical_open_and_closed_rows_are_one_row(analysis, markdown):
 def test_noise_is_no_lower_gain_margin_and_unstable_loops_print_no_margins(analysis, markdown):
     for r in _table(markdown, "PM (deg)"):
         cell = r["lower GM"]
-        assert cell == "-" or cell.startswith("none: ") or float(cell) >= NOISE_GAIN
-        if r["crossover (Hz)"].startswith("the closed loop is unstable"):
+        assert cell in ("-", "none", "none (noise)") or float(cell) >= NOISE_GAIN
+        if cell == "none (noise)":
+            assert "is numerical noise" in r["note"] or "are numerical noise" in r["note"]
+        if r["note"].startswith("the closed loop is unstable"):
             assert all(r[k] == "-" for k in ("PM (deg)", "delay margin (us)", "GM"))
     for row in analysis.loops:
         if not row.margins.stable:
