@@ -579,8 +579,10 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
         f"finite-difference steps {_short(RESOLUTION_STEPS[0])} and "
         f"{_short(RESOLUTION_STEPS[1])} (here "
         f"{_f(min(tolerances), 2)} to "
-        f"{_f(max(tolerances), 2)}); the merged pairs differ by at most "
-        f"{_f(max([r.difference for r in merged], default=math.nan), 2)}."
+        f"{_f(max(tolerances), 2)}); "
+        + (lambda d: "the merged pairs are identical." if d == 0 else
+           f"the merged pairs differ by at most {_f(d, 2)} (relative).")(
+            max(r.difference for r in merged))
         if merged else
         "No loop with the other axis open equals the one with it closed to within the "
         "linearization's resolution: both are printed.",
