@@ -24,19 +24,35 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    # MathJax 3.2.2 (tex-chtml and its woff fonts) copied into _static/mathjax, so that
+    # the equations render with no network; Sphinx's default loads it from a CDN.
+    "sphinx-mathjax-offline",
     "sphinx.ext.viewcode",
     "numpydoc",
     "sphinx_gallery.gen_gallery",
 ]
 templates_path = []
-exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "auto_examples/*.ipynb",
+exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "sg_execution_times.rst",
+                    "auto_examples/sg_execution_times.rst", "auto_examples/*.ipynb",
                     "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.json",
                     "auto_examples/*.md5"]
 default_role = "literal"          # `x` is code, in docstrings and examples alike
-html_theme = "alabaster"
+# pydata-sphinx-theme rather than alabaster: the theme of NumPy, SciPy, Matplotlib and
+# pandas, whose readers know its layout;
+# it has a page-contents sidebar (the long theory and guide pages need one), wide tables
+# and a dark mode, and it bundles its fonts, icons and scripts (the docs check test finds
+# no remote script or stylesheet in the built pages).
+html_theme = "pydata_sphinx_theme"
 html_static_path = ["_static"]
-html_theme_options = {"description": "Two-axis electromechanical actuation, ARSTC, "
-                                     "python-control", "fixed_sidebar": True}
+html_title = f"tceas-ctrl {release}"
+html_theme_options = {
+    "navbar_align": "left",
+    "show_toc_level": 2,
+    "navigation_with_keys": False,
+    "footer_start": ["copyright"],
+    "footer_end": ["sphinx-version"],
+}
+html_sidebars = {"index": [], "getting_started": [], "results": []}
 
 autosummary_generate = True
 autosummary_imported_members = False
@@ -58,6 +74,8 @@ sphinx_gallery_conf = {
     "image_scrapers": ("matplotlib",),
     "abort_on_example_error": True,
     "reset_modules": ("matplotlib",),
+    # The execution-time pages load DataTables and jQuery from CDNs: not written.
+    "write_computation_times": False,
 }
 
 
@@ -77,5 +95,15 @@ def _reproduction():
         f".. |horizon| replace:: {'1 s (a short docs build)' if FAST else '10 s'}\n")
 
 
-_reproduction()
+def _parameter_tables():
+    """Write the parameter tables from tceas_ctrl.params (docs/parameters.rst includes it)."""
+    from parameter_tables import parameters_rst
+
+    out = HERE / "_generated"
+    out.mkdir(exist_ok=True)
+    (out / "parameters.rst").write_text(parameters_rst())
+
+
 sys.path.insert(0, str(HERE))
+_reproduction()
+_parameter_tables()
