@@ -10,7 +10,7 @@ import shutil
 import subprocess
 
 import pytest
-from conftest import page_resources
+from docs_site import page_resources
 
 PAGES = ["theory.html", "parameters.html"]
 

@@ -3,7 +3,7 @@
 import re
 
 import pytest
-from conftest import page_resources
+from docs_site import page_resources
 
 REMOTE = re.compile(r"^(https?:)?//", re.IGNORECASE)
 CSS_REMOTE = re.compile(r"(@import\s+(url\()?|url\()\s*['\"]?(https?:)?//", re.IGNORECASE)

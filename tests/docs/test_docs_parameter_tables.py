@@ -4,7 +4,7 @@ import dataclasses
 import sys
 
 import pytest
-from conftest import REPO
+from docs_site import REPO
 
 pytest.importorskip("numpydoc", reason="the tables read numpydoc docstrings; numpydoc comes "
                     "with the docs extra: pip install '.[docs]'")
