@@ -62,5 +62,17 @@ cplt = tc.plot_loop(resp)
 # %%
 print(tc.tracking_metrics(resp))
 
+# %% [markdown]
+# Exercises
+# ---------
+# 1. Replace ``"ARSTC"`` by ``"ARC"`` (no robust gain ``k2s``) and compare the
+#    vertical ``Me`` of the two runs. Is their ratio close to
+#    ``(k2 + k2s) / k2`` of ``tc.ControllerGains()`` for the h axis?
+# 2. Track the servo command, ``tc.closed_loop("ARSTC", "servo")``, and plot
+#    ``resp.outputs["z1a"]`` between 2.5 and 3.5 s: what does the error do when
+#    the command switches at 3 s?
+# 3. Print ``resp.solver["nfev"]`` for ``T=1`` and ``T=10``: does the solver's
+#    work grow in proportion to the horizon?
+
 # %%
 plt.show()

@@ -20,40 +20,12 @@ import control as ct
 import numpy as np
 
 import tceas_ctrl as tc
+from tceas_ctrl.reporting import markdown_table
 from tceas_ctrl.blocks import (adaptation_block, controller_block, disturbance_block,
                                lugre_friction_block, plant_block, reference_block,
                                tanh_friction_block)
 
 T = 0.5 if os.environ.get("TCEAS_CTRL_FAST") else 3.0
-
-# %% [markdown]
-# The diagram
-# -----------
-# Six blocks; each arrow is a named signal.
-
-# %%
-boxes = {"reference": (0.5, 3.0), "controller": (3.0, 3.0), "plant": (6.0, 3.0),
-         "adaptation": (3.0, 1.2), "friction": (6.0, 1.2), "disturbance": (6.0, 4.8)}
-fig, ax = plt.subplots(figsize=(9, 5), layout="constrained")
-for name, (x, y) in boxes.items():
-    ax.add_patch(plt.Rectangle((x - 0.8, y - 0.35), 1.6, 0.7, fc="#e8eef8", ec="k"))
-    ax.text(x, y, name, ha="center", va="center")
-wires = [("reference", "controller", "xd vd ad", 0.15), ("controller", "plant", "uh ua", 0.15),
-         ("plant", "controller", "qh qa wh wa", -0.15), ("controller", "adaptation", "z2h z2a", 0),
-         ("adaptation", "controller", "thetahat", 0), ("plant", "friction", "wh wa", -0.25),
-         ("friction", "plant", "Tfh Tfa", 0.25), ("disturbance", "plant", "dh da fc fs", 0)]
-for a, b, label, shift in wires:
-    (xa, ya), (xb, yb) = boxes[a], boxes[b]
-    if xa == xb:
-        xa, xb = xa + shift, xb + shift
-        ya, yb = ya + (-0.35 if yb < ya else 0.35), yb + (0.35 if yb < ya else -0.35)
-    else:
-        ya, yb = ya + shift, yb + shift
-        xa, xb = xa + (0.8 if xb > xa else -0.8), xb + (-0.8 if xb > xa else 0.8)
-    ax.annotate("", (xb, yb), (xa, ya), arrowprops=dict(arrowstyle="->"))
-    ax.text((xa + xb) / 2, (ya + yb) / 2 + 0.08, label, ha="center", fontsize=8)
-ax.set(xlim=(-0.5, 7.2), ylim=(0.5, 5.5), aspect="equal")
-ax.axis("off")
 
 # %% [markdown]
 # The blocks and their signals
@@ -66,10 +38,71 @@ adaptation = adaptation_block()                      # qh wh wa z2h z2a -> theta
 plant = plant_block()                                # uh ua Tfh Tfa dh da fc fs -> qh qa wh wa
 friction = tanh_friction_block()                     # wh wa -> Tfh Tfa
 disturbance = disturbance_block(dh=lambda t: 2e3 * np.sin(12 * t))   # -> dh da fc fs
+blocks = [reference, controller, adaptation, plant, friction, disturbance]
 
-for block in (reference, controller, adaptation, plant, friction, disturbance):
+for block in blocks:
     print(f"{block.name:12s} inputs {block.input_labels}")
     print(f"{'':12s} outputs {block.output_labels}")
+
+# %% [markdown]
+# The diagram
+# -----------
+# Each arrow is the set of signals one block outputs and another reads,
+# taken from the blocks' labels, so the picture cannot miss a wire.
+
+
+# %%
+def wires(blocks):
+    """(source, destination, signals) for every pair of blocks that share signals."""
+    return [(a.name, b.name, [s for s in a.output_labels if s in b.input_labels])
+            for a in blocks for b in blocks
+            if a is not b and set(a.output_labels) & set(b.input_labels)]
+
+
+def short_label(signals):
+    """'thetahat[0]' ... 'thetahat[5]' -> 'thetahat[0..5]'; more than four names on two lines."""
+    names = []
+    for s in signals:
+        base = s.split("[")[0]
+        if "[" not in s:
+            names.append(s)
+        elif not any(n.startswith(base + "[") for n in names):
+            count = sum(t.startswith(base + "[") for t in signals)
+            names.append(f"{base}[0..{count - 1}]")
+    per_line = 4 if len(names) <= 4 else 3
+    return "\n".join(" ".join(names[i:i + per_line]) for i in range(0, len(names), per_line))
+
+
+def edge_point(center, direction, half=(0.8, 0.35)):
+    """Where a ray from a box's centre leaves the box."""
+    return center + min(half[k] / abs(direction[k]) for k in (0, 1) if direction[k]) * direction
+
+
+positions = {"reference": (0.6, 3.0), "controller": (3.3, 3.0), "plant": (6.8, 3.0),
+             "adaptation": (3.3, 0.9), "friction": (6.8, 0.9), "disturbance": (6.8, 5.1)}
+connections = wires(blocks)
+fig, ax = plt.subplots(figsize=(9.5, 5.5), layout="constrained")
+for name, (x, y) in positions.items():
+    ax.add_patch(plt.Rectangle((x - 0.8, y - 0.35), 1.6, 0.7, fc="#e8eef8", ec="k"))
+    ax.text(x, y, name, ha="center", va="center")
+for a, b, signals in connections:
+    ca, cb = np.array(positions[a]), np.array(positions[b])
+    d = (cb - ca) / np.linalg.norm(cb - ca)
+    n = np.array([-d[1], d[0]])                           # left of the wire's direction
+    both_ways = any(w[:2] == (b, a) for w in connections)
+    offset = 0.18 * n if both_ways else 0.0 * n           # the two wires of a pair apart
+    start, end = edge_point(ca, d) + offset, edge_point(cb, -d) + offset
+    ax.annotate("", end, start, arrowprops=dict(arrowstyle="->"))
+    side = n if both_ways else (n if n[1] >= 0 else -n)   # label on the outer side
+    x, y = (start + end) / 2 + 0.12 * side
+    vertical = abs(d[1]) > abs(d[0])
+    ax.text(x, y, short_label(signals), fontsize=8,
+            ha=("left" if side[0] > 0 else "right") if vertical else "center",
+            va="center" if vertical else ("bottom" if side[1] > 0 else "top"))
+ax.set(xlim=(-0.5, 8.0), ylim=(0.2, 5.8), aspect="equal")
+ax.axis("off")
+for a, b, signals in connections:
+    print(f"{a:12s} -> {b:12s} {' '.join(signals)}")
 
 # %% [markdown]
 # Wire them
@@ -82,7 +115,30 @@ loop = ct.interconnect(
     [plant, adaptation, friction, disturbance, reference, controller],
     inputs=[], outputs=["qh", "qa", "xdh", "xda", "z1h", "z1a", "uh", "ua", "dh"],
     name="hand_wired")
-ct.connection_table(loop, show_names=True)
+
+# %% [markdown]
+# The connection table
+# --------------------
+# Each signal, the block that drives it and the blocks (or the loop's
+# outputs) that read it, in the order of the blocks' own labels, so the table
+# is the same at every run (``ct.connection_table`` gives the same facts in the
+# order of a Python set, which changes from one run to the next).
+
+
+# %%
+def connection_rows(loop):
+    """[signal, source, readers] in the order the blocks list their outputs."""
+    rows = []
+    for source in loop.syslist:
+        for signal in source.output_labels:
+            readers = [b.name for b in loop.syslist if signal in b.input_labels]
+            if loop.find_output(signal) is not None:
+                readers.append("(loop output)")
+            rows.append([signal, source.name, ", ".join(readers) or "-"])
+    return rows
+
+
+print(markdown_table(["signal", "source", "read by"], connection_rows(loop)))
 
 # %% [markdown]
 # It is the same loop as `closed_loop`
@@ -123,3 +179,17 @@ print(lugre_loop.state_labels)
 for name, system in (("tanh friction", loop), ("LuGre friction", lugre_loop)):
     print(name)
     print(tc.tracking_metrics(tc.simulate(system, T=T)))
+
+# %% [markdown]
+# Exercises
+# ---------
+# 1. Leave ``friction`` out of the list given to ``ct.interconnect``. Which of
+#    ``plant.input_labels`` does no block drive now, and what do python-control
+#    and ``tc.simulate`` say about it?
+# 2. Add ``"thetahat[0]"`` to the hand-wired loop's ``outputs`` and plot
+#    ``tc.simulate(loop, T=T).outputs["thetahat[0]"]`` for the tanh and the
+#    LuGre plant: does the mismatch change what the estimate learns?
+# 3. Replace ``disturbance`` by the blocks of
+#    ``tc.blocks.road_disturbance(seed=0)`` (a list: pass its elements with the
+#    other blocks), then print ``wires(...)`` of the new list: which blocks
+#    now drive ``dh da fc fs``, and what feeds them?

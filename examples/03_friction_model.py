@@ -73,3 +73,16 @@ ax.semilogx(v_log, axis_friction_torque(v_log, friction.h), label="tanh (paper),
 ax.semilogx(v_log, ss, "--", label="LuGre steady state (assumed parameters)")
 ax.set(xlabel="speed (rad/s)", ylabel="Tf (N m)")
 ax.legend()
+
+# %% [markdown]
+# Exercises
+# ---------
+# 1. Find the speed at which each axis' friction torque peaks
+#    (``v_log[np.argmax(axis_friction_torque(v_log, friction.h))]``) and the
+#    peak's height above ``fc1``. How do they move when you double ``fs2``
+#    with ``friction.h.replace(fs2=220.0)``?
+# 2. Try ``friction.a.replace(fs3=400.0)``: what does ``AxisFriction`` answer,
+#    and why would such a curve contradict the Stribeck dip?
+# 3. Fit the LuGre steady-state parameters ``Tc, Ts, vs, sigma2`` to the tanh
+#    curve of the h axis with :func:`scipy.optimize.curve_fit` on ``v_log``.
+#    Where does the best fit still differ, and by how many N m?

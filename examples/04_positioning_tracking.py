@@ -54,3 +54,15 @@ for number in (1, 2):
     print(f"Table {number}")
     for controller, (me, ae, se) in table_rows(results, number).items():
         print(f"  {controller:6s} Me {me:.4g}  Ae {ae:.4g}  Se {se:.4g}")
+
+# %% [markdown]
+# Exercises
+# ---------
+# 1. Run the three controllers on another road,
+#    ``RunSpec(controller, "positioning", scenario="road", seed=1, T=T)``: by how
+#    much do the numbers of table 1 move from seed 0?
+# 2. Run ``scenario="ideal"`` (no disturbance): how much of table 1's error is
+#    the road's, and how much the friction's?
+# 3. Divide ARC's ``Me`` by ARSTC's, axis by axis, and compare with
+#    ``(k2 + k2s) / k2`` from ``tc.ControllerGains()``. Why does the ratio
+#    hold so well?

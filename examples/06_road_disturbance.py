@@ -79,12 +79,14 @@ axes[-1].set_xlabel("time (s)")
 # `road_disturbance` uses by default.
 
 # %%
-closed_form = tc.compile_loop(road_vehicle_block(road)).outputs(
-    resp.time, np.zeros((0, resp.time.size)))
-i = resp.output_labels.index("hull_pitch_acc")
-print("largest difference, closed form vs integrated, hull_pitch_acc:",
-      np.max(np.abs(closed_form[i] - resp.outputs[i])), "rad/s^2 of",
-      np.max(np.abs(resp.outputs[i])))
+vehicle_closed_form = tc.compile_loop(road_vehicle_block(road))
+closed_form = ct.TimeResponseData(        # named signals, as the integrated response has
+    resp.time, vehicle_closed_form.outputs(resp.time, np.zeros((0, resp.time.size))),
+    output_labels=vehicle_closed_form.output_labels, issiso=False)
+for name in ("hull_z_acc", "hull_pitch_acc", "hull_roll_acc"):
+    print(f"largest difference, closed form vs integrated, {name}:",
+          f"{np.max(np.abs(closed_form.outputs[name] - resp.outputs[name])):.3g} of",
+          f"{np.max(np.abs(resp.outputs[name])):.3g}")
 
 # %% [markdown]
 # Torques on the axes, in the loop
@@ -101,3 +103,16 @@ for name in ("dh", "da"):
 ax.set(xlabel="time (s)", ylabel="torque (kN m)")
 ax.legend()
 print(tc.tracking_metrics(run))
+
+# %% [markdown]
+# Exercises
+# ---------
+# 1. Make the profile of classes ``"D"`` and ``"F"`` with ``RoadProfile``: by
+#    what factor does the RMS change from one class to the next, and does
+#    ``iso8608_psd`` explain it?
+# 2. Halve the speed: ``tc.blocks.road_disturbance(seed=0,
+#    vehicle=VehicleParams(speed=15 / 3.6))`` (``from tceas_ctrl.model.vehicle
+#    import VehicleParams``). Which of ``dh`` and ``da`` falls more, and does
+#    the vertical error follow?
+# 3. Use ``n_bins=50`` and ``n_bins=400`` in ``RoadProfile``: how closely does
+#    the Welch estimate follow the ISO line in each case?

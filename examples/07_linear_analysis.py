@@ -72,3 +72,15 @@ mmap = margin_map("ARSTC", qh=grid, speeds=(0.0, 0.1) if fast else (0.0, 0.01, 0
 margin_map_figure(mmap, fig=plt.figure(figsize=(9, 6), layout="constrained"))
 pm = mmap.field("uh", "phase_margin")
 print(f"phase margin at uh over the map: {pm.min():.4f} to {pm.max():.4f} deg")
+
+# %% [markdown]
+# Exercises
+# ---------
+# 1. Scale every gain: ``frozen_point("ARSTC", qh=0.1, qa=0.6, wh=0.1, wa=0.1,
+#    gains=tc.ControllerGains().scaled(0.1))`` (``import tceas_ctrl as tc``).
+#    How do the crossover, the delay margin and the sample rate that
+#    ``zoh_sample_rate`` asks for scale?
+# 2. Ask ``zoh_sample_rate(m, 30)`` instead of 45 degrees: how much slower may
+#    the controller be sampled if you accept 15 degrees less phase margin?
+# 3. Move the operating point towards the cylinder's end, ``qh=1.2``: does the
+#    margin at ``uh`` change, and why does exact cancellation make it so?

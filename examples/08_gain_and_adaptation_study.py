@@ -95,3 +95,16 @@ for f in factors:
 ax.axhline(truth[0], color="k", ls="--", label="true fs1h")
 ax.set(xlabel="time (s)", ylabel="estimate of fs1h (N m)", title="how large Gamma must be")
 ax.legend()
+
+# %% [markdown]
+# Exercises
+# ---------
+# 1. Repeat the gain scan on the servo command (``"servo"`` instead of
+#    ``"positioning"``): do the errors still grow as ``1 / s^2``?
+# 2. With ``Gamma`` times 1e12, shrink the box:
+#    ``tc.AdaptationParams(gamma=..., theta_max=(30, 200, 200, 1000, 500, 500))``.
+#    Plot ``resp.outputs["thetahat[0]"]``: where does the projection stop the
+#    estimate, and what happens to the error?
+# 3. Estimate the friction error of ARSC from ``F / (M k1 (k2 + k2s))`` with
+#    ``F = fs1 + fc1`` of the h axis and the inertia of the h axis, and set it
+#    beside the curve above at ``s = 1``.

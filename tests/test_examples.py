@@ -38,3 +38,31 @@ def test_example_opens_as_a_notebook(path):
     notebook = jupytext.read(path)
     kinds = [cell.cell_type for cell in notebook.cells]
     assert kinds.count("markdown") >= 2 and kinds.count("code") >= 2
+
+
+TEACHING = [p for p in EXAMPLES if int(p.stem[:2]) <= 8]
+
+
+@pytest.mark.parametrize("path", TEACHING, ids=[p.stem for p in TEACHING])
+def test_teaching_example_ends_with_exercises(path):
+    text = path.read_text()
+    assert "# %% [markdown]\n# Exercises\n# ---------\n" in text
+    exercises = text.split("# Exercises\n# ---------\n")[1]
+    numbered = [line for line in exercises.splitlines() if line[:5] in ("# 1. ", "# 2. ", "# 3. ")]
+    assert len(numbered) >= 2, "2 or 3 numbered 'try this' exercises"
+
+
+def test_block_diagram_example_prints_the_same_at_every_run(tmp_path):
+    """The connection table and the wires do not follow Python's set order (hash seed)."""
+    path = next(p for p in EXAMPLES if p.stem == "02_block_diagram")
+    outputs = []
+    for seed in ("1", "2"):
+        env = {**os.environ, "MPLBACKEND": "Agg", "TCEAS_CTRL_FAST": "1", "PYTHONHASHSEED": seed}
+        done = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env,
+                              capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, done.stderr[-3000:]
+        outputs.append(done.stdout)
+    assert outputs[0] == outputs[1]
+    # the plant feeds the adaptive law: that wire is drawn and tabulated
+    assert "plant        -> adaptation   qh wh wa" in outputs[0]
+    assert "| qh | plant | adaptation, controller, (loop output) |" in outputs[0]
