@@ -37,11 +37,10 @@ exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "sg_execution_times.rst"
                     "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.json",
                     "auto_examples/*.md5"]
 default_role = "literal"          # `x` is code, in docstrings and examples alike
-# pydata-sphinx-theme rather than alabaster: the theme of NumPy, SciPy, Matplotlib and
-# pandas, whose readers know its layout;
-# it has a page-contents sidebar (the long theory and guide pages need one), wide tables
-# and a dark mode, and it bundles its fonts, icons and scripts (the docs check test finds
-# no remote script or stylesheet in the built pages).
+# pydata-sphinx-theme rather than alabaster: it is the theme of NumPy, SciPy, Matplotlib
+# and pandas, whose readers know its layout; it has a contents sidebar per page (the long
+# theory and guide pages need one) and room for wide tables; and it bundles its fonts,
+# icons and scripts, so it works offline (tests/docs finds no remote script or stylesheet).
 html_theme = "pydata_sphinx_theme"
 html_static_path = ["_static"]
 html_title = f"tceas-ctrl {release}"
