@@ -51,7 +51,10 @@ html_theme_options = {
     "footer_start": ["copyright"],
     "footer_end": ["sphinx-version"],
 }
-html_sidebars = {"index": [], "getting_started": [], "results": []}
+# The single pages need no section navigation; the API and the gallery keep it.
+html_sidebars = {page: [] for page in ("index", "getting_started", "theory", "parameters",
+                                       "user_guide", "results")}
+html_css_files = ["tceas.css"]
 
 autosummary_generate = True
 autosummary_imported_members = False

@@ -74,6 +74,8 @@ def _cell(value):
 
 def _list_table(title, header, rows, widths):
     lines = [f".. list-table:: {title}", "   :header-rows: 1", f"   :widths: {widths}", ""]
+    # a lone '-' would be read as a bullet list: a dimensionless unit says so
+    rows = [[("none" if cell == "-" else cell) for cell in row] for row in rows]
     for row in [header] + rows:
         lines.append(f"   * - {row[0]}")
         lines.extend(f"     - {cell}" for cell in row[1:])

@@ -31,7 +31,7 @@ def test_every_plant_field_has_its_default_and_unit():
     for f in dataclasses.fields(PlantParams):
         name, value, unit, meaning = table[f"``{f.name}``"]
         assert float(value) == pytest.approx(getattr(PlantParams(), f.name), rel=1e-5)
-        assert unit == PlantParams._UNITS[f.name] and meaning
+        assert unit == PlantParams._UNITS[f.name].replace("-", "none") and meaning
 
 
 def test_friction_gains_and_adaptation_are_per_axis_or_per_theta():
