@@ -53,7 +53,7 @@ def _first_sentence(text):
     """Up to the first '.', ';' or ':' that ends a clause outside parentheses."""
     depth = 0
     for i, char in enumerate(text):
-        depth += {"(": 1, ")": -1}.get(char, 0)
+        depth += {"(": 1, "[": 1, ")": -1, "]": -1}.get(char, 0)
         if depth == 0 and char in ".;:" and (i + 1 == len(text) or text[i + 1] == " "):
             return text[:i]
     return text
