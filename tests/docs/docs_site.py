@@ -16,7 +16,7 @@ DEFAULT_HTML = REPO / "docs" / "_build" / "html"
 
 
 def html_dir():
-    return pathlib.Path(os.environ.get("TCEAS_CTRL_DOCS_HTML", DEFAULT_HTML))
+    return pathlib.Path(os.environ.get("TCEAS_CTRL_DOCS_HTML", DEFAULT_HTML)).resolve()
 
 
 class PageResources(HTMLParser):
