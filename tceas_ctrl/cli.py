@@ -51,7 +51,7 @@ def _parser():
                          "tables 1-4 and a report")
     rep.add_argument("--out", required=True, help="output directory")
     rep.add_argument("--T", type=_positive_float, default=10.0,
-                     help="horizon of each run, s (default 10, the paper's; up to 100; the "
+                     help="horizon of each run, s (default 10, the paper's; 0.1 to 100; the "
                           "servo command departs from the positioning one after 3 s)")
     rep.add_argument("--seed", type=_natural_int, default=0, help="road seed (default 0)")
     rep.add_argument("--road-class", default="E", choices=list("ABCDEFGH"),
@@ -60,7 +60,7 @@ def _parser():
                      help="worker processes (default: the available cores)")
     rep.add_argument("--calibrated", action="store_true",
                      help="also run the labelled calibrated scenario (road scaled to the "
-                          "paper's table-1 ARSTC Me)")
+                          "paper's table-1 ARSTC Me; needs --T 10)")
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     lin = sub.add_parser("linear-report", help="linear analysis at operating points: margins, "
                          "Bode, Nyquist, singular values, margin map (HTML, Markdown, CSV)")
@@ -68,7 +68,8 @@ def _parser():
     lin.add_argument("--config", help="JSON file with any of: controller, gains {k1, k2, k2s}, "
                      "points [[qh, qa, wh, wa], ...], qh_grid, speeds, qa, "
                      "remaining_phase_margin")
-    lin.add_argument("--controller", choices=["ARSTC", "ARSC", "ARC"])
+    lin.add_argument("--controller", choices=["ARSTC", "ARSC", "ARC"],
+                     help="controller whose loop is analysed (default ARSTC)")
     for name in ("k1", "k2", "k2s"):
         lin.add_argument(f"--{name}", type=float, nargs=2, metavar=("H", "A"),
                          help=f"gain {name} of the vertical and horizontal axis")

@@ -62,16 +62,16 @@ class VehicleParams(_Params):
     speed : float
         Forward speed, m/s. Default 30 km/h (the paper's).
     sprung_mass : float
-        Hull mass, kg. Default 27 800: the issue's 31 t less eight unsprung
-        masses.
+        Hull mass, kg. Default 27 800, assumed: a heavy 8x8 of 31 t in all,
+        less eight unsprung masses (neither the paper nor the spec gives it).
     pitch_inertia : float
-        About the hull's y axis, kg m^2. Default 1.8e5 (issue text).
+        About the hull's y axis, kg m^2. Default 1.8e5, assumed.
     roll_inertia : float
         About the hull's x axis, kg m^2. Default 3.1e4, assumed: a uniform
         box of the sprung mass, 2.9 m wide and 2.2 m high.
     axle_positions : tuple of 4 float
         Longitudinal axle positions from the centre of gravity, front first,
-        m. Default (2.5, 0.95, -0.95, -2.5) (issue text).
+        m. Default (2.5, 0.95, -0.95, -2.5), assumed.
     half_track : float
         Lateral wheel position, m. Default 1.25, assumed (a 2.5 m track).
     unsprung_mass : float
