@@ -8,20 +8,103 @@ and SVG. :func:`figure_runs` names the runs a figure needs, so that
 process while the other runs go on.
 """
 
+import textwrap
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 from matplotlib.figure import Figure
 
 from ..params import THETA_NAMES, FrictionParams
+from ..plotting import error_unit
+from ..reporting import FIGURE_METADATA
 from .paper import CONTROLLERS, FIGURES
 
-__all__ = ["figure", "figure_runs", "save_figure", "save_figures", "write_figure"]
+__all__ = ["figure", "figure_runs", "figure_stem", "save_figure", "save_figures",
+           "write_figure", "scaled_unit", "largest_difference", "THETA_UNITS"]
 
 _COLORS = {"ARSTC": "tab:red", "ARSC": "tab:blue", "ARC": "tab:green"}
 # ARSTC and ARSC can coincide: draw ARSC dashed on top so both stay visible
 _STYLE = {"ARSTC": dict(lw=1.6, ls="-"), "ARSC": dict(lw=0.9, ls="--"),
           "ARC": dict(lw=0.8, ls="-")}
+#: Units of the estimated friction amplitudes (:class:`~tceas_ctrl.params.AxisFriction`).
+THETA_UNITS = {"fs1": "N m", "fc1": "N m", "fb1": "N m s/rad"}
+_PREFIXES = ((1.0, ""), (1e-3, "m"), (1e-6, "u"), (1e-9, "n"), (1e-12, "p"), (1e-15, "f"))
+# caption characters per inch of figure width at the captions' 10 pt: wider
+# captions are wrapped, which constrained layout then makes room for
+_CAPTION_CHARS_PER_INCH = 11
+
+
+def scaled_unit(values, unit):
+    """``(scale, label)`` that shows `values` (in `unit`) as 0.1 to 100 with an SI prefix.
+
+    For differences far below the signals' own size (pico- or femto-radians);
+    the error axes themselves use :func:`tceas_ctrl.plotting.error_unit`.
+
+    Parameters
+    ----------
+    values : array_like
+    unit : str
+        The base unit, e.g. ``'rad'`` or ``'V'``.
+
+    Returns
+    -------
+    scale : float
+        Multiply the values by it.
+    label : str
+        The prefixed unit.
+
+    Examples
+    --------
+    >>> scaled_unit([6e-13, -2e-13], "rad")
+    (1000000000000.0, 'prad')
+    >>> scaled_unit([0.0], "V")
+    (1.0, 'V')
+    """
+    peak = float(np.max(np.abs(values))) if np.size(values) else 0.0
+    for factor, prefix in _PREFIXES:
+        if peak >= 0.1 * factor:
+            return 1.0 / factor, prefix + unit
+    if peak == 0.0:
+        return 1.0, unit
+    return 1.0 / _PREFIXES[-1][0], _PREFIXES[-1][1] + unit
+
+
+def largest_difference(results, scenario, reference, name, a="ARSTC", b="ARSC"):
+    """``max |a - b|`` of signal `name` between two controllers' runs, and `a`'s peak.
+
+    Returns
+    -------
+    difference, peak : float
+    """
+    x = results[(scenario, reference, a)].signal(name)
+    y = results[(scenario, reference, b)].signal(name)
+    return float(np.max(np.abs(x - y))), float(np.max(np.abs(x)))
+
+
+def _plain(ax):
+    """Tick labels as plain numbers: no offset or multiplier in the corner."""
+    ax.ticklabel_format(axis="y", style="plain", useOffset=False)
+
+
+def _caption(fig, text):
+    width = int(fig.get_figwidth() * _CAPTION_CHARS_PER_INCH)
+    fig.suptitle(textwrap.fill(text, width=width), fontsize=10)
+
+
+def _difference_panel(ax, results, scenario, reference, name, unit):
+    """ARSTC - ARSC of signal `name` in a unit scaled to it; its peak in the title."""
+    x = results[(scenario, reference, "ARSTC")]
+    diff = x.signal(name) - results[(scenario, reference, "ARSC")].signal(name)
+    scale, label = scaled_unit(diff, unit)
+    biggest, peak = largest_difference(results, scenario, reference, name)
+    ax.plot(x.time, scale * diff, color="k", lw=0.7)
+    ax.set_ylabel(f"ARSTC - ARSC\n({label})")
+    share = biggest / peak if peak else float("nan")
+    ax.set_title(f"ARSTC and ARSC coincide to within {scale * biggest:.3g} {label}, "
+                 f"{share:.2g} of ARSTC's peak |{name}|", fontsize=8)
+    _plain(ax)
+    return ax
 
 
 def _tracking(results, scenario, reference, axis, caption, fig):
@@ -30,22 +113,31 @@ def _tracking(results, scenario, reference, axis, caption, fig):
     top.plot(run.time, run.signal(f"xd{axis}"), "k--", lw=1.5, label="reference")
     top.plot(run.time, run.signal(f"q{axis}"), color=_COLORS["ARSTC"], lw=1, label="ARSTC")
     top.set(ylabel="angle (rad)")
-    fig.suptitle(caption, fontsize=10)
+    _caption(fig, caption)
     top.legend()
-    bottom.plot(run.time, 1e3 * run.signal(f"z1{axis}"), color=_COLORS["ARSTC"], lw=0.8)
-    bottom.set(xlabel="time (s)", ylabel="error (mrad)")
+    error = run.signal(f"z1{axis}")
+    scale, unit = error_unit(error)
+    bottom.plot(run.time, scale * error, color=_COLORS["ARSTC"], lw=0.8)
+    bottom.set(xlabel="time (s)", ylabel=f"error ({unit})")
+    _plain(bottom)
     return fig
 
 
 def _errors(results, scenario, reference, axis, caption, fig):
-    ax = fig.subplots()
+    top, bottom = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1.3]})
+    name = f"z1{axis}"
+    scale, unit = error_unit(np.concatenate([results[(scenario, reference, c)].signal(name)
+                                             for c in CONTROLLERS]))
     for controller in CONTROLLERS:
         run = results[(scenario, reference, controller)]
-        ax.plot(run.time, 1e3 * run.signal(f"z1{axis}"), color=_COLORS[controller],
-                label=controller, **_STYLE[controller])
-    ax.set(xlabel="time (s)", ylabel="tracking error (mrad)")
-    fig.suptitle(caption, fontsize=10)
-    ax.legend()
+        top.plot(run.time, scale * run.signal(name), color=_COLORS[controller],
+                 label=controller, **_STYLE[controller])
+    top.set(ylabel=f"tracking error ({unit})")
+    _plain(top)
+    top.legend()
+    _difference_panel(bottom, results, scenario, reference, name, "rad")
+    bottom.set_xlabel("time (s)")
+    _caption(fig, caption + " (lower panel: ARSTC - ARSC)")
     return fig
 
 
@@ -56,28 +148,37 @@ def _estimates(results, scenario, reference, axis, caption, fig):
     axes = fig.subplots(3, 1, sharex=True)
     for k, ax in enumerate(axes):
         i = offset + k
+        name = THETA_NAMES[i]
+        unit = THETA_UNITS[name[:3]]
         values = run.signal(f"thetahat[{i}]")
-        ax.plot(run.time, values - values[0], color=_COLORS["ARSTC"], lw=1)
-        ax.set_ylabel(f"change of\n{THETA_NAMES[i]}")
-        ax.set_title(f"{THETA_NAMES[i]}: estimate starts at {values[0]:g}, true value "
-                     f"{truth[i]:g}, moves by {values[-1] - values[0]:.3g} in "
-                     f"{run.time[-1]:g} s", fontsize=9)
-        ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3))
+        ax.plot(run.time, values, color=_COLORS["ARSTC"], lw=1.2, label="estimate")
+        ax.axhline(truth[i], color="k", ls="--", lw=1, label="true value")
+        ax.set_ylabel(f"{name}\n({unit})")
+        ax.set_ylim(min(0.0, float(np.min(values))) - 0.05 * truth[i],
+                    1.1 * max(truth[i], float(np.max(values))))
+        _plain(ax)
+        ax.set_title(f"{name}: estimate {values[0]:g} -> {values[-1]:.3g} {unit} in "
+                     f"{run.time[-1]:g} s (largest change {np.max(np.abs(values - values[0])):.3g}); "
+                     f"true value {truth[i]:g} {unit}", fontsize=8)
+    axes[0].legend(loc="center right", fontsize=8)
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(caption, fontsize=10)
+    _caption(fig, caption + " (ARSTC; estimates against the true values)")
     return fig
 
 
 def _inputs(results, scenario, reference, axis, caption, fig):
-    axes = fig.subplots(2, 1, sharex=True)
-    for ax, (name, label) in zip(axes, (("uh", "vertical"), ("ua", "horizontal"))):
+    axes = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1.3, 3, 1.3]})
+    for ax, diff_ax, (name, label) in zip(axes[::2], axes[1::2],
+                                           (("uh", "vertical"), ("ua", "horizontal"))):
         for controller in CONTROLLERS:
             run = results[(scenario, reference, controller)]
             ax.plot(run.time, run.signal(name), color=_COLORS[controller], label=controller,
                     **_STYLE[controller])
-        ax.set_ylabel(f"{name} (V), {label}")
-    axes[0].legend()
-    fig.suptitle(caption, fontsize=10)
+        ax.set_ylabel(f"{name} (V)\n{label}")
+        _plain(ax)
+        _difference_panel(diff_ax, results, scenario, reference, name, "V")
+    axes[0].legend(fontsize=8)
+    _caption(fig, caption + " (ARSTC - ARSC below each)")
     axes[-1].set_xlabel("time (s)")
     return fig
 
@@ -86,14 +187,13 @@ _DRAW = {"tracking": _tracking, "errors": _errors, "estimates": _estimates,
          "inputs": _inputs}
 
 
-_SIZES = {"tracking": (7, 5), "errors": (7, 4), "estimates": (7, 6), "inputs": (7, 5)}
+_SIZES = {"tracking": (7, 5), "errors": (7, 5), "estimates": (7, 6.5), "inputs": (7, 8)}
 #: The controllers whose runs each kind of figure draws.
 _CONTROLLERS = {"tracking": ("ARSTC",), "errors": CONTROLLERS, "estimates": ("ARSTC",),
                 "inputs": CONTROLLERS}
 # SVG ids are salted with a random uuid and stamped with the date unless told
 # otherwise: a fixed salt and no date make the files reproducible byte for byte
 _SVG_SALT = "tceas-ctrl"
-_METADATA = {"svg": {"Date": None}}
 
 
 def _check(number):
@@ -161,10 +261,22 @@ def save_figure(number, results, out_dir, scenario="road", formats=("png", "svg"
     Returns
     -------
     list of str
-        The file names written, ``figure_NN.<format>``.
+        The file names written, ``<figure_stem(number, scenario)>.<format>``.
     """
-    return write_figure(figure(number, results, scenario), out_dir, f"figure_{number:02d}",
-                        formats)
+    return write_figure(figure(number, results, scenario), out_dir,
+                        figure_stem(number, scenario), formats)
+
+
+def figure_stem(number, scenario="road"):
+    """The file name of figure `number` without extension: the road's have no suffix.
+
+    Examples
+    --------
+    >>> figure_stem(6), figure_stem(6, "ideal")
+    ('figure_06', 'figure_06_ideal')
+    """
+    _check(number)
+    return f"figure_{number:02d}" if scenario == "road" else f"figure_{number:02d}_{scenario}"
 
 
 def write_figure(fig, out_dir, stem, formats=("png", "svg")):
@@ -183,13 +295,13 @@ def write_figure(fig, out_dir, stem, formats=("png", "svg")):
     with matplotlib.rc_context({"svg.hashsalt": _SVG_SALT}):
         for fmt in formats:
             name = f"{stem}.{fmt}"
-            fig.savefig(out_dir / name, dpi=120, metadata=_METADATA.get(fmt))
+            fig.savefig(out_dir / name, dpi=120, metadata=FIGURE_METADATA.get(fmt))
             written.append(name)
     return written
 
 
 def save_figures(results, out_dir, scenario="road", formats=("png", "svg")):
-    """Write figures 4-15 to `out_dir`; return the list of file names written."""
+    """Write figures 4-15 of `scenario` to `out_dir`; return the list of file names written."""
     written = []
     for number in FIGURES:
         written += save_figure(number, results, out_dir, scenario, formats)

@@ -33,8 +33,8 @@ def _timed_save_figure(number, results, out_dir, scenario):
 def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
     """Run `specs`, in `pool` of `jobs` workers or in-process if it is None.
 
-    With `figures_to` (a directory), also write figures 4-15 of the road
-    scenario there. In a pool each figure is submitted as soon as the runs
+    With `figures_to` (a directory), also write figures 4-15 of every
+    scenario of `specs` there. In a pool each figure is submitted as soon as the runs
     it draws are done, ahead of the runs not yet started, so the drawing
     overlaps the simulations; in-process they are drawn after the runs.
 
@@ -50,16 +50,19 @@ def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
     timing = {} if timing is None else timing
     start = time.perf_counter()
     results, drawn = {}, {}
+    scenarios = list(dict.fromkeys(spec.scenario for spec in specs))
+    figures = [] if figures_to is None else [(s, n) for s in scenarios for n in FIGURES]
     if pool is None:
         for spec in specs:
             results[spec.key] = execute(spec)
             bar.step(" ".join(spec.key))
         timing["runs"] = time.perf_counter() - start
         if figures_to is not None:
-            for number in FIGURES:
-                drawn[number] = _timed_save_figure(number, results, figures_to, "road")
+            for scenario, number in figures:
+                drawn[scenario, number] = _timed_save_figure(number, results, figures_to,
+                                                             scenario)
     else:
-        waiting = {} if figures_to is None else {n: set(figure_runs(n)) for n in FIGURES}
+        waiting = {f: set(figure_runs(f[1], f[0])) for f in figures}
         queue, running = deque(specs), {}
         while queue or running:
             # keep every worker busy with a run; ready figures were submitted
@@ -77,25 +80,25 @@ def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
                 bar.step(" ".join(item.key))
                 if len(results) == len(specs):
                     timing["runs"] = time.perf_counter() - start
-                for number, needed in list(waiting.items()):
+                for (scenario, number), needed in list(waiting.items()):
                     needed.discard(item.key)
                     if not needed:
-                        del waiting[number]
-                        subset = {k: results[k] for k in figure_runs(number)}
+                        del waiting[scenario, number]
+                        subset = {k: results[k] for k in figure_runs(number, scenario)}
                         running[pool.submit(_timed_save_figure, number, subset, figures_to,
-                                            "road")] = ("figure", number)
+                                            scenario)] = ("figure", (scenario, number))
     timing.setdefault("runs", time.perf_counter() - start)
     files = []
     if figures_to is not None:
         timing["figures_summed"] = sum(wall for _, wall in drawn.values())
         timing["figures_after_runs"] = time.perf_counter() - start - timing["runs"]
-        files = [name for number in FIGURES for name in drawn[number][0]]
+        files = [name for f in figures for name in drawn[f][0]]
     return {spec.key: results[spec.key] for spec in specs}, files
 
 
 def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
               progress=True, command="tceas-ctrl reproduce"):
-    """Run the study and write figures 4-15, tables 1-4 and ``report.md`` to `out`.
+    """Run the study and write figures 4-15 (road and ideal), tables 1-4 and ``report.md``.
 
     Parameters
     ----------
