@@ -5,18 +5,27 @@ paper's own (:mod:`.paper`).
 """
 
 import csv
+import inspect
 import math
+import re
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..signals.reference import ServoReference
-from ..params import AdaptationParams, ControllerGains, FrictionParams, THETA_NAMES
+from ..blocks.road import road_disturbance
 from ..linear.analytic import analytic_loop
 from ..model.mechanics import dynamics_terms, matrices, plant_constants
-from ..reporting import format_number as _g, markdown_table as _md_table
-from .paper import AXES, CONTROLLERS, PAPER_TABLES, REFERENCES, TABLE_RUNS
+from ..model.vehicle import VehicleParams
+from ..params import AdaptationParams, ControllerGains, FrictionParams, THETA_NAMES
+from ..reporting import Document, format_number as _g, markdown_table as _md_table
+from ..signals.reference import PositioningReference, ServoReference
+from ..signals.road import RoadProfile
+from .figures import THETA_UNITS, figure_stem, largest_difference, scaled_unit
+from .paper import AXES, CONTROLLERS, FIGURES, PAPER_HORIZON, PAPER_TABLES, REFERENCES, TABLE_RUNS
 
-__all__ = ["table_rows", "write_tables", "write_comparison", "check_claims", "write_report"]
+__all__ = ["table_rows", "write_tables", "write_comparison", "check_claims", "estimate_bounds",
+           "ReportNumbers", "analyse_report", "render_report", "write_report", "TIE",
+           "BOUNDS_SLACK"]
 
 _METRICS = ("Me", "Ae", "Se")
 #: Differences below this relative size are ties: the metrics are converged to
@@ -82,6 +91,83 @@ def _limit_note(results, scenario, reference):
         return " (no saturation is modelled; the paper gives no rating)"
     return " (applied voltages, limited; samples at the limit: " + ", ".join(
         f"{c} {100 * share:.1f} %" for c, share in zip(CONTROLLERS, shares)) + ")"
+
+
+#: Slack of the bounds check, in the estimates' units: the projection keeps the
+#: states in the box up to the solver's tolerance on them.
+BOUNDS_SLACK = 1e-9
+_STATE_INDEX = re.compile(r"thetahat\[(\d+)\]$")
+
+
+def _estimate_array(run):
+    """A run's raw estimate states as a (6, samples) array in THETA_NAMES order, or None."""
+    by_index = {int(m.group(1)): values for name, values in run.states.items()
+                if (m := _STATE_INDEX.search(name))}
+    if not by_index:
+        return None
+    if sorted(by_index) != list(range(len(THETA_NAMES))):
+        raise ValueError(f"run {run.spec.key} stores the estimates {sorted(by_index)}: "
+                         f"expected the indices 0-{len(THETA_NAMES) - 1}")
+    return np.vstack([np.asarray(by_index[i], dtype=float) for i in range(len(THETA_NAMES))])
+
+
+def estimate_bounds(results, scenario="road", box=None):
+    """Check every stored value of every run's estimates against ``[theta_min, theta_max]``.
+
+    Parameters
+    ----------
+    results : dict
+        ``{(scenario, reference, controller): RunResult}``.
+    scenario : str, optional
+    box : AdaptationParams, optional
+        The bounds; the paper's by default.
+
+    Returns
+    -------
+    dict
+        ``inside`` (every value within the box up to :data:`BOUNDS_SLACK`,
+        and at least one run checked), ``runs`` and ``samples`` checked,
+        ``below`` and ``above``: the largest excursion under ``theta_min`` and
+        over ``theta_max`` (0 if none), ``worst``: ``(run key, estimate
+        name, time)`` of the largest excursion or None, ``largest_change``:
+        the largest ``|theta_hat(t) - theta_hat(0)|`` of any estimate.
+    """
+    box = box or AdaptationParams()
+    lo = np.asarray(box.theta_min, dtype=float)[:, None]
+    hi = np.asarray(box.theta_max, dtype=float)[:, None]
+    out = {"runs": 0, "samples": 0, "below": 0.0, "above": 0.0, "worst": None,
+           "largest_change": 0.0}
+    worst = 0.0
+    for key, run in results.items():
+        x = _estimate_array(run) if key[0] == scenario else None
+        if x is None:
+            continue
+        out["runs"] += 1
+        out["samples"] += x.size
+        excursion = np.maximum(lo - x, x - hi)
+        out["below"] = max(out["below"], float(np.max(lo - x, initial=0.0)))
+        out["above"] = max(out["above"], float(np.max(x - hi, initial=0.0)))
+        i, k = np.unravel_index(np.argmax(excursion), excursion.shape)
+        if excursion[i, k] > worst:
+            worst = float(excursion[i, k])
+            out["worst"] = (key, THETA_NAMES[i], float(run.time[k]))
+        out["largest_change"] = max(out["largest_change"],
+                                    float(np.max(np.abs(x - x[:, :1]))))
+    out["inside"] = out["runs"] > 0 and worst <= BOUNDS_SLACK
+    return out
+
+
+def _bounds_detail(box):
+    if not box["runs"]:
+        return "no run of this scenario stored its estimates: nothing was checked"
+    text = (f"checked all {box['samples']} stored values of the raw estimate states of "
+            f"{box['runs']} run(s) against the box (slack {BOUNDS_SLACK:g}); largest "
+            f"excursion below theta_min {box['below']:.3g}, above theta_max "
+            f"{box['above']:.3g}")
+    if not box["inside"]:
+        key, name, t = box["worst"]
+        text += f" (worst: {name} of {' '.join(key)} at t = {t:g} s)"
+    return text + f"; largest change of an estimate in a run: {box['largest_change']:.3g}"
 
 
 def check_claims(results, scenario="road"):
@@ -154,23 +240,13 @@ def check_claims(results, scenario="road"):
         claims.append({
             "claim": f"{reference}: control inputs stay bounded",
             "paper": None, "ours": "yes" if finite else "no",
-            "detail": "; ".join(f"{c} max|uh| {p[0]:.1f} V, max|ua| {p[1]:.1f} V"
+            "detail": "; ".join(f"{c} peak uh {p[0]:.1f} V, peak ua {p[1]:.1f} V"
                                 for c, p in peaks.items()) + _limit_note(results, scenario,
                                                                          reference)})
-    # 6. estimates in the box (raw states)
-    box = AdaptationParams()
-    lo, hi = np.array(box.theta_min), np.array(box.theta_max)
-    inside, moved = True, 0.0
-    for key, run in results.items():
-        if key[0] != scenario or not run.states:
-            continue
-        x = np.vstack([run.states[n] for n in sorted(run.states)])
-        inside &= bool(np.all(x >= lo[:, None] - 1e-9) and np.all(x <= hi[:, None] + 1e-9))
-        moved = max(moved, float(np.max(np.abs(x[:, -1] - x[:, 0]))))
+    # 6. estimates in the box: every stored value of every run's raw states
+    box = estimate_bounds(results, scenario)
     claims.append({"claim": "the estimates stay in [theta_min, theta_max]", "paper": None,
-                   "ours": "yes" if inside else "no",
-                   "detail": "checked on every stored value of every run's estimates (the raw "
-                             f"states); largest change of an estimate in a run: {moved:.3g}"})
+                   "ours": "yes" if box["inside"] else "no", "detail": _bounds_detail(box)})
     # 7. servo tracking is less accurate than positioning
     for axis, (pos, servo) in {"h": (1, 3), "a": (2, 4)}.items():
         ours_p, ours_s = table_rows(results, pos, scenario), table_rows(results, servo, scenario)
@@ -189,33 +265,6 @@ def check_claims(results, scenario="road"):
                    "ours": "yes" if peak < 0.5 else "no",
                    "detail": f"ours {peak:.3g} mrad"})
     return claims
-
-
-def _prediction(results, scenario):
-    """Quasi-static prediction of the error from the disturbance: z1 = +D / (k1 kz).
-
-    Returns rows ``(reference, axis, predicted Me, simulated Me, disturbance RMS,
-    disturbance peak, mean M)``.
-    """
-    loop = analytic_loop()
-    # the diagonal of M(q) at every sample from the scalar kernel and the
-    # constants folded once: matrices() would check its arguments and the
-    # parameters again at each of the 10 001 samples (same values, bit for bit)
-    constants = plant_constants()
-    rows = []
-    for reference in REFERENCES:
-        run = results[(scenario, reference, "ARSTC")]
-        M = np.array([dynamics_terms(qh, 0.0, 0.0, constants)[:2]
-                      for qh in run.signal("qh").tolist()])
-        for i, axis in enumerate("ha"):
-            d = run.signal("dh" if axis == "h" else "da")
-            f = run.signal("fc" if axis == "h" else "fs")
-            D = (f - d) / M[:, i]
-            predicted = 1e3 * np.max(np.abs(D)) / (loop[axis]["k1"] * loop[axis]["kz"])
-            rows.append((reference, axis, predicted, run.metrics[axis]["Me"],
-                         float(np.sqrt(np.mean(d**2))), float(np.max(np.abs(d))),
-                         float(np.mean(M[:, i]))))
-    return rows
 
 
 def write_comparison(results, out_dir, scenario="road"):
@@ -240,213 +289,561 @@ def write_comparison(results, out_dir, scenario="road"):
     return ["comparison.csv", "claims.csv"]
 
 
+@dataclass(frozen=True)
+class PredictionRow:
+    """The quasi-static prediction ``z1 = +D / (k1 kz)`` beside one ARSTC run.
+
+    ``residual_plus`` and ``residual_minus`` are ``max |z1 -/+ D / (k1 kz)|``
+    over the run relative to ``max |z1|``: the sign that fits gives the
+    smaller one.
+    """
+
+    reference: str
+    axis: str
+    predicted_Me: float
+    simulated_Me: float
+    disturbance_rms: float
+    disturbance_peak: float
+    mean_M: float
+    residual_plus: float
+    residual_minus: float
+
+
+def _prediction(results, scenario):
+    """Quasi-static prediction of the error from the disturbance: z1 = +D / (k1 kz).
+
+    With ``D = (f - d) / M`` the closed loop ``z2' = -kz z2 + D`` settles at
+    ``z2 = D / kz`` and ``z2 = z1' + k1 z1`` at ``z1 = z2 / k1``, both with
+    a plus sign (``z1 = q - xd``).
+
+    Returns
+    -------
+    list of PredictionRow
+        Per reference and axis of the ARSTC runs; Me in mrad, torques in N m,
+        the mean inertia in kg m^2.
+    """
+    loop = analytic_loop()
+    # the diagonal of M(q) at every sample from the scalar kernel and the
+    # constants folded once: matrices() would check its arguments and the
+    # parameters again at each of the 10 001 samples (same values, bit for bit)
+    constants = plant_constants()
+    rows = []
+    for reference in REFERENCES:
+        run = results[(scenario, reference, "ARSTC")]
+        M = np.array([dynamics_terms(qh, 0.0, 0.0, constants)[:2]
+                      for qh in run.signal("qh").tolist()])
+        for i, axis in enumerate("ha"):
+            d = run.signal("dh" if axis == "h" else "da")
+            f = run.signal("fc" if axis == "h" else "fs")
+            D = (f - d) / M[:, i]
+            gain = loop[axis]["k1"] * loop[axis]["kz"]
+            z1 = run.signal(f"z1{axis}")
+            peak = float(np.max(np.abs(z1)))
+            rows.append(PredictionRow(
+                reference, axis, 1e3 * np.max(np.abs(D)) / gain, run.metrics[axis]["Me"],
+                float(np.sqrt(np.mean(d**2))), float(np.max(np.abs(d))),
+                float(np.mean(M[:, i])),
+                float(np.max(np.abs(z1 - D / gain))) / peak if peak else math.nan,
+                float(np.max(np.abs(z1 + D / gain))) / peak if peak else math.nan))
+    return rows
+
+
+@dataclass(frozen=True)
+class EstimateRow:
+    """One friction estimate of ARSTC's positioning run: how far it moved and why."""
+
+    name: str
+    unit: str
+    gamma: float
+    change: float
+    true_value: float
+    time_constant: float
+
+
+@dataclass(frozen=True)
+class Difference:
+    """The largest difference of a signal between two runs, beside the signal's peak."""
+
+    figures: str
+    signal: str
+    largest: float
+    peak: float
+    unit: str
+
+
+@dataclass(frozen=True)
+class ReportNumbers:
+    """Every number the reproduction report states, computed from the runs.
+
+    :func:`analyse_report` fills it; :func:`render_report` only formats it.
+    Errors in mrad unless named otherwise, times in s, torques in N m.
+    """
+
+    command: str
+    version: str
+    runs: int
+    T: float
+    dt: float
+    jobs: int
+    wall: float
+    runs_wall_summed: float
+    seed: int
+    road_class: str
+    solver: dict
+    paper_T: float
+    speed_kmh: float
+    harmonics: int
+    band: tuple
+    coherence: float
+    vehicle_mass: float
+    wheels: int
+    pitch_inertia: float
+    axle_positions: tuple
+    actuator_error_peak: float
+    servo_switch: float
+    operating_point: tuple
+    gains: dict
+    theta_hat0: tuple
+    tables: dict
+    ideal_tables: dict
+    ideal_share: tuple
+    ideal_gap: float
+    claims: list
+    loop: dict
+    prediction: list
+    paper_Me: float
+    needed_acceleration: float
+    M11: float
+    needed_torque: float
+    road_torque_peak: float
+    estimates: list
+    gamma_factor: float
+    arc_factor: dict
+    ours_arc: tuple
+    paper_arc: tuple
+    ratio_range: tuple
+    delay_margins: tuple
+    critical_rates: dict
+    coincidence: list
+    servo_vs_positioning: list
+    command_gap_before_switch: float
+    figure_stems: dict
+    calibration: dict = field(default_factory=dict)
+
+
+def _road_settings(road_class, seed):
+    """The road and vehicle a run of :func:`.runs.build_loop` uses (its defaults)."""
+    defaults = inspect.signature(road_disturbance).parameters
+    profile = RoadProfile(road_class, seed=seed, n_bins=defaults["n_bins"].default,
+                          coherence=defaults["coherence"].default)
+    vehicle = VehicleParams()
+    wheels = 2 * len(vehicle.axle_positions)
+    return {"speed_kmh": 3.6 * vehicle.speed, "harmonics": profile.n_bins,
+            "band": (profile.n_low, profile.n_high), "coherence": profile.coherence,
+            "vehicle_mass": vehicle.sprung_mass + wheels * vehicle.unsprung_mass,
+            "wheels": wheels, "pitch_inertia": vehicle.pitch_inertia,
+            "axle_positions": tuple(vehicle.axle_positions)}
+
+
+def _estimate_rows(results, scenario, loop, operating_point):
+    box = AdaptationParams()
+    M = matrices(list(operating_point), [0.0, 0.0])[0]
+    truth = FrictionParams().theta
+    run = results[(scenario, "positioning", "ARSTC")]
+    x = _estimate_array(run)
+    rows = []
+    for i, name in enumerate(THETA_NAMES):
+        axis = "ha"[i // 3]
+        Mi = M[i // 3, i // 3]
+        rows.append(EstimateRow(name, THETA_UNITS[name[:3]], float(box.gamma[i]),
+                                float(x[i, -1] - x[i, 0]), float(truth[i]),
+                                float(Mi**2 * loop[axis]["kz"] / box.gamma[i])))
+    return rows
+
+
+def _coincidence(results, scenario):
+    """ARSTC - ARSC in every signal of the error and input figures."""
+    rows = []
+    for number, (kind, reference, axis, _) in FIGURES.items():
+        names = {"errors": (f"z1{axis}",), "inputs": ("uh", "ua")}.get(kind, ())
+        for name in names:
+            largest, peak = largest_difference(results, scenario, reference, name)
+            rows.append(Difference(f"{number}", name, largest, peak,
+                                   "rad" if name.startswith("z1") else "V"))
+    return rows
+
+
+def _servo_vs_positioning(results, scenario):
+    """Figures 13-15 against 6, 7 and 10: servo minus positioning, ARSTC."""
+    rows = []
+    pairs = {"errors": {}, "inputs": {}}
+    for number, (kind, reference, axis, _) in FIGURES.items():
+        if kind in pairs:
+            pairs[kind].setdefault(axis, {})[reference] = number
+    for kind, by_axis in pairs.items():
+        for axis, numbers in by_axis.items():
+            names = (f"z1{axis}",) if kind == "errors" else ("uh", "ua")
+            for name in names:
+                pos = results[(scenario, "positioning", "ARSTC")].signal(name)
+                servo = results[(scenario, "servo", "ARSTC")].signal(name)
+                rows.append(Difference(f"{numbers['servo']} vs {numbers['positioning']}", name,
+                                       float(np.max(np.abs(servo - pos))),
+                                       float(np.max(np.abs(pos))),
+                                       "rad" if name.startswith("z1") else "V"))
+    return rows
+
+
+def _command_gap(results, scenario, switch):
+    pos, servo = (results[(scenario, r, "ARSTC")] for r in REFERENCES)
+    before = pos.time < switch
+    return max(float(np.max(np.abs(servo.signal(f"xd{a}")[before] - pos.signal(f"xd{a}")[before]),
+                                initial=0.0)) for a in "ha")
+
+
+def _ideal_numbers(results, scenario):
+    if not any(k[0] == "ideal" for k in results):
+        return {}, (math.nan, math.nan), math.nan
+    ideal = {n: table_rows(results, n, "ideal") for n in TABLE_RUNS}
+    shares = [ideal[n]["ARSC"][0] / table_rows(results, n, scenario)["ARSC"][0]
+              for n in TABLE_RUNS]
+    gap = max(abs(ideal[n]["ARSTC"][k] / ideal[n]["ARSC"][k] - 1)
+              for n in TABLE_RUNS for k in range(3))
+    return ideal, (min(shares), max(shares)), gap
+
+
+def analyse_report(results, meta, scenario="road"):
+    """Compute every number of ``report.md`` from the runs and their settings.
+
+    Parameters
+    ----------
+    results : dict
+        ``{(scenario, reference, controller): RunResult}``; needs the
+        `scenario` runs of every controller and command, and uses the
+        'ideal' and 'calibrated' ones if present.
+    meta : dict
+        ``command``, ``version``, ``runs``, ``T``, ``dt``, ``jobs``, ``wall``,
+        ``sim_wall`` (the runs' wall times added up), ``seed``,
+        ``road_class``, ``solver`` and optionally ``calibration``
+        (``{'scale': ...}``), as :func:`.runner.reproduce` gives them.
+    scenario : str, optional
+
+    Returns
+    -------
+    ReportNumbers
+    """
+    from ..linear.sampled import critical_sample_rate
+    loop = analytic_loop()
+    gains = ControllerGains()
+    operating_point = tuple(float(v) for v in PositioningReference().amplitude)
+    tables = {n: table_rows(results, n, scenario) for n in TABLE_RUNS}
+    ideal, ideal_share, ideal_gap = _ideal_numbers(results, scenario)
+    prediction = _prediction(results, scenario)
+    first = next(r for r in prediction if (r.reference, r.axis) == ("positioning", "h"))
+    paper_Me = PAPER_TABLES[1]["ARSTC"][0]
+    accel = paper_Me * 1e-3 * loop["h"]["k1"] * loop["h"]["kz"]
+    estimates = _estimate_rows(results, scenario, loop, operating_point)
+    box = AdaptationParams()
+    theta_hat0 = tuple(box.theta_min if box.theta_hat0 is None else box.theta_hat0)
+    ratios = [tables[n][c][k] / PAPER_TABLES[n][c][k]
+              for n in TABLE_RUNS for c in CONTROLLERS for k in range(3)]
+    ours_arc = [tables[n]["ARC"][0] / tables[n]["ARSTC"][0] for n in TABLE_RUNS]
+    paper_arc = [PAPER_TABLES[n]["ARC"][k] / PAPER_TABLES[n]["ARSTC"][k]
+                 for n in TABLE_RUNS for k in range(2)]
+    road_runs = [r for k, r in results.items() if k[0] == scenario]
+    switch = ServoReference().t_switch
+    calibration = {}
+    if meta.get("calibration"):
+        calibration = {"scale": meta["calibration"]["scale"],
+                       "tables": {n: table_rows(results, n, "calibrated") for n in TABLE_RUNS}}
+    scenarios = [s for s in ("road", "ideal") if any(k[0] == s for k in results)]
+    return ReportNumbers(
+        command=meta["command"], version=meta["version"], runs=meta["runs"], T=meta["T"],
+        dt=meta["dt"], jobs=meta["jobs"], wall=meta["wall"],
+        runs_wall_summed=meta["sim_wall"], seed=meta["seed"], road_class=meta["road_class"],
+        solver=meta["solver"], paper_T=PAPER_HORIZON,
+        **_road_settings(meta["road_class"], meta["seed"]),
+        actuator_error_peak=max(float(np.max(np.abs(r.signal(n)))) for r in road_runs
+                                for n in ("fc", "fs")),
+        servo_switch=switch, operating_point=operating_point,
+        gains={"k1": tuple(gains.k1), "k2": tuple(gains.k2), "k2s": tuple(gains.k2s)},
+        theta_hat0=theta_hat0, tables=tables, ideal_tables=ideal, ideal_share=ideal_share,
+        ideal_gap=ideal_gap, claims=check_claims(results, scenario), loop=loop,
+        prediction=prediction, paper_Me=paper_Me, needed_acceleration=accel,
+        M11=first.mean_M, needed_torque=accel * first.mean_M,
+        road_torque_peak=first.disturbance_peak, estimates=estimates,
+        gamma_factor=min(e.time_constant for e in estimates) / meta["T"],
+        arc_factor={a: loop[a]["kz"] / gains.k2[i] for i, a in enumerate("ha")},
+        ours_arc=(min(ours_arc), max(ours_arc)), paper_arc=(min(paper_arc), max(paper_arc)),
+        ratio_range=(min(ratios), max(ratios)),
+        delay_margins=(min(v["delay_margin"] for v in loop.values()),
+                       max(v["delay_margin"] for v in loop.values())),
+        critical_rates={d: critical_sample_rate("ARSTC", d, qh=operating_point[0],
+                                                qa=operating_point[1], rtol=1e-2)
+                        for d in (0, 1)},
+        coincidence=_coincidence(results, scenario),
+        servo_vs_positioning=_servo_vs_positioning(results, scenario),
+        command_gap_before_switch=_command_gap(results, scenario, switch),
+        figure_stems={s: (figure_stem(min(FIGURES), s), figure_stem(max(FIGURES), s))
+                      for s in scenarios},
+        calibration=calibration)
+
+
+# ---------------------------------------------------------------- rendering
+
+def _pair(values, digits=4):
+    return "(" + ", ".join(_g(v, digits) for v in values) + ")"
+
+
 def _solver_text(solver):
     atol = ", ".join(f"{k} {v:g}" for k, v in solver["atol"].items())
     return (f"{solver['method']} with a {solver['jacobian']} Jacobian, rtol "
             f"{solver['rtol']:g}, absolute tolerances {atol} (estimates per unit of Gamma)")
 
 
-def _digital_section():
-    """What a digital implementation changes: the critical rates, and where the study is."""
-    from ..linear.sampled import critical_sample_rate
-    rates = {d: critical_sample_rate("ARSTC", d, rtol=1e-2) for d in (0, 1)}
-    return ["## The controller as it would run on hardware", "",
-            "These runs, like the paper's equations, are continuous in time, with exact "
-            "angles and speeds and no voltage limit. Sampled, the paper's ARSTC loop is "
-            f"stable only from {rates[0] / 1e3:.3g} kHz (no computation delay) or "
-            f"{rates[1] / 1e3:.3g} kHz (one sample of delay), from the poles of the linearized "
-            "sampled loop in discrete time. `tceas-ctrl digital --out DIR` runs the digital "
-            "study: encoders, speed estimators, delay, voltage limits, a gain design rule "
-            "for a sample rate, and the paper's tables and claims under a realistic "
-            "implementation; its `digital_report.md` says whether those explain the "
-            "paper's magnitudes.", ""]
+def _render_header(doc, n):
+    doc.heading("Reproduction of Yuan et al. (2025), section 4: figures "
+                f"{min(FIGURES)}-{max(FIGURES)}, tables {min(TABLE_RUNS)}-{max(TABLE_RUNS)}", 1)
+    doc.para(f"Command: `{n.command}`  \ntceas-ctrl {n.version}, {n.runs} runs of {n.T:g} s "
+             f"on {n.jobs} worker process(es): {n.wall:.1f} s elapsed (wall clock) in all. "
+             f"Each run's own wall time, from building its loop to the end of its "
+             f"simulation in its worker, added over the {n.runs} runs: "
+             f"{n.runs_wall_summed:.1f} s (a sum over parallel workers, so it can exceed the "
+             "elapsed time; it is not processor time).")
+
+
+def _render_setup(doc, n):
+    doc.heading("What was run")
+    axles = ", ".join(f"{x:+g}" for x in n.axle_positions)
+    items = [
+        "The paper's three controllers (ARSTC, ARSC, ARC) with the paper's gains (k1 = "
+        f"{_pair(n.gains['k1'])}, k2 = {_pair(n.gains['k2'])}, k2s = {_pair(n.gains['k2s'])} "
+        f"1/s, vertical and horizontal), on its two commands (positioning, servo; {n.T:g} s; "
+        f"the paper's is {n.paper_T:g} s), on the model of the paper restated in "
+        "docs/spec/MODEL.md, in an ideal continuous-time simulation.",
+        f"Disturbance (**road** scenario, the tables): ISO 8608 class {n.road_class} road at "
+        f"{n.speed_kmh:g} km/h, seed {n.seed}, {n.harmonics} harmonics per track over "
+        f"{n.band[0]:g}-{n.band[1]:g} cycles/m, left/right coherence {n.coherence:g}; the "
+        f"vehicle model of `tceas_ctrl.model.vehicle` ({n.wheels} wheels, "
+        f"{n.vehicle_mass / 1e3:g} t, pitch inertia {n.pitch_inertia:.3g} kg m^2, axles at "
+        f"{axles} m from the centre of gravity; the remaining values are stated "
+        "assumptions) and the d'Alembert mount loads of `tceas_ctrl.model.mount_loads`. "
+        f"Actuator modelling errors: largest |fc|, |fs| in the runs {n.actuator_error_peak:g} "
+        "N m.",
+        "**ideal** scenario: no disturbance at all (friction is the only uncertainty).",
+        f"`theta_hat(0) = {_pair(n.theta_hat0)}`: the paper does not give it; with zero "
+        "friction knowledge ARSTC starts as ARSC and whatever it compensates it has learned.",
+        f"Solver: {_solver_text(n.solver)}, output grid {1e3 * n.dt:g} ms; metrics on that "
+        "grid over the whole run, compiled engine (`tceas_ctrl.compile_loop`). How much "
+        "tightening the tolerances moves the metrics is measured by "
+        "`benchmarks/bench_solvers.py`, not in this run.",
+        "The paper's own co-simulation (RecurDyn multibody + Simulink, calibrated "
+        "disturbance from unpublished measurements) is not available; nothing here is "
+        "fitted to its numbers."]
+    doc.items(items)
+    if n.T <= n.servo_switch:
+        doc.para(f"**Short horizon.** T = {n.T:g} s ends before {n.servo_switch:g} s, where "
+                 "the servo command departs from the positioning one: tables 3 and 4 repeat "
+                 "tables 1 and 2, and nothing here says anything about servo tracking.")
+
+
+def _render_tables(doc, n):
+    doc.heading("Tables 1-4: ours beside the paper's")
+    doc.para("Ratio = ours / paper. Values in mrad.")
+    for number, (reference, axis) in TABLE_RUNS.items():
+        ours, paper = n.tables[number], PAPER_TABLES[number]
+        header = ["Table " + str(number)] + [h for m in _METRICS
+                                             for h in (f"{m} ours", f"{m} paper", "ratio")]
+        rows = [[c, *(cell for k in range(3) for cell in
+                      (_g(ours[c][k]), _g(paper[c][k]), f"{ours[c][k] / paper[c][k]:.2e}"))]
+                for c in CONTROLLERS]
+        doc.para(f"**Table {number}** ({AXES[axis]} axis, {reference})")
+        doc.table(header, rows)
+    if n.ideal_tables:
+        doc.heading("Without any disturbance (ideal scenario)", 3)
+        rows = [[f"Table {number} ({AXES[axis]}, {reference})",
+                 *(_g(n.ideal_tables[number][c][0]) for c in CONTROLLERS)]
+                for number, (reference, axis) in TABLE_RUNS.items()]
+        doc.table(["run", *(f"{c} Me" for c in CONTROLLERS)], rows)
+        doc.para(f"Friction alone leaves peak errors {n.ideal_share[0]:.2g} to "
+                 f"{n.ideal_share[1]:.2g} times those of the road runs; ARSTC and ARSC differ "
+                 f"by at most {100 * n.ideal_gap:.2g} % because the estimates do not move "
+                 "(below).")
+
+
+def _render_claims(doc, n):
+    doc.heading("The paper's claims, one by one")
+    doc.para("`paper`: whether the paper's own tables support the claim (`figures` where "
+             "the paper argues from its figures); `ours`: whether it holds in our runs, "
+             f"`tie` where the deciding difference is below {TIE:.0%} (the metrics are "
+             "converged to well under that, so such a difference means nothing).")
+    doc.table(["claim", "paper", "ours", "detail"],
+              [[c["claim"], {True: "yes", False: "no", None: "figures"}[c["paper"]],
+                f"**{c['ours']}**", c["detail"]] for c in n.claims])
+
+
+def _render_loop(doc, n):
+    lo, hi = n.ratio_range
+    doc.heading(f"Why our errors are {1 / hi:.2g} to {1 / lo:.2g} times smaller than the "
+                "paper's")
+    doc.para("**1. The loop the gains imply.** With the model cancelled the loop seen at "
+             "each plant input is `L(s) = (k1 (k2+k2s) + (k1+k2+k2s) s) / s^2` "
+             "(spec section 12):")
+    doc.table(["axis", "crossover (rad/s)", "phase margin (deg)", "delay margin (us)",
+               "largest ZOH period, Ts/2 = delay margin (us)"],
+              [[AXES[a], f"{v['crossover']:.0f}", f"{v['phase_margin']:.1f}",
+                f"{1e6 * v['delay_margin']:.0f}", f"{1e6 * 2 * v['delay_margin']:.0f}"]
+               for a, v in n.loop.items()])
+    doc.para("A disturbance acceleration `D = (f - d) / M` far below the crossover leaves the "
+             "quasi-static error `z1 = +D / (k1 (k2 + k2s))` (from `z2' = -(k2 + k2s) z2 + D` "
+             "and `z2 = z1' + k1 z1`, with `z1 = q - xd`). Our simulated peaks follow that "
+             "prediction from the disturbance signal of the same run, and the error signal "
+             "follows it with this sign: the last two columns give the largest "
+             "`z1 - D / (k1 (k2 + k2s))` (sign +) and `z1 + D / (k1 (k2 + k2s))` (sign -), "
+             "in absolute value, over the peak of `z1`.")
+    doc.table(["run (ARSTC)", "axis", "predicted Me (mrad)", "simulated Me (mrad)",
+               "disturbance torque RMS (N m)", "residual, sign +", "residual, sign -"],
+              [[r.reference, AXES[r.axis], _g(r.predicted_Me), _g(r.simulated_Me),
+                f"{r.disturbance_rms:.3g}", f"{r.residual_plus:.2g}",
+                f"{r.residual_minus:.2g}"] for r in n.prediction])
+    margins = n.delay_margins
+    doc.para(f"To reach the paper's {_g(n.paper_Me)} mrad (table 1, ARSTC) through this loop "
+             "the elevation would need a disturbance acceleration of "
+             f"{n.needed_acceleration:.3g} rad/s^2, with its mean inertia M11 = {n.M11:.0f} "
+             f"kg m^2 (actuator included) a torque of about {n.needed_torque:.3g} N m, "
+             f"{n.needed_torque / n.road_torque_peak:.3g} times the peak of ours "
+             f"({n.road_torque_peak:.3g} N m). A road cannot do that; the paper's magnitudes "
+             "must come from what its co-simulation adds to this loop (sampled control and "
+             "data exchange, the multibody model's compliance, the calibrated disturbance), "
+             f"none of which is published. With delay margins of {1e3 * margins[0]:.2g} to "
+             f"{1e3 * margins[1]:.2g} ms, a sampled implementation slower than "
+             f"{n.critical_rates[0] / 1e3:.2g} kHz would change the loop completely "
+             "(below).")
+
+
+def _render_estimates(doc, n):
+    taus = [e.time_constant for e in n.estimates]
+    point = ", ".join(f"{v:g}" for v in n.operating_point)
+    doc.para("**2. What moves the estimates.** The adaptive law integrates "
+             "`Gamma phi^T M^-1 z2`; with `z2` of order `M^-1 phi theta_tilde / kz` the "
+             "estimation error decays at a rate of about `Gamma |phi|^2 / (M^2 kz)`, i.e. "
+             "with a time constant `M^2 kz / (Gamma |phi|^2)` (`|phi|` of order 1 while "
+             f"moving; M at the command's end point q = ({point}) rad). With the paper's "
+             f"Gamma that is {min(taus):.2g} to {max(taus):.2g} s, so in a run the estimates "
+             "move by nothing measurable (ARSTC, positioning, road):")
+    doc.table(["estimate", "Gamma", f"change in {n.T:g} s", "true value",
+               "time constant M^2 kz / Gamma (s)"],
+              [[e.name, f"{e.gamma:g}", f"{e.change:.3g} {e.unit}",
+                f"{e.true_value:g} {e.unit}", f"{e.time_constant:.3g}"] for e in n.estimates])
+    doc.para("So ARSTC's friction feed-forward stays at its initial value and ARSTC is ARSC "
+             "to within the last digits. For the estimates to move within a run, Gamma must "
+             f"grow by about {n.gamma_factor:.1g} (the shortest time constant over the "
+             "horizon over the run's length; the test suite and the gain-study example "
+             "show ARSTC learning the friction with a much larger Gamma).")
+    doc.para("**3. Why ARC is worse by a fixed factor.** Without `us2` the z2 gain falls "
+             "from k2+k2s to k2: the quasi-static error grows by "
+             f"{n.arc_factor['h']:.3g} (vertical) and {n.arc_factor['a']:.3g} (horizontal); "
+             f"our ratios ARC/ARSTC of Me are {n.ours_arc[0]:.3g} to {n.ours_arc[1]:.3g}. The "
+             f"paper's ratios ARC/ARSTC of Me and Ae range from {n.paper_arc[0]:.3g} to "
+             f"{n.paper_arc[1]:.3g}.")
+
+
+def _difference_rows(rows):
+    out = []
+    for r in rows:
+        scale, unit = scaled_unit([r.largest], r.unit)
+        peak_scale, peak_unit = scaled_unit([r.peak], r.unit)
+        out.append([r.figures, r.signal, f"{scale * r.largest:.3g} {unit}",
+                    f"{peak_scale * r.peak:.3g} {peak_unit}",
+                    f"{r.largest / r.peak:.2g}" if r.peak else "-"])
+    return out
+
+
+def _render_figures(doc, n):
+    doc.heading("What the figures show")
+    doc.para("ARSTC and ARSC coincide in every figure; each error and input figure has a "
+             "lower panel with ARSTC - ARSC. Largest difference in each (road):")
+    doc.table(["figure", "signal", "largest ARSTC - ARSC (absolute)", "peak of ARSTC",
+               "share"],
+              _difference_rows(n.coincidence))
+    doc.para(f"Figures 13-15 (servo) look like figures 6, 7 and 10 (positioning): the two "
+             f"commands agree up to {n.servo_switch:g} s (largest difference before then "
+             f"{n.command_gap_before_switch:.3g} rad), and the errors are the road's, not the "
+             "command's. Largest servo - positioning difference of ARSTC's signals:")
+    doc.table(["figures", "signal", "largest servo - positioning (absolute)", "peak, positioning",
+               "share"], _difference_rows(n.servo_vs_positioning))
+
+
+def _render_summary(doc, n):
+    held = [c["claim"] for c in n.claims if c["ours"] == "yes"]
+    tied = [c["claim"] for c in n.claims if c["ours"] == "tie"]
+    failed = [c["claim"] for c in n.claims if c["ours"] == "no"]
+    lo, hi = n.ratio_range
+    doc.heading("What was reproduced, what was not")
+    doc.items([
+        "Reproduced: the model, the three controllers and the adaptive law, the content and "
+        f"arrangement of figures {min(FIGURES)}-{max(FIGURES)} and the layout of tables "
+        f"{min(TABLE_RUNS)}-{max(TABLE_RUNS)}.",
+        f"Claims that hold here ({len(held)}): " + ("; ".join(held) or "none") + ".",
+        f"Claims decided by differences below {TIE:.0%}, i.e. not shown either way "
+        f"({len(tied)}): " + ("; ".join(tied) or "none") + ". ARSTC and ARSC coincide "
+        "because the estimates do not move within a run (section 2 above).",
+        f"Claims that do not hold here ({len(failed)}): " + ("; ".join(failed) or "none")
+        + ".",
+        f"Magnitudes: ours are {1 / hi:.2g} to {1 / lo:.2g} times smaller, for the reasons "
+        "above."])
+
+
+def _render_digital(doc, n):
+    doc.heading("The controller as it would run on hardware")
+    doc.para("These runs, like the paper's equations, are continuous in time, with exact "
+             "angles and speeds and no voltage limit. Sampled, the paper's ARSTC loop is "
+             f"stable only from {n.critical_rates[0] / 1e3:.3g} kHz (no computation delay) or "
+             f"{n.critical_rates[1] / 1e3:.3g} kHz (one sample of delay), from the poles of the "
+             "linearized sampled loop in discrete time. `tceas-ctrl digital --out DIR` runs "
+             "the digital study: encoders, speed estimators, delay, voltage limits, a gain "
+             "design rule for a sample rate, and the paper's tables and claims under a "
+             "realistic implementation; its `digital_report.md` says whether those explain "
+             "the paper's magnitudes.")
+
+
+def _render_calibration(doc, n):
+    if not n.calibration:
+        return
+    doc.heading("Calibrated scenario (one documented scale)")
+    doc.para(f"Every road amplitude scaled by {n.calibration['scale']:.4g}, chosen so that "
+             f"ARSTC's table-1 Me equals the paper's {_g(n.paper_Me)} mrad. That one number is "
+             "a fit; every other number below is a prediction.")
+    for number, ours in n.calibration["tables"].items():
+        paper = PAPER_TABLES[number]
+        doc.para(f"Table {number} (ratio to the paper in parentheses)")
+        doc.table(["", *_METRICS], [[c, *(f"{_g(ours[c][k])} ({ours[c][k] / paper[c][k]:.2f})"
+                                          for k in range(3))] for c in CONTROLLERS])
+
+
+def _render_files(doc, n):
+    doc.heading("Files")
+    names = {"road": "the road", "ideal": "no disturbance"}
+    figures = "; ".join(f"`{first}` ... `{last}` ({names.get(s, s)})"
+                        for s, (first, last) in n.figure_stems.items())
+    doc.para(f"Figures {figures}, each as PNG and SVG; tables `table_1.csv/.md` ... "
+             "`table_4.csv/.md` (road) and `table_N_ideal.*`, `comparison.csv` (ours beside "
+             "the paper's), `claims.csv`, `MANIFEST.json`, this report.")
+    stem = figure_stem(6)
+    doc.md += [f"![Figure 6]({stem}.png)", ""]
+
+
+def render_report(numbers):
+    """The report as a :class:`~tceas_ctrl.reporting.Document`, from :func:`analyse_report`."""
+    doc = Document()
+    for section in (_render_header, _render_setup, _render_tables, _render_claims,
+                    _render_loop, _render_estimates, _render_figures, _render_summary,
+                    _render_digital, _render_calibration, _render_files):
+        section(doc, numbers)
+    return doc
 
 
 def write_report(results, out_dir, meta, scenario="road"):
-    """Write ``report.md``; return its path."""
-    loop = analytic_loop()
-    lines = ["# Reproduction of Yuan et al. (2025), section 4: figures 4-15, tables 1-4", ""]
-    lines += [f"Command: `{meta['command']}`  ", f"tceas-ctrl {meta['version']}, "
-              f"{meta['runs']} runs of {meta['T']:g} s on {meta['jobs']} worker process(es): "
-              f"{meta['wall']:.1f} s wall time in all (summed wall time of the runs "
-              f"{meta['sim_wall']:.1f} s).", ""]
-    lines += ["## What was run", "",
-              "* The paper's three controllers (ARSTC, ARSC, ARC) with the paper's gains, "
-              f"on its two commands (positioning, servo; {meta['T']:g} s; the paper's is 10 s), "
-              "on the model of the paper restated in docs/spec/MODEL.md, in an ideal "
-              "continuous-time simulation.",
-              f"* Disturbance (**road** scenario, the tables): ISO 8608 class "
-              f"{meta['road_class']} road at 30 km/h, seed {meta['seed']}, 200 harmonics "
-              "per track over 0.011-2.83 cycles/m, left/right coherence 0.5; the vehicle "
-              "model of `tceas_ctrl.model.vehicle` (heavy 8x8: 31 t, pitch inertia "
-              "1.8e5 kg m^2, axles at +-0.95 and +-2.5 m; the remaining values are stated "
-              "assumptions) and the d'Alembert mount loads of "
-              "`tceas_ctrl.model.mount_loads`. No actuator modelling error (fc = fs = 0).",
-              "* **ideal** scenario: no disturbance at all (friction is the only "
-              "uncertainty).",
-              "* `theta_hat(0) = theta_min = 0`: the paper does not give it; zero friction "
-              "knowledge means ARSTC starts as ARSC and whatever it compensates it has "
-              "learned.",
-              f"* Solver: {_solver_text(meta['solver'])}, output grid "
-              f"{1e3 * meta['dt']:g} ms; metrics on that "
-              "grid over "
-              "the whole run, compiled engine (`tceas_ctrl.compile_loop`). Tightening every "
-              "tolerance tenfold changes every metric by at most 0.14 % (measured by "
-              "`benchmarks/bench_solvers.py`, not in this run).",
-              "* The paper's own co-simulation (RecurDyn multibody + Simulink, calibrated "
-              "disturbance from unpublished measurements) is not available; nothing here "
-              "is fitted to its numbers.", ""]
-    switch = ServoReference().t_switch
-    if meta["T"] <= switch:
-        lines += [f"**Short horizon.** T = {meta['T']:g} s ends before {switch:g} s, where the "
-                  "servo command departs from the positioning one: tables 3 and 4 repeat "
-                  "tables 1 and 2, and nothing here says anything about servo tracking.", ""]
-
-    lines += ["## Tables 1-4: ours beside the paper's", "",
-              "Ratio = ours / paper. Values in mrad.", ""]
-    for number, (reference, axis) in TABLE_RUNS.items():
-        ours, paper = table_rows(results, number, scenario), PAPER_TABLES[number]
-        header = ["Table " + str(number), "Me ours", "Me paper", "ratio", "Ae ours",
-                  "Ae paper", "ratio", "Se ours", "Se paper", "ratio"]
-        rows = []
-        for c in CONTROLLERS:
-            row = [c]
-            for k in range(3):
-                row += [_g(ours[c][k]), _g(paper[c][k]), f"{ours[c][k] / paper[c][k]:.2e}"]
-            rows.append(row)
-        lines += [f"**Table {number}** ({AXES[axis]} axis, {reference})", "",
-                  _md_table(header, rows), ""]
-    if any(k[0] == "ideal" for k in results):
-        lines += ["### Without any disturbance (ideal scenario)", ""]
-        header = ["run", *(f"{c} {m}" for c in CONTROLLERS for m in ("Me",))]
-        rows = []
-        for number, (reference, axis) in TABLE_RUNS.items():
-            ideal = table_rows(results, number, "ideal")
-            rows.append([f"Table {number} ({AXES[axis]}, {reference})",
-                         *(_g(ideal[c][0]) for c in CONTROLLERS)])
-        shares = [table_rows(results, n, "ideal")["ARSC"][0]
-                  / table_rows(results, n, scenario)["ARSC"][0] for n in TABLE_RUNS]
-        gaps = [abs(table_rows(results, n, "ideal")["ARSTC"][k]
-                    / table_rows(results, n, "ideal")["ARSC"][k] - 1)
-                for n in TABLE_RUNS for k in range(3)]
-        lines += [_md_table(header, rows), "",
-                  f"Friction alone leaves peak errors {min(shares):.2g} to {max(shares):.2g} "
-                  "times those of the road runs; ARSTC and ARSC differ by at most "
-                  f"{100 * max(gaps):.2g} % because the estimates do not move (below).", ""]
-
-    lines += ["## The paper's claims, one by one", "",
-              "`paper`: whether the paper's own tables support the claim (`figures` where "
-              "the paper argues from its figures); `ours`: whether it holds in our runs, "
-              f"`tie` where the deciding difference is below {TIE:.0%} (the metrics are "
-              "converged to well under that, so such a difference means nothing).", ""]
-    claims = check_claims(results, scenario)
-    rows = [[c["claim"], {True: "yes", False: "no", None: "figures"}[c["paper"]],
-             f"**{c['ours']}**", c["detail"]] for c in claims]
-    lines += [_md_table(["claim", "paper", "ours", "detail"], rows), ""]
-
-    ratios = [table_rows(results, n, scenario)[c][k] / PAPER_TABLES[n][c][k]
-              for n in TABLE_RUNS for c in CONTROLLERS for k in range(3)]
-    lines += [f"## Why our errors are {1 / max(ratios):.2g} to {1 / min(ratios):.2g} times "
-              "smaller than the paper's", "",
-              "**1. The loop the gains imply.** With the model cancelled the loop seen at "
-              "each plant input is `L(s) = (k1 (k2+k2s) + (k1+k2+k2s) s) / s^2` "
-              "(spec section 12):", ""]
-    rows = [[AXES[a], f"{v['crossover']:.0f}", f"{v['phase_margin']:.1f}",
-             f"{1e6 * v['delay_margin']:.0f}", f"{1e6 * 2 * v['delay_margin']:.0f}"]
-            for a, v in loop.items()]
-    lines += [_md_table(["axis", "crossover (rad/s)", "phase margin (deg)",
-                         "delay margin (us)", "largest ZOH period, Ts/2 = delay margin (us)"],
-                        rows), "",
-              "A disturbance acceleration `D = (f - d) / M` far below the crossover leaves the "
-              "quasi-static error `z1 = +D / (k1 (k2 + k2s))` (from `z2' = -(k2 + k2s) z2 + D` "
-              "and `z2 = z1' + k1 z1`). Our simulated peaks follow that "
-              "prediction from the disturbance signal of the same run:", ""]
-    rows = []
-    prediction = _prediction(results, scenario)
-    for reference, axis, predicted, simulated, d_rms, _, _ in prediction:
-        rows.append([reference, AXES[axis], _g(predicted), _g(simulated), f"{d_rms:.3g}"])
-    lines += [_md_table(["run (ARSTC)", "axis", "predicted Me (mrad)", "simulated Me (mrad)",
-                         "disturbance torque RMS (N m)"], rows), ""]
-    p1 = PAPER_TABLES[1]["ARSTC"][0]
-    k = loop["h"]
-    _, _, _, _, _, ours_peak, M11 = next(r for r in prediction if r[:2] == ("positioning", "h"))
-    accel = p1 * 1e-3 * k["k1"] * k["kz"]
-    needed = accel * M11
-    lines += [f"To reach the paper's {p1} mrad (table 1, ARSTC) through this loop the "
-              f"elevation would need a disturbance acceleration of {accel:.3g} rad/s^2, with "
-              f"its inertia M11 = {M11:.0f} kg m^2 (actuator included) a torque of about "
-              f"{needed:.3g} N m, {needed / ours_peak:.3g} times the peak of ours "
-              f"({ours_peak:.3g} N m). A road cannot "
-              "do that; the paper's magnitudes must come from what its co-simulation adds "
-              "to this loop (sampled control and data exchange, the multibody model's "
-              "compliance, the calibrated disturbance), none of which is published. With a "
-              "delay margin of about 0.1-0.2 ms, any sampled implementation slower than "
-              "a few kHz would change the loop completely.", ""]
-
-    paper_arc = [PAPER_TABLES[n]["ARC"][k] / PAPER_TABLES[n]["ARSTC"][k]
-                 for n in TABLE_RUNS for k in range(2)]
-    # estimates
-    box = AdaptationParams()
-    kz = (loop["h"]["kz"],) * 3 + (loop["a"]["kz"],) * 3
-    Ms = (matrices([0.1, 0.6], [0, 0])[0][0, 0],) * 3 + (matrices([0.1, 0.6], [0, 0])[0][1, 1],) * 3
-    run = results[(scenario, "positioning", "ARSTC")]
-    rows = []
-    for i, name in enumerate(THETA_NAMES):
-        x = run.states[f"adaptation_thetahat[{i}]"]
-        time_constant = Ms[i] ** 2 * kz[i] / box.gamma[i]
-        rows.append([name, f"{box.gamma[i]:g}", f"{x[-1] - x[0]:.3g}",
-                     f"{FrictionParams().theta[i]:g}", f"{time_constant:.3g}"])
-    lines += ["**2. What moves the estimates.** The adaptive law integrates "
-              "`Gamma phi^T M^-1 z2`; with `z2` of order `M^-1 phi theta_tilde / kz` the "
-              "estimation error decays at a rate of about `Gamma |phi|^2 / (M^2 kz)`, i.e. "
-              "with a time constant `M^2 kz / (Gamma |phi|^2)` (`|phi|` about 1 while "
-              "moving). With the paper's Gamma that is of the order of 1e10 s, so in a run "
-              "the estimates move by nothing measurable (ARSTC, positioning, road):", "",
-              _md_table(["estimate", "Gamma", f"change in {meta['T']:g} s", "true value",
-                         "time constant M^2 kz / Gamma (s)"], rows), "",
-              "So ARSTC's friction feed-forward stays at its initial value, zero, and "
-              "ARSTC is ARSC to within the last digits. For the estimates to move within a "
-              "run, Gamma must grow by about 1e10 (the test suite and the gain-study "
-              "example show ARSTC learning the friction with Gamma x 1e12).", "",
-              "**3. Why ARC is worse by a fixed factor.** Without `us2` the z2 gain falls "
-              f"from k2+k2s to k2: the quasi-static error grows by "
-              f"{loop['h']['kz'] / ControllerGains().k2[0]:.2f} (vertical) and "
-              f"{loop['a']['kz'] / ControllerGains().k2[1]:.2f} (horizontal), the ratios "
-              "ARC/ARSTC seen in our tables. The paper's ratios ARC/ARSTC of Me and Ae "
-              f"range from {min(paper_arc):.2f} to {max(paper_arc):.2f}.", ""]
-
-    held = [c["claim"] for c in claims if c["ours"] == "yes"]
-    tied = [c["claim"] for c in claims if c["ours"] == "tie"]
-    failed = [c["claim"] for c in claims if c["ours"] == "no"]
-    lines += ["## What was reproduced, what was not", "",
-              "* Reproduced: the model, the three controllers and the adaptive law, the "
-              "content and arrangement of figures 4-15 and the layout of tables 1-4.",
-              f"* Claims that hold here ({len(held)}): " + "; ".join(held) + ".",
-              f"* Claims decided by differences below {TIE:.0%}, i.e. not shown either way "
-              f"({len(tied)}): " + "; ".join(tied) + ". ARSTC and ARSC coincide because the "
-              "estimates do not move within a run (section 2 above).",
-              f"* Claims that do not hold here ({len(failed)}): "
-              + ("; ".join(failed) if failed else "none") + ".",
-              f"* Magnitudes: ours are {1 / max(ratios):.2g} to {1 / min(ratios):.2g} times "
-              "smaller, for the reasons above.", ""]
-    lines += _digital_section()
-    if meta.get("calibration"):
-        cal = meta["calibration"]
-        lines += ["## Calibrated scenario (one documented scale)", "",
-                  f"Every road amplitude scaled by {cal['scale']:.4g}, chosen so that ARSTC's "
-                  "table-1 Me equals the paper's 0.4892 mrad. That one number is a fit; every "
-                  "other number below is a prediction.", ""]
-        for number in TABLE_RUNS:
-            ours, paper = table_rows(results, number, "calibrated"), PAPER_TABLES[number]
-            rows = [[c, *(f"{_g(ours[c][k])} ({ours[c][k] / paper[c][k]:.2f})"
-                          for k in range(3))] for c in CONTROLLERS]
-            lines += [f"Table {number} (ratio to the paper in parentheses)", "",
-                      _md_table(["", *_METRICS], rows), ""]
-    lines += ["## Files", "", "Figures `figure_04.png` ... `figure_15.png` (and `.svg`), "
-              "tables `table_1.csv/.md` ... `table_4.csv/.md` (road) and "
-              "`table_N_ideal.*`, `comparison.csv` (ours beside the paper's), `claims.csv`, "
-              "this report.", "",
-              "![Figure 6](figure_06.png)", ""]
+    """Write ``report.md`` (:func:`analyse_report`, then :func:`render_report`); return its path."""
     path = out_dir / "report.md"
-    path.write_text("\n".join(lines))
+    path.write_text(render_report(analyse_report(results, meta, scenario)).markdown())
     return path

@@ -35,8 +35,9 @@ def test_cli_smoke(tmp_path):
     assert "12/12 runs" in done.stderr                       # the progress bar
     assert "Table 1." in done.stdout
     for n in range(4, 16):
-        assert (out / f"figure_{n:02d}.png").stat().st_size > 10_000
-        assert (out / f"figure_{n:02d}.svg").exists()
+        for stem in (f"figure_{n:02d}", f"figure_{n:02d}_ideal"):
+            assert (out / f"{stem}.png").stat().st_size > 10_000
+            assert (out / f"{stem}.svg").exists()
     for n in range(1, 5):
         assert (out / f"table_{n}.csv").read_text().startswith("Indexes (mrad),Me,Ae,Se")
     assert "ends before 3 s" in done.stderr                 # the short-horizon warning
@@ -65,7 +66,7 @@ def test_figures_drawn_in_the_pool_are_the_same_files(short_run, short_run_pool)
     assert two["files"] == one["files"]                       # same names, same order
     figures = sorted(p.name for p in out.glob("figure_*"))
     assert figures == sorted(p.name for p in pooled.glob("figure_*"))
-    assert len(figures) == 2 * len(FIGURES)
+    assert len(figures) == 2 * 2 * len(FIGURES)                # road and ideal, PNG and SVG
     for name in figures:                                      # PNG pixels and SVG text
         assert (pooled / name).read_bytes() == (out / name).read_bytes(), name
 
@@ -103,7 +104,8 @@ def test_each_figure_needs_exactly_its_runs(short_run):
 
 def test_prediction_uses_the_same_inertia_as_matrices(short_run):
     results = short_run[1]["results"]
-    for reference, axis, predicted, _, _, _, mean_M in _prediction(results, "road"):
+    for row in _prediction(results, "road"):
+        reference, axis, predicted, mean_M = row.reference, row.axis, row.predicted_Me, row.mean_M
         run = results[("road", reference, "ARSTC")]
         i = "ha".index(axis)
         M = np.array([matrices([qh, qa], [0.0, 0.0])[0][i, i]
@@ -117,7 +119,10 @@ def test_prediction_uses_the_same_inertia_as_matrices(short_run):
 
 def test_report_names_the_summed_wall_time(short_run):
     report = (short_run[0] / "report.md").read_text()
-    assert "summed wall time of the runs" in report and "CPU" not in report
+    summed = sum(r.wall_time for r in short_run[1]["results"].values())
+    assert (f"Each run's own wall time, from building its loop to the end of its simulation "
+            f"in its worker, added over the 12 runs: {summed:.1f} s") in report
+    assert "elapsed (wall clock)" in report and "CPU" not in report
 
 
 def test_another_seed_gives_other_tables(short_run, tmp_path):
