@@ -82,9 +82,23 @@ def largest_difference(results, scenario, reference, name, a="ARSTC", b="ARSC"):
     return float(np.max(np.abs(x - y))), float(np.max(np.abs(x)))
 
 
+def _largest_estimate_change(run):
+    """The largest ``|theta_hat(t) - theta_hat(0)|`` of a run, None if it has no estimates."""
+    names = [f"thetahat[{i}]" for i in range(len(THETA_NAMES))]
+    if not all(n in run.signals for n in names):
+        return None
+    return max(float(np.max(np.abs(run.signal(n) - run.signal(n)[0]))) for n in names)
+
+
 def _plain(ax):
     """Tick labels as plain numbers: no offset or multiplier in the corner."""
     ax.ticklabel_format(axis="y", style="plain", useOffset=False)
+
+
+def _small_title(ax, text):
+    """An 8 pt panel title, wrapped to the figure's width."""
+    width = int(ax.figure.get_figwidth() * _CAPTION_CHARS_PER_INCH * 10 / 8)
+    ax.set_title(textwrap.fill(text, width=width), fontsize=8)
 
 
 def _caption(fig, text):
@@ -101,8 +115,12 @@ def _difference_panel(ax, results, scenario, reference, name, unit):
     ax.plot(x.time, scale * diff, color="k", lw=0.7)
     ax.set_ylabel(f"ARSTC - ARSC\n({label})")
     share = biggest / peak if peak else float("nan")
-    ax.set_title(f"ARSTC and ARSC coincide to within {scale * biggest:.3g} {label}, "
-                 f"{share:.2g} of ARSTC's peak |{name}|", fontsize=8)
+    title = (f"ARSTC and ARSC coincide to within {scale * biggest:.3g} {label}, "
+             f"{share:.2g} of ARSTC's peak |{name}|")
+    moved = _largest_estimate_change(x)
+    if moved is not None:       # why: ARSTC's friction feed-forward is its estimates
+        title += f"; ARSTC's estimates move by at most {moved:.2g} in the run"
+    _small_title(ax, title)
     _plain(ax)
     return ax
 
@@ -157,9 +175,10 @@ def _estimates(results, scenario, reference, axis, caption, fig):
         ax.set_ylim(min(0.0, float(np.min(values))) - 0.05 * truth[i],
                     1.1 * max(truth[i], float(np.max(values))))
         _plain(ax)
-        ax.set_title(f"{name}: estimate {values[0]:g} -> {values[-1]:.3g} {unit} in "
-                     f"{run.time[-1]:g} s (largest change {np.max(np.abs(values - values[0])):.3g}); "
-                     f"true value {truth[i]:g} {unit}", fontsize=8)
+        change = np.max(np.abs(values - values[0]))
+        _small_title(ax, f"{name}: estimate {values[0]:g} -> {values[-1]:.3g} {unit} in "
+                         f"{run.time[-1]:g} s (largest change {change:.3g}); true value "
+                         f"{truth[i]:g} {unit}")
     axes[0].legend(loc="center right", fontsize=8)
     axes[-1].set_xlabel("time (s)")
     _caption(fig, caption + " (ARSTC; estimates against the true values)")

@@ -106,7 +106,7 @@ def _estimate_array(run):
     if not by_index:
         return None
     if sorted(by_index) != list(range(len(THETA_NAMES))):
-        raise ValueError(f"run {run.spec.key} stores the estimates {sorted(by_index)}: "
+        raise ValueError(f"a run of {run.spec} stores the estimates {sorted(by_index)}: "
                          f"expected the indices 0-{len(THETA_NAMES) - 1}")
     return np.vstack([np.asarray(by_index[i], dtype=float) for i in range(len(THETA_NAMES))])
 
@@ -150,7 +150,9 @@ def estimate_bounds(results, scenario="road", box=None):
         i, k = np.unravel_index(np.argmax(excursion), excursion.shape)
         if excursion[i, k] > worst:
             worst = float(excursion[i, k])
-            out["worst"] = (key, THETA_NAMES[i], float(run.time[k]))
+            # sampled runs store the estimates on the sample grid, not on run.time
+            when = float(run.time[k]) if x.shape[1] == np.size(run.time) else math.nan
+            out["worst"] = (key, THETA_NAMES[i], when)
         out["largest_change"] = max(out["largest_change"],
                                     float(np.max(np.abs(x - x[:, :1]))))
     out["inside"] = out["runs"] > 0 and worst <= BOUNDS_SLACK
@@ -166,7 +168,8 @@ def _bounds_detail(box):
             f"{box['above']:.3g}")
     if not box["inside"]:
         key, name, t = box["worst"]
-        text += f" (worst: {name} of {' '.join(key)} at t = {t:g} s)"
+        text += f" (worst: {name} of {' '.join(map(str, key))}" + (
+            f" at t = {t:g} s)" if math.isfinite(t) else ")")
     return text + f"; largest change of an estimate in a run: {box['largest_change']:.3g}"
 
 

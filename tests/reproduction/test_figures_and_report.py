@@ -69,8 +69,13 @@ def test_error_figures_have_a_difference_panel_equal_to_the_data(results, number
     np.testing.assert_array_equal(bottom.lines[0].get_ydata(), scale * diff)
     assert f"({unit})" in bottom.get_ylabel()
     largest, _ = largest_difference(results, "road", reference, f"z1{axis}")
-    assert largest == np.max(np.abs(diff)) and f"{scale * largest:.3g} {unit}" in bottom.get_title()
-    assert "ARSTC - ARSC" in fig.get_suptitle()
+    title = bottom.get_title().replace("\n", " ")               # wrapped to the figure
+    assert largest == np.max(np.abs(diff)) and f"{scale * largest:.3g} {unit}" in title
+    assert "ARSTC - ARSC" in fig.get_suptitle().replace("\n", " ")
+    run = results[("road", reference, "ARSTC")]
+    moved = max(np.max(np.abs(run.signal(f"thetahat[{i}]") - run.signal(f"thetahat[{i}]")[0]))
+                for i in range(6))
+    assert f"estimates move by at most {moved:.2g} in the run" in title
 
 
 def test_inputs_figure_has_a_difference_panel_per_voltage(results):
@@ -119,16 +124,19 @@ def test_estimate_figures_show_estimates_against_the_true_values(results, number
         assert low <= min(run.signal(f"thetahat[{i}]")) and high >= truth[i]
 
 
-def test_every_caption_fits_its_figure(results):
+def test_every_caption_and_panel_title_fits_its_figure(results):
     for scenario in ("road", "ideal"):
         for number in FIGURES:
             fig = figure(number, results, scenario)
             canvas = FigureCanvasAgg(fig)
             canvas.draw()
+            renderer = canvas.get_renderer()
             title = next(t for t in fig.texts if t.get_text() == fig.get_suptitle())
-            box = title.get_window_extent(canvas.get_renderer())
-            assert box.x0 >= 0 and box.x1 <= fig.bbox.width, (scenario, number)
-            assert box.y1 <= fig.bbox.height
+            for text in [title, *(ax.title for ax in fig.axes)]:
+                box = text.get_window_extent(renderer)
+                assert box.x0 >= 0 and box.x1 <= fig.bbox.width, (scenario, number,
+                                                                   text.get_text())
+                assert box.y1 <= fig.bbox.height
 
 
 def test_ideal_figures_are_written_and_listed(study):
@@ -240,3 +248,15 @@ def test_bounds_check_with_no_estimates_says_nothing_was_checked(results):
     assert box["runs"] == 0 and not box["inside"]
     claim = next(c for c in check_claims(none_stored) if c["claim"] == ESTIMATES_CLAIM)
     assert claim["ours"] == "no" and "nothing was checked" in claim["detail"]
+
+
+def test_bounds_check_on_estimates_stored_on_another_grid(results):
+    """Sampled runs store their estimates at the samples: no time is invented for them."""
+    key = ("road", "positioning", "ARSTC")
+    run = results[key]
+    longer = {n: np.append(v, v[-1]) for n, v in run.states.items()}
+    name = "adaptation_thetahat[1]"
+    longer[name] = np.append(longer[name][:-1], -1.0)
+    box = estimate_bounds({key: dataclasses.replace(run, states=longer)})
+    assert not box["inside"] and box["worst"][1] == THETA_NAMES[1]
+    assert np.isnan(box["worst"][2])
