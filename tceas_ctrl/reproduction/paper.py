@@ -5,7 +5,8 @@ Table 3's printed caption says "positioning"; its place in section 4.2 and
 its values show it is the servo run (the vertical axis), as table 4 is.
 """
 
-__all__ = ["PAPER_HORIZON", "PAPER_TABLES", "TABLE_RUNS", "FIGURES", "CONTROLLERS", "REFERENCES", "AXES"]
+__all__ = ["PAPER_HORIZON", "PAPER_TABLES", "TABLE_RUNS", "FIGURES", "CONTROLLERS", "REFERENCES",
+           "AXES"]
 
 CONTROLLERS = ("ARSTC", "ARSC", "ARC")
 #: Length of the paper's runs, s (section 4).

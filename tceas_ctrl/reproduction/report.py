@@ -21,7 +21,8 @@ from ..reporting import Document, format_number as _g, markdown_table as _md_tab
 from ..signals.reference import PositioningReference, ServoReference
 from ..signals.road import RoadProfile
 from .figures import THETA_UNITS, figure_stem, largest_difference, scaled_unit
-from .paper import AXES, CONTROLLERS, FIGURES, PAPER_HORIZON, PAPER_TABLES, REFERENCES, TABLE_RUNS
+from .paper import (AXES, CONTROLLERS, FIGURES, PAPER_HORIZON, PAPER_TABLES, REFERENCES,
+                    TABLE_RUNS)
 
 __all__ = ["table_rows", "write_tables", "write_comparison", "check_claims", "estimate_bounds",
            "ReportNumbers", "analyse_report", "render_report", "write_report", "TIE",
