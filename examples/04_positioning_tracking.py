@@ -14,7 +14,7 @@ import os
 import matplotlib.pyplot as plt
 
 from tceas_ctrl.reproduction import RunSpec, execute
-from tceas_ctrl.reproduction.figures import figure
+from tceas_ctrl.reproduction.figures import figure, figure_size
 from tceas_ctrl.reproduction.report import table_rows
 
 T = 1.0 if os.environ.get("TCEAS_CTRL_FAST") else 10.0
@@ -43,7 +43,7 @@ for controller in ("ARSTC", "ARSC", "ARC"):
 
 # %%
 for number in range(4, 11):
-    figure(number, results, fig=plt.figure(layout="constrained"))
+    figure(number, results, fig=plt.figure(figsize=figure_size(number), layout="constrained"))
 
 # %% [markdown]
 # Tables 1 and 2 (ours; mrad)

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from tceas_ctrl.reproduction import RunSpec, execute
-from tceas_ctrl.reproduction.figures import figure
+from tceas_ctrl.reproduction.figures import figure, figure_size
 from tceas_ctrl.reproduction.report import table_rows
 from tceas_ctrl.signals import ServoReference
 
@@ -54,7 +54,7 @@ for controller in ("ARSTC", "ARSC", "ARC"):
 
 # %%
 for number in range(11, 16):
-    figure(number, results, fig=plt.figure(layout="constrained"))
+    figure(number, results, fig=plt.figure(figsize=figure_size(number), layout="constrained"))
 
 # %% [markdown]
 # Tables 3 and 4 (ours; mrad)

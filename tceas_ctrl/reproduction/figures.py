@@ -20,7 +20,7 @@ from ..plotting import error_unit
 from ..reporting import FIGURE_METADATA
 from .paper import CONTROLLERS, FIGURES
 
-__all__ = ["figure", "figure_runs", "figure_stem", "save_figure", "save_figures",
+__all__ = ["figure", "figure_size", "figure_runs", "figure_stem", "save_figure", "save_figures",
            "write_figure", "scaled_unit", "largest_difference", "THETA_UNITS"]
 
 _COLORS = {"ARSTC": "tab:red", "ARSC": "tab:blue", "ARC": "tab:green"}
@@ -243,6 +243,21 @@ def figure(number, results, scenario="road", fig=None):
     if fig is None:
         fig = Figure(figsize=_SIZES[kind], layout="constrained")
     return _DRAW[kind](results, scenario, reference, axis, caption, fig)
+
+
+def figure_size(number):
+    """``(width, height)`` in inches of figure `number` (4-15), as :func:`figure` draws it.
+
+    For drawing into a pyplot figure of the same size:
+    ``figure(n, results, fig=plt.figure(figsize=figure_size(n), layout="constrained"))``.
+
+    Examples
+    --------
+    >>> figure_size(10)
+    (7, 8)
+    """
+    _check(number)
+    return _SIZES[FIGURES[number][0]]
 
 
 def figure_runs(number, scenario="road"):
