@@ -1,8 +1,8 @@
 """Wall time of the full reproduction (12 runs of 10 s, figures, tables, report).
 
 Run: ``python benchmarks/bench_reproduce.py [--jobs N] [--T SECONDS]``. Prints
-the wall time of each phase and what overlaps; the issue's target is 60 s
-on a 2-core machine.
+the wall time of each phase and what overlaps. Target (issue 8): at most 10 s
+on this 2-core machine when it is quiet.
 
 Every time printed is a wall time. The runs' own wall times are also
 summed: with N workers that sum exceeds the simulation phase's wall time by
@@ -40,9 +40,11 @@ def main():
     print(f"  import of tceas_ctrl.reproduction {IMPORT:6.1f} s (before the total below)")
     print(f"  simulation phase                  {t['runs']:6.1f} s  first run started to last "
           "run done" + (", figures drawn alongside" if workers > 1 else ""))
+    figures = sum(n.startswith("figure_") and n.endswith(".png") for n in summary["files"])
     if workers > 1:
         print(f"  figures, drawn in the pool        {t['figures_summed']:6.1f} s  summed over "
-              f"the 12 figures, overlapping the runs; {t['figures_after_runs']:.2f} s of wall "
+              f"the {figures} figures, overlapping the runs; {t['figures_after_runs']:.2f} s of "
+              "wall "
               "time after the last run")
     else:
         print(f"  figures, after the runs           {t['figures_after_runs']:6.1f} s")
