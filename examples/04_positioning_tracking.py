@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt
 
 from tceas_ctrl.reproduction import RunSpec, execute
 from tceas_ctrl.reproduction.figures import figure, figure_size
-from tceas_ctrl.reproduction.report import table_rows
+from tceas_ctrl.reproduction.analysis import table_rows
 
 T = 1.0 if os.environ.get("TCEAS_CTRL_FAST") else 10.0
 

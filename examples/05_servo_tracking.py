@@ -17,7 +17,7 @@ import numpy as np
 
 from tceas_ctrl.reproduction import RunSpec, execute
 from tceas_ctrl.reproduction.figures import figure, figure_size
-from tceas_ctrl.reproduction.report import table_rows
+from tceas_ctrl.reproduction.analysis import table_rows
 from tceas_ctrl.signals import ServoReference
 
 T = 4.0 if os.environ.get("TCEAS_CTRL_FAST") else 10.0

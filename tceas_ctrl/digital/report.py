@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..reproduction.paper import AXES, CONTROLLERS, PAPER_TABLES, TABLE_RUNS
 from ..reporting import format_number as _g, markdown_table
-from ..reproduction.report import TIE
+from ..reproduction.analysis import TIE
 
 __all__ = ["write_report", "render_report"]
 

@@ -37,7 +37,7 @@ from ..outputs import finish, prepare
 from ..params import ControllerGains
 from ..parallel import Progress, available_cores, run_many, worker_pool
 from ..reproduction.paper import CONTROLLERS, PAPER_TABLES, REFERENCES
-from ..reproduction.report import check_claims, table_rows
+from ..reproduction.analysis import check_claims, table_rows
 from .design import (DESIGN_PHASE_MARGIN, REALISTIC, crossover_hz, design_gain_scale,
                      phase_margins)
 from .runs import METRICS_COLUMNS, DigitalRunSpec, execute_digital, metrics_rows
@@ -78,7 +78,7 @@ class DigitalStudy:
         ``{(scenario, reference, controller): RunResult}`` of the paper's runs
         under the realistic configuration (scenario ``'digital'``).
     claims : list of dict
-        :func:`~tceas_ctrl.reproduction.report.check_claims` on `realistic`.
+        :func:`~tceas_ctrl.reproduction.analysis.check_claims` on `realistic`.
     margins : dict
         Discrete margins of the realistic configuration's linear loop per
         axis (``'h'``, ``'a'``): phase margin (deg), crossover (rad/s), delay

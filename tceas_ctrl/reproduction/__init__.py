@@ -1,11 +1,15 @@
 """The paper's study (section 4) reproduced: figures 4-15, tables 1-4, a report.
 
-Run it with ``tceas-ctrl reproduce --out DIR`` or :func:`reproduce`.
+Run it with ``tceas-ctrl reproduce --out DIR`` or :func:`reproduce`. One
+module per stage: :mod:`.runs` (one run), :mod:`.runner` (the study),
+:mod:`.figures`, :mod:`.analysis` (every number of the tables and the report)
+and :mod:`.report` (rendering and writing them); :mod:`.paper` holds the
+paper's own numbers.
 """
 
 from .paper import FIGURES, PAPER_TABLES, TABLE_RUNS
 from ..linear.analytic import analytic_loop
-from .report import check_claims, table_rows
+from .analysis import check_claims, table_rows
 from .runner import reproduce, study_specs
 from .runs import RunResult, RunSpec, execute
 

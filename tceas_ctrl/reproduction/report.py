@@ -1,67 +1,19 @@
-"""Tables 1-4, the check of the paper's claims, and the reproduction report.
+"""The reproduction's report and tables, rendered from :mod:`.analysis`.
 
-Everything here is computed from the runs; the only numbers typed in are the
-paper's own (:mod:`.paper`).
+``report.md`` is written by :func:`render_report` from a
+:class:`~.analysis.ReportNumbers` (small section renderers on
+:class:`tceas_ctrl.reporting.Document`); tables 1-4 and the comparison are
+written as CSV and Markdown.
 """
 
 import csv
-import inspect
-import math
-import re
-from dataclasses import dataclass, field
 
-import numpy as np
-
-from ..blocks.road import road_disturbance
-from ..linear.analytic import analytic_loop
-from ..model.mechanics import dynamics_terms, matrices, plant_constants
-from ..model.vehicle import VehicleParams
-from ..params import AdaptationParams, ControllerGains, FrictionParams, THETA_NAMES
 from ..reporting import Document, format_number as _g, markdown_table as _md_table
-from ..signals.reference import PositioningReference, ServoReference
-from ..signals.road import RoadProfile
-from .figures import THETA_UNITS, figure_stem, largest_difference, scaled_unit
-from .paper import (AXES, CONTROLLERS, FIGURES, PAPER_HORIZON, PAPER_TABLES, REFERENCES,
-                    TABLE_RUNS)
+from .analysis import TIE, _METRICS, analyse_report, check_claims, table_rows
+from .figures import figure_stem, scaled_unit
+from .paper import AXES, CONTROLLERS, FIGURES, PAPER_TABLES, TABLE_RUNS
 
-__all__ = ["table_rows", "write_tables", "write_comparison", "check_claims", "estimate_bounds",
-           "ReportNumbers", "analyse_report", "render_report", "write_report", "TIE",
-           "BOUNDS_SLACK"]
-
-_METRICS = ("Me", "Ae", "Se")
-#: Differences below this relative size are ties: the metrics are converged to
-#: well under 1 % (tightening every tolerance tenfold moves them by at most 0.14 %).
-TIE = 0.01
-
-
-def _compare(a, b):
-    """-1 if a < b, 1 if a > b, 0 if they agree within TIE."""
-    if abs(a - b) <= TIE * max(abs(a), abs(b)):
-        return 0
-    return -1 if a < b else 1
-
-
-def _verdict(outcomes):
-    """'yes' if every comparison holds, 'tie' if none fails but some tie, else 'no'."""
-    if any(o is False for o in outcomes):
-        return "no"
-    return "tie" if any(o is None for o in outcomes) else "yes"
-
-
-def _order(values):
-    """Controllers in increasing order, '=' between ties: 'ARSTC = ARSC < ARC'."""
-    names = sorted(values, key=values.get)
-    text = names[0]
-    for prev, name in zip(names, names[1:]):
-        text += (" = " if _compare(values[prev], values[name]) == 0 else " < ") + name
-    return text
-
-
-def table_rows(results, number, scenario="road"):
-    """Our rows of paper table `number`: ``{controller: (Me, Ae, Se)}`` in mrad."""
-    reference, axis = TABLE_RUNS[number]
-    return {c: tuple(results[(scenario, reference, c)].metrics[axis][m] for m in _METRICS)
-            for c in CONTROLLERS}
+__all__ = ["write_tables", "write_comparison", "render_report", "write_report"]
 
 
 def write_tables(results, out_dir, scenario="road"):
@@ -83,192 +35,6 @@ def write_tables(results, out_dir, scenario="road"):
         written += [f"{stem}.csv", f"{stem}.md"]
     return written
 
-
-def _limit_note(results, scenario, reference):
-    """How the voltages were limited, for the 'bounded inputs' claim."""
-    shares = [results[(scenario, reference, c)].extra.get("saturated_fraction")
-              for c in CONTROLLERS]
-    if any(share is None for share in shares):
-        return " (no saturation is modelled; the paper gives no rating)"
-    return " (applied voltages, limited; samples at the limit: " + ", ".join(
-        f"{c} {100 * share:.1f} %" for c, share in zip(CONTROLLERS, shares)) + ")"
-
-
-#: Slack of the bounds check, in the estimates' units: the projection keeps the
-#: states in the box up to the solver's tolerance on them.
-BOUNDS_SLACK = 1e-9
-_STATE_INDEX = re.compile(r"thetahat\[(\d+)\]$")
-
-
-def _estimate_array(run):
-    """A run's raw estimate states as a (6, samples) array in THETA_NAMES order, or None."""
-    by_index = {int(m.group(1)): values for name, values in run.states.items()
-                if (m := _STATE_INDEX.search(name))}
-    if not by_index:
-        return None
-    if sorted(by_index) != list(range(len(THETA_NAMES))):
-        raise ValueError(f"a run of {run.spec} stores the estimates {sorted(by_index)}: "
-                         f"expected the indices 0-{len(THETA_NAMES) - 1}")
-    return np.vstack([np.asarray(by_index[i], dtype=float) for i in range(len(THETA_NAMES))])
-
-
-def estimate_bounds(results, scenario="road", box=None):
-    """Check every stored value of every run's estimates against ``[theta_min, theta_max]``.
-
-    Parameters
-    ----------
-    results : dict
-        ``{(scenario, reference, controller): RunResult}``.
-    scenario : str, optional
-    box : AdaptationParams, optional
-        The bounds; the paper's by default.
-
-    Returns
-    -------
-    dict
-        ``inside`` (every value within the box up to :data:`BOUNDS_SLACK`,
-        and at least one run checked), ``runs`` and ``samples`` checked,
-        ``below`` and ``above``: the largest excursion under ``theta_min`` and
-        over ``theta_max`` (0 if none), ``worst``: ``(run key, estimate
-        name, time)`` of the largest excursion or None, ``largest_change``:
-        the largest ``|theta_hat(t) - theta_hat(0)|`` of any estimate.
-    """
-    box = box or AdaptationParams()
-    lo = np.asarray(box.theta_min, dtype=float)[:, None]
-    hi = np.asarray(box.theta_max, dtype=float)[:, None]
-    out = {"runs": 0, "samples": 0, "below": 0.0, "above": 0.0, "worst": None,
-           "largest_change": 0.0}
-    worst = 0.0
-    for key, run in results.items():
-        x = _estimate_array(run) if key[0] == scenario else None
-        if x is None:
-            continue
-        out["runs"] += 1
-        out["samples"] += x.size
-        excursion = np.maximum(lo - x, x - hi)
-        out["below"] = max(out["below"], float(np.max(lo - x, initial=0.0)))
-        out["above"] = max(out["above"], float(np.max(x - hi, initial=0.0)))
-        i, k = np.unravel_index(np.argmax(excursion), excursion.shape)
-        if excursion[i, k] > worst:
-            worst = float(excursion[i, k])
-            # sampled runs store the estimates on the sample grid, not on run.time
-            when = float(run.time[k]) if x.shape[1] == np.size(run.time) else math.nan
-            out["worst"] = (key, THETA_NAMES[i], when)
-        out["largest_change"] = max(out["largest_change"],
-                                    float(np.max(np.abs(x - x[:, :1]))))
-    out["inside"] = out["runs"] > 0 and worst <= BOUNDS_SLACK
-    return out
-
-
-def _bounds_detail(box):
-    if not box["runs"]:
-        return "no run of this scenario stored its estimates: nothing was checked"
-    text = (f"checked all {box['samples']} stored values of the raw estimate states of "
-            f"{box['runs']} run(s) against the box (slack {BOUNDS_SLACK:g}); largest "
-            f"excursion below theta_min {box['below']:.3g}, above theta_max "
-            f"{box['above']:.3g}")
-    if not box["inside"]:
-        key, name, t = box["worst"]
-        text += f" (worst: {name} of {' '.join(map(str, key))}" + (
-            f" at t = {t:g} s)" if math.isfinite(t) else ")")
-    return text + f"; largest change of an estimate in a run: {box['largest_change']:.3g}"
-
-
-def check_claims(results, scenario="road"):
-    """The paper's qualitative claims, each checked on our runs.
-
-    Returns
-    -------
-    list of dict
-        ``claim``, ``paper`` (whether the paper's own numbers support it: True,
-        False, or None for claims the paper makes from its figures),
-        ``ours`` ('yes', 'no', or 'tie' when the deciding difference is below
-        the 1 % numerical uncertainty :data:`TIE`), ``detail``.
-    """
-    claims = []
-    # 1. ordering of the controllers in every table, per metric
-    for number in TABLE_RUNS:
-        ours, paper = table_rows(results, number, scenario), PAPER_TABLES[number]
-        for k, metric in enumerate(_METRICS):
-            o = {c: ours[c][k] for c in CONTROLLERS}
-            p = {c: paper[c][k] for c in CONTROLLERS}
-            outcomes = [{-1: True, 0: None, 1: False}[_compare(o["ARSTC"], o[c])]
-                        for c in ("ARSC", "ARC")]
-            claims.append({
-                "claim": f"Table {number} {metric}: ARSTC is the best of the three",
-                "paper": min(p, key=p.get) == "ARSTC", "ours": _verdict(outcomes),
-                "detail": f"ours {_order(o)}; paper {_order(p)}"})
-    # 2. friction compensation lowers the error: ARSTC below ARSC everywhere
-    for number in TABLE_RUNS:
-        ours, paper = table_rows(results, number, scenario), PAPER_TABLES[number]
-        outcomes = [{-1: True, 0: None, 1: False}[_compare(ours["ARSTC"][k], ours["ARSC"][k])]
-                    for k in range(3)]
-        ratio = [ours["ARSTC"][k] / ours["ARSC"][k] for k in range(3)]
-        claims.append({
-            "claim": f"Table {number}: friction compensation lowers Me, Ae and Se "
-                     "(ARSTC < ARSC)",
-            "paper": all(paper["ARSTC"][k] < paper["ARSC"][k] for k in range(3)),
-            "ours": _verdict(outcomes),
-            "detail": "ours ARSTC/ARSC = " + ", ".join(
-                f"{m} {r:.6f}" for m, r in zip(_METRICS, ratio))})
-    # 3. ARC worst in Me and Ae
-    for number in TABLE_RUNS:
-        ours, paper = table_rows(results, number, scenario), PAPER_TABLES[number]
-        outcomes = [{1: True, 0: None, -1: False}[_compare(ours["ARC"][k], ours[c][k])]
-                    for k in range(2) for c in ("ARSTC", "ARSC")]
-        ratio = ours["ARC"][0] / ours["ARSTC"][0]
-        claims.append({
-            "claim": f"Table {number}: ARC has the largest Me and Ae",
-            "paper": all(max(CONTROLLERS, key=lambda c: paper[c][k]) == "ARC"
-                         for k in range(2)),
-            "ours": _verdict(outcomes),
-            "detail": f"ours ARC/ARSTC Me {ratio:.3f}; paper "
-                      f"{paper['ARC'][0] / paper['ARSTC'][0]:.3f}"})
-    # 4. chattering: ARSTC's inputs vary less than ARSC's
-    for reference in REFERENCES:
-        arstc, arsc = (results[(scenario, reference, c)].extra for c in ("ARSTC", "ARSC"))
-        outcomes = [{-1: True, 0: None, 1: False}[_compare(arstc[f"{u}_variation"],
-                                                           arsc[f"{u}_variation"])]
-                    for u in ("uh", "ua")]
-        ratios = [arstc[f"{u}_variation"] / arsc[f"{u}_variation"] for u in ("uh", "ua")]
-        claims.append({
-            "claim": f"{reference}: ARSTC's control inputs chatter less than ARSC's "
-                     "(total variation per second)",
-            "paper": None, "ours": _verdict(outcomes),
-            "detail": f"ARSTC/ARSC: uh {ratios[0]:.6f}, ua {ratios[1]:.6f}"})
-    # 5. bounded inputs
-    for reference in REFERENCES:
-        peaks = {c: (results[(scenario, reference, c)].extra["uh_max"],
-                     results[(scenario, reference, c)].extra["ua_max"]) for c in CONTROLLERS}
-        finite = all(math.isfinite(v) for p in peaks.values() for v in p)
-        claims.append({
-            "claim": f"{reference}: control inputs stay bounded",
-            "paper": None, "ours": "yes" if finite else "no",
-            "detail": "; ".join(f"{c} peak uh {p[0]:.1f} V, peak ua {p[1]:.1f} V"
-                                for c, p in peaks.items()) + _limit_note(results, scenario,
-                                                                         reference)})
-    # 6. estimates in the box: every stored value of every run's raw states
-    box = estimate_bounds(results, scenario)
-    claims.append({"claim": "the estimates stay in [theta_min, theta_max]", "paper": None,
-                   "ours": "yes" if box["inside"] else "no", "detail": _bounds_detail(box)})
-    # 7. servo tracking is less accurate than positioning
-    for axis, (pos, servo) in {"h": (1, 3), "a": (2, 4)}.items():
-        ours_p, ours_s = table_rows(results, pos, scenario), table_rows(results, servo, scenario)
-        paper_ok = all(PAPER_TABLES[servo][c][1] > PAPER_TABLES[pos][c][1] for c in CONTROLLERS)
-        outcomes = [{1: True, 0: None, -1: False}[_compare(ours_s[c][1], ours_p[c][1])]
-                    for c in CONTROLLERS]
-        claims.append({
-            "claim": f"{AXES[axis]} axis: servo errors (Ae) exceed positioning errors",
-            "paper": paper_ok, "ours": _verdict(outcomes),
-            "detail": "ours Ae servo/positioning: " + ", ".join(
-                f"{c} {ours_s[c][1] / ours_p[c][1]:.3g}" for c in CONTROLLERS)})
-    # 8. peak positioning errors below 0.5 mrad on the road (the paper: class E)
-    peak = max(table_rows(results, n, scenario)["ARSTC"][0] for n in (1, 2))
-    claims.append({"claim": "ARSTC's peak positioning error stays below 0.5 mrad on the "
-                            "road", "paper": True,
-                   "ours": "yes" if peak < 0.5 else "no",
-                   "detail": f"ours {peak:.3g} mrad"})
-    return claims
 
 
 def write_comparison(results, out_dir, scenario="road"):
@@ -293,315 +59,17 @@ def write_comparison(results, out_dir, scenario="road"):
     return ["comparison.csv", "claims.csv"]
 
 
-@dataclass(frozen=True)
-class PredictionRow:
-    """The quasi-static prediction ``z1 = +D / (k1 kz)`` beside one ARSTC run.
-
-    ``residual_plus`` and ``residual_minus`` are ``max |z1 -/+ D / (k1 kz)|``
-    over the run relative to ``max |z1|``: the sign that fits gives the
-    smaller one.
-    """
-
-    reference: str
-    axis: str
-    predicted_Me: float
-    simulated_Me: float
-    disturbance_rms: float
-    disturbance_peak: float
-    mean_M: float
-    residual_plus: float
-    residual_minus: float
-
-
-def _prediction(results, scenario):
-    """Quasi-static prediction of the error from the disturbance: z1 = +D / (k1 kz).
-
-    With ``D = (f - d) / M`` the closed loop ``z2' = -kz z2 + D`` settles at
-    ``z2 = D / kz`` and ``z2 = z1' + k1 z1`` at ``z1 = z2 / k1``, both with
-    a plus sign (``z1 = q - xd``).
-
-    Returns
-    -------
-    list of PredictionRow
-        Per reference and axis of the ARSTC runs; Me in mrad, torques in N m,
-        the mean inertia in kg m^2.
-    """
-    loop = analytic_loop()
-    # the diagonal of M(q) at every sample from the scalar kernel and the
-    # constants folded once: matrices() would check its arguments and the
-    # parameters again at each of the 10 001 samples (same values, bit for bit)
-    constants = plant_constants()
-    rows = []
-    for reference in REFERENCES:
-        run = results[(scenario, reference, "ARSTC")]
-        M = np.array([dynamics_terms(qh, 0.0, 0.0, constants)[:2]
-                      for qh in run.signal("qh").tolist()])
-        for i, axis in enumerate("ha"):
-            d = run.signal("dh" if axis == "h" else "da")
-            f = run.signal("fc" if axis == "h" else "fs")
-            D = (f - d) / M[:, i]
-            gain = loop[axis]["k1"] * loop[axis]["kz"]
-            z1 = run.signal(f"z1{axis}")
-            peak = float(np.max(np.abs(z1)))
-            rows.append(PredictionRow(
-                reference, axis, 1e3 * np.max(np.abs(D)) / gain, run.metrics[axis]["Me"],
-                float(np.sqrt(np.mean(d**2))), float(np.max(np.abs(d))),
-                float(np.mean(M[:, i])),
-                float(np.max(np.abs(z1 - D / gain))) / peak if peak else math.nan,
-                float(np.max(np.abs(z1 + D / gain))) / peak if peak else math.nan))
-    return rows
-
-
-@dataclass(frozen=True)
-class EstimateRow:
-    """One friction estimate of ARSTC's positioning run: how far it moved and why."""
-
-    name: str
-    unit: str
-    gamma: float
-    change: float
-    true_value: float
-    time_constant: float
-
-
-@dataclass(frozen=True)
-class Difference:
-    """The largest difference of a signal between two runs, beside the signal's peak."""
-
-    figures: str
-    signal: str
-    largest: float
-    peak: float
-    unit: str
-
-
-@dataclass(frozen=True)
-class ReportNumbers:
-    """Every number the reproduction report states, computed from the runs.
-
-    :func:`analyse_report` fills it; :func:`render_report` only formats it.
-    Errors in mrad unless named otherwise, times in s, torques in N m.
-    """
-
-    command: str
-    version: str
-    runs: int
-    T: float
-    dt: float
-    jobs: int
-    wall: float
-    runs_wall_summed: float
-    seed: int
-    road_class: str
-    solver: dict
-    paper_T: float
-    speed_kmh: float
-    harmonics: int
-    band: tuple
-    coherence: float
-    vehicle_mass: float
-    wheels: int
-    pitch_inertia: float
-    axle_positions: tuple
-    actuator_error_peak: float
-    servo_switch: float
-    operating_point: tuple
-    gains: dict
-    theta_hat0: tuple
-    tables: dict
-    ideal_tables: dict
-    ideal_share: tuple
-    ideal_gap: float
-    claims: list
-    loop: dict
-    prediction: list
-    paper_Me: float
-    needed_acceleration: float
-    M11: float
-    needed_torque: float
-    road_torque_peak: float
-    estimates: list
-    gamma_factor: float
-    arc_factor: dict
-    ours_arc: tuple
-    paper_arc: tuple
-    ratio_range: tuple
-    delay_margins: tuple
-    critical_rates: dict
-    coincidence: list
-    servo_vs_positioning: list
-    command_gap_before_switch: float
-    figure_stems: dict
-    calibration: dict = field(default_factory=dict)
-
-
-def _road_settings(road_class, seed):
-    """The road and vehicle a run of :func:`.runs.build_loop` uses (its defaults)."""
-    defaults = inspect.signature(road_disturbance).parameters
-    profile = RoadProfile(road_class, seed=seed, n_bins=defaults["n_bins"].default,
-                          coherence=defaults["coherence"].default)
-    vehicle = VehicleParams()
-    wheels = 2 * len(vehicle.axle_positions)
-    return {"speed_kmh": 3.6 * vehicle.speed, "harmonics": profile.n_bins,
-            "band": (profile.n_low, profile.n_high), "coherence": profile.coherence,
-            "vehicle_mass": vehicle.sprung_mass + wheels * vehicle.unsprung_mass,
-            "wheels": wheels, "pitch_inertia": vehicle.pitch_inertia,
-            "axle_positions": tuple(vehicle.axle_positions)}
-
-
-def _estimate_rows(results, scenario, loop, operating_point):
-    box = AdaptationParams()
-    M = matrices(list(operating_point), [0.0, 0.0])[0]
-    truth = FrictionParams().theta
-    run = results[(scenario, "positioning", "ARSTC")]
-    x = _estimate_array(run)
-    rows = []
-    for i, name in enumerate(THETA_NAMES):
-        axis = "ha"[i // 3]
-        Mi = M[i // 3, i // 3]
-        rows.append(EstimateRow(name, THETA_UNITS[name[:3]], float(box.gamma[i]),
-                                float(x[i, -1] - x[i, 0]), float(truth[i]),
-                                float(Mi**2 * loop[axis]["kz"] / box.gamma[i])))
-    return rows
-
-
-def _coincidence(results, scenario):
-    """ARSTC - ARSC in every signal of the error and input figures."""
-    rows = []
-    for number, (kind, reference, axis, _) in FIGURES.items():
-        names = {"errors": (f"z1{axis}",), "inputs": ("uh", "ua")}.get(kind, ())
-        for name in names:
-            largest, peak = largest_difference(results, scenario, reference, name)
-            rows.append(Difference(f"{number}", name, largest, peak,
-                                   "rad" if name.startswith("z1") else "V"))
-    return rows
-
-
-def _servo_vs_positioning(results, scenario):
-    """Figures 13-15 against 6, 7 and 10: servo minus positioning, ARSTC."""
-    rows = []
-    pairs = {"errors": {}, "inputs": {}}
-    for number, (kind, reference, axis, _) in FIGURES.items():
-        if kind in pairs:
-            pairs[kind].setdefault(axis, {})[reference] = number
-    for kind, by_axis in pairs.items():
-        for axis, numbers in by_axis.items():
-            names = (f"z1{axis}",) if kind == "errors" else ("uh", "ua")
-            for name in names:
-                pos = results[(scenario, "positioning", "ARSTC")].signal(name)
-                servo = results[(scenario, "servo", "ARSTC")].signal(name)
-                rows.append(Difference(f"{numbers['servo']} vs {numbers['positioning']}", name,
-                                       float(np.max(np.abs(servo - pos))),
-                                       float(np.max(np.abs(pos))),
-                                       "rad" if name.startswith("z1") else "V"))
-    return rows
-
-
-def _command_gap(results, scenario, switch):
-    pos, servo = (results[(scenario, r, "ARSTC")] for r in REFERENCES)
-    before = pos.time < switch
-    return max(float(np.max(np.abs(servo.signal(f"xd{a}")[before] - pos.signal(f"xd{a}")[before]),
-                                initial=0.0)) for a in "ha")
-
-
-def _ideal_numbers(results, scenario):
-    if not any(k[0] == "ideal" for k in results):
-        return {}, (math.nan, math.nan), math.nan
-    ideal = {n: table_rows(results, n, "ideal") for n in TABLE_RUNS}
-    shares = [ideal[n]["ARSC"][0] / table_rows(results, n, scenario)["ARSC"][0]
-              for n in TABLE_RUNS]
-    gap = max(abs(ideal[n]["ARSTC"][k] / ideal[n]["ARSC"][k] - 1)
-              for n in TABLE_RUNS for k in range(3))
-    return ideal, (min(shares), max(shares)), gap
-
-
-def analyse_report(results, meta, scenario="road"):
-    """Compute every number of ``report.md`` from the runs and their settings.
-
-    Parameters
-    ----------
-    results : dict
-        ``{(scenario, reference, controller): RunResult}``; needs the
-        `scenario` runs of every controller and command, and uses the
-        'ideal' and 'calibrated' ones if present.
-    meta : dict
-        ``command``, ``version``, ``runs``, ``T``, ``dt``, ``jobs``, ``wall``,
-        ``sim_wall`` (the runs' wall times added up), ``seed``,
-        ``road_class``, ``solver`` and optionally ``calibration``
-        (``{'scale': ...}``), as :func:`.runner.reproduce` gives them.
-    scenario : str, optional
-
-    Returns
-    -------
-    ReportNumbers
-    """
-    from ..linear.sampled import critical_sample_rate
-    loop = analytic_loop()
-    gains = ControllerGains()
-    operating_point = tuple(float(v) for v in PositioningReference().amplitude)
-    tables = {n: table_rows(results, n, scenario) for n in TABLE_RUNS}
-    ideal, ideal_share, ideal_gap = _ideal_numbers(results, scenario)
-    prediction = _prediction(results, scenario)
-    first = next(r for r in prediction if (r.reference, r.axis) == ("positioning", "h"))
-    paper_Me = PAPER_TABLES[1]["ARSTC"][0]
-    accel = paper_Me * 1e-3 * loop["h"]["k1"] * loop["h"]["kz"]
-    estimates = _estimate_rows(results, scenario, loop, operating_point)
-    box = AdaptationParams()
-    theta_hat0 = tuple(box.theta_min if box.theta_hat0 is None else box.theta_hat0)
-    ratios = [tables[n][c][k] / PAPER_TABLES[n][c][k]
-              for n in TABLE_RUNS for c in CONTROLLERS for k in range(3)]
-    ours_arc = [tables[n]["ARC"][0] / tables[n]["ARSTC"][0] for n in TABLE_RUNS]
-    paper_arc = [PAPER_TABLES[n]["ARC"][k] / PAPER_TABLES[n]["ARSTC"][k]
-                 for n in TABLE_RUNS for k in range(2)]
-    road_runs = [r for k, r in results.items() if k[0] == scenario]
-    switch = ServoReference().t_switch
-    calibration = {}
-    if meta.get("calibration"):
-        calibration = {"scale": meta["calibration"]["scale"],
-                       "tables": {n: table_rows(results, n, "calibrated") for n in TABLE_RUNS}}
-    scenarios = [s for s in ("road", "ideal") if any(k[0] == s for k in results)]
-    return ReportNumbers(
-        command=meta["command"], version=meta["version"], runs=meta["runs"], T=meta["T"],
-        dt=meta["dt"], jobs=meta["jobs"], wall=meta["wall"],
-        runs_wall_summed=meta["sim_wall"], seed=meta["seed"], road_class=meta["road_class"],
-        solver=meta["solver"], paper_T=PAPER_HORIZON,
-        **_road_settings(meta["road_class"], meta["seed"]),
-        actuator_error_peak=max(float(np.max(np.abs(r.signal(n)))) for r in road_runs
-                                for n in ("fc", "fs")),
-        servo_switch=switch, operating_point=operating_point,
-        gains={"k1": tuple(gains.k1), "k2": tuple(gains.k2), "k2s": tuple(gains.k2s)},
-        theta_hat0=theta_hat0, tables=tables, ideal_tables=ideal, ideal_share=ideal_share,
-        ideal_gap=ideal_gap, claims=check_claims(results, scenario), loop=loop,
-        prediction=prediction, paper_Me=paper_Me, needed_acceleration=accel,
-        M11=first.mean_M, needed_torque=accel * first.mean_M,
-        road_torque_peak=first.disturbance_peak, estimates=estimates,
-        gamma_factor=min(e.time_constant for e in estimates) / meta["T"],
-        arc_factor={a: loop[a]["kz"] / gains.k2[i] for i, a in enumerate("ha")},
-        ours_arc=(min(ours_arc), max(ours_arc)), paper_arc=(min(paper_arc), max(paper_arc)),
-        ratio_range=(min(ratios), max(ratios)),
-        delay_margins=(min(v["delay_margin"] for v in loop.values()),
-                       max(v["delay_margin"] for v in loop.values())),
-        critical_rates={d: critical_sample_rate("ARSTC", d, qh=operating_point[0],
-                                                qa=operating_point[1], rtol=1e-2)
-                        for d in (0, 1)},
-        coincidence=_coincidence(results, scenario),
-        servo_vs_positioning=_servo_vs_positioning(results, scenario),
-        command_gap_before_switch=_command_gap(results, scenario, switch),
-        figure_stems={s: (figure_stem(min(FIGURES), s), figure_stem(max(FIGURES), s))
-                      for s in scenarios},
-        calibration=calibration)
-
-
-# ---------------------------------------------------------------- rendering
 
 def _pair(values, digits=4):
     return "(" + ", ".join(_g(v, digits) for v in values) + ")"
+
 
 
 def _solver_text(solver):
     atol = ", ".join(f"{k} {v:g}" for k, v in solver["atol"].items())
     return (f"{solver['method']} with a {solver['jacobian']} Jacobian, rtol "
             f"{solver['rtol']:g}, absolute tolerances {atol} (estimates per unit of Gamma)")
+
 
 
 def _render_header(doc, n):
@@ -613,6 +81,7 @@ def _render_header(doc, n):
              f"simulation in its worker, added over the {n.runs} runs: "
              f"{n.runs_wall_summed:.1f} s (a sum over parallel workers, so it can exceed the "
              "elapsed time; it is not processor time).")
+
 
 
 def _render_setup(doc, n):
@@ -650,6 +119,7 @@ def _render_setup(doc, n):
                  "tables 1 and 2, and nothing here says anything about servo tracking.")
 
 
+
 def _render_tables(doc, n):
     doc.heading("Tables 1-4: ours beside the paper's")
     doc.para("Ratio = ours / paper. Values in mrad.")
@@ -674,6 +144,7 @@ def _render_tables(doc, n):
                  "(below).")
 
 
+
 def _render_claims(doc, n):
     doc.heading("The paper's claims, one by one")
     doc.para("`paper`: whether the paper's own tables support the claim (`figures` where "
@@ -683,6 +154,7 @@ def _render_claims(doc, n):
     doc.table(["claim", "paper", "ours", "detail"],
               [[c["claim"], {True: "yes", False: "no", None: "figures"}[c["paper"]],
                 f"**{c['ours']}**", c["detail"]] for c in n.claims])
+
 
 
 def _render_loop(doc, n):
@@ -724,6 +196,7 @@ def _render_loop(doc, n):
              "(below).")
 
 
+
 def _render_estimates(doc, n):
     taus = [e.time_constant for e in n.estimates]
     point = ", ".join(f"{v:g}" for v in n.operating_point)
@@ -751,6 +224,7 @@ def _render_estimates(doc, n):
              f"{n.paper_arc[1]:.3g}.")
 
 
+
 def _difference_rows(rows):
     out = []
     for r in rows:
@@ -760,6 +234,7 @@ def _difference_rows(rows):
                     f"{peak_scale * r.peak:.3g} {peak_unit}",
                     f"{r.largest / r.peak:.2g}" if r.peak else "-"])
     return out
+
 
 
 def _render_figures(doc, n):
@@ -775,6 +250,7 @@ def _render_figures(doc, n):
              "command's. Largest servo - positioning difference of ARSTC's signals:")
     doc.table(["figures", "signal", "largest servo - positioning (absolute)", "peak, positioning",
                "share"], _difference_rows(n.servo_vs_positioning))
+
 
 
 def _render_summary(doc, n):
@@ -797,6 +273,7 @@ def _render_summary(doc, n):
         "above."])
 
 
+
 def _render_digital(doc, n):
     doc.heading("The controller as it would run on hardware")
     doc.para("These runs, like the paper's equations, are continuous in time, with exact "
@@ -808,6 +285,7 @@ def _render_digital(doc, n):
              "design rule for a sample rate, and the paper's tables and claims under a "
              "realistic implementation; its `digital_report.md` says whether those explain "
              "the paper's magnitudes.")
+
 
 
 def _render_calibration(doc, n):
@@ -824,6 +302,7 @@ def _render_calibration(doc, n):
                                           for k in range(3))] for c in CONTROLLERS])
 
 
+
 def _render_files(doc, n):
     doc.heading("Files")
     names = {"road": "the road", "ideal": "no disturbance"}
@@ -836,6 +315,7 @@ def _render_files(doc, n):
     doc.md += [f"![Figure 6]({stem}.png)", ""]
 
 
+
 def render_report(numbers):
     """The report as a :class:`~tceas_ctrl.reporting.Document`, from :func:`analyse_report`."""
     doc = Document()
@@ -846,8 +326,9 @@ def render_report(numbers):
     return doc
 
 
+
 def write_report(results, out_dir, meta, scenario="road"):
-    """Write ``report.md`` (:func:`analyse_report`, then :func:`render_report`); return its path."""
+    """Write ``report.md`` (:func:`.analysis.analyse_report`, then :func:`render_report`)."""
     path = out_dir / "report.md"
     path.write_text(render_report(analyse_report(results, meta, scenario)).markdown())
     return path

@@ -14,8 +14,9 @@ from tceas_ctrl.reproduction import check_claims, reproduce
 from tceas_ctrl.reproduction.figures import (THETA_UNITS, figure, figure_runs, figure_stem,
                                              largest_difference, scaled_unit)
 from tceas_ctrl.reproduction.paper import FIGURES
-from tceas_ctrl.reproduction.report import (BOUNDS_SLACK, _prediction, analyse_report,
-                                            estimate_bounds, render_report)
+from tceas_ctrl.reproduction.analysis import (BOUNDS_SLACK, _prediction, analyse_report,
+                                              estimate_bounds)
+from tceas_ctrl.reproduction.report import render_report
 from tceas_ctrl.simulation import DEFAULT_SOLVER
 
 ESTIMATES_CLAIM = "the estimates stay in [theta_min, theta_max]"

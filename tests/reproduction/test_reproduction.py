@@ -10,7 +10,7 @@ from tceas_ctrl.model.mechanics import matrices
 from tceas_ctrl.reproduction import analytic_loop, check_claims, reproduce, study_specs
 from tceas_ctrl.reproduction.figures import figure, figure_runs
 from tceas_ctrl.reproduction.paper import FIGURES
-from tceas_ctrl.reproduction.report import _compare, _order, _prediction, _verdict
+from tceas_ctrl.reproduction.analysis import _compare, _order, _prediction, _verdict
 
 
 @pytest.fixture(scope="module")
