@@ -76,7 +76,7 @@ def _check_block(name, block, outputs):
 def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *,
                 friction=None, plant_params=None, friction_params=None, gains=None,
                 adaptation_params=None, controller_model=None, controller_friction=None,
-                name=None):
+                sum_disturbances=False, name=None):
     """Wire reference, controller, adaptation, plant, friction and disturbance.
 
     Parameters
@@ -107,6 +107,11 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     controller_friction : FrictionParams, optional
         The friction shape rates the controller knows; the true ones if
         omitted.
+    sum_disturbances : bool, optional
+        If True, disturbance blocks that provide the same torque are added
+        (for example the road's loads and a constant ``disturbance_block``).
+        False (the default): a signal with two sources is refused, since
+        :func:`control.interconnect` would add them silently.
     name : str, optional
         Name of the loop; ``'<controller>_loop'`` if omitted.
 
@@ -156,7 +161,7 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
                                 controller_friction=shape, adaptation_params=adaptation_params)]
 
     _check_names(blocks)
-    _check_provided(blocks)
+    _check_provided(blocks, summed=_summed(sum_disturbances, disturbances))
     return ct.interconnect(blocks, inputs=[], outputs=outputs,
                            name=name or f"{variant.name}_loop")
 
@@ -212,7 +217,7 @@ class SampledLoop:
 def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, *, digital=None,
                  friction=None, plant_params=None, friction_params=None, gains=None,
                  adaptation_params=None, controller_model=None, controller_friction=None,
-                 name=None):
+                 sum_disturbances=False, name=None):
     """Wire the digital controller and the continuous plant of a sampled-data loop.
 
     The same controllers, plant, friction and disturbances as
@@ -224,7 +229,7 @@ def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, 
     Parameters
     ----------
     controller, reference, disturbance, friction, plant_params, friction_params, gains,
-    adaptation_params, controller_model, controller_friction, name
+    adaptation_params, controller_model, controller_friction, sum_disturbances, name
         As for :func:`closed_loop`. A reference given as a block must be a
         tceas-ctrl reference block (it is re-made at ``dt = Ts``) or a
         discrete-time block at ``Ts``.
@@ -258,7 +263,8 @@ def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, 
 
     cont_blocks = [plant_block(plant_params), friction, *disturbances]
     _check_names(cont_blocks)
-    _check_provided(cont_blocks, external=CONTROL_INPUTS)
+    _check_provided(cont_blocks, external=CONTROL_INPUTS,
+                    summed=_summed(sum_disturbances, disturbances))
     outputs = list(CONTINUOUS_OUTPUTS) + [s for b in disturbances for s in b.output_labels
                                           if s.startswith("hull_")]
     continuous = ct.interconnect(cont_blocks, inputs=list(CONTROL_INPUTS), outputs=outputs,
@@ -348,17 +354,29 @@ def _check_names(blocks):
                          "give the blocks distinct names")
 
 
-def _check_provided(blocks, external=()):
+def _summed(sum_disturbances, disturbances):
+    """The signals that may have several sources: the disturbance torques, if asked."""
+    if not isinstance(sum_disturbances, bool):
+        raise TypeError(f"sum_disturbances = {sum_disturbances!r} is not allowed: must be True "
+                        "or False")
+    return {"signals": DISTURBANCE_TORQUES if sum_disturbances else (),
+            "blocks": {b.name for b in disturbances}}
+
+
+def _check_provided(blocks, external=(), summed=None):
+    summed = summed or {"signals": (), "blocks": set()}
     drivers = {}
     for b in blocks:
         for signal in b.output_labels:
             drivers.setdefault(signal, []).append(b.name)
     for signal, names in drivers.items():
-        if len(names) > 1:
+        if len(names) > 1 and not (signal in summed["signals"]
+                                   and set(names) <= summed["blocks"]):
             # control.interconnect would add them silently
             raise ValueError(f"signal {signal!r} is an output of the blocks {names}: each "
-                             "signal must have one source; to add two disturbances, give "
-                             "one block whose output is their sum")
+                             "signal must have one source; to add disturbances, pass "
+                             "sum_disturbances=True (or give one block whose output is "
+                             "their sum)")
     provided = {s for b in blocks for s in b.output_labels} | set(external)
     for b in blocks:
         missing = [s for s in b.input_labels if s not in provided]

@@ -159,6 +159,30 @@ def test_a_signal_driven_by_two_blocks_is_refused():
         tc.closed_loop("ARC", disturbance=[*road_disturbance(), disturbance_block(dh=1.0)])
 
 
+def test_disturbances_are_summed_when_asked():
+    from tceas_ctrl.blocks import disturbance_block, road_disturbance
+    road = road_disturbance(seed=1)
+    alone = tc.closed_loop("ARC", "positioning", road)
+    both = tc.closed_loop("ARC", "positioning", [*road, disturbance_block(dh=2.0, fs=0.5)],
+                          sum_disturbances=True)
+    x = tc.initial_state(alone, 0.3)
+    outputs = {lab: i for i, lab in enumerate(both.output_labels)}
+    y_alone, y_both = alone.output(0.3, x, []), both.output(0.3, x, [])
+    assert y_both[outputs["dh"]] == pytest.approx(y_alone[outputs["dh"]] + 2.0, abs=1e-12)
+    assert y_both[outputs["fs"]] == pytest.approx(0.5, abs=1e-12)
+    # the compiled engine adds them as python-control does
+    compiled = tc.compile_loop(both)
+    np.testing.assert_allclose(compiled.rhs(0.3, x), both.dynamics(0.3, x, []), rtol=1e-12,
+                               atol=1e-9)
+    # a non-disturbance signal with two sources stays refused
+    with pytest.raises(ValueError, match=r"signal 'xdh' is an output of the blocks"):
+        tc.closed_loop("ARC", "positioning",
+                       [disturbance_block(), tc.blocks.reference_block(name="ref2")],
+                       sum_disturbances=True)
+    with pytest.raises(TypeError, match=r"sum_disturbances = 'yes' is not allowed"):
+        tc.closed_loop("ARC", sum_disturbances="yes")
+
+
 @pytest.mark.parametrize("kwargs, match", [
     ({"controller": "ARC", "gains": tc.ControllerGains(robust="smooth", eps=1.0, delta_d=1.0)},
      "gains.robust = 'smooth' is given but ARC has no nonlinear robust term"),

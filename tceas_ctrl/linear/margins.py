@@ -142,6 +142,15 @@ def _refine(f, omega, k):
     return omega[k]
 
 
+def _siso_response(L, omega):
+    """``(omega, L(j omega))`` of a SISO state-space loop on `omega` (the default grid if None)."""
+    if not isinstance(L, ct.StateSpace) or not L.issiso():
+        raise TypeError(f"L = {L!r} is not allowed: must be a SISO control.StateSpace")
+    omega = DEFAULT_OMEGA if omega is None else np.asarray(omega, dtype=float)
+    resp = ct.frequency_response(L, omega)
+    return omega, np.squeeze(resp.magnitude) * np.exp(1j * np.squeeze(resp.phase))
+
+
 def loop_margins(L, omega=None):
     """Gain, phase and delay margins of the SISO loop transfer `L`.
 
@@ -176,11 +185,7 @@ def loop_margins(L, omega=None):
     >>> round(m.gain_crossover), round(m.phase_margin, 1)
     (7354, 78.3)
     """
-    if not isinstance(L, ct.StateSpace) or not L.issiso():
-        raise TypeError(f"L = {L!r} is not allowed: must be a SISO control.StateSpace")
-    omega = DEFAULT_OMEGA if omega is None else np.asarray(omega, dtype=float)
-    resp = ct.frequency_response(L, omega)
-    H = np.squeeze(resp.magnitude) * np.exp(1j * np.squeeze(resp.phase))
+    omega, H = _siso_response(L, omega)
     mag = np.abs(H)
     # gain crossovers: |L| - 1 changes sign; take the highest
     up = np.flatnonzero(np.diff(np.sign(mag - 1.0)))
@@ -357,11 +362,7 @@ def loop_robustness(L, omega=None):
     >>> round(r.disk_alpha, 3), round(r.disk_phase, 1)
     (1.471, 72.7)
     """
-    if not isinstance(L, ct.StateSpace) or not L.issiso():
-        raise TypeError(f"L = {L!r} is not allowed: must be a SISO control.StateSpace")
-    omega = DEFAULT_OMEGA if omega is None else np.asarray(omega, dtype=float)
-    resp = ct.frequency_response(L, omega)
-    H = np.squeeze(resp.magnitude) * np.exp(1j * np.squeeze(resp.phase))
+    omega, H = _siso_response(L, omega)
     S = 1.0 / (1.0 + H)
     T = H * S
 

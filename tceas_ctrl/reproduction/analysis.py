@@ -31,11 +31,9 @@ __all__ = ["TIE", "BOUNDS_SLACK", "table_rows", "check_claims", "estimate_bounds
 _METRICS = ("Me", "Ae", "Se")
 
 
-
 #: Differences below this relative size are ties: the metrics are converged to
 #: well under 1 % (tightening every tolerance tenfold moves them by at most 0.14 %).
 TIE = 0.01
-
 
 
 def _compare(a, b):
@@ -45,13 +43,11 @@ def _compare(a, b):
     return -1 if a < b else 1
 
 
-
 def _verdict(outcomes):
     """'yes' if every comparison holds, 'tie' if none fails but some tie, else 'no'."""
     if any(o is False for o in outcomes):
         return "no"
     return "tie" if any(o is None for o in outcomes) else "yes"
-
 
 
 def _order(values):
@@ -63,13 +59,11 @@ def _order(values):
     return text
 
 
-
 def table_rows(results, number, scenario="road"):
     """Our rows of paper table `number`: ``{controller: (Me, Ae, Se)}`` in mrad."""
     reference, axis = TABLE_RUNS[number]
     return {c: tuple(results[(scenario, reference, c)].metrics[axis][m] for m in _METRICS)
             for c in CONTROLLERS}
-
 
 
 def _limit_note(results, scenario, reference):
@@ -82,15 +76,12 @@ def _limit_note(results, scenario, reference):
         f"{c} {100 * share:.1f} %" for c, share in zip(CONTROLLERS, shares)) + ")"
 
 
-
 #: Slack of the bounds check, in the estimates' units: the projection keeps the
 #: states in the box up to the solver's tolerance on them.
 BOUNDS_SLACK = 1e-9
 
 
-
 _STATE_INDEX = re.compile(r"thetahat\[(\d+)\]$")
-
 
 
 def _estimate_array(run):
@@ -103,7 +94,6 @@ def _estimate_array(run):
         raise ValueError(f"a run of {run.spec} stores the estimates {sorted(by_index)}: "
                          f"expected the indices 0-{len(THETA_NAMES) - 1}")
     return np.vstack([np.asarray(by_index[i], dtype=float) for i in range(len(THETA_NAMES))])
-
 
 
 def estimate_bounds(results, scenario="road", box=None):
@@ -154,7 +144,6 @@ def estimate_bounds(results, scenario="road", box=None):
     return out
 
 
-
 def _bounds_detail(box):
     if not box["runs"]:
         return "no run of this scenario stored its estimates: nothing was checked"
@@ -167,7 +156,6 @@ def _bounds_detail(box):
         text += f" (worst: {name} of {' '.join(map(str, key))}" + (
             f" at t = {t:g} s)" if math.isfinite(t) else ")")
     return text + f"; largest change of an estimate in a run: {box['largest_change']:.3g}"
-
 
 
 def check_claims(results, scenario="road"):
@@ -267,7 +255,6 @@ def check_claims(results, scenario="road"):
     return claims
 
 
-
 @dataclass(frozen=True)
 class PredictionRow:
     """The quasi-static prediction ``z1 = +D / (k1 kz)`` beside one ARSTC run.
@@ -286,7 +273,6 @@ class PredictionRow:
     mean_M: float
     residual_plus: float
     residual_minus: float
-
 
 
 def _prediction(results, scenario):
@@ -328,7 +314,6 @@ def _prediction(results, scenario):
     return rows
 
 
-
 @dataclass(frozen=True)
 class EstimateRow:
     """One friction estimate of ARSTC's positioning run: how far it moved and why."""
@@ -341,7 +326,6 @@ class EstimateRow:
     time_constant: float
 
 
-
 @dataclass(frozen=True)
 class Difference:
     """The largest difference of a signal between two runs, beside the signal's peak."""
@@ -351,7 +335,6 @@ class Difference:
     largest: float
     peak: float
     unit: str
-
 
 
 @dataclass(frozen=True)
@@ -414,7 +397,6 @@ class ReportNumbers:
     calibration: dict = field(default_factory=dict)
 
 
-
 def _road_settings(road_class, seed):
     """The road and vehicle a run of :func:`.runs.build_loop` uses (its defaults)."""
     defaults = inspect.signature(road_disturbance).parameters
@@ -427,7 +409,6 @@ def _road_settings(road_class, seed):
             "vehicle_mass": vehicle.sprung_mass + wheels * vehicle.unsprung_mass,
             "wheels": wheels, "pitch_inertia": vehicle.pitch_inertia,
             "axle_positions": tuple(vehicle.axle_positions)}
-
 
 
 def _estimate_rows(results, scenario, loop, operating_point):
@@ -446,7 +427,6 @@ def _estimate_rows(results, scenario, loop, operating_point):
     return rows
 
 
-
 def _coincidence(results, scenario):
     """ARSTC - ARSC in every signal of the error and input figures."""
     rows = []
@@ -457,7 +437,6 @@ def _coincidence(results, scenario):
             rows.append(Difference(f"{number}", name, largest, peak,
                                    "rad" if name.startswith("z1") else "V"))
     return rows
-
 
 
 def _servo_vs_positioning(results, scenario):
@@ -480,13 +459,11 @@ def _servo_vs_positioning(results, scenario):
     return rows
 
 
-
 def _command_gap(results, scenario, switch):
     pos, servo = (results[(scenario, r, "ARSTC")] for r in REFERENCES)
     before = pos.time < switch
     return max(float(np.max(np.abs(servo.signal(f"xd{a}")[before] - pos.signal(f"xd{a}")[before]),
                                 initial=0.0)) for a in "ha")
-
 
 
 def _ideal_numbers(results, scenario):
@@ -498,7 +475,6 @@ def _ideal_numbers(results, scenario):
     gap = max(abs(ideal[n]["ARSTC"][k] / ideal[n]["ARSC"][k] - 1)
               for n in TABLE_RUNS for k in range(3))
     return ideal, (min(shares), max(shares)), gap
-
 
 
 def analyse_report(results, meta, scenario="road"):

@@ -36,7 +36,6 @@ def write_tables(results, out_dir, scenario="road"):
     return written
 
 
-
 def write_comparison(results, out_dir, scenario="road"):
     """Write ``comparison.csv`` (ours beside the paper's) and ``claims.csv``."""
     with open(out_dir / "comparison.csv", "w", newline="") as f:
@@ -59,17 +58,14 @@ def write_comparison(results, out_dir, scenario="road"):
     return ["comparison.csv", "claims.csv"]
 
 
-
 def _pair(values, digits=4):
     return "(" + ", ".join(_g(v, digits) for v in values) + ")"
-
 
 
 def _solver_text(solver):
     atol = ", ".join(f"{k} {v:g}" for k, v in solver["atol"].items())
     return (f"{solver['method']} with a {solver['jacobian']} Jacobian, rtol "
             f"{solver['rtol']:g}, absolute tolerances {atol} (estimates per unit of Gamma)")
-
 
 
 def _render_header(doc, n):
@@ -81,7 +77,6 @@ def _render_header(doc, n):
              f"simulation in its worker, added over the {n.runs} runs: "
              f"{n.runs_wall_summed:.1f} s (a sum over parallel workers, so it can exceed the "
              "elapsed time; it is not processor time).")
-
 
 
 def _render_setup(doc, n):
@@ -119,7 +114,6 @@ def _render_setup(doc, n):
                  "tables 1 and 2, and nothing here says anything about servo tracking.")
 
 
-
 def _render_tables(doc, n):
     doc.heading("Tables 1-4: ours beside the paper's")
     doc.para("Ratio = ours / paper. Values in mrad.")
@@ -144,7 +138,6 @@ def _render_tables(doc, n):
                  "(below).")
 
 
-
 def _render_claims(doc, n):
     doc.heading("The paper's claims, one by one")
     doc.para("`paper`: whether the paper's own tables support the claim (`figures` where "
@@ -154,7 +147,6 @@ def _render_claims(doc, n):
     doc.table(["claim", "paper", "ours", "detail"],
               [[c["claim"], {True: "yes", False: "no", None: "figures"}[c["paper"]],
                 f"**{c['ours']}**", c["detail"]] for c in n.claims])
-
 
 
 def _render_loop(doc, n):
@@ -196,7 +188,6 @@ def _render_loop(doc, n):
              "(below).")
 
 
-
 def _render_estimates(doc, n):
     taus = [e.time_constant for e in n.estimates]
     point = ", ".join(f"{v:g}" for v in n.operating_point)
@@ -224,7 +215,6 @@ def _render_estimates(doc, n):
              f"{n.paper_arc[1]:.3g}.")
 
 
-
 def _difference_rows(rows):
     out = []
     for r in rows:
@@ -234,7 +224,6 @@ def _difference_rows(rows):
                     f"{peak_scale * r.peak:.3g} {peak_unit}",
                     f"{r.largest / r.peak:.2g}" if r.peak else "-"])
     return out
-
 
 
 def _render_figures(doc, n):
@@ -250,7 +239,6 @@ def _render_figures(doc, n):
              "command's. Largest servo - positioning difference of ARSTC's signals:")
     doc.table(["figures", "signal", "largest servo - positioning (absolute)", "peak, positioning",
                "share"], _difference_rows(n.servo_vs_positioning))
-
 
 
 def _render_summary(doc, n):
@@ -273,7 +261,6 @@ def _render_summary(doc, n):
         "above."])
 
 
-
 def _render_digital(doc, n):
     doc.heading("The controller as it would run on hardware")
     doc.para("These runs, like the paper's equations, are continuous in time, with exact "
@@ -285,7 +272,6 @@ def _render_digital(doc, n):
              "design rule for a sample rate, and the paper's tables and claims under a "
              "realistic implementation; its `digital_report.md` says whether those explain "
              "the paper's magnitudes.")
-
 
 
 def _render_calibration(doc, n):
@@ -302,7 +288,6 @@ def _render_calibration(doc, n):
                                           for k in range(3))] for c in CONTROLLERS])
 
 
-
 def _render_files(doc, n):
     doc.heading("Files")
     names = {"road": "the road", "ideal": "no disturbance"}
@@ -315,7 +300,6 @@ def _render_files(doc, n):
     doc.md += [f"![Figure 6]({stem}.png)", ""]
 
 
-
 def render_report(numbers):
     """The report as a :class:`~tceas_ctrl.reporting.Document`, from :func:`analyse_report`."""
     doc = Document()
@@ -324,7 +308,6 @@ def render_report(numbers):
                     _render_digital, _render_calibration, _render_files):
         section(doc, numbers)
     return doc
-
 
 
 def write_report(results, out_dir, meta, scenario="road"):

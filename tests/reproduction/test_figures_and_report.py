@@ -10,7 +10,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from tceas_ctrl.model.vehicle import VehicleParams
 from tceas_ctrl.params import AdaptationParams, FrictionParams, THETA_NAMES
 from tceas_ctrl.plotting import error_unit
-from tceas_ctrl.reproduction import check_claims, reproduce
+from tceas_ctrl.reproduction import check_claims
 from tceas_ctrl.reproduction.figures import (THETA_UNITS, figure, figure_runs, figure_stem,
                                              largest_difference, scaled_unit)
 from tceas_ctrl.reproduction.paper import FIGURES
@@ -23,9 +23,8 @@ ESTIMATES_CLAIM = "the estimates stay in [theta_min, theta_max]"
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    out = tmp_path_factory.mktemp("issue12")
-    return out, reproduce(out, T=0.3, jobs=1, progress=False)
+def study(short_run):
+    return short_run
 
 
 @pytest.fixture(scope="module")
@@ -183,7 +182,7 @@ def test_report_prose_numbers_equal_the_computed_ones(study):
     lo, hi = numbers.ratio_range
     assert f"Why our errors are {1 / hi:.2g} to {1 / lo:.2g} times smaller" in report
     assert f"Gamma must grow by about {numbers.gamma_factor:.1g}" in report
-    assert (f"z1 = +D / (k1 (k2 + k2s))" in report
+    assert ("z1 = +D / (k1 (k2 + k2s))" in report
             and numbers.M11 == next(r.mean_M for r in numbers.prediction
                                     if (r.reference, r.axis) == ("positioning", "h")))
 

@@ -14,12 +14,6 @@ from tceas_ctrl.reproduction.analysis import _compare, _order, _prediction, _ver
 
 
 @pytest.fixture(scope="module")
-def short_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("short")
-    return out, reproduce(out, T=0.3, jobs=1, progress=False)
-
-
-@pytest.fixture(scope="module")
 def short_run_pool(tmp_path_factory):
     """The same study on two workers: figures drawn in the pool."""
     out = tmp_path_factory.mktemp("short_pool")
