@@ -2,8 +2,8 @@
 
 Analysis only: :func:`analyse_report` computes every number the report
 prints into a :class:`ReportNumbers`, from the runs and the code's own
-parameters; :mod:`.report` renders it. The only numbers typed in are the
-paper's own (:mod:`.paper`).
+parameters; :mod:`~tceas_ctrl.reproduction.report` renders it. The only numbers typed in are the
+paper's own (:mod:`~tceas_ctrl.reproduction.paper`).
 """
 
 import inspect
@@ -398,7 +398,7 @@ class ReportNumbers:
 
 
 def _road_settings(road_class, seed):
-    """The road and vehicle a run of :func:`.runs.build_loop` uses (its defaults)."""
+    """The road and vehicle a run of :func:`~tceas_ctrl.reproduction.runs.build_loop` uses (its defaults)."""
     defaults = inspect.signature(road_disturbance).parameters
     profile = RoadProfile(road_class, seed=seed, n_bins=defaults["n_bins"].default,
                           coherence=defaults["coherence"].default)
@@ -490,7 +490,7 @@ def analyse_report(results, meta, scenario="road"):
         ``command``, ``version``, ``runs``, ``T``, ``dt``, ``jobs``, ``wall``,
         ``sim_wall`` (the runs' wall times added up), ``seed``,
         ``road_class``, ``solver`` and optionally ``calibration``
-        (``{'scale': ...}``), as :func:`.runner.reproduce` gives them.
+        (``{'scale': ...}``), as :func:`~tceas_ctrl.reproduction.runner.reproduce` gives them.
     scenario : str, optional
 
     Returns

@@ -1,7 +1,7 @@
-"""The reproduction's report and tables, rendered from :mod:`.analysis`.
+"""The reproduction's report and tables, rendered from :mod:`~tceas_ctrl.reproduction.analysis`.
 
 ``report.md`` is written by :func:`render_report` from a
-:class:`~.analysis.ReportNumbers` (small section renderers on
+:class:`~tceas_ctrl.reproduction.analysis.ReportNumbers` (small section renderers on
 :class:`tceas_ctrl.reporting.Document`); tables 1-4 and the comparison are
 written as CSV and Markdown.
 """
@@ -311,7 +311,7 @@ def render_report(numbers):
 
 
 def write_report(results, out_dir, meta, scenario="road"):
-    """Write ``report.md`` (:func:`.analysis.analyse_report`, then :func:`render_report`)."""
+    """Write ``report.md`` (:func:`~tceas_ctrl.reproduction.analysis.analyse_report`, then :func:`render_report`)."""
     path = out_dir / "report.md"
     path.write_text(render_report(analyse_report(results, meta, scenario)).markdown())
     return path
