@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 
 from ..params import THETA_NAMES, FrictionParams
 from ..plotting import error_unit
+from ..signals.reference import PositioningReference, ServoReference
 from ..reporting import FIGURE_METADATA
 from .paper import CONTROLLERS, FIGURES
 
@@ -220,6 +221,23 @@ def _check(number):
         raise ValueError(f"number = {number!r} is not allowed: the paper's figures are 4-15")
 
 
+def _servo_note(results, scenario, number):
+    """Why a servo figure looks like its positioning twin, from the run's own command."""
+    run = results[(scenario, "servo", "ARSTC")]
+    servo = ServoReference()
+    positioning = np.asarray(PositioningReference().evaluate_many(run.time), dtype=float)
+    added = max(float(np.max(np.abs(run.signal(f"xd{a}") - positioning[i])))   # rows xdh, xda
+                for i, a in enumerate("ha"))
+    kind, _, axis, _ = FIGURES[number]
+    twin = next(n for n, (k, r, a, _) in FIGURES.items()
+                if (k, r, a) == (kind, "positioning", axis))
+    if run.time[-1] <= servo.t_switch:
+        return (f". The servo command is the positioning one over this run (its sine starts "
+                f"at t = {servo.t_switch:g} s), so this figure repeats figure {twin}.")
+    return (f". The servo command is the positioning one until t = {servo.t_switch:g} s and "
+            f"adds at most {added:.3g} rad after, so this figure resembles figure {twin}.")
+
+
 def figure(number, results, scenario="road", fig=None):
     """Draw the paper's figure `number` (4-15) from `results` of `scenario`.
 
@@ -242,7 +260,11 @@ def figure(number, results, scenario="road", fig=None):
     caption = f"Fig. {number} ({scenario} scenario): {caption}"
     if fig is None:
         fig = Figure(figsize=_SIZES[kind], layout="constrained")
-    return _DRAW[kind](results, scenario, reference, axis, caption, fig)
+    fig = _DRAW[kind](results, scenario, reference, axis, caption, fig)
+    if reference == "servo" and kind in ("errors", "inputs"):
+        _caption(fig, fig.get_suptitle().replace("\n", " ")
+                 + _servo_note(results, scenario, number))
+    return fig
 
 
 def figure_size(number):

@@ -260,3 +260,23 @@ def test_bounds_check_on_estimates_stored_on_another_grid(results):
     box = estimate_bounds({key: dataclasses.replace(run, states=longer)})
     assert not box["inside"] and box["worst"][1] == THETA_NAMES[1]
     assert np.isnan(box["worst"][2])
+
+
+
+def test_servo_figures_say_why_they_resemble_the_positioning_ones(results):
+    caption = figure(13, results).get_suptitle().replace("\n", " ")
+    assert "repeats figure 6" in caption and "its sine starts at t = 3 s" in caption
+
+
+def test_servo_note_past_the_switch_gives_the_command_added():
+    from tceas_ctrl.reproduction import RunSpec, execute
+    from tceas_ctrl.reproduction.figures import _servo_note
+    from tceas_ctrl.signals.reference import PositioningReference, ServoReference
+    run = execute(RunSpec("ARSTC", "servo", scenario="ideal", T=3.5))
+    t = run.time
+    added = np.max(np.abs(np.asarray(ServoReference().evaluate_many(t))[:2]
+                          - np.asarray(PositioningReference().evaluate_many(t))[:2]))
+    assert added > 1e-4
+    note = _servo_note({("ideal", "servo", "ARSTC"): run}, "ideal", 14)
+    assert note == (f". The servo command is the positioning one until t = 3 s and adds at "
+                    f"most {added:.3g} rad after, so this figure resembles figure 7.")
