@@ -186,7 +186,7 @@ def _digital(args, argv):
 
 
 def _linear_config(args):
-    from .linear.report import LinearReportConfig
+    from .linear.report_numbers import LinearReportConfig
     from .params import ControllerGains
     if args.config and not __import__("os").path.isfile(args.config):
         raise ValueError(f"--config {args.config!r} is not allowed: no such file")

@@ -507,7 +507,8 @@ class CompiledLoop:
             if not (finite(ins) and finite(x[block.states.start:block.states.stop])):
                 continue
             k = block.outputs.start + int(np.flatnonzero(~np.isfinite(ys))[0])
-            return (f"output {labels[k]!r} of block {block.name!r} = {float(Y[k])!r} at t = {t:.6g} s "
+            return (f"output {labels[k]!r} of block {block.name!r} = {float(Y[k])!r} at "
+                    f"t = {t:.6g} s "
                     "(its states and inputs are finite)")
         if not (finite(Y) and finite(UB) and finite(x)):
             return None                       # non-finite states: made earlier in the run

@@ -217,7 +217,8 @@ def make_block(kernel, inputs, outputs, states, name, role, *, feedthrough, init
 
     kwargs = {"states": list(states)} if states else {}    # static: leave states unset
     block = ct.nlsys(updfcn if k_upd is not None else None,
-                     outfcn if k_out is not None else None, inputs=list(inputs), outputs=list(outputs), name=name,
+                     outfcn if k_out is not None else None, inputs=list(inputs),
+                     outputs=list(outputs), name=name,
                      params={}, dt=dt, **kwargs)
     kinds = tuple(state_kinds) if state_kinds is not None else ("other",) * len(states)
     block.tceas = BlockInfo(

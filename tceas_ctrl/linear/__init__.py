@@ -13,8 +13,9 @@
   section 12;
 * :mod:`~tceas_ctrl.linear.maps` and :mod:`~tceas_ctrl.linear.plots`:
   margin maps over operating points and the plots;
-* :mod:`~tceas_ctrl.linear.report`: ``tceas-ctrl linear-report``, as analysis
-  (:func:`analyse_linear`) and rendering (:func:`render_linear`).
+* :mod:`~tceas_ctrl.linear.report_numbers` and :mod:`~tceas_ctrl.linear.report`:
+  ``tceas-ctrl linear-report``, as analysis (:func:`analyse_linear`) and
+  rendering (:func:`render_linear`).
 """
 
 from .analytic import analytic_loop, analytic_loop_system
@@ -23,8 +24,8 @@ from .linearize import (linear_blocks, linear_loop, linear_plant, loop_transfer,
 from .margins import (DEFAULT_OMEGA, NOISE_GAIN, LoopMargins, LoopRobustness,
                       disk_gain_interval, loop_margins, loop_robustness, zoh_sample_rate)
 from .maps import MarginMap, friction_slope, margin_map
-from .report import (LinearAnalysis, LinearReportConfig, analyse_linear, linear_report,
-                     render_linear)
+from .report import linear_report, render_linear
+from .report_numbers import LinearAnalysis, LinearReportConfig, analyse_linear
 from .sampled import (SampledPoint, critical_sample_rate, is_stable, sampled_linear_loop,
                       sampled_loop_transfer, sampled_margins, sampled_point, sampled_poles,
                       simulated_critical_rate)
@@ -37,6 +38,7 @@ __all__ = ["analytic_loop", "analytic_loop_system", "linear_blocks", "linear_loo
            "loop_robustness", "disk_gain_interval", "LoopPoint",
            "OperatingPointError", "frozen_point", "points_from_response",
            "static_equilibrium", "MarginMap", "margin_map", "friction_slope",
-           "LinearReportConfig", "linear_report", "LinearAnalysis", "analyse_linear", "render_linear", "SampledPoint", "sampled_point",
+           "LinearReportConfig", "linear_report", "LinearAnalysis", "analyse_linear",
+           "render_linear", "SampledPoint", "sampled_point",
            "sampled_linear_loop", "sampled_poles", "sampled_loop_transfer", "sampled_margins",
            "critical_sample_rate", "simulated_critical_rate", "is_stable"]

@@ -318,7 +318,7 @@ def disk_gain_interval(alpha):
 
 
 def _peak(f, omega, values):
-    """``(sup, w, at_edge)`` of ``f(w)`` sampled as `values` on `omega`, refined near the maximum."""
+    """``(sup, w, at_edge)`` of ``f(w)`` sampled as `values` on `omega`, refined at the maximum."""
     k = int(np.argmax(values))
     if k == 0 or k == omega.size - 1:
         return float(values[k]), float(omega[k]), True

@@ -1,10 +1,15 @@
 """The paper's study (section 4) reproduced: figures 4-15, tables 1-4, a report.
 
 Run it with ``tceas-ctrl reproduce --out DIR`` or :func:`reproduce`. One
-module per stage: :mod:`~tceas_ctrl.reproduction.runs` (one run), :mod:`~tceas_ctrl.reproduction.runner` (the study),
-:mod:`~tceas_ctrl.reproduction.figures`, :mod:`~tceas_ctrl.reproduction.analysis` (every number of the tables and the report)
-and :mod:`~tceas_ctrl.reproduction.report` (rendering and writing them); :mod:`~tceas_ctrl.reproduction.paper` holds the
-paper's own numbers.
+module per stage:
+
+* :mod:`~tceas_ctrl.reproduction.runs`: one run;
+* :mod:`~tceas_ctrl.reproduction.runner`: the study;
+* :mod:`~tceas_ctrl.reproduction.figures`: figures 4-15;
+* :mod:`~tceas_ctrl.reproduction.analysis`: every number of the tables and
+  the report;
+* :mod:`~tceas_ctrl.reproduction.report`: rendering and writing them;
+* :mod:`~tceas_ctrl.reproduction.paper`: the paper's own numbers.
 """
 
 from .paper import FIGURES, PAPER_TABLES, TABLE_RUNS

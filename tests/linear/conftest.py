@@ -2,7 +2,8 @@
 
 import pytest
 
-from tceas_ctrl.linear.report import LinearReportConfig, linear_report
+from tceas_ctrl.linear.report import linear_report
+from tceas_ctrl.linear.report_numbers import LinearReportConfig
 
 #: A small report's config: two points (at rest, moving) and a 2 x 2 margin map.
 SMALL_CONFIG = dict(points=[(0.1, 0.6, 0.0, 0.0), (0.3, 0.6, 0.2, 0.2)], qh_grid=[0.0, 0.4],

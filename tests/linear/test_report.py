@@ -12,8 +12,8 @@ from tceas_ctrl.linear import analytic_loop_system, loop_margins
 from tceas_ctrl.linear.maps import margin_map
 from tceas_ctrl.linear.margins import NOISE_GAIN
 from tceas_ctrl.linear.plots import bode_figure, friction_slope_figure, margin_map_figure
-from tceas_ctrl.linear.report import (PLANT_SPEEDS, LinearAnalysis, analyse_linear,
-                                      interpretation, render_linear)
+from tceas_ctrl.linear.report import interpretation, render_linear
+from tceas_ctrl.linear.report_numbers import PLANT_SPEEDS, LinearAnalysis, analyse_linear
 from tceas_ctrl.reporting import Document
 
 
@@ -191,7 +191,7 @@ def test_csv_rows_hold_no_margins_of_unstable_loops():
     from tceas_ctrl.linear import analytic_loop
     from tceas_ctrl.linear.maps import MarginMap
     from tceas_ctrl.linear.margins import loop_robustness
-    from tceas_ctrl.linear.report import LoopRow
+    from tceas_ctrl.linear.report_numbers import LoopRow
     L = ct.ss(ct.tf([10.0], [1.0, -1.0, 0.0]))           # closed loop s^2 - s + 10: unstable
     m = loop_margins(L)
     assert m.delay_margin < 0                             # what must not be printed
