@@ -31,7 +31,7 @@ import math
 import control as ct
 import numpy as np
 
-from ._validation import check_choice, uniform_grid
+from ._validation import MAX_GRID_POINTS, check_choice, uniform_grid
 from .engine import compile_loop
 from .simulation import SimulationError
 from .wiring import SampledLoop, check_initial_state, sampled_initial_state
@@ -133,6 +133,11 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     t0, T, grid = uniform_grid(t0, T, dt)
     Ts = loop.Ts
     n_samples = max(1, math.ceil((T - t0) / Ts - 1e-9))
+    if n_samples > MAX_GRID_POINTS:
+        raise ValueError(f"T - t0 = {T - t0!r} s at {1.0 / Ts:g} Hz gives {n_samples} samples, "
+                         f"above the {MAX_GRID_POINTS} allowed (every sample of the digital "
+                         "signals is kept, and the sources are tabulated for every stage): "
+                         "split the run")
 
     cont, dig = compile_loop(loop.continuous), compile_loop(loop.digital)
     if X0 is None:

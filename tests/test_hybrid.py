@@ -150,3 +150,10 @@ def test_sampled_loop_refuses_a_continuous_user_reference():
         tc.blocks.REFERENCE_SIGNALS), name="mine")
     with pytest.raises(ValueError, match="'mine' is continuous-time"):
         tc.sampled_loop("ARC", ref)
+
+
+def test_too_many_samples_are_refused_before_allocating():
+    loop = tc.sampled_loop("ARC", digital=tc.DigitalParams(rate=10000.0))
+    with pytest.raises(ValueError, match=r"T - t0 = 300.0 s at 10000 Hz gives 3000000 samples, "
+                                         r"above the 2000001 allowed"):
+        tc.simulate_sampled(loop, T=300.0, dt=1.0)
