@@ -33,6 +33,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .._validation import MAX_GRID_POINTS
 from ..params import DigitalParams, FrictionParams, PlantParams
 
 __all__ = ["CampaignSpec", "Distribution", "DEFAULT_SPEC", "load_spec", "SpecError"]
@@ -218,9 +219,18 @@ class CampaignSpec:
             raise SpecError(f"digital = {digital!r} is not allowed: must be a table of "
                             "DigitalParams fields")
         try:
-            DigitalParams.from_dict(digital)
+            digital_params = DigitalParams.from_dict(digital)
         except (TypeError, ValueError) as exc:
             raise SpecError(f"digital: {exc}") from None
+        # what simulate and simulate_sampled would refuse in every run: refuse it here
+        points = round(T / dt) + 1
+        if points > MAX_GRID_POINTS:
+            raise SpecError(f"T = {T!r}, dt = {dt!r} give {points} grid points per run, above "
+                            f"the {MAX_GRID_POINTS} allowed: use a larger dt or a shorter T")
+        samples = math.ceil(T * digital_params.rate - 1e-9)
+        if merged["implementation"] == "digital" and samples > MAX_GRID_POINTS:
+            raise SpecError(f"T = {T!r} at {digital_params.rate:g} Hz gives {samples} samples "
+                            f"per run, above the {MAX_GRID_POINTS} allowed: use a shorter T")
         scale = merged["gain_scale"]
         if scale != "design":
             scale = _number("gain_scale", scale)

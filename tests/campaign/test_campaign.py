@@ -93,6 +93,10 @@ def test_another_spec_in_the_same_directory_is_refused(one_job):
      r"uncertain.road.class: must be a choice"),
     ({"digital": {"rate": -1}}, r"digital: DigitalParams.rate = -1"),
     ({"T": 0.25, "dt": 0.1}, r"T a whole multiple of dt"),
+    ({"T": 1e5}, r"T = 100000.0, dt = 0.001 give 100000001 grid points per run, above the "
+                 r"2000001 allowed"),
+    ({"T": 300.0, "dt": 1.0, "implementation": "digital"},
+     r"T = 300.0 at 10000 Hz gives 3000000 samples per run, above the 2000001 allowed"),
 ])
 def test_spec_errors_name_the_field(data, match):
     with pytest.raises(SpecError, match=match):
