@@ -29,7 +29,8 @@ Signals with the same name are connected by :func:`control.interconnect`;
 from ._base import (COMMANDED_VOLTAGES, CONTROL_INPUTS, DELAYED_VOLTAGES, DISTURBANCE_TORQUES,
                     ERRORS, ESTIMATED_SPEEDS, FRICTION_TORQUES, MEASURED_ANGLES,
                     MEASURED_ERRORS, PLANT_INPUTS, PLANT_STATES, REFERENCE_SIGNALS, ROLES,
-                    SATURATION_FLAGS, STATE_KINDS, THETA_HAT, BlockInfo, Kernel, block_info)
+                    SATURATION_FLAGS, STATE_KINDS, THETA_HAT, BlockInfo, IgnoredParamsWarning,
+                    Kernel, block_info)
 from .adaptation import adaptation_block
 from .controller import controller_block
 from .digital import (delay_block, digital_adaptation_block, digital_controller_block,
@@ -45,7 +46,7 @@ __all__ = [
     "plant_block", "tanh_friction_block", "coulomb_viscous_friction_block",
     "lugre_friction_block", "reference_block", "controller_block", "adaptation_block",
     "disturbance_block", "road_block", "vehicle_block", "road_vehicle_block", "mount_load_block",
-    "road_disturbance", "BlockInfo", "Kernel", "block_info", "ROLES", "STATE_KINDS",
+    "road_disturbance", "BlockInfo", "Kernel", "block_info", "IgnoredParamsWarning", "ROLES", "STATE_KINDS",
     "REFERENCE_SIGNALS", "PLANT_STATES", "PLANT_INPUTS", "FRICTION_TORQUES",
     "DISTURBANCE_TORQUES", "CONTROL_INPUTS", "ERRORS", "THETA_HAT",
     "encoder_block", "speed_estimator_block", "digital_controller_block",

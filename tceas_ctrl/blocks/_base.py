@@ -17,13 +17,15 @@ it (None for a block that is not ours).
 
 import dataclasses
 import types
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
 import control as ct
 import numpy as np
 
-__all__ = ["BlockInfo", "Kernel", "block_info", "ROLES", "STATE_KINDS"]
+__all__ = ["BlockInfo", "Kernel", "block_info", "ROLES", "STATE_KINDS",
+           "IgnoredParamsWarning"]
 
 #: Outputs of a reference block: angle, speed and acceleration per axis.
 REFERENCE_SIGNALS = ("xdh", "xda", "vdh", "vda", "adh", "ada")
@@ -179,14 +181,24 @@ def parameter_names(obj, depth=3):
     return names
 
 
-def _refuse_params(name, params, own):
-    """python-control passed ``params`` naming this block's parameters: refuse, not ignore."""
+class IgnoredParamsWarning(UserWarning):
+    """python-control passed ``params`` that name a block's own parameters; they are ignored."""
+
+
+def _warn_params(name, params, own):
+    """Say once per block that python-control ``params`` naming its parameters are ignored.
+
+    A warning, not an error: python-control hands every block of a diagram the
+    merged params of all its blocks, so the names may come from a user's block
+    rather than from a ``params=`` argument, and nothing here can tell which.
+    """
     hit = sorted(own.intersection(params))
-    raise ValueError(
-        f"params {hit} reached block {name!r}, but tceas-ctrl blocks take no python-control "
-        "params (the values would be ignored): their parameters are bound when the block is "
-        "built, e.g. closed_loop(..., plant_params=PlantParams(...)) or "
-        "plant_block(plant_params=...); build a new loop instead of passing params=")
+    warnings.warn(IgnoredParamsWarning(
+        f"params {hit} reached block {name!r} and are ignored: tceas-ctrl blocks bind their "
+        "parameters when they are built, e.g. closed_loop(..., plant_params=PlantParams(...)) "
+        "or plant_block(plant_params=...); build a new loop instead of passing params= (if "
+        "another block of the diagram has parameters of these names, this warning is about "
+        "them and can be ignored)"), stacklevel=3)
 
 
 def make_block(kernel, inputs, outputs, states, name, role, *, feedthrough, initial_state=None,
@@ -202,17 +214,22 @@ def make_block(kernel, inputs, outputs, states, name, role, *, feedthrough, init
     k_out, k_upd = kernel.output, kernel.update
 
     # python-control hands every block of an interconnect the merged params of all
-    # blocks (a user's block may have some) plus those of the call: refuse those that
-    # name one of this block's own parameters, which would otherwise be ignored
+    # blocks (a user's block may have some) plus those of the call: say so when some
+    # name one of this block's own parameters, which are ignored
     own = frozenset(parameter_names(params) | parameter_names(law))
+    warned = []        # once per block: the warning changes no output
+
+    def check(params):
+        if params and not warned and not own.isdisjoint(params):
+            warned.append(True)
+            _warn_params(name, params, own)
+
     def updfcn(t, x, u, params):
-        if params and not own.isdisjoint(params):
-            _refuse_params(name, params, own)
+        check(params)
         return np.array(k_upd(t, x.tolist(), u.tolist()), dtype=float)
 
     def outfcn(t, x, u, params):
-        if params and not own.isdisjoint(params):
-            _refuse_params(name, params, own)
+        check(params)
         return np.array(k_out(t, x.tolist(), u.tolist()), dtype=float)
 
     kwargs = {"states": list(states)} if states else {}    # static: leave states unset

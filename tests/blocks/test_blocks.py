@@ -1,13 +1,15 @@
 """Blocks: named signals, own parameters, same math as the pure functions."""
 
 import math
+import warnings
 
 import control as ct
 import numpy as np
 import pytest
 
+import tceas_ctrl as tc
 from tceas_ctrl.blocks import (CONTROL_INPUTS, ERRORS, PLANT_INPUTS, PLANT_STATES,
-                               REFERENCE_SIGNALS, THETA_HAT, adaptation_block,
+                               REFERENCE_SIGNALS, IgnoredParamsWarning, THETA_HAT, adaptation_block,
                                controller_block, coulomb_viscous_friction_block,
                                disturbance_block, lugre_friction_block, plant_block,
                                reference_block, tanh_friction_block)
@@ -52,21 +54,36 @@ def test_two_blocks_with_different_parameters_keep_their_own():
     out = both.output(0.0, [], w)
     assert out[0] == pytest.approx(friction_torque(w, weak.tceas.params)[0])
     assert out[1] == pytest.approx(friction_torque(w)[0])
-    # and python-control's params argument is refused, not silently ignored
-    with pytest.raises(ValueError, match=r"params \['fs1'\] reached block 'weak', but "
-                       "tceas-ctrl blocks take no python-control params"):
-        both.output(0.0, [], w, params={"fs1": 0.0})
+    # python-control's params argument cannot change a block: it says so, once
+    with pytest.warns(IgnoredParamsWarning, match=r"params \['fs1'\] reached block "
+                      r"'(weak|strong)' and are ignored"):
+        again = both.output(0.0, [], w, params={"fs1": 0.0})
+    np.testing.assert_array_equal(out, again)
     # names that are none of the blocks' parameters belong to other (user) blocks
-    np.testing.assert_array_equal(out, both.output(0.0, [], w, params={"k": 5.0}))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        np.testing.assert_array_equal(out, both.output(0.0, [], w, params={"k": 5.0}))
 
 
-def test_params_of_input_output_response_are_refused():
+def test_params_of_input_output_response_are_ignored_with_a_warning():
     loop = closed_loop("ARC", "positioning")
-    with pytest.raises(ValueError, match="take no python-control params"):
-        ct.input_output_response(loop, np.linspace(0.0, 0.01, 3), 0.0, initial_state(loop),
-                                 params={"mh": 2.0})
-    with pytest.raises(ValueError, match="take no python-control params"):
-        ct.linearize(loop, initial_state(loop), [], params={"mh": 2.0})
+    t = np.linspace(0.0, 0.01, 3)
+    plain = ct.input_output_response(loop, t, 0.0, initial_state(loop))
+    with pytest.warns(IgnoredParamsWarning, match="build a new loop instead of passing params="):
+        passed = ct.input_output_response(loop, t, 0.0, initial_state(loop), params={"mh": 2.0})
+    np.testing.assert_array_equal(plain.outputs, passed.outputs)
+
+
+def test_a_user_block_with_params_runs_on_both_engines():
+    """python-control hands its params to every block: a warning at most, never a failure."""
+    user = ct.nlsys(None, lambda t, x, u, params: [params["k1"], 0.0, 0.0, 0.0], inputs=[],
+                    outputs=["dh", "da", "fc", "fs"], params={"k1": 1.0}, name="user")
+    loop = closed_loop("ARC", "positioning", disturbance=user)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IgnoredParamsWarning)
+        compiled = tc.simulate(loop, T=0.01)
+        interconnect = tc.simulate(loop, T=0.01, engine="interconnect")
+    np.testing.assert_allclose(compiled.outputs, interconnect.outputs, rtol=1e-7, atol=1e-9)
 
 
 def test_plant_block_is_forward_dynamics(rng):
