@@ -111,7 +111,7 @@ print(tc.tracking_metrics(run))
 #    what factor does the RMS change from one class to the next, and does
 #    ``iso8608_psd`` explain it?
 # 2. Halve the speed: ``tc.blocks.road_disturbance(seed=0,
-#    vehicle=VehicleParams(speed=15 / 3.6))`` (``from tceas_ctrl.model.vehicle
+#    vehicle_params=VehicleParams(speed=15 / 3.6))`` (``from tceas_ctrl.model.vehicle
 #    import VehicleParams``). Which of ``dh`` and ``da`` falls more, and does
 #    the vertical error follow?
 # 3. Use ``n_bins=50`` and ``n_bins=400`` in ``RoadProfile``: how closely does

@@ -45,6 +45,15 @@ def as_vector(name, value, length):
     return tuple(float(v) for v in as_array(name, value, (length,)))
 
 
+def _holds_text_or_bool(value):
+    """Whether nested lists or tuples hold a string or a boolean anywhere."""
+    if isinstance(value, (str, bytes, bool, np.bool_)):
+        return True
+    if isinstance(value, (list, tuple)):
+        return any(_holds_text_or_bool(v) for v in value)
+    return isinstance(value, np.ndarray) and value.dtype.kind in "USb"
+
+
 def as_array(name, value, shape):
     """Return `value` as a finite float array of `shape`, or raise naming `name`.
 
@@ -57,14 +66,9 @@ def as_array(name, value, shape):
                         "strings or booleans")
     if isinstance(value, np.ndarray) and value.dtype.kind in "USb":
         raise TypeError(f"{name} has dtype {value.dtype}: must be real numbers")
-    if isinstance(value, (list, tuple)):
-        try:
-            kind = np.asarray(value).dtype.kind      # nested lists: strings or booleans inside
-        except (TypeError, ValueError):
-            kind = "O"
-        if kind in "USb":
-            raise TypeError(f"{name} = {value!r} is not allowed: must be real numbers, not "
-                            "strings or booleans")
+    if isinstance(value, (list, tuple)) and _holds_text_or_bool(value):
+        raise TypeError(f"{name} = {value!r} is not allowed: must be real numbers, not "
+                        "strings or booleans")
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

@@ -205,8 +205,6 @@ MAX_T = 100.0
 #: Shortest horizon of ``reproduce``, s: 100 points of the 1 ms grid, below which the
 #: tables would be statistics of the first milliseconds of the transient.
 MIN_T = 0.1
-#: The paper's horizon, s: the calibrated scenario fits its table-1 Me, taken over 10 s.
-PAPER_T = 10.0
 
 
 def _check_reproduce(args):
@@ -217,17 +215,18 @@ def _check_reproduce(args):
     if args.T < MIN_T:
         raise ValueError(f"--T {args.T!r} is not allowed: must be >= {MIN_T:g} s (at least "
                          f"{MIN_T / 1e-3:.0f} samples of the 1 ms grid per metric)")
-    if args.calibrated and args.T != PAPER_T:
+    from .reproduction.paper import PAPER_HORIZON   # the calibrated scale fits a 10 s Me
+    if args.calibrated and args.T != PAPER_HORIZON:
         raise ValueError(f"--calibrated with --T {args.T:g} is not allowed: the calibrated "
                          f"scale fits the paper's table-1 Me, which is taken over the paper's "
-                         f"{PAPER_T:g} s; use --T {PAPER_T:g}")
-    if args.T <= 3.0:
-        print(f"tceas-ctrl: warning: --T {args.T:g} s ends before 3 s, where the servo command "
-              "departs from the positioning one: tables 3 and 4 will repeat tables 1 and 2 "
-              "(the report says so)", file=sys.stderr)
+                         f"{PAPER_HORIZON:g} s; use --T {PAPER_HORIZON:g}")
     if abs(args.T / 1e-3 - round(args.T / 1e-3)) > 1e-9 * args.T / 1e-3:
         raise ValueError(f"--T {args.T!r} is not allowed: must be a whole multiple of the "
                          "1 ms output grid")
+    if args.T <= 3.0:
+        print(f"tceas-ctrl: warning: --T {args.T:g} s ends by 3 s, where the servo command "
+              "departs from the positioning one: tables 3 and 4 will repeat tables 1 and 2 "
+              "(the report says so)", file=sys.stderr)
 
 
 def main(argv=None):

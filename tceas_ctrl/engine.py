@@ -486,7 +486,7 @@ class CompiledLoop:
         -------
         str or None
             For example ``"output 'dh' of block 'mydist' = nan at t = 0.0054 s
-            (its inputs are finite)"``; None if every signal is finite.
+            (its states and inputs are finite)"``; None if every signal is finite.
         """
         x = np.asarray(x, dtype=float).reshape(-1)
         U = None if u is None else np.asarray(u, dtype=float).reshape(-1, 1)

@@ -53,10 +53,17 @@ def _cells(row, digits):
     return [format_number(c, digits) for c in row]
 
 
+def _markdown_cell(text):
+    """A cell's text with its pipes escaped (a note such as '|z| = 1.2' would split it)."""
+    return str(text).replace("|", "\\|")
+
+
 def markdown_table(header, rows, digits=4):
     """A Markdown (pipe) table, cells formatted by :func:`format_number`."""
-    lines = ["| " + " | ".join(str(h) for h in header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(_cells(row, digits)) + " |" for row in rows]
+    lines = ["| " + " | ".join(_markdown_cell(h) for h in header) + " |",
+             "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(_markdown_cell(c) for c in _cells(row, digits)) + " |"
+              for row in rows]
     return "\n".join(lines)
 
 

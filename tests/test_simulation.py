@@ -243,10 +243,18 @@ def test_a_huge_adaptation_gain_is_named_in_the_failure():
 
 
 def test_first_nonfinite_names_a_state_derivative():
-    loop = tc.closed_loop("ARSTC", "positioning")
-    compiled = tc.compile_loop(loop)
-    x = tc.initial_state(loop, 0.5)
-    assert compiled.first_nonfinite(0.5, x) is None
+    import control as ct
+    # a user's disturbance with one state whose derivative turns NaN (its output stays finite)
+    user = ct.nlsys(lambda t, x, u, p: [math.nan if t > 0.25 else 0.0],
+                    lambda t, x, u, p: [x[0], 0.0, 0.0, 0.0], inputs=[], states=["s"],
+                    outputs=["dh", "da", "fc", "fs"], name="user")
+    loop = tc.closed_loop("ARSTC", "positioning", disturbance=user)
+    compiled = tc.compile_loop(loop, feedthrough={"user": False})
+    x = np.append(tc.initial_state(tc.closed_loop("ARSTC", "positioning"), 0.5), 0.0)
+    assert compiled.first_nonfinite(0.1, x) is None
+    assert compiled.first_nonfinite(0.5, x) == ("derivative of state 'user_s' of block 'user' "
+                                                "is not finite at t = 0.5 s (its states and "
+                                                "inputs are finite)")
     # a NaN state is not made by a block at this instant: nothing to blame here
     bad = x.copy()
     bad[0] = math.nan

@@ -76,7 +76,7 @@ class _HarmonicSum:
         return out
 
 
-def road_block(road_profile=None, vehicle_params=None, name="road"):
+def road_block(road_profile=None, *, vehicle_params=None, name="road"):
     """Road heights under the eight wheels as a block with no inputs.
 
     Parameters
@@ -173,7 +173,7 @@ def _steady_state(A, B, U, omega):
                             for i, w in enumerate(omega)])
 
 
-def road_vehicle_block(road_profile=None, vehicle_params=None, name="road_vehicle"):
+def road_vehicle_block(road_profile=None, *, vehicle_params=None, name="road_vehicle"):
     """Road and vehicle in closed form: the hull's periodic steady-state motion.
 
     Parameters
@@ -198,7 +198,7 @@ def road_vehicle_block(road_profile=None, vehicle_params=None, name="road_vehicl
     For a diagram where something does feed back, use the state-space
     :func:`vehicle_block`.
     """
-    road = road_block(road_profile, vehicle_params)
+    road = road_block(road_profile, vehicle_params=vehicle_params)
     vehicle = road.tceas.extra["vehicle_params"]
     A, B, C, D = vehicle_matrices(vehicle)
     U, omega = road.tceas.extra["harmonics"](0.0)
@@ -209,7 +209,8 @@ def road_vehicle_block(road_profile=None, vehicle_params=None, name="road_vehicl
                       params=vehicle, extra={"road_profile": road.tceas.params})
 
 
-def mount_load_block(plant_params=None, vehicle_params=None, fc=0.0, fs=0.0, name="mount_loads"):
+def mount_load_block(plant_params=None, *, vehicle_params=None, fc=0.0, fs=0.0,
+                     name="mount_loads"):
     """Disturbance torques on the axes from the hull's motion.
 
     Parameters
@@ -294,7 +295,7 @@ def road_disturbance(road_class="E", seed=0, *, plant_params=None, vehicle_param
     vehicle = instance_or_default("vehicle_params", vehicle_params, VehicleParams)
     profile = RoadProfile(road_class, seed=seed, n_bins=n_bins, coherence=coherence,
                           scale=scale)
-    loads = mount_load_block(plant_params, vehicle, fc=fc, fs=fs)
+    loads = mount_load_block(plant_params, vehicle_params=vehicle, fc=fc, fs=fs)
     if model == "closed_form":
-        return [road_vehicle_block(profile, vehicle), loads]
-    return [road_block(profile, vehicle), vehicle_block(vehicle), loads]
+        return [road_vehicle_block(profile, vehicle_params=vehicle), loads]
+    return [road_block(profile, vehicle_params=vehicle), vehicle_block(vehicle), loads]

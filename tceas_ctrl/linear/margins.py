@@ -264,7 +264,8 @@ class LoopRobustness:
         The phase it guarantees, ``+- 2 atan(alpha / 2)``, deg.
     bandwidth : float
         Closed-loop bandwidth, rad/s: the lowest frequency at which ``|T|``
-        falls below ``1/sqrt(2)`` (-3 dB); NaN if it does not in the grid.
+        falls below ``1/sqrt(2)`` (-3 dB); NaN if it does not in the grid,
+        or if ``|T|`` is below -3 dB already at the grid's first frequency.
     at_edge : tuple of str
         Names of the peaks (``'ms'``, ``'mt'``, ``'disk'``) found at an end
         of the grid: the supremum is then approached there (e.g. ``|S| -> 1``
@@ -311,7 +312,8 @@ def disk_gain_interval(alpha):
     >>> disk_gain_interval(1.0)
     (0.3333333333333333, 3.0)
     """
-    alpha = check_range("alpha", alpha, 0.0)
+    if not (isinstance(alpha, float) and alpha == math.inf):
+        alpha = check_range("alpha", alpha, 0.0)
     if alpha >= 2.0:
         return 0.0, math.inf
     return (2.0 - alpha) / (2.0 + alpha), (2.0 + alpha) / (2.0 - alpha)
@@ -381,6 +383,8 @@ def loop_robustness(L, omega=None):
     dmax, wd, edge_d = _peak(d_of, omega, np.abs(S - 0.5))
     alpha = 1.0 / dmax
     below = np.flatnonzero((np.abs(T[:-1]) >= math.sqrt(0.5)) & (np.abs(T[1:]) < math.sqrt(0.5)))
+    if abs(T[0]) < math.sqrt(0.5):
+        below = below[:0]        # |T| starts below -3 dB: no bandwidth to speak of
     if below.size:
         k = int(below[0])
         bandwidth = brentq(lambda w: t_of(w) - math.sqrt(0.5), omega[k], omega[k + 1],

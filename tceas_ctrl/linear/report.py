@@ -181,10 +181,10 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
     doc.para("S = 1/(1 + L), T = L/(1 + L), peaks on the same grid, refined between "
              "neighbours. The balanced disk margin (skew 0) is alpha = 1/max|S - 1/2| "
              "(Seiler, Packard and Gahinet, 'An introduction to disk margins', IEEE Control "
-             "Systems Magazine 40(5), 2020): the loop stays stable under any simultaneous gain "
-             "change in [(2 - alpha)/(2 + alpha), (2 + alpha)/(2 - alpha)] and phase change "
-             "within +-2 atan(alpha/2). Bandwidth: the lowest frequency where |T| falls below "
-             "-3 dB. '(end)': found at the grid's end, the supremum is approached there (|S| "
+             "Systems Magazine 40(5), 2020): the loop stays stable under any gain change "
+             "alone in [(2 - alpha)/(2 + alpha), (2 + alpha)/(2 - alpha)], any phase change "
+             "alone within +-2 atan(alpha/2), and any joint change inside the disk those "
+             "bound. Bandwidth: the lowest frequency where |T| falls below -3 dB. '(end)': found at the grid's end, the supremum is approached there (|S| "
              "tends to 1 as the frequency grows for a strictly proper loop), not reached "
              "inside.")
 
@@ -325,14 +325,18 @@ def interpretation(analysis):
                    f"destabilises the {'vertical' if worst.break_at == 'uh' else 'horizontal'}"
                    " axis.")
         alphas = [r.robustness.disk_alpha for r in valid]
+        bandwidths = [r.robustness.bandwidth for r in valid]
+        if np.all(np.isnan(bandwidths)):
+            bandwidths = [math.nan]
         weakest = min(valid, key=lambda r: r.robustness.disk_alpha).robustness
         out.append(f"The balanced disk margins are alpha = {_f(min(alphas))} to "
-                   f"{_f(max(alphas))}: every loop tolerates a simultaneous gain change in "
-                   f"[{_f(weakest.disk_gain[0])}, {_f(weakest.disk_gain[1])}] and phase "
-                   f"change of +-{_f(weakest.disk_phase)} deg; Mt is at most "
+                   f"{_f(max(alphas))}: every loop tolerates a gain change alone in "
+                   f"[{_f(weakest.disk_gain[0])}, {_f(weakest.disk_gain[1])}], a phase "
+                   f"change alone of +-{_f(weakest.disk_phase)} deg, or a joint change inside "
+                   "that disk; Mt is at most "
                    f"{_f(max(r.robustness.mt for r in valid))} and the closed-loop bandwidth "
-                   f"is {_f(min(r.robustness.bandwidth for r in valid) / (2 * math.pi))} to "
-                   f"{_f(max(r.robustness.bandwidth for r in valid) / (2 * math.pi))} Hz.")
+                   f"is {_f(np.nanmin(bandwidths) / (2 * math.pi))} to "
+                   f"{_f(np.nanmax(bandwidths) / (2 * math.pi))} Hz.")
 
     rates = a.analytic_zoh_rates
     missing = [ax for ax in "ha" if a.analytic_margins[ax].note]
@@ -371,9 +375,13 @@ def interpretation(analysis):
     text += (f". The open-loop plant with friction (qh = {qh0:g}, qa = {qa0:g} rad, both axes "
              f"at the speed) is {poles}. Beside the damping the loop imposes ((k1 + k2 + k2s) "
              f"M_ii = {a.loop_damping[0]:.2g} and {a.loop_damping[1]:.2g} N m s/rad) these "
-             f"slopes are small (at most "
-             f"{max(np.abs(s[i]).max() / a.loop_damping[i] for i in (0, 1)):.1e} of it), "
-             "which is why the margins hardly move with the speed.")
+             f"slopes are at most "
+             f"{max(np.abs(s[i]).max() / a.loop_damping[i] for i in (0, 1)):.1e} of it")
+    map_pm = [m.phase_margin for m in _map_rows(a.margin_map) if not m.note]
+    if map_pm:
+        text += (f"; over the margin map, speeds included, the phase margin spans "
+                 f"{_f(max(map_pm) - min(map_pm), 3)} deg")
+    text += "."
     out.append(text)
     return out
 

@@ -99,7 +99,7 @@ class MountLoads:
         return dh, da
 
 
-def mount_torques(q, hull, plant_params=None, vehicle_params=None):
+def mount_torques(q, hull, *, plant_params=None, vehicle_params=None):
     """Disturbance torques ``[dh, da]`` from hull motion, N m.
 
     Parameters

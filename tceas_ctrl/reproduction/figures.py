@@ -37,7 +37,9 @@ _CAPTION_CHARS_PER_INCH = 11
 
 
 def scaled_unit(values, unit):
-    """``(scale, label)`` that shows `values` (in `unit`) as 0.1 to 100 with an SI prefix.
+    """``(scale, label)`` that shows small `values` (in `unit`) from 0.1 up, with an SI prefix.
+
+    Prefixes go down to femto; values of 0.1 and more keep the bare unit.
 
     For differences far below the signals' own size (pico- or femto-radians);
     the error axes themselves use :func:`tceas_ctrl.plotting.error_unit`.
@@ -116,8 +118,9 @@ def _difference_panel(ax, results, scenario, reference, name, unit):
     ax.plot(x.time, scale * diff, color="k", lw=0.7)
     ax.set_ylabel(f"ARSTC - ARSC\n({label})")
     share = biggest / peak if peak else float("nan")
-    title = (f"ARSTC and ARSC coincide to within {scale * biggest:.3g} {label}, "
-             f"{share:.2g} of ARSTC's peak |{name}|")
+    from .analysis import TIE       # here: analysis imports this module
+    title = (f"largest |ARSTC - ARSC| {scale * biggest:.3g} {label}, {share:.2g} of ARSTC's "
+             f"peak |{name}|" + (" (they coincide)" if share < TIE else ""))
     moved = _largest_estimate_change(x)
     if moved is not None:       # why: ARSTC's friction feed-forward is its estimates
         title += f"; ARSTC's estimates move by at most {moved:.2g} in the run"

@@ -23,10 +23,11 @@ def test_readme_lists_every_option(command):
                           capture_output=True, text=True, env={**os.environ, "COLUMNS": "100"},
                           timeout=120)
     assert done.returncode == 0, done.stderr
-    options = set(re.findall(r"^\s{2}(--[a-z][a-z0-9-]*)", done.stdout, re.MULTILINE))
+    options = set(re.findall(r"^\s{2}(--[A-Za-z][A-Za-z0-9-]*)", done.stdout, re.MULTILINE))
     options.discard("--help")
     assert options, "no option found in the --help text"
-    listed = set(re.findall(r"^\| `(--[a-z][a-z0-9-]*)", readme_section(command), re.MULTILINE))
+    listed = set(re.findall(r"^\| `(--[A-Za-z][A-Za-z0-9-]*)", readme_section(command),
+                            re.MULTILINE))
     assert options == listed, (f"options of {command} missing from the README: "
                                f"{sorted(options - listed)}; listed but gone: "
                                f"{sorted(listed - options)}")

@@ -88,10 +88,13 @@ def test_noise_is_no_lower_gain_margin_and_unstable_loops_print_no_margins(analy
             assert "is numerical noise" in r["note"] or "are numerical noise" in r["note"]
         if r["note"].startswith("the closed loop is unstable"):
             assert all(r[k] == "-" for k in ("PM (deg)", "delay margin (us)", "GM"))
-    for row in analysis.loops:
-        if not row.margins.stable:
-            assert row.note.startswith("the closed loop is unstable (a pole at Re s = +")
-            assert not row.valid and math.isnan(row.zoh_rate)
+    unstable = [row for row in analysis.loops if not row.margins.stable]
+    for row in unstable:
+        assert row.note.startswith("the closed loop is unstable (a pole at Re s = +")
+        assert not row.valid and math.isnan(row.zoh_rate)
+    # the small report has unstable rows (its moving point with the other axis open), so the
+    # checks above ran; noise margins are tested on a loop built for it (test_robustness.py)
+    assert unstable
 
 
 def test_robustness_table_matches_the_analysis(analysis, markdown):

@@ -115,3 +115,14 @@ def test_an_unstable_discrete_loop_is_said_so():
                      np.logspace(-1, math.log10(math.pi / 1e-3 * 0.999), 500))
     assert not m.stable and m.discrete
     assert m.note == "the closed loop is unstable (a pole at |z| = 3.5)"
+
+
+def test_no_bandwidth_when_the_closed_loop_starts_below_3_db():
+    """|T(0)| = 1/3 here: a resonance lifting |T| above -3 dB later is no bandwidth."""
+    L = ct.ss(ct.tf([50.0], [1.0, 0.2, 100.0]))
+    r = loop_robustness(L)
+    assert math.isnan(r.bandwidth)
+
+
+def test_disk_gain_interval_of_an_infinite_alpha():
+    assert disk_gain_interval(math.inf) == (0.0, math.inf)

@@ -84,7 +84,8 @@ def test_speed_and_delay_in_the_road_block():
     vehicle = VehicleParams()
     fast = VehicleParams(speed=2 * vehicle.speed)
     road = RoadProfile(seed=5)
-    slow_block, fast_block = road_block(road, vehicle), road_block(road, fast)
+    slow_block = road_block(road, vehicle_params=vehicle)
+    fast_block = road_block(road, vehicle_params=fast)
     for t in (0.3, 1.7, 4.0):
         # twice the speed: the same road in half the time
         np.testing.assert_allclose(fast_block.output(t, [], []),
