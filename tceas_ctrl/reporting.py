@@ -26,6 +26,15 @@ def format_number(x, digits=4):
     Strings pass through, integers (not bools) print in full, booleans as
     'yes'/'no'.
 
+    Parameters
+    ----------
+    x : object
+    digits : int, optional
+
+    Returns
+    -------
+    str
+
     Examples
     --------
     >>> format_number(0.000123456), format_number(float('nan')), format_number(12)
@@ -59,7 +68,21 @@ def _markdown_cell(text):
 
 
 def markdown_table(header, rows, digits=4):
-    """A Markdown (pipe) table, cells formatted by :func:`format_number`."""
+    """A Markdown (pipe) table, cells formatted by :func:`format_number`.
+
+    Parameters
+    ----------
+    header : sequence
+        Column titles.
+    rows : sequence of sequence
+        Cells, numbers or text; pipes in them are escaped.
+    digits : int, optional
+        Significant digits of numbers.
+
+    Returns
+    -------
+    str
+    """
     lines = ["| " + " | ".join(_markdown_cell(h) for h in header) + " |",
              "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(_markdown_cell(c) for c in _cells(row, digits)) + " |"
@@ -68,7 +91,12 @@ def markdown_table(header, rows, digits=4):
 
 
 def html_table(header, rows, digits=4):
-    """The same table as HTML, cells escaped."""
+    """The same table as :func:`markdown_table`, as HTML with escaped cells.
+
+    Returns
+    -------
+    str
+    """
     head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
     body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in _cells(row, digits))
                    + "</tr>" for row in rows)

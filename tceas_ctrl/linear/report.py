@@ -184,9 +184,9 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
              "Systems Magazine 40(5), 2020): the loop stays stable under any gain change "
              "alone in [(2 - alpha)/(2 + alpha), (2 + alpha)/(2 - alpha)], any phase change "
              "alone within +-2 atan(alpha/2), and any joint change inside the disk those "
-             "bound. Bandwidth: the lowest frequency where |T| falls below -3 dB. '(end)': found at the grid's end, the supremum is approached there (|S| "
-             "tends to 1 as the frequency grows for a strictly proper loop), not reached "
-             "inside.")
+             "bound. Bandwidth: the lowest frequency where |T| falls below -3 dB. '(end)': "
+             "found at the grid's end, the supremum is approached there (|S| tends to 1 as "
+             "the frequency grows for a strictly proper loop), not reached inside.")
 
     # continuous and sampled, side by side
     qh0, qa0 = cfg.points[0][:2]
@@ -274,6 +274,11 @@ def _map_rows(mmap):
 
 def interpretation(analysis):
     """The report's conclusions, each sentence computed from `analysis`.
+
+    Parameters
+    ----------
+    analysis : LinearAnalysis
+        From :func:`~tceas_ctrl.linear.report_numbers.analyse_linear`.
 
     Returns
     -------

@@ -60,7 +60,21 @@ def _order(values):
 
 
 def table_rows(results, number, scenario="road"):
-    """Our rows of paper table `number`: ``{controller: (Me, Ae, Se)}`` in mrad."""
+    """Our rows of paper table `number`.
+
+    Parameters
+    ----------
+    results : dict
+        ``{(scenario, reference, controller): RunResult}``.
+    number : int
+        The paper's table, 1-4.
+    scenario : str, optional
+
+    Returns
+    -------
+    dict
+        ``{controller: (Me, Ae, Se)}`` in mrad.
+    """
     reference, axis = TABLE_RUNS[number]
     return {c: tuple(results[(scenario, reference, c)].metrics[axis][m] for m in _METRICS)
             for c in CONTROLLERS}
@@ -398,7 +412,7 @@ class ReportNumbers:
 
 
 def _road_settings(road_class, seed):
-    """The road and vehicle a run of :func:`~tceas_ctrl.reproduction.runs.build_loop` uses (its defaults)."""
+    """The road and vehicle a run uses (:func:`~tceas_ctrl.reproduction.runs.build_loop`)."""
     defaults = inspect.signature(road_disturbance).parameters
     profile = RoadProfile(road_class, seed=seed, n_bins=defaults["n_bins"].default,
                           coherence=defaults["coherence"].default)

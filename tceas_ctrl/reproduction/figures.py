@@ -76,6 +76,17 @@ def scaled_unit(values, unit):
 def largest_difference(results, scenario, reference, name, a="ARSTC", b="ARSC"):
     """``max |a - b|`` of signal `name` between two controllers' runs, and `a`'s peak.
 
+    Parameters
+    ----------
+    results : dict
+        ``{(scenario, reference, controller): RunResult}``.
+    scenario, reference : str
+        The runs compared.
+    name : str
+        A signal of the runs (``'z1h'``, ``'uh'``, ...).
+    a, b : str, optional
+        The controllers (ARSTC and ARSC by default).
+
     Returns
     -------
     difference, peak : float
@@ -276,6 +287,15 @@ def figure_size(number):
     For drawing into a pyplot figure of the same size:
     ``figure(n, results, fig=plt.figure(figsize=figure_size(n), layout="constrained"))``.
 
+    Parameters
+    ----------
+    number : int
+        The paper's figure, 4-15.
+
+    Returns
+    -------
+    tuple of float
+
     Examples
     --------
     >>> figure_size(10)
@@ -328,6 +348,16 @@ def save_figure(number, results, out_dir, scenario="road", formats=("png", "svg"
 
 def figure_stem(number, scenario="road"):
     """The file name of figure `number` without extension: the road's have no suffix.
+
+    Parameters
+    ----------
+    number : int
+        The paper's figure, 4-15.
+    scenario : str, optional
+
+    Returns
+    -------
+    str
 
     Examples
     --------

@@ -301,7 +301,18 @@ def _render_files(doc, n):
 
 
 def render_report(numbers):
-    """The report as a :class:`~tceas_ctrl.reporting.Document`, from :func:`analyse_report`."""
+    """The report as a :class:`~tceas_ctrl.reporting.Document`, computing nothing.
+
+    Parameters
+    ----------
+    numbers : ReportNumbers
+        From :func:`~tceas_ctrl.reproduction.analysis.analyse_report`.
+
+    Returns
+    -------
+    tceas_ctrl.reporting.Document
+        ``.markdown()`` is ``report.md``.
+    """
     doc = Document()
     for section in (_render_header, _render_setup, _render_tables, _render_claims,
                     _render_loop, _render_estimates, _render_figures, _render_summary,
@@ -311,7 +322,24 @@ def render_report(numbers):
 
 
 def write_report(results, out_dir, meta, scenario="road"):
-    """Write ``report.md`` (:func:`~tceas_ctrl.reproduction.analysis.analyse_report`, then :func:`render_report`)."""
+    """Write ``report.md``: analyse the runs, then :func:`render_report`.
+
+    Parameters
+    ----------
+    results : dict
+        ``{(scenario, reference, controller): RunResult}`` of the study.
+    out_dir : pathlib.Path
+    meta : dict
+        What :func:`~tceas_ctrl.reproduction.reproduce` records (command,
+        horizon, seed, solver, timings).
+    scenario : str, optional
+        The scenario of the tables.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
     path = out_dir / "report.md"
     path.write_text(render_report(analyse_report(results, meta, scenario)).markdown())
     return path
