@@ -34,7 +34,7 @@ def test_cli_smoke(tmp_path):
             assert (out / f"{stem}.svg").exists()
     for n in range(1, 5):
         assert (out / f"table_{n}.csv").read_text().startswith("Indexes (mrad),Me,Ae,Se")
-    assert "ends before 3 s" in done.stderr                 # the short-horizon warning
+    assert "ends by 3 s" in done.stderr                     # the short-horizon warning
     report = (out / "report.md").read_text()
     assert "**Short horizon.**" in report
     for section in ("## Tables 1-4", "## The paper's claims", "## Why our errors",
