@@ -382,8 +382,7 @@ def interpretation(analysis):
              f"M_ii = {a.loop_damping[0]:.2g} and {a.loop_damping[1]:.2g} N m s/rad) these "
              f"slopes are at most "
              f"{max(np.abs(s[i]).max() / a.loop_damping[i] for i in (0, 1)):.1e} of it")
-    map_pm = [m.phase_margin for m in _map_rows(a.margin_map) if not m.note]
-    if map_pm:
+    if map_pm:          # the margin map's phase margins, from the first sentence
         text += (f"; over the margin map, speeds included, the phase margin spans "
                  f"{_f(max(map_pm) - min(map_pm), 3)} deg")
     text += "."
