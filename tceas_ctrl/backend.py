@@ -17,11 +17,25 @@ True
 """
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
 
-__all__ = ["SCALAR", "ARRAY"]
+__all__ = ["SCALAR", "ARRAY", "MathBackend"]
+
+
+class MathBackend:
+    """A named set of math functions (``sin``, ``tanh``, ``clip``, ...) for the kernels.
+
+    Its own class (not a plain namespace) so that :mod:`tceas_ctrl.jit` can
+    teach numba what :data:`SCALAR` is and compile the same kernels.
+    """
+
+    def __init__(self, name, **functions):
+        self.name = name
+        self.__dict__.update(functions)
+
+    def __repr__(self):
+        return f"<MathBackend {self.name!r}>"
 
 
 def _clip(value, low, high):
@@ -29,12 +43,13 @@ def _clip(value, low, high):
 
 
 #: Functions of Python floats (the :mod:`math` module, ``max``, ``min``).
-SCALAR = SimpleNamespace(
-    name="scalar", sin=math.sin, cos=math.cos, tanh=math.tanh, exp=math.exp, sqrt=math.sqrt,
+SCALAR = MathBackend(
+    "scalar", sin=math.sin, cos=math.cos, tanh=math.tanh, exp=math.exp, sqrt=math.sqrt,
+    floor=math.floor,
     abs=abs, maximum=max, minimum=min, clip=_clip, any=bool, where=lambda c, a, b: a if c else b)
 
 #: The same functions on numpy arrays, element-wise.
-ARRAY = SimpleNamespace(
-    name="array", sin=np.sin, cos=np.cos, tanh=np.tanh, exp=np.exp, sqrt=np.sqrt,
+ARRAY = MathBackend(
+    "array", sin=np.sin, cos=np.cos, tanh=np.tanh, exp=np.exp, sqrt=np.sqrt, floor=np.floor,
     abs=np.abs, maximum=np.maximum, minimum=np.minimum, clip=np.clip,
     any=lambda c: bool(np.any(c)), where=np.where)

@@ -24,7 +24,7 @@ from typing import Any, Callable, Optional
 import control as ct
 import numpy as np
 
-__all__ = ["BlockInfo", "Kernel", "block_info", "ROLES", "STATE_KINDS",
+__all__ = ["BlockInfo", "Kernel", "JitForm", "block_info", "ROLES", "STATE_KINDS",
            "IgnoredParamsWarning"]
 
 #: Outputs of a reference block: angle, speed and acceleration per axis.
@@ -64,6 +64,29 @@ MEASURED_ERRORS = ("z1h_meas", "z1a_meas", "z2h_meas", "z2a_meas")
 
 
 @dataclass(frozen=True)
+class JitForm:
+    """How numba compiles a block (:mod:`tceas_ctrl.jit_loop`): module-level kernels and numbers.
+
+    Attributes
+    ----------
+    output, update : function or None
+        Module-level functions ``f(t, x, u, constants, xp)`` returning a
+        tuple of floats, with `x` and `u` tuples of floats; the block's
+        :class:`Kernel` calls the same functions with ``xp=SCALAR``. None
+        where the block has no such function (no states; outputs are the
+        states).
+    constants : tuple
+        The block's numbers: a (named) tuple of floats, of such tuples, or
+        of 1-D float arrays. They are passed at run time, so one compiled
+        loop serves every parameter value.
+    """
+
+    output: Optional[Callable] = None
+    update: Optional[Callable] = None
+    constants: Any = ()
+
+
+@dataclass(frozen=True)
 class Kernel:
     """The plain-float functions of a block, for the compiled loop.
 
@@ -82,6 +105,11 @@ class Kernel:
         arrays (one per state and input). Used to reconstruct the outputs
         from a state trajectory in one pass. None: the compiled loop calls
         `output` point by point for this block.
+    jit : JitForm or None
+        The same functions in the form numba compiles; None for a block
+        that the numba engine cannot compile (then it is evaluated in Python
+        if it is a function of time alone, else the loop stays on the
+        Python engine).
 
     Notes
     -----
@@ -93,6 +121,7 @@ class Kernel:
     output: Optional[Callable] = None
     update: Optional[Callable] = None
     output_many: Optional[Callable] = None
+    jit: Optional[JitForm] = None
 
 
 def _zeros(n):

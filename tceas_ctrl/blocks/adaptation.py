@@ -1,10 +1,21 @@
 """The adaptive-law integrator with discontinuous projection (spec section 8)."""
 
 from ..backend import ARRAY
-from ..laws.adaptation import AdaptiveLaw
-from ._base import THETA_HAT, Kernel, make_block
+from ..laws.adaptation import AdaptiveLaw, adaptation_estimate, adaptation_rate
+from ._base import THETA_HAT, JitForm, Kernel, make_block
 
-__all__ = ["adaptation_block"]
+__all__ = ["adaptation_block", "adaptation_rates", "adaptation_outputs"]
+
+
+def adaptation_rates(t, x, u, k, xp):
+    """Compiled kernel of the adaptation block's state derivatives (AdaptationConstants `k`)."""
+    qh, wh, wa, z2h, z2a = u
+    return adaptation_rate(qh, wh, wa, z2h, z2a, x, k, xp)
+
+
+def adaptation_outputs(t, x, u, k, xp):
+    """Compiled kernel of the adaptation block's outputs: the estimates clipped into the box."""
+    return adaptation_estimate(x, k, xp)
 
 
 def adaptation_block(adaptation_params=None, controller_model=None, controller_friction=None,
@@ -57,7 +68,8 @@ def adaptation_block(adaptation_params=None, controller_model=None, controller_f
         return law.params.replace(theta_hat0=theta_hat0).initial_estimate.tolist()
 
     # the estimate is a function of the state alone: no feedthrough
-    return make_block(Kernel(output=output, update=update, output_many=output_many),
+    jit = JitForm(output=adaptation_outputs, update=adaptation_rates, constants=law.constants)
+    return make_block(Kernel(output=output, update=update, output_many=output_many, jit=jit),
                       ("qh", "wh", "wa", "z2h", "z2a"), THETA_HAT, THETA_HAT, name,
                       "adaptation", feedthrough=False, initial_state=initial,
                       state_kinds=("estimate",) * 6, tolerance_scales=law.params.gamma,

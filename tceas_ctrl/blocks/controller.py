@@ -1,13 +1,25 @@
 """The controller blocks ARSTC, ARSC and ARC (spec section 7)."""
 
 from ..backend import ARRAY
-from ..laws.tracking import ControlLaw
-from ._base import (CONTROL_INPUTS, ERRORS, PLANT_STATES, REFERENCE_SIGNALS, THETA_HAT, Kernel,
-                    make_block)
+from ..laws.tracking import ControlLaw, tracking_law
+from ._base import (CONTROL_INPUTS, ERRORS, PLANT_STATES, REFERENCE_SIGNALS, THETA_HAT, JitForm,
+                    Kernel, make_block)
 
-__all__ = ["controller_block"]
+__all__ = ["controller_block", "controller_outputs", "controller_outputs_without_estimates"]
 
 _NO_ESTIMATE = (0.0,) * 6
+
+
+def controller_outputs(t, x, u, k, xp):
+    """Compiled kernel of ARSTC and ARC: inputs reference, plant states, six estimates."""
+    return tracking_law(u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], u[8], u[9], u[10:], k,
+                        xp)
+
+
+def controller_outputs_without_estimates(t, x, u, k, xp):
+    """Compiled kernel of ARSC: inputs reference and plant states (no estimates)."""
+    return tracking_law(u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], u[8], u[9],
+                        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), k, xp)
 
 
 def controller_block(controller="ARSTC", gains=None, controller_model=None,
@@ -64,6 +76,9 @@ def controller_block(controller="ARSTC", gains=None, controller_model=None,
         def output_many(t, x, u):
             return evaluate(*u, _NO_ESTIMATE, xp=ARRAY)
 
-    return make_block(Kernel(output=output, output_many=output_many), inputs,
+    compiled = (controller_outputs if law.variant.friction_feedforward
+                else controller_outputs_without_estimates)
+    return make_block(Kernel(output=output, output_many=output_many,
+                             jit=JitForm(output=compiled, constants=law.constants)), inputs,
                       CONTROL_INPUTS + ERRORS, (), name, "controller", feedthrough=True,
                       law=law)

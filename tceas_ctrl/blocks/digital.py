@@ -22,18 +22,103 @@ sampled-data simulation itself (:func:`tceas_ctrl.simulate_sampled`).
 """
 
 from .._validation import instance_or_default
-from ..laws.adaptation import AdaptiveLaw
-from ..laws.sensing import SampleNoise, quantize, speed_estimator
+from ..backend import SCALAR
+from ..laws.adaptation import AdaptiveLaw, adaptation_step
+from ..laws.sensing import (SampleNoise, difference_step, encoder_step, filtered_step,
+                            observer_step, quantized, speed_estimator)
 from ..laws.tracking import ControlLaw
 from ..params import DigitalParams
+from .controller import controller_outputs, controller_outputs_without_estimates
 from ._base import (COMMANDED_VOLTAGES, CONTROL_INPUTS, DELAYED_VOLTAGES, ESTIMATED_SPEEDS,
                     MEASURED_ANGLES, MEASURED_ERRORS, REFERENCE_SIGNALS, SATURATION_FLAGS,
-                    THETA_HAT, Kernel, make_block)
+                    THETA_HAT, JitForm, Kernel, make_block)
 
 __all__ = ["encoder_block", "speed_estimator_block", "digital_controller_block",
            "digital_adaptation_block", "delay_block", "voltage_limit_block"]
 
 _NO_ESTIMATE = (0.0,) * 6
+
+
+# --- kernels of the digital blocks: f(t, x, u, k, xp), also compiled by tceas_ctrl.jit ----
+
+def encoder_outputs(t, x, u, k, xp):
+    """Both angles rounded to the encoder's step ``k`` (rad; 0: exact angles)."""
+    if k > 0.0:
+        return (quantized(u[0], k, xp), quantized(u[1], k, xp))
+    return (u[0], u[1])
+
+
+def passthrough_outputs(t, x, u, k, xp):
+    """The two inputs unchanged (exact speeds; a delay of zero samples)."""
+    return (u[0], u[1])
+
+
+def difference_outputs(t, x, u, k, xp):
+    """Backward-difference speeds; ``x = (q_prev_h, q_prev_a)``, ``k = Ts``."""
+    return (difference_step((x[0],), u[0], k)[1], difference_step((x[1],), u[1], k)[1])
+
+
+def difference_next(t, x, u, k, xp):
+    return difference_step((x[0],), u[0], k)[0] + difference_step((x[1],), u[1], k)[0]
+
+
+def filtered_outputs(t, x, u, k, xp):
+    """Filtered-difference speeds; ``k = (Ts, a)``."""
+    return (filtered_step((x[0], x[1]), u[0], k[0], k[1])[1],
+            filtered_step((x[2], x[3]), u[1], k[0], k[1])[1])
+
+
+def filtered_next(t, x, u, k, xp):
+    return (filtered_step((x[0], x[1]), u[0], k[0], k[1])[0]
+            + filtered_step((x[2], x[3]), u[1], k[0], k[1])[0])
+
+
+def observer_outputs(t, x, u, k, xp):
+    """Tracking-observer speeds; ``k = (Ts, alpha, beta)``."""
+    return (observer_step((x[0], x[1]), u[0], k[0], k[1], k[2])[1],
+            observer_step((x[2], x[3]), u[1], k[0], k[1], k[2])[1])
+
+
+def observer_next(t, x, u, k, xp):
+    return (observer_step((x[0], x[1]), u[0], k[0], k[1], k[2])[0]
+            + observer_step((x[2], x[3]), u[1], k[0], k[1], k[2])[0])
+
+
+def digital_adaptation_next(t, x, u, k, xp):
+    """The projected step of the estimates; ``k = (AdaptationConstants, Ts)``."""
+    return adaptation_step(u[0], u[1], u[2], u[3], u[4], x, k[1], k[0], xp)
+
+
+def delay_next(t, x, u, k, xp):
+    """The delay line shifted by one sample, the new command last."""
+    return x[2:] + (u[0], u[1])
+
+
+def delay_outputs(t, x, u, k, xp):
+    """The oldest command of the delay line."""
+    return (x[0], x[1])
+
+
+def _limited(value, low, high):
+    return low if value < low else high if value > high else value
+
+
+def limit_outputs(t, x, u, k, xp):
+    """Voltages clipped to ``+-k`` and the saturation flags."""
+    uh, ua = _limited(u[0], -k[0], k[0]), _limited(u[1], -k[1], k[1])
+    return (uh, ua, 1.0 if uh != u[0] else 0.0, 1.0 if ua != u[1] else 0.0)
+
+
+def slew_limit_outputs(t, x, u, k, xp):
+    """Voltages within ``k[2:]`` (V per sample) of the last applied ones, then clipped."""
+    uh = _limited(_limited(u[0], x[0] - k[2], x[0] + k[2]), -k[0], k[0])
+    ua = _limited(_limited(u[1], x[1] - k[3], x[1] + k[3]), -k[1], k[1])
+    return (uh, ua, 1.0 if uh != u[0] else 0.0, 1.0 if ua != u[1] else 0.0)
+
+
+def slew_limit_next(t, x, u, k, xp):
+    y = slew_limit_outputs(t, x, u, k, xp)
+    return (y[0], y[1])
 
 
 def _digital(digital):
@@ -69,17 +154,18 @@ def encoder_block(digital=None, name="encoder"):
     Ts, bits = digital.Ts, digital.encoder_bits
     noise = SampleNoise(digital.encoder_noise, digital.seed) if digital.encoder_noise else None
 
+    step = encoder_step(bits) if bits is not None else 0.0
+
     def output(t, x, u):
-        qh, qa = u
         if noise is not None:
             nh, na = noise(round(t / Ts) % 2**62)
-            qh, qa = qh + nh, qa + na
-        if bits is not None:
-            qh, qa = quantize(qh, bits), quantize(qa, bits)
-        return (qh, qa)
+            u = (u[0] + nh, u[1] + na)
+        return encoder_outputs(t, x, u, step, SCALAR)
 
-    return make_block(Kernel(output=output), ("qh", "qa"), MEASURED_ANGLES, (), name, "encoder",
-                      feedthrough=True, params=digital, dt=Ts)
+    # seeded noise is read by sample number in Python: such an encoder is not compiled
+    jit = JitForm(output=encoder_outputs, constants=step) if noise is None else None
+    return make_block(Kernel(output=output, jit=jit), ("qh", "qa"), MEASURED_ANGLES, (), name,
+                      "encoder", feedthrough=True, params=digital, dt=Ts)
 
 
 def speed_estimator_block(digital=None, name="speed_estimator"):
@@ -121,14 +207,20 @@ def speed_estimator_block(digital=None, name="speed_estimator"):
     if kind == "exact":
         def output(t, x, u):
             return (u[0], u[1])
-        kernel = Kernel(output=output)
+        kernel = Kernel(output=output, jit=JitForm(output=passthrough_outputs))
     else:
         def output(t, x, u):
             return (step(x[:n], u[0], 0.0)[1], step(x[n:], u[1], 0.0)[1])
 
         def update(t, x, u):
             return step(x[:n], u[0], 0.0)[0] + step(x[n:], u[1], 0.0)[0]
-        kernel = Kernel(output=output, update=update)
+        compiled = {"difference": (difference_outputs, difference_next, estimator.Ts),
+                    "filtered": (filtered_outputs, filtered_next,
+                                 (estimator.Ts, getattr(estimator, "a", 0.0))),
+                    "observer": (observer_outputs, observer_next,
+                                 (estimator.Ts, getattr(estimator, "alpha", 0.0),
+                                  getattr(estimator, "beta", 0.0)))}[kind]
+        kernel = Kernel(output=output, update=update, jit=JitForm(*compiled))
 
     def initial(t0, context):
         measured, reference = context.get("measured"), context.get("reference")
@@ -173,9 +265,11 @@ def digital_controller_block(controller="ARSTC", gains=None, controller_model=No
         def output(t, x, u):
             return evaluate(*u, _NO_ESTIMATE)
 
-    return make_block(Kernel(output=output), inputs, COMMANDED_VOLTAGES + MEASURED_ERRORS, (),
-                      name, "controller", feedthrough=True, law=law, params=digital,
-                      dt=digital.Ts)
+    jit = JitForm(output=controller_outputs if law.variant.friction_feedforward
+                  else controller_outputs_without_estimates, constants=law.constants)
+    return make_block(Kernel(output=output, jit=jit), inputs,
+                      COMMANDED_VOLTAGES + MEASURED_ERRORS, (), name, "controller",
+                      feedthrough=True, law=law, params=digital, dt=digital.Ts)
 
 
 def digital_adaptation_block(adaptation_params=None, controller_model=None,
@@ -207,8 +301,9 @@ def digital_adaptation_block(adaptation_params=None, controller_model=None,
             return law.params.initial_estimate.tolist()
         return law.params.replace(theta_hat0=theta_hat0).initial_estimate.tolist()
 
-    return make_block(Kernel(update=update), ("qh_meas", "wh_est", "wa_est", "z2h_meas",
-                                              "z2a_meas"), THETA_HAT, THETA_HAT, name,
+    jit = JitForm(update=digital_adaptation_next, constants=(law.constants, Ts))
+    return make_block(Kernel(update=update, jit=jit), ("qh_meas", "wh_est", "wa_est", "z2h_meas",
+                                                       "z2a_meas"), THETA_HAT, THETA_HAT, name,
                       "adaptation", feedthrough=False, initial_state=initial,
                       state_kinds=("estimate",) * 6, tolerance_scales=law.params.gamma,
                       params=law.params, law=law, dt=Ts)
@@ -232,22 +327,24 @@ def delay_block(digital=None, name="delay"):
     if d == 0:
         def output(t, x, u):
             return (u[0], u[1])
-        return make_block(Kernel(output=output), COMMANDED_VOLTAGES, DELAYED_VOLTAGES, (), name,
-                          "delay", feedthrough=True, params=digital, dt=digital.Ts)
+        return make_block(Kernel(output=output, jit=JitForm(output=passthrough_outputs)),
+                          COMMANDED_VOLTAGES, DELAYED_VOLTAGES, (), name, "delay",
+                          feedthrough=True, params=digital, dt=digital.Ts)
 
     def update(t, x, u):
         return list(x[2:]) + [u[0], u[1]]
 
     def output(t, x, u):
         return (x[0], x[1])
+    jit = JitForm(output=delay_outputs, update=delay_next)
 
     def initial(t0, context):
         command = context.get("command")
         return list(command if command is not None else (0.0, 0.0)) * d
 
     states = [f"{s}[k-{j}]" for j in range(d, 0, -1) for s in ("uh", "ua")]
-    return make_block(Kernel(output=output, update=update), COMMANDED_VOLTAGES, DELAYED_VOLTAGES,
-                      states, name, "delay", feedthrough=False, initial_state=initial,
+    return make_block(Kernel(output=output, update=update, jit=jit), COMMANDED_VOLTAGES,
+                      DELAYED_VOLTAGES, states, name, "delay", feedthrough=False, initial_state=initial,
                       params=digital, dt=digital.Ts)
 
 
@@ -268,32 +365,32 @@ def voltage_limit_block(digital=None, name="voltage_limit"):
     limit, slew, Ts = digital.voltage_limit, digital.slew_limit, digital.Ts
     vh, va = limit if limit is not None else (float("inf"),) * 2
 
-    def clip(u, low, high):
-        return low if u < low else high if u > high else u
+    clip = _limited
 
     if slew is None:
+        k = (vh, va)
+
         def output(t, x, u):
-            uh, ua = clip(u[0], -vh, vh), clip(u[1], -va, va)
-            return (uh, ua, float(uh != u[0]), float(ua != u[1]))
-        return make_block(Kernel(output=output), DELAYED_VOLTAGES,
+            return limit_outputs(t, x, u, k, SCALAR)
+        return make_block(Kernel(output=output, jit=JitForm(output=limit_outputs, constants=k)),
+                          DELAYED_VOLTAGES,
                           CONTROL_INPUTS + SATURATION_FLAGS, (), name, "voltage_limit",
                           feedthrough=True, params=digital, dt=Ts)
 
-    sh, sa = slew[0] * Ts, slew[1] * Ts
+    k = (vh, va, slew[0] * Ts, slew[1] * Ts)
 
     def output(t, x, u):
-        uh = clip(clip(u[0], x[0] - sh, x[0] + sh), -vh, vh)
-        ua = clip(clip(u[1], x[1] - sa, x[1] + sa), -va, va)
-        return (uh, ua, float(uh != u[0]), float(ua != u[1]))
+        return slew_limit_outputs(t, x, u, k, SCALAR)
 
     def update(t, x, u):
         return list(output(t, x, u)[:2])
+    jit = JitForm(output=slew_limit_outputs, update=slew_limit_next, constants=k)
 
     def initial(t0, context):
         command = context.get("command") or (0.0, 0.0)
         return [clip(command[0], -vh, vh), clip(command[1], -va, va)]
 
-    return make_block(Kernel(output=output, update=update), DELAYED_VOLTAGES,
+    return make_block(Kernel(output=output, update=update, jit=jit), DELAYED_VOLTAGES,
                       CONTROL_INPUTS + SATURATION_FLAGS, ("uh_applied", "ua_applied"), name,
                       "voltage_limit", feedthrough=True, initial_state=initial, params=digital,
                       dt=Ts)

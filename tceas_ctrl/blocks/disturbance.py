@@ -15,9 +15,14 @@ import numbers
 import numpy as np
 
 from .._validation import as_real
-from ._base import DISTURBANCE_TORQUES, Kernel, make_block
+from ._base import DISTURBANCE_TORQUES, JitForm, Kernel, make_block
 
-__all__ = ["disturbance_block"]
+__all__ = ["disturbance_block", "constant_outputs"]
+
+
+def constant_outputs(t, x, u, k, xp):
+    """Compiled kernel of a disturbance block whose four torques are constants `k`."""
+    return (k[0], k[1], k[2], k[3])
 
 
 def _on_grid(function, t):
@@ -84,7 +89,11 @@ def disturbance_block(dh=0.0, da=0.0, fc=0.0, fs=0.0, name="disturbance"):
     >>> blk.output_labels
     ['dh', 'da', 'fc', 'fs']
     """
-    functions = tuple(_signal(n, v) for n, v in zip(DISTURBANCE_TORQUES, (dh, da, fc, fs)))
+    values = (dh, da, fc, fs)
+    functions = tuple(_signal(n, v) for n, v in zip(DISTURBANCE_TORQUES, values))
+    # constants compile; a callable stays a Python function of time
+    jit = None if any(callable(v) for v in values) else JitForm(
+        output=constant_outputs, constants=tuple(f(0.0) for f in functions))
     f_dh, f_da, f_fc, f_fs = functions
 
     def output(t, x, u):
@@ -93,5 +102,6 @@ def disturbance_block(dh=0.0, da=0.0, fc=0.0, fs=0.0, name="disturbance"):
     def output_many(t, x, u):
         return [_on_grid(f, t) for f in functions]
 
-    return make_block(Kernel(output=output, output_many=output_many), (), DISTURBANCE_TORQUES,
+    return make_block(Kernel(output=output, output_many=output_many, jit=jit), (),
+                      DISTURBANCE_TORQUES,
                       (), name, "disturbance", feedthrough=False)

@@ -6,12 +6,20 @@ controller keeps its tanh regressor whichever one drives the plant.
 """
 
 from .._validation import instance_or_default
-from ..backend import ARRAY
-from ..model.friction import CoulombViscousAxis, LuGreAxis, lugre_rate, lugre_output, tanh_torque
+from ..backend import ARRAY, SCALAR
+from ..model.friction import (CoulombViscousAxis, LuGreAxis, TanhAxisConstants, lugre_rate,
+                              lugre_output, tanh_torque)
 from ..params import FrictionParams
-from ._base import FRICTION_TORQUES, Kernel, make_block
+from ._base import FRICTION_TORQUES, JitForm, Kernel, make_block
 
-__all__ = ["tanh_friction_block", "coulomb_viscous_friction_block", "lugre_friction_block"]
+__all__ = ["tanh_friction_block", "coulomb_viscous_friction_block", "lugre_friction_block",
+           "tanh_friction_torques"]
+
+
+def tanh_friction_torques(t, x, u, k, xp):
+    """Kernel of the tanh friction block: ``(Tfh, Tfa)``; `k` holds both axes' constants."""
+    wh, wa = u
+    return (tanh_torque(wh, k[0], xp), tanh_torque(wa, k[1], xp))
 
 _SPEEDS = ("wh", "wa")
 
@@ -38,18 +46,18 @@ def tanh_friction_block(friction_params=None, name="friction"):
     [57.591, 0.0]
     """
     p = instance_or_default("friction_params", friction_params, FrictionParams)
-    h, a = p.h, p.a
+    k = (TanhAxisConstants.of(p.h), TanhAxisConstants.of(p.a))
 
     def output(t, x, u):
-        wh, wa = u
-        return (tanh_torque(wh, h), tanh_torque(wa, a))
+        return tanh_friction_torques(t, x, u, k, SCALAR)
 
     def output_many(t, x, u):
-        wh, wa = u
-        return (tanh_torque(wh, h, ARRAY), tanh_torque(wa, a, ARRAY))
+        return tanh_friction_torques(t, x, u, k, ARRAY)
 
-    return make_block(Kernel(output=output, output_many=output_many), _SPEEDS, FRICTION_TORQUES,
-                      (), name, "friction", feedthrough=True, params=p)
+    return make_block(Kernel(output=output, output_many=output_many,
+                             jit=JitForm(output=tanh_friction_torques, constants=k)),
+                      _SPEEDS, FRICTION_TORQUES, (), name, "friction", feedthrough=True,
+                      params=p)
 
 
 def coulomb_viscous_friction_block(h=None, a=None, name="friction"):

@@ -1,11 +1,20 @@
 """The plant block: the two-axis rigid body with its actuators (spec section 6)."""
 
 from .._validation import instance_or_default
+from ..backend import SCALAR
 from ..model.mechanics import accelerations, plant_constants
 from ..params import PlantParams
-from ._base import PLANT_INPUTS, PLANT_STATES, Kernel, make_block
+from ._base import PLANT_INPUTS, PLANT_STATES, JitForm, Kernel, make_block
 
-__all__ = ["plant_block"]
+__all__ = ["plant_block", "plant_rates"]
+
+
+def plant_rates(t, x, u, c, xp):
+    """Kernel of the plant block: ``(qh', qa', wh', wa')`` for constants `c` (PlantConstants)."""
+    qh, qa, wh, wa = x
+    uh, ua, Tfh, Tfa, dh, da, fc, fs = u
+    ah, aa = accelerations(qh, wh, wa, uh, ua, fc - dh - Tfh, fs - da - Tfa, c, xp)
+    return (wh, wa, ah, aa)
 
 
 def plant_block(plant_params=None, name="plant"):
@@ -42,10 +51,7 @@ def plant_block(plant_params=None, name="plant"):
     c = plant_constants(params)
 
     def update(t, x, u):
-        qh, qa, wh, wa = x
-        uh, ua, Tfh, Tfa, dh, da, fc, fs = u
-        ah, aa = accelerations(qh, wh, wa, uh, ua, fc - dh - Tfh, fs - da - Tfa, c)
-        return (wh, wa, ah, aa)
+        return plant_rates(t, x, u, c, SCALAR)
 
     def initial(t0, context):
         reference = context.get("reference")
@@ -55,6 +61,7 @@ def plant_block(plant_params=None, name="plant"):
         return [xdh, xda, vdh, vda]
 
     # outputs are the states: no feedthrough
-    return make_block(Kernel(update=update), PLANT_INPUTS, PLANT_STATES, PLANT_STATES, name,
+    return make_block(Kernel(update=update, jit=JitForm(update=plant_rates, constants=c)),
+                      PLANT_INPUTS, PLANT_STATES, PLANT_STATES, name,
                       "plant", feedthrough=False, initial_state=initial,
                       state_kinds=("angle", "angle", "speed", "speed"), params=params)

@@ -1,7 +1,7 @@
 """The reference block: the commanded angles and their derivatives (spec section 9)."""
 
 from ..signals.reference import as_reference
-from ._base import REFERENCE_SIGNALS, Kernel, make_block
+from ._base import REFERENCE_SIGNALS, JitForm, Kernel, make_block
 
 __all__ = ["reference_block"]
 
@@ -43,5 +43,8 @@ def reference_block(signal="positioning", name="reference", dt=0):
     def output_many(t, x, u):
         return evaluate_many(t)
 
-    return make_block(Kernel(output=output, output_many=output_many), (), REFERENCE_SIGNALS, (),
+    form = signal.compiled_form()
+    jit = JitForm(output=form[0], constants=form[1]) if form is not None else None
+    return make_block(Kernel(output=output, output_many=output_many, jit=jit), (),
+                      REFERENCE_SIGNALS, (),
                       name, "reference", feedthrough=False, params=signal, dt=dt)

@@ -33,19 +33,47 @@ import numpy as np
 
 from .._validation import check_choice, instance_or_default
 from ..backend import ARRAY
-from ..model.mount_loads import MountLoads
+from ..model.mount_loads import MountLoads, mount_load_torques
 from ..model.vehicle import (HULL_SIGNALS, ROAD_SIGNALS, VEHICLE_STATES, VehicleParams,
                              vehicle_matrices, wheel_positions)
 from ..params import PlantParams
 from ..signals.road import RoadProfile
 from .disturbance import _on_grid, _signal
-from ._base import DISTURBANCE_TORQUES, BlockInfo, Kernel, make_block
+from ._base import DISTURBANCE_TORQUES, BlockInfo, JitForm, Kernel, make_block
 
 __all__ = ["road_block", "vehicle_block", "road_vehicle_block", "mount_load_block",
-           "road_disturbance"]
+           "road_disturbance", "harmonic_sum_outputs", "mount_load_outputs"]
+
+
+def harmonic_sum_outputs(t, x, u, k, xp):
+    """Compiled kernel of a harmonic sum ``Re sum_i G[:, i] exp(j w_i t)``, as an array.
+
+    `k` is ``(Re G, Im G, w)``, ``G`` flattened row by row; the same sum as
+    :class:`_HarmonicSum`, one output at a time (a test compares them).
+    """
+    re, im, w = k
+    n = w.size
+    rows = re.size // n
+    out = np.zeros(rows)
+    for i in range(n):
+        c = xp.cos(w[i] * t)
+        s = xp.sin(w[i] * t)
+        for j in range(rows):
+            out[j] += re[j * n + i] * c - im[j * n + i] * s
+    return out
+
+
+def mount_load_outputs(t, x, u, k, xp):
+    """Compiled kernel of the mount loads with constant actuator errors: ``k = (loads, fc, fs)``."""
+    qh, qa, z_acc, pitch, pitch_acc, roll, roll_acc = u
+    dh, da = mount_load_torques(qh, qa, z_acc, pitch, pitch_acc, roll, roll_acc, k[0], xp)
+    return (dh, da, k[1], k[2])
 
 _HULL_INPUTS = ("hull_z_acc", "hull_pitch", "hull_pitch_acc", "hull_roll", "hull_roll_acc")
 _CHUNK = 2048      # time points per chunk of a vectorized harmonic sum (bounds its memory)
+# ... and of the sum on equally spaced times: its tables stay in the cache (measured, 200
+# harmonics: 0.62 s for 200 001 times with 512, 3.4 s with 2048)
+_UNIFORM_CHUNK = 512
 
 
 class _HarmonicSum:
@@ -65,15 +93,51 @@ class _HarmonicSum:
 
     def kernel(self):
         """The sum as the kernel of a block with no inputs and no states."""
-        return Kernel(output=lambda t, x, u: self(t), output_many=lambda t, x, u: self.many(t))
+        jit = JitForm(output=harmonic_sum_outputs,
+                      constants=(self._Gr.reshape(-1), self._Gi.reshape(-1), self.omega))
+        return Kernel(output=lambda t, x, u: self(t), output_many=lambda t, x, u: self.many(t),
+                      jit=jit)
 
     def many(self, t):
         t = np.asarray(t, dtype=float).reshape(-1)
         out = np.empty((self.G.shape[0], t.size))
+        if t.size > _CHUNK and _uniform(t):
+            return self._many_uniform(t, out)
         for start in range(0, t.size, _CHUNK):
             phase = np.outer(self.omega, t[start:start + _CHUNK])
             out[:, start:start + _CHUNK] = self._Gr @ np.cos(phase) - self._Gi @ np.sin(phase)
         return out
+
+    def _many_uniform(self, t, out):
+        """The sum on equally spaced times, with two trigonometric tables instead of one per time.
+
+        ``cos(w (t_c + j d)) = cos(w t_c) cos(w j d) - sin(w t_c) sin(w j d)``
+        (and the same for sin): the tables of ``w j d`` serve every chunk,
+        each chunk starting from its own ``t_c``, so rounding does not
+        accumulate. Measured: 8x faster than a cosine and a sine per time
+        and harmonic on the 200 001 stage times of a 10 s run at 10 kHz (0.6 s against
+        4.8 s, on a loaded day).
+        """
+        d = (t[-1] - t[0]) / (t.size - 1)
+        phase = np.outer(self.omega, d * np.arange(_UNIFORM_CHUNK))
+        cos_step, sin_step = np.cos(phase), np.sin(phase)
+        for start in range(0, t.size, _UNIFORM_CHUNK):
+            n = min(_UNIFORM_CHUNK, t.size - start)
+            wt = self.omega * (t[0] + start * d)
+            c0, s0 = np.cos(wt)[:, None], np.sin(wt)[:, None]
+            cos_block = c0 * cos_step[:, :n] - s0 * sin_step[:, :n]
+            sin_block = s0 * cos_step[:, :n] + c0 * sin_step[:, :n]
+            out[:, start:start + n] = self._Gr @ cos_block - self._Gi @ sin_block
+        return out
+
+
+def _uniform(t):
+    """Whether `t` is ``t[0] + d k`` to rounding (a fixed-step integrator's stage times)."""
+    d = (t[-1] - t[0]) / (t.size - 1)
+    if not d > 0.0:
+        return False
+    ideal = t[0] + d * np.arange(t.size)
+    return bool(np.max(np.abs(t - ideal)) <= 1e-12 * max(1.0, float(np.max(np.abs(t)))))
 
 
 def road_block(road_profile=None, *, vehicle_params=None, name="road"):
@@ -244,7 +308,9 @@ def mount_load_block(plant_params=None, *, vehicle_params=None, fc=0.0, fs=0.0,
         dh, da = torques(*u, xp=ARRAY)
         return (dh, da, _on_grid(f_fc, t), _on_grid(f_fs, t))
 
-    return make_block(Kernel(output=output, output_many=output_many),
+    jit = None if callable(fc) or callable(fs) else JitForm(
+        output=mount_load_outputs, constants=(loads.constants, f_fc(0.0), f_fs(0.0)))
+    return make_block(Kernel(output=output, output_many=output_many, jit=jit),
                       ("qh", "qa") + _HULL_INPUTS, DISTURBANCE_TORQUES, (), name, "disturbance",
                       feedthrough=True, params=loads, extra={"plant_params": loads.plant_params})
 

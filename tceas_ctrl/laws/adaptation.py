@@ -33,15 +33,77 @@ An ODE solver can step slightly past a bound; the comparison uses ``>=`` and
 clips the value the controller uses back into the box.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .._validation import as_array, instance_or_default as _typed
-from ..model.friction import tanh_regressor
-from ..model.mechanics import inertia, plant_constants
+from ..model.friction import TanhAxisConstants, tanh_regressor
+from ..model.mechanics import PlantConstants, inertia, plant_constants
 from ..backend import SCALAR
 from ..params import AdaptationParams, FrictionParams, PlantParams
 
-__all__ = ["project", "adaptation_function", "AdaptiveLaw"]
+__all__ = ["project", "adaptation_function", "AdaptiveLaw", "AdaptationConstants",
+           "adaptation_rate", "adaptation_step", "adaptation_estimate"]
+
+
+class AdaptationConstants(NamedTuple):
+    """What the adaptation kernels need of a bound law, as floats (see :class:`AdaptiveLaw`)."""
+
+    model: PlantConstants
+    fh: TanhAxisConstants
+    fa: TanhAxisConstants
+    gamma: tuple
+    lo: tuple
+    hi: tuple
+
+
+def _projected(update, th, lo, hi):
+    """The projection of one entry: no update pushing an estimate at a bound outward."""
+    return 0.0 if (th >= hi and update > 0.0) or (th <= lo and update < 0.0) else update
+
+
+def adaptation_rate(qh, wh, wa, z2h, z2a, theta, k, xp):
+    """Kernel: ``Proj(Gamma tau)``, six floats, for the constants `k` (AdaptationConstants).
+
+    Floats only (``xp=SCALAR``, also compiled by :mod:`tceas_ctrl.jit`).
+    """
+    M11, M22 = inertia(qh, k.model, xp)
+    gh = -z2h / M11
+    ga = -z2a / M22
+    ph0, ph1, ph2 = tanh_regressor(wh, k.fh, xp)
+    pa0, pa1, pa2 = tanh_regressor(wa, k.fa, xp)
+    g, lo, hi = k.gamma, k.lo, k.hi
+    return (_projected(g[0] * (ph0 * gh), theta[0], lo[0], hi[0]),
+            _projected(g[1] * (ph1 * gh), theta[1], lo[1], hi[1]),
+            _projected(g[2] * (ph2 * gh), theta[2], lo[2], hi[2]),
+            _projected(g[3] * (pa0 * ga), theta[3], lo[3], hi[3]),
+            _projected(g[4] * (pa1 * ga), theta[4], lo[4], hi[4]),
+            _projected(g[5] * (pa2 * ga), theta[5], lo[5], hi[5]))
+
+
+def adaptation_step(qh, wh, wa, z2h, z2a, theta, Ts, k, xp):
+    """Kernel of the digital law: ``clip(theta + Ts Gamma tau, box)``, six floats."""
+    M11, M22 = inertia(qh, k.model, xp)
+    gh = -z2h / M11
+    ga = -z2a / M22
+    ph0, ph1, ph2 = tanh_regressor(wh, k.fh, xp)
+    pa0, pa1, pa2 = tanh_regressor(wa, k.fa, xp)
+    g, lo, hi = k.gamma, k.lo, k.hi
+    return (xp.clip(theta[0] + Ts * (g[0] * (ph0 * gh)), lo[0], hi[0]),
+            xp.clip(theta[1] + Ts * (g[1] * (ph1 * gh)), lo[1], hi[1]),
+            xp.clip(theta[2] + Ts * (g[2] * (ph2 * gh)), lo[2], hi[2]),
+            xp.clip(theta[3] + Ts * (g[3] * (pa0 * ga)), lo[3], hi[3]),
+            xp.clip(theta[4] + Ts * (g[4] * (pa1 * ga)), lo[4], hi[4]),
+            xp.clip(theta[5] + Ts * (g[5] * (pa2 * ga)), lo[5], hi[5]))
+
+
+def adaptation_estimate(theta, k, xp):
+    """Kernel: the six estimates clipped into the box (floats, or arrays with ``xp=ARRAY``)."""
+    lo, hi = k.lo, k.hi
+    return (xp.clip(theta[0], lo[0], hi[0]), xp.clip(theta[1], lo[1], hi[1]),
+            xp.clip(theta[2], lo[2], hi[2]), xp.clip(theta[3], lo[3], hi[3]),
+            xp.clip(theta[4], lo[4], hi[4]), xp.clip(theta[5], lo[5], hi[5]))
 
 
 def project(theta_hat, update, theta_min, theta_max):
@@ -131,6 +193,11 @@ class AdaptiveLaw:
         self._fh, self._fa = self.friction.h, self.friction.a
         self._lo = self.params.theta_min
         self._hi = self.params.theta_max
+        #: the law's numbers, as the kernels read them
+        self.constants = AdaptationConstants(
+            model=self._c, fh=TanhAxisConstants.of(self._fh), fa=TanhAxisConstants.of(self._fa),
+            gamma=tuple(float(v) for v in self._gamma), lo=tuple(float(v) for v in self._lo),
+            hi=tuple(float(v) for v in self._hi))
 
     def tau(self, qh, wh, wa, z2h, z2a):
         """Scalar ``tau = -phi^T M^-1 z2`` (``M`` is diagonal): six floats."""
@@ -143,21 +210,7 @@ class AdaptiveLaw:
 
     def derivative(self, qh, wh, wa, z2h, z2a, theta_hat):
         """Scalar fast path: ``Proj(Gamma tau)`` as a list of six floats."""
-        # the projection zeroes an update that pushes an estimate at a bound outward
-        return [0.0 if (th >= hi and up > 0.0) or (th <= lo and up < 0.0) else up
-                for up, th, lo, hi in zip(self._scaled_tau(qh, wh, wa, z2h, z2a), theta_hat,
-                                          self._lo, self._hi)]
-
-    def _scaled_tau(self, qh, wh, wa, z2h, z2a):
-        """``Gamma tau`` (six floats)."""
-        M11, M22 = inertia(qh, self._c)
-        g = self._gamma
-        gh = -z2h / M11
-        ga = -z2a / M22
-        ph0, ph1, ph2 = tanh_regressor(wh, self._fh)
-        pa0, pa1, pa2 = tanh_regressor(wa, self._fa)
-        return (g[0] * (ph0 * gh), g[1] * (ph1 * gh), g[2] * (ph2 * gh),
-                g[3] * (pa0 * ga), g[4] * (pa1 * ga), g[5] * (pa2 * ga))
+        return list(adaptation_rate(qh, wh, wa, z2h, z2a, theta_hat, self.constants, SCALAR))
 
     def discrete_step(self, qh, wh, wa, z2h, z2a, theta_hat, Ts):
         """One sample of the digital law: ``clip(theta_hat + Ts Gamma tau, box)``.
@@ -176,19 +229,14 @@ class AdaptiveLaw:
         list of six floats
             The estimate at sample ``k + 1``, inside the box exactly.
         """
-        out = []
-        for th, up, lo, hi in zip(theta_hat, self._scaled_tau(qh, wh, wa, z2h, z2a), self._lo,
-                                  self._hi):
-            v = th + Ts * up
-            out.append(lo if v < lo else hi if v > hi else v)
-        return out
+        return list(adaptation_step(qh, wh, wa, z2h, z2a, theta_hat, Ts, self.constants, SCALAR))
 
     def estimate(self, theta_hat, xp=SCALAR):
         """The estimate the controller uses: `theta_hat` clipped into the box.
 
         A kernel: six floats, or six arrays with ``xp=ARRAY``.
         """
-        if xp is SCALAR:      # the hot path, without a function call per entry
+        if xp is SCALAR:      # the hot path: adaptation_estimate without a call per entry
             return [lo if th < lo else hi if th > hi else th
                     for th, lo, hi in zip(theta_hat, self._lo, self._hi)]
-        return [xp.clip(th, lo, hi) for th, lo, hi in zip(theta_hat, self._lo, self._hi)]
+        return list(adaptation_estimate(theta_hat, self.constants, xp))

@@ -39,9 +39,11 @@ import math
 import numpy as np
 
 from .._validation import check_range
+from ..backend import ARRAY, SCALAR
 
 __all__ = ["quantize", "encoder_step", "SampleNoise", "ExactSpeed", "BackwardDifference",
-           "FilteredDifference", "TrackingObserver", "speed_estimator"]
+           "FilteredDifference", "TrackingObserver", "speed_estimator", "quantized",
+           "difference_step", "filtered_step", "observer_step"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -64,8 +66,35 @@ def quantize(angle, bits):
     """
     step = encoder_step(bits)
     if isinstance(angle, float):
-        return math.floor(angle / step + 0.5) * step
-    return np.floor(np.asarray(angle, dtype=float) / step + 0.5) * step
+        return quantized(angle, step)
+    return quantized(np.asarray(angle, dtype=float), step, ARRAY)
+
+
+# --- kernels (floats; also compiled by tceas_ctrl.jit) ------------------------------
+
+def quantized(angle, step, xp=SCALAR):
+    """Kernel: `angle` rounded to the nearest multiple of `step` (halves upward)."""
+    return xp.floor(angle / step + 0.5) * step
+
+
+def difference_step(state, q, Ts):
+    """Kernel of :class:`BackwardDifference`: ``((q,), (q - q[k-1]) / Ts)``."""
+    return (q,), (q - state[0]) / Ts
+
+
+def filtered_step(state, q, Ts, a):
+    """Kernel of :class:`FilteredDifference` with pole `a`: ``((q, w), w)``."""
+    estimate = a * state[1] + (1.0 - a) * (q - state[0]) / Ts
+    return (q, estimate), estimate
+
+
+def observer_step(state, q, Ts, alpha, beta):
+    """Kernel of :class:`TrackingObserver`: ``((q^, w^), w^)`` after the correction."""
+    q_hat, w_hat = state
+    predicted = q_hat + Ts * w_hat
+    residual = q - predicted
+    w_hat = w_hat + (beta / Ts) * residual
+    return (predicted + alpha * residual, w_hat), w_hat
 
 
 class SampleNoise:
@@ -126,7 +155,8 @@ class BackwardDifference(ExactSpeed):
         return [q0 - w0 * self.Ts]
 
     def step(self, state, q, w):
-        return [q], (q - state[0]) / self.Ts
+        nxt, estimate = difference_step(state, q, self.Ts)
+        return list(nxt), estimate
 
 
 class FilteredDifference(ExactSpeed):
@@ -147,9 +177,8 @@ class FilteredDifference(ExactSpeed):
         return [q0 - w0 * self.Ts, w0]
 
     def step(self, state, q, w):
-        a = self.a
-        estimate = a * state[1] + (1.0 - a) * (q - state[0]) / self.Ts
-        return [q, estimate], estimate
+        nxt, estimate = filtered_step(state, q, self.Ts, self.a)
+        return list(nxt), estimate
 
 
 class TrackingObserver(ExactSpeed):
@@ -172,11 +201,8 @@ class TrackingObserver(ExactSpeed):
         return [q0 - w0 * self.Ts, w0]     # the corrected estimate of sample -1
 
     def step(self, state, q, w):
-        q_hat, w_hat = state
-        predicted = q_hat + self.Ts * w_hat
-        residual = q - predicted
-        w_hat = w_hat + (self.beta / self.Ts) * residual
-        return [predicted + self.alpha * residual, w_hat], w_hat
+        nxt, estimate = observer_step(state, q, self.Ts, self.alpha, self.beta)
+        return list(nxt), estimate
 
 
 def speed_estimator(kind, Ts, bandwidth=None):

@@ -33,16 +33,18 @@ Variants (same gains otherwise):
 """
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from .._validation import as_array, check_choice, instance_or_default as _typed
-from ..model.friction import tanh_regressor
-from ..model.mechanics import dynamics_terms, plant_constants
+from ..model.friction import TanhAxisConstants, tanh_regressor
+from ..model.mechanics import PlantConstants, dynamics_terms, plant_constants
 from ..backend import SCALAR
 from ..params import AdaptationParams, ControllerGains, FrictionParams, PlantParams
 
-__all__ = ["Variant", "VARIANTS", "ControlLaw", "LawOutput"]
+__all__ = ["Variant", "VARIANTS", "ControlLaw", "LawOutput", "LawConstants",
+           "tracking_law"]
 
 
 @dataclass(frozen=True)
@@ -88,6 +90,67 @@ class LawOutput:
     z2: np.ndarray
 
 
+class LawConstants(NamedTuple):
+    """Everything :func:`tracking_law` needs of a bound law, as floats (see :class:`ControlLaw`).
+
+    ``smooth`` and ``feedforward`` are 1.0 or 0.0; the smooth-term fields
+    are zero when it is off.
+    """
+
+    model: PlantConstants
+    fh: TanhAxisConstants
+    fa: TanhAxisConstants
+    k1h: float
+    k1a: float
+    kzh: float              # k2 + k2s (linear robust term) per axis
+    kza: float
+    smooth: float
+    feedforward: float
+    box: float              # largest ||theta_hat - theta|| over the box
+    inv4eps: float
+    delta_d: float
+
+
+_NO_LEVERAGE = ("qh is outside the cylinder's range (-alpha0, pi - alpha0): the cylinder has "
+                "no leverage there")
+
+
+def tracking_law(xdh, xda, vdh, vda, adh, ada, qh, qa, wh, wa, theta, k, xp):
+    """Kernel: ``(uh, ua, z1h, z1a, z2h, z2a)`` of the law with constants `k` (LawConstants).
+
+    Floats with ``xp=SCALAR`` (also compiled by :mod:`tceas_ctrl.jit`),
+    arrays of equal shape with ``xp=ARRAY``. `theta` holds six estimates,
+    ignored without friction feed-forward. :meth:`ControlLaw.evaluate` is
+    the documented entry point.
+    """
+    c = k.model
+    M11, M22, K11, C11, C12, C21, C22, G1 = dynamics_terms(qh, wh, wa, c, xp)
+    if xp.any(K11 <= 0.0):
+        raise ValueError(_NO_LEVERAGE)
+    z1h = qh - xdh
+    z1a = qa - xda
+    z2h = wh - vdh + k.k1h * z1h
+    z2a = wa - vda + k.k1a * z1a
+    d_alpha_h = adh - k.k1h * (wh - vdh)
+    d_alpha_a = ada - k.k1a * (wa - vda)
+    kzh, kza = k.kzh, k.kza
+    ph = tanh_regressor(wh, k.fh, xp)
+    pa = tanh_regressor(wa, k.fa, xp)
+    if k.smooth:
+        norm_h = xp.sqrt(ph[0] ** 2 + ph[1] ** 2 + ph[2] ** 2) / M11
+        norm_a = xp.sqrt(pa[0] ** 2 + pa[1] ** 2 + pa[2] ** 2) / M22
+        h = xp.maximum(norm_h, norm_a) * k.box + k.delta_d
+        extra = h * h * k.inv4eps
+        kzh = kzh + extra
+        kza = kza + extra
+    torque_h = M11 * (d_alpha_h - kzh * z2h) + C11 * wh + C12 * wa + G1
+    torque_a = M22 * (d_alpha_a - kza * z2a) + C21 * wh + C22 * wa
+    if k.feedforward:
+        torque_h = torque_h + ph[0] * theta[0] + ph[1] * theta[1] + ph[2] * theta[2]
+        torque_a = torque_a + pa[0] * theta[3] + pa[1] * theta[4] + pa[2] * theta[5]
+    return torque_h / K11, torque_a / c.K22, z1h, z1a, z2h, z2a
+
+
 class ControlLaw:
     """One of ARSTC, ARSC, ARC bound to its gains and to the model it believes.
 
@@ -126,22 +189,23 @@ class ControlLaw:
         self.friction = _typed("controller_friction", controller_friction, FrictionParams)
         self.adaptation = _typed("adaptation_params", adaptation_params, AdaptationParams)
         g, v = self.gains, self.variant
-        self._c = plant_constants(self.model)
-        self._k1h, self._k1a = g.k1
         linear = v.nonlinear_robust and g.robust in ("linear", "both")
         k2s = g.k2s if linear else (0.0, 0.0)
-        self._kzh, self._kza = g.k2[0] + k2s[0], g.k2[1] + k2s[1]
-        self._smooth = v.nonlinear_robust and g.robust in ("smooth", "both")
-        if self._smooth:
+        smooth = v.nonlinear_robust and g.robust in ("smooth", "both")
+        box = inv4eps = delta_d = 0.0
+        if smooth:
             lo = np.asarray(self.adaptation.theta_min)
             hi = np.asarray(self.adaptation.theta_max)
             # largest |theta_hat - theta| over the box (ARSC: theta_hat = 0)
             width = hi - lo if v.friction_feedforward else np.maximum(abs(lo), abs(hi))
-            self._box = float(np.linalg.norm(width))
-            self._inv4eps = 1.0 / (4.0 * g.eps)
-            self._delta_d = g.delta_d
-        self._ff = v.friction_feedforward
-        self._fh, self._fa = self.friction.h, self.friction.a
+            box, inv4eps, delta_d = float(np.linalg.norm(width)), 1.0 / (4.0 * g.eps), g.delta_d
+        #: the law's numbers, as :func:`tracking_law` reads them
+        self.constants = LawConstants(
+            model=plant_constants(self.model), fh=TanhAxisConstants.of(self.friction.h),
+            fa=TanhAxisConstants.of(self.friction.a), k1h=float(g.k1[0]), k1a=float(g.k1[1]),
+            kzh=float(g.k2[0] + k2s[0]), kza=float(g.k2[1] + k2s[1]), smooth=float(smooth),
+            feedforward=float(v.friction_feedforward), box=box, inv4eps=inv4eps,
+            delta_d=float(delta_d))
 
     @property
     def name(self):
@@ -161,34 +225,15 @@ class ControlLaw:
         ValueError
             If ``qh`` leaves the cylinder's range, where ``K11 <= 0``.
         """
-        c = self._c
-        M11, M22, K11, C11, C12, C21, C22, G1 = dynamics_terms(qh, wh, wa, c, xp)
-        if xp.any(K11 <= 0.0):
+        try:
+            return tracking_law(xdh, xda, vdh, vda, adh, ada, qh, qa, wh, wa, theta,
+                                self.constants, xp)
+        except ValueError as exc:
+            if str(exc) != _NO_LEVERAGE:
+                raise
             raise ValueError(f"qh = {qh!r} rad is outside the cylinder's range "
-                             f"(-alpha0, pi - alpha0): the cylinder has no leverage there")
-        z1h = qh - xdh
-        z1a = qa - xda
-        z2h = wh - vdh + self._k1h * z1h
-        z2a = wa - vda + self._k1a * z1a
-        d_alpha_h = adh - self._k1h * (wh - vdh)
-        d_alpha_a = ada - self._k1a * (wa - vda)
-        kzh, kza = self._kzh, self._kza
-        if self._smooth or self._ff:
-            ph = tanh_regressor(wh, self._fh, xp)
-            pa = tanh_regressor(wa, self._fa, xp)
-        if self._smooth:
-            norm_h = xp.sqrt(ph[0] ** 2 + ph[1] ** 2 + ph[2] ** 2) / M11
-            norm_a = xp.sqrt(pa[0] ** 2 + pa[1] ** 2 + pa[2] ** 2) / M22
-            h = xp.maximum(norm_h, norm_a) * self._box + self._delta_d
-            extra = h * h * self._inv4eps
-            kzh = kzh + extra
-            kza = kza + extra
-        torque_h = M11 * (d_alpha_h - kzh * z2h) + C11 * wh + C12 * wa + G1
-        torque_a = M22 * (d_alpha_a - kza * z2a) + C21 * wh + C22 * wa
-        if self._ff:
-            torque_h = torque_h + ph[0] * theta[0] + ph[1] * theta[1] + ph[2] * theta[2]
-            torque_a = torque_a + pa[0] * theta[3] + pa[1] * theta[4] + pa[2] * theta[5]
-        return torque_h / K11, torque_a / c.K22, z1h, z1a, z2h, z2a
+                             "(-alpha0, pi - alpha0): the cylinder has no leverage there"
+                             ) from None
 
     def __call__(self, q, qdot, xd, vd, ad, theta_hat=None):
         """Evaluate the law on arrays.

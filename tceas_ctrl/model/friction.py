@@ -23,6 +23,7 @@ mismatch study):
 """
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -40,13 +41,31 @@ __all__ = [
     "lugre_torque",
     "tanh_torque",
     "tanh_regressor",
+    "TanhAxisConstants",
     "lugre_rate",
     "lugre_output",
 ]
 
 
 # --- kernels ------------------------------------------------------------------
-# No checks; floats with the default ``xp=SCALAR``, arrays with ``xp=ARRAY``.
+# No checks; floats with the default ``xp=SCALAR``, arrays with ``xp=ARRAY``. `f` is an
+# AxisFriction or the same fields as a TanhAxisConstants (what compiled code reads).
+
+class TanhAxisConstants(NamedTuple):
+    """The fields of an :class:`AxisFriction` as a named tuple, for compiled kernels."""
+
+    fs1: float
+    fs2: float
+    fs3: float
+    fc1: float
+    fc2: float
+    fb1: float
+
+    @classmethod
+    def of(cls, axis):
+        """The fields of the :class:`AxisFriction` `axis`."""
+        return cls(axis.fs1, axis.fs2, axis.fs3, axis.fc1, axis.fc2, axis.fb1)
+
 
 def tanh_torque(v, f, xp=SCALAR):
     """Kernel: tanh friction of one axis (:class:`AxisFriction` `f`) at speed `v`."""

@@ -21,6 +21,7 @@ Two layers live here:
 
 import functools
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -41,41 +42,50 @@ __all__ = [
 ]
 
 
-class PlantConstants:
-    """Parameter combinations folded once, for the scalar kernels.
+class PlantConstants(NamedTuple):
+    """Parameter combinations folded once, for the kernels (floats only).
 
-    Attributes are named after the spec's terms; see :func:`plant_constants`.
+    A named tuple, so that the compiled kernels of :mod:`tceas_ctrl.jit`
+    read the same fields; see :func:`plant_constants`.
     """
 
-    __slots__ = ("params", "alpha0", "s2_0", "two_RaRd", "RaRd", "AJ", "AB", "K11_0",
-                 "M11_0", "M22_0", "mhLaLh", "mhLh2_3", "mhLh2_6", "half_mhLaLh", "K22",
-                 "C22_0", "G1_0")
+    alpha0: float
+    s2_0: float
+    two_RaRd: float
+    RaRd: float
+    AJ: float                 # reflected inertia factor
+    AB: float                 # reflected damping factor
+    K11_0: float
+    M11_0: float
+    M22_0: float
+    mhLaLh: float
+    half_mhLaLh: float
+    mhLh2_3: float
+    mhLh2_6: float
+    K22: float
+    C22_0: float
+    G1_0: float
 
-    def __init__(self, p):
+    @classmethod
+    def of(cls, p):
+        """Fold the :class:`PlantParams` `p`."""
         RaRd = p.Ra * p.Rd
         A = 4.0 * math.pi**2 * p.eta * p.Nc**2 * RaRd**2 / p.Lc**2
-        self.params = p
-        self.alpha0 = p.alpha0
-        self.s2_0 = p.Ra**2 + p.Rd**2
-        self.two_RaRd = 2.0 * RaRd
-        self.RaRd = RaRd
-        self.AJ = A * (p.Jc + p.Jcd)               # reflected inertia factor
-        self.AB = A * (p.Bc + p.Bcd)               # reflected damping factor
-        self.K11_0 = 2.0 * math.pi * p.eta * p.Nc * RaRd * p.Kc / p.Lc
-        self.M11_0 = p.mh * p.Lh**2 / 3.0
-        self.M22_0 = p.ma * p.La**2 / 2.0 + p.mh * p.La**2 + p.Js * p.Ns**2
-        self.mhLaLh = p.mh * p.La * p.Lh
-        self.half_mhLaLh = 0.5 * self.mhLaLh
-        self.mhLh2_3 = p.mh * p.Lh**2 / 3.0
-        self.mhLh2_6 = p.mh * p.Lh**2 / 6.0
-        self.K22 = p.Ks * p.Ns
-        self.C22_0 = (p.Kse + p.Bs) * p.Ns**2
-        self.G1_0 = 0.5 * p.mh * p.g * p.Lh
+        mhLaLh = p.mh * p.La * p.Lh
+        return cls(
+            alpha0=p.alpha0, s2_0=p.Ra**2 + p.Rd**2, two_RaRd=2.0 * RaRd, RaRd=RaRd,
+            AJ=A * (p.Jc + p.Jcd), AB=A * (p.Bc + p.Bcd),
+            K11_0=2.0 * math.pi * p.eta * p.Nc * RaRd * p.Kc / p.Lc,
+            M11_0=p.mh * p.Lh**2 / 3.0,
+            M22_0=p.ma * p.La**2 / 2.0 + p.mh * p.La**2 + p.Js * p.Ns**2,
+            mhLaLh=mhLaLh, half_mhLaLh=0.5 * mhLaLh, mhLh2_3=p.mh * p.Lh**2 / 3.0,
+            mhLh2_6=p.mh * p.Lh**2 / 6.0, K22=p.Ks * p.Ns, C22_0=(p.Kse + p.Bs) * p.Ns**2,
+            G1_0=0.5 * p.mh * p.g * p.Lh)
 
 
 @functools.lru_cache(maxsize=128)
 def _cached_constants(params):
-    return PlantConstants(params)
+    return PlantConstants.of(params)
 
 
 def plant_constants(params=None):
@@ -246,7 +256,8 @@ def kinetic_energy(q, qdot, params=None):
 def potential_energy(q, params=None):
     """Potential energy ``mh g Lh sin(qh) / 2`` (zero at the horizontal plane), J."""
     q = as_array("q", q, (2,))
-    p = plant_constants(params).params
+    p = PlantParams() if params is None else params
+    plant_constants(p)                   # checks the type
     return 0.5 * p.mh * p.g * p.Lh * math.sin(q[0])
 
 

@@ -51,6 +51,8 @@ motor's reactions on the hull.
 """
 
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .._validation import as_array, instance_or_default
@@ -58,7 +60,45 @@ from ..backend import SCALAR
 from ..params import PlantParams
 from .vehicle import VehicleParams
 
-__all__ = ["mount_torques", "MountLoads"]
+__all__ = ["mount_torques", "MountLoads", "MountLoadConstants", "mount_load_torques"]
+
+
+class MountLoadConstants(NamedTuple):
+    """Plant and mount numbers folded for :func:`mount_load_torques` (SI units)."""
+
+    g: float
+    La: float
+    hm: float
+    half: float          # mh Lh / 2
+    J: float             # mh Lh^2 / 3
+    half_Lh: float
+    xm: float
+    ym: float
+    mhg: float
+    mhhm: float
+    P0: float
+
+
+def mount_load_torques(qh, qa, z_acc, pitch, pitch_acc, roll, roll_acc, k, xp):
+    """Kernel: ``(dh, da)`` in N m, for the constants `k` (MountLoadConstants).
+
+    Floats with ``xp=SCALAR`` (also compiled), arrays with ``xp=ARRAY``.
+    """
+    g, La, hm = k.g, k.La, k.hm
+    sh, ch = xp.sin(qh), xp.cos(qh)
+    sa, ca = xp.sin(qa), xp.cos(qa)
+    # effective acceleration at the trunnion, e = a - g_h
+    e_x = pitch_acc * hm - g * pitch
+    e_y = -roll_acc * hm + g * roll
+    e_z_extra = z_acc + roll_acc * (k.ym + La * sa) - pitch_acc * (k.xm + La * ca)
+    u_e = ca * e_x + sa * e_y
+    alpha_w = roll_acc * sa - pitch_acc * ca
+    dh = k.half * (ch * e_z_extra - sh * u_e) + k.J * alpha_w
+    Rc = La + k.half_Lh * ch
+    P = sh * (k.P0 + k.J * ch)
+    u_alpha = ca * roll_acc + sa * pitch_acc
+    da = k.mhg * Rc * (pitch * sa + roll * ca) - (k.mhhm * Rc + P) * u_alpha
+    return dh, da
 
 
 class MountLoads:
@@ -76,27 +116,19 @@ class MountLoads:
         # folded once: mh g, mh h_m, and P = sin(qh) (P0 + J cos(qh))
         self._mhg, self._mhhm = p.mh * p.g, p.mh * self._hm
         self._P0 = p.mh * p.La * p.Lh / 2.0
+        #: the folded numbers, as :func:`mount_load_torques` reads them
+        self.constants = MountLoadConstants(
+            g=self._g, La=self._La, hm=self._hm, half=self._half, J=self._J,
+            half_Lh=self._half_Lh, xm=self._xm, ym=self._ym, mhg=self._mhg, mhhm=self._mhhm,
+            P0=self._P0)
 
     def torques(self, qh, qa, z_acc, pitch, pitch_acc, roll, roll_acc, xp=SCALAR):
         """``(dh, da)`` in N m for the plant's angles and the hull's motion.
 
         A kernel: floats, or arrays with ``xp=ARRAY``.
         """
-        g, La, hm = self._g, self._La, self._hm
-        sh, ch = xp.sin(qh), xp.cos(qh)
-        sa, ca = xp.sin(qa), xp.cos(qa)
-        # effective acceleration at the trunnion, e = a - g_h
-        e_x = pitch_acc * hm - g * pitch
-        e_y = -roll_acc * hm + g * roll
-        e_z_extra = z_acc + roll_acc * (self._ym + La * sa) - pitch_acc * (self._xm + La * ca)
-        u_e = ca * e_x + sa * e_y
-        alpha_w = roll_acc * sa - pitch_acc * ca
-        dh = self._half * (ch * e_z_extra - sh * u_e) + self._J * alpha_w
-        Rc = La + self._half_Lh * ch
-        P = sh * (self._P0 + self._J * ch)
-        u_alpha = ca * roll_acc + sa * pitch_acc
-        da = self._mhg * Rc * (pitch * sa + roll * ca) - (self._mhhm * Rc + P) * u_alpha
-        return dh, da
+        return mount_load_torques(qh, qa, z_acc, pitch, pitch_acc, roll, roll_acc,
+                                  self.constants, xp)
 
 
 def mount_torques(q, hull, *, plant_params=None, vehicle_params=None):

@@ -20,6 +20,8 @@ assumption 1 (``x1d`` in C3); the controller sees a step in ``x1d''`` there.
 """
 
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .._validation import as_array, as_vector, check_range
@@ -33,6 +35,64 @@ __all__ = [
     "CallableReference",
     "as_reference",
 ]
+
+
+class PositioningConstants(NamedTuple):
+    """Numbers of the positioning command, for the kernels (rad)."""
+
+    Ah: float
+    Aa: float
+
+
+class ServoConstants(NamedTuple):
+    """Numbers of the servo command, for the kernels (rad, rad/s, s)."""
+
+    Ah: float
+    Aa: float
+    Bh: float
+    Ba: float
+    omega: float
+    t_switch: float
+
+
+def positioning_command(t, k, xp):
+    """Kernel: ``(xdh, xda, vdh, vda, adh, ada)`` of ``A (1 - exp(-t^2))``, `k` with ``Ah, Aa``."""
+    e = xp.exp(-t * t)
+    shape = 1.0 - e
+    speed = 2.0 * t * e
+    accel = (2.0 - 4.0 * t * t) * e
+    return k.Ah * shape, k.Aa * shape, k.Ah * speed, k.Aa * speed, k.Ah * accel, k.Aa * accel
+
+
+def sine_added(r, tau, k, xp):
+    """Kernel: the servo's sine ``B sin(w tau) (1 - exp(-tau))`` added to the command `r`."""
+    w = k.omega
+    e = xp.exp(-tau)
+    sn, cs = xp.sin(w * tau), xp.cos(w * tau)
+    shape = sn * (1.0 - e)
+    speed = w * cs * (1.0 - e) + sn * e
+    accel = -w * w * sn * (1.0 - e) + 2.0 * w * cs * e - sn * e
+    return (r[0] + k.Bh * shape, r[1] + k.Ba * shape, r[2] + k.Bh * speed, r[3] + k.Ba * speed,
+            r[4] + k.Bh * accel, r[5] + k.Ba * accel)
+
+
+def servo_command(t, k, xp):
+    """Kernel: the servo command at a float `t` (ServoConstants `k`)."""
+    r = positioning_command(t, k, xp)
+    tau = t - k.t_switch
+    if tau <= 0.0:
+        return r
+    return sine_added(r, tau, k, xp)
+
+
+def positioning_outputs(t, x, u, k, xp):
+    """Compiled kernel of a reference block with the positioning command."""
+    return positioning_command(t, k, xp)
+
+
+def servo_outputs(t, x, u, k, xp):
+    """Compiled kernel of a reference block with the servo command."""
+    return servo_command(t, k, xp)
 
 
 class ReferenceSignal:
@@ -54,6 +114,10 @@ class ReferenceSignal:
         """
         t = np.asarray(t, dtype=float).reshape(-1)
         return np.array([self.evaluate(float(ti)) for ti in t], dtype=float).reshape(-1, 6).T
+
+    def compiled_form(self):
+        """``(kernel, constants)`` for the numba engine, or None (evaluated in Python)."""
+        return None
 
     def _vectorized_for(self, cls):
         """Whether `cls`'s vectorized form applies: the subclass has not replaced `evaluate`."""
@@ -92,14 +156,15 @@ class PositioningReference(ReferenceSignal):
 
     def __init__(self, amplitude=(0.1, 0.6)):
         self.amplitude = as_vector("amplitude", amplitude, 2)
+        self._k = PositioningConstants(*self.amplitude)
 
     def evaluate(self, t, xp=SCALAR):
-        e = xp.exp(-t * t)
-        Ah, Aa = self.amplitude
-        shape = 1.0 - e
-        speed = 2.0 * t * e
-        accel = (2.0 - 4.0 * t * t) * e
-        return Ah * shape, Aa * shape, Ah * speed, Aa * speed, Ah * accel, Aa * accel
+        return positioning_command(t, self._k, xp)
+
+    def compiled_form(self):
+        if not self._vectorized_for(PositioningReference):
+            return None
+        return positioning_outputs, self._k
 
     def evaluate_many(self, t):
         if not self._vectorized_for(PositioningReference):
@@ -134,13 +199,16 @@ class ServoReference(PositioningReference):
         self.servo_amplitude = as_vector("servo_amplitude", servo_amplitude, 2)
         self.omega = check_range("omega", omega, 0.0, unit="rad/s")
         self.t_switch = check_range("t_switch", t_switch, 0.0, unit="s")
+        self._k = ServoConstants(*self.amplitude, *self.servo_amplitude, self.omega,
+                                 self.t_switch)
 
     def evaluate(self, t):
-        r = PositioningReference.evaluate(self, t)
-        tau = t - self.t_switch
-        if tau <= 0.0:
-            return r
-        return self._add_sine(r, tau, SCALAR)
+        return servo_command(t, self._k, SCALAR)
+
+    def compiled_form(self):
+        if not self._vectorized_for(ServoReference):
+            return None
+        return servo_outputs, self._k
 
     def evaluate_many(self, t):
         if not self._vectorized_for(ServoReference):
@@ -149,19 +217,8 @@ class ServoReference(PositioningReference):
         r = PositioningReference.evaluate(self, t, ARRAY)
         tau = t - self.t_switch
         on = tau > 0.0
-        with_sine = self._add_sine(r, np.where(on, tau, 0.0), ARRAY)
+        with_sine = sine_added(r, np.where(on, tau, 0.0), self._k, ARRAY)
         return np.array([np.where(on, a, b) for a, b in zip(with_sine, r)])
-
-    def _add_sine(self, r, tau, xp):
-        w = self.omega
-        e = xp.exp(-tau)
-        sn, cs = xp.sin(w * tau), xp.cos(w * tau)
-        shape = sn * (1.0 - e)
-        speed = w * cs * (1.0 - e) + sn * e
-        accel = -w * w * sn * (1.0 - e) + 2.0 * w * cs * e - sn * e
-        Bh, Ba = self.servo_amplitude
-        return (r[0] + Bh * shape, r[1] + Ba * shape, r[2] + Bh * speed, r[3] + Ba * speed,
-                r[4] + Bh * accel, r[5] + Ba * accel)
 
     def __repr__(self):
         return (f"ServoReference(amplitude={self.amplitude}, servo_amplitude="
