@@ -18,6 +18,7 @@ Layout, following the block diagram:
 * :mod:`tceas_ctrl.wiring`: :func:`closed_loop`, the one place they are wired,
   and what a loop's blocks are (initial state, kinds of state);
 * :mod:`tceas_ctrl.engine`: :func:`compile_loop`, the diagram as one function;
+  :mod:`tceas_ctrl.jit_loop`, the same compiled by numba (optional);
 * :mod:`tceas_ctrl.simulation` and :mod:`tceas_ctrl.metrics`;
 * :mod:`tceas_ctrl.hybrid`: :func:`simulate_sampled`, the digital controller
   (:func:`sampled_loop`) at its samples with the plant in between.
@@ -52,7 +53,8 @@ _ORIGIN = {
     "compile_loop": "engine", "CompiledLoop": "engine", "AlgebraicLoopError": "engine",
 }
 # the submodules an eager import of the names above used to leave as attributes
-_SUBMODULES = ("_validation", "backend", "blocks", "engine", "hybrid", "laws", "metrics", "model",
+_SUBMODULES = ("_validation", "backend", "blocks", "engine", "hybrid", "jit", "jit_loop", "laws",
+               "metrics", "model",
                "params", "plotting", "signals", "simulation", "wiring")
 
 

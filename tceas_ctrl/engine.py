@@ -218,6 +218,23 @@ class CompiledLoop:
         self.sources = tuple(blocks[b].name for b in self._sources)
         self._generated = {}
         self.source, self._rhs = self._generate(False, False)
+        self._jitted, self._jit_lock = None, threading.Lock()
+
+    def jitted(self):
+        """This loop compiled by numba: a :class:`~tceas_ctrl.jit_loop.JitLoop` (made once).
+
+        Raises
+        ------
+        JitUnavailableError
+            If numba is not installed.
+        JitUnsupportedError
+            If a block that depends on states or inputs has no compiled form.
+        """
+        with self._jit_lock:
+            if self._jitted is None:
+                from .jit_loop import JitLoop      # numba is optional: imported on demand
+                self._jitted = JitLoop(self)
+            return self._jitted
 
     # --- the generated right-hand side -------------------------------------------------
 

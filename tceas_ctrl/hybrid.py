@@ -36,7 +36,7 @@ from .engine import compile_loop
 from .simulation import SimulationError
 from .wiring import SampledLoop, check_initial_state, sampled_initial_state
 
-__all__ = ["simulate_sampled", "SAMPLED_METHODS"]
+__all__ = ["simulate_sampled", "SAMPLED_METHODS", "SAMPLED_ENGINES"]
 
 #: Fixed-step integrators of the continuous side: stages per step, order.
 SAMPLED_METHODS = {"rk4": (4, 4), "rk2": (2, 2)}
@@ -66,8 +66,12 @@ def _stepper(f, method, h):
     return step
 
 
+#: Engines of :func:`simulate_sampled`.
+SAMPLED_ENGINES = ("auto", "numba", "compiled")
+
+
 def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
-                     method="rk4", substeps=1):
+                     method="rk4", substeps=1, engine="auto"):
     """Simulate a sampled-data loop from `t0` to `T`.
 
     Parameters
@@ -91,6 +95,13 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
         Fixed-step integrator of the continuous side (default ``'rk4'``).
     substeps : int, optional
         Steps per sample period (default 1).
+    engine : {'auto', 'numba', 'compiled'}, optional
+        ``'compiled'``: the sample loop in Python on the compiled diagrams;
+        ``'numba'``: the whole sample loop compiled by numba
+        (:class:`tceas_ctrl.jit_loop.JitSampledRun`; the same arithmetic in
+        the same order, so the same numbers); ``'auto'`` (default): numba
+        where it is installed and every block compiles (a seeded encoder
+        noise does not). ``resp.solver['engine']`` says which ran.
 
     Returns
     -------
@@ -127,6 +138,7 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
         raise TypeError(f"loop = {loop!r} is not allowed: must be a SampledLoop "
                         "(tceas_ctrl.sampled_loop)")
     method = check_choice("method", method, tuple(SAMPLED_METHODS))
+    engine = check_choice("engine", engine, SAMPLED_ENGINES)
     if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
         raise ValueError(f"substeps = {substeps!r} is not allowed: must be a whole number >= 1")
     substeps = int(substeps)
@@ -166,8 +178,8 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     step = _stepper(f, method, h)
     stages = 2 * substeps          # half-steps per period
     stage_times = t0 + (0.5 * h) * np.arange(n_samples * stages + 1)
-    table = [tuple(col) for col in cont.source_table(stage_times).T]
-    d_table = [tuple(col) for col in dig.source_table(t0 + Ts * np.arange(n_samples)).T]
+    stage_table = cont.source_table(stage_times)             # (outputs, stage times)
+    sample_table = dig.source_table(t0 + Ts * np.arange(n_samples))
 
     # sample index at or before each grid point (n_samples: the end state), and the
     # time since that sample
@@ -178,6 +190,42 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     X_grid = np.empty((cont.nstates, grid.size))
     g = 0                         # next grid point to fill
 
+    fast = _jitted_run(cont, dig, engine)
+    if fast is not None:
+        try:
+            X_samples, records, status, k_stop, a_stop = fast.run(
+                xc0, xd0, t0, Ts, h, substeps, method == "rk4", stage_table.T, sample_table.T,
+                plant_index, iu,
+                [i for _, i in angles], _ANGLE_BOUND, n_samples, dig.noutputs)
+        except Exception as exc:
+            if type(exc).__module__.startswith("numba"):
+                raise                # a compilation error: the engine's, not the loop's
+            # compiled code raises without context: the Python loop says where and why
+            simulate_sampled(loop, T, dt=dt, t0=t0, X0=(xc0, xd0), method=method,
+                             substeps=substeps, engine="compiled")
+            raise                    # the Python loop ran: report the compiled one's error
+        if status:
+            name, i = angles[a_stop]
+            t_fail = t0 + (k_stop + 1) * Ts
+            value = X_samples[k_stop + 1, i]
+            if status == 1:
+                raise SimulationError(f"sampled simulation of {loop.name!r} gave a "
+                                      f"non-finite {name} at t = {t_fail:.6g} s", t_fail)
+            raise SimulationError(f"sampled simulation of {loop.name!r} is unstable: {name} = "
+                                  f"{value:.3g} rad at t = {t_fail:.6g} s", t_fail)
+        for g in range(grid.size):
+            k = k_of[g]
+            if lag[g] == 0.0:
+                X_grid[:, g] = X_samples[k]
+            else:
+                u = (records[k, iu[0]], records[k, iu[1]])
+                X_grid[:, g] = _partial(cont, f, method, t0 + k * Ts, X_samples[k].tolist(), u,
+                                        lag[g], h, partial_evaluations)
+        return _finish(loop, cont, dig, grid, X_grid, k_of, records.T, t0, Ts, method,
+                       substeps, n_samples, partial_evaluations[0], "numba")
+
+    table = [tuple(col) for col in stage_table.T]
+    d_table = [tuple(col) for col in sample_table.T]
     xc, xd = xc0.tolist(), xd0.tolist()
     records = []
     t = t0
@@ -215,7 +263,29 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
         raise SimulationError(f"sampled simulation of {loop.name!r} raised "
                               f"{type(exc).__name__} at t = {t:.6g} s: {exc}", t) from exc
 
-    sampled = np.array(records, dtype=float).T
+    return _finish(loop, cont, dig, grid, X_grid, k_of, np.array(records, dtype=float).T, t0,
+                   Ts, method, substeps, n_samples, partial_evaluations[0], "compiled")
+
+
+def _jitted_run(cont, dig, engine):
+    """The numba sample loop for `engine` 'numba' (or raise) or 'auto' (or None)."""
+    if engine == "compiled":
+        return None
+    from .jit import JitUnavailableError, available
+    if engine == "auto" and not available():
+        return None
+    from .jit_loop import JitSampledRun, JitUnsupportedError
+    try:
+        return JitSampledRun(cont, dig)
+    except (JitUnavailableError, JitUnsupportedError):
+        if engine == "numba":
+            raise
+        return None
+
+
+def _finish(loop, cont, dig, grid, X_grid, k_of, sampled, t0, Ts, method, substeps, n_samples,
+            partial_evaluations, engine):
+    """Check the signals for NaN and make the response."""
     for label, values, times in (("digital signal", sampled, t0 + Ts * np.arange(n_samples)),
                                  ("state", X_grid, grid)):
         bad = ~np.all(np.isfinite(values), axis=0)
@@ -225,7 +295,8 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
                                   f"{label} at t = {times[i]:.6g} s", float(times[i]))
     resp = _response(loop, cont, dig, grid, X_grid, np.minimum(k_of, n_samples - 1), sampled,
                      t0, Ts, method, substeps, n_samples)
-    resp.solver["nfev"] += partial_evaluations[0]
+    resp.solver["nfev"] += partial_evaluations
+    resp.solver["engine"] = engine
     return resp
 
 

@@ -254,11 +254,11 @@ def _interconnect_system(sys, watch):
                     name=sys.name, params={})
 
 
-ENGINES = ("compiled", "interconnect")
+ENGINES = ("auto", "numba", "compiled", "interconnect")
 
 
 def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=None,
-             rtol=None, atol=None, max_step=None, jacobian=None, U=0.0, engine="compiled",
+             rtol=None, atol=None, max_step=None, jacobian=None, U=0.0, engine="auto",
              feedthrough=None):
     """Simulate `sys` from `t0` to `T` and return the response on a uniform grid.
 
@@ -297,12 +297,18 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         For the compiled engine: ``{block name: bool}``, whether a block that
         is not tceas-ctrl's has outputs that depend on its inputs (see
         :func:`tceas_ctrl.compile_loop`).
-    engine : {'compiled', 'interconnect'}, optional
-        ``'compiled'`` (default): :func:`tceas_ctrl.engine.compile_loop`,
-        every block once per evaluation, outputs in one vectorized pass.
-        ``'interconnect'``: python-control's own evaluation through
+    engine : {'auto', 'numba', 'compiled', 'interconnect'}, optional
+        ``'compiled'``: :func:`tceas_ctrl.engine.compile_loop`, every block
+        once per evaluation in Python, outputs in one vectorized pass.
+        ``'numba'``: the same loop compiled to machine code
+        (:mod:`tceas_ctrl.jit_loop`; needs ``pip install "tceas-ctrl[fast]"``
+        and a compiled form of every block that depends on states or inputs).
+        ``'auto'`` (default): ``'numba'`` where it is installed and the loop
+        compiles, else ``'compiled'``; ``resp.solver['engine']`` says which
+        ran. ``'interconnect'``: python-control's own evaluation through
         :func:`control.input_output_response` (slower; the reference the
-        compiled loop is tested against).
+        compiled loop is tested against). All give the same result to
+        rounding.
 
     Returns
     -------
@@ -368,11 +374,20 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     if max_step is not None:
         kwargs["max_step"] = check_range("max_step", max_step, 0.0, low_open=True, unit="s")
 
-    if engine == "compiled":
+    if engine in ("auto", "numba", "compiled"):
         compiled = compile_loop(sys, feedthrough)
-        if u is None:
+        fast = _jitted(compiled, engine) if u is None and sys.nstates else None
+        if fast is not None:
+            engine = "numba"
+            watch = _Watch(fast.function(inputs[:, 0]), t0)
+        elif u is None:
+            engine = "compiled"
             watch = _Watch(compiled.function(inputs[:, 0]), t0)
         else:
+            if engine == "numba":
+                raise ValueError("engine='numba' takes constant inputs U; use "
+                                 "engine='compiled' for inputs that vary in time")
+            engine = "compiled"
             watch = _Watch(lambda t, x: compiled.rhs(t, x, u(t)), t0)
     else:
         if feedthrough is not None:
@@ -405,7 +420,7 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         if jac is not None:
             # LSODA wants a callable; Radau and BDF take the constant array.
             kwargs["jac"] = (lambda t, y, _j=jac: _j) if method == "LSODA" else jac
-        if engine == "compiled":
+        if engine in ("numba", "compiled"):
             resp = _solve_compiled(sys, compiled, watch, timepts, X0, inputs, solver, kwargs)
         else:
             resp = ct.input_output_response(
@@ -439,6 +454,22 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     resp.solver = {**settings, **kwargs, "jacobian": jacobian if isinstance(jacobian, str)
                    else "array", "engine": engine, "nfev": watch.nfev, "t_reached": watch.t}
     return resp
+
+
+def _jitted(compiled, engine):
+    """The numba form of `compiled` for `engine` 'numba' (or raise) or 'auto' (or None)."""
+    if engine == "compiled":
+        return None
+    from .jit import JitUnavailableError, available
+    if engine == "auto" and not available():
+        return None
+    from .jit_loop import JitUnsupportedError
+    try:
+        return compiled.jitted()
+    except (JitUnavailableError, JitUnsupportedError):
+        if engine == "numba":
+            raise
+        return None
 
 
 def _diagnosis(sys, feedthrough, watch, inputs, u):

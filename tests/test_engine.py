@@ -111,7 +111,7 @@ def test_feedthrough_blocks_are_ordered_by_their_signals():
 
 def test_simulate_engines_agree():
     loop = tc.closed_loop("ARSTC", "servo", road_disturbance(seed=5))
-    fast = tc.simulate(loop, T=1.0)
+    fast = tc.simulate(loop, T=1.0, engine="compiled")
     slow = tc.simulate(loop, T=1.0, engine="interconnect")
     assert fast.output_labels == slow.output_labels and fast.state_labels == slow.state_labels
     assert fast.sysname == slow.sysname == loop.name
@@ -126,8 +126,8 @@ def test_simulate_engines_agree():
         np.testing.assert_allclose(a, b, rtol=1e-6, atol=max(1e-9 * np.abs(b).max(), 1e-15),
                                    err_msg=name)
     assert tc.tracking_metrics(fast).relative_change(tc.tracking_metrics(slow)) < 1e-6
-    with pytest.raises(ValueError, match="engine = 'numba' is not allowed"):
-        tc.simulate(loop, T=0.1, engine="numba")
+    with pytest.raises(ValueError, match="engine = 'fast' is not allowed"):
+        tc.simulate(loop, T=0.1, engine="fast")
 
 
 def test_simulate_from_several_threads_on_one_loop():
