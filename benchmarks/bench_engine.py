@@ -15,11 +15,15 @@ import tceas_ctrl as tc
 from _timing import best_of
 
 TARGETS = {"road": 1.0, "ideal": 0.2}
+#: the fastest engine first (its runs are held to the targets); numba if installed
+ENGINES = (("numba",) if tc.jit.available() else ()) + ("compiled", "interconnect")
 
 
-def rhs_cost(loop):
-    """Microseconds per compiled right-hand-side call, at a new time each call."""
-    f, x = tc.compile_loop(loop).function(), tc.initial_state(loop, t0=4.0)
+def rhs_cost(loop, engine):
+    """Microseconds per right-hand-side call of `engine`, at a new time each call."""
+    compiled = tc.compile_loop(loop)
+    f = compiled.jitted().function() if engine == "numba" else compiled.function()
+    x = tc.initial_state(loop, t0=4.0)
     times = itertools.cycle(np.linspace(3.5, 4.5, 997).tolist())
     return min(timeit.repeat(lambda: f(next(times), x), number=5000, repeat=5)) / 5000 * 1e6
 
@@ -33,15 +37,16 @@ def main():
         for reference in ("positioning", "servo"):
             for controller in ("ARSTC", "ARSC", "ARC"):
                 blocks = tc.blocks.road_disturbance() if scenario == "road" else None
-                for engine in ("compiled", "interconnect"):
+                for engine in ENGINES:
                     if engine == "interconnect" and controller != "ARSTC":
                         continue         # one reference figure per command is enough
-                    wall, resp = best_of(3 if engine == "compiled" else 1, lambda: tc.simulate(
+                    wall, resp = best_of(1 if engine == "interconnect" else 3, lambda: tc.simulate(
                         tc.closed_loop(controller, reference, blocks), T=10.0, engine=engine))
                     share = ""
-                    if engine == "compiled":
+                    if engine == ENGINES[0]:
                         worst[scenario] = max(worst[scenario], wall)
-                        cost = rhs_cost(tc.closed_loop(controller, reference, blocks))
+                    if engine != "interconnect":
+                        cost = rhs_cost(tc.closed_loop(controller, reference, blocks), engine)
                         fraction = cost * 1e-6 * resp.solver["nfev"] / wall
                         share = (f"   right-hand side {cost:.1f} us x nfev = "
                                  f"{100 * fraction:.0f} % of the run")

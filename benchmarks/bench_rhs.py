@@ -35,7 +35,8 @@ def main():
         "ARSTC servo, class E road (state space)": tc.closed_loop(
             "ARSTC", "servo", tc.blocks.road_disturbance(vehicle_model="state_space")),
     }
-    print(f"{'loop':42s}{'interconnect':>14s}{'compiled':>11s}{'speed-up':>10s}")
+    numba = tc.jit.available()
+    print(f"{'loop':42s}{'interconnect':>14s}{'compiled':>11s}{'numba':>11s}{'speed-up':>10s}")
     for label, loop in cases.items():
         compiled = tc.compile_loop(loop)
         f = compiled.function()
@@ -43,11 +44,16 @@ def main():
         assert np.allclose(f(4.0, x), loop.dynamics(4.0, x, []), rtol=1e-12, atol=1e-12)
         slow = per_call(at_times(lambda t, x: loop.dynamics(t, x, []), x), 2000)
         fast = per_call(at_times(f, x), 20000)
-        print(f"{label:42s}{slow:11.1f} us{fast:8.1f} us{slow / fast:9.1f}x")
+        jitted = per_call(at_times(compiled.jitted().function(), x), 20000) if numba else None
+        best = jitted if numba else fast
+        print(f"{label:42s}{slow:11.1f} us{fast:8.1f} us"
+              + (f"{jitted:8.1f} us" if numba else "       n/a") + f"{slow / best:9.1f}x")
     loop = cases["ARSTC servo, no disturbance"]
-    fast = per_call(at_times(tc.compile_loop(loop).function(), tc.initial_state(loop, t0=4.0)),
-                    20000)
-    print(f"target: compiled right-hand side of the paper's loop <= {TARGET_US:g} us: "
+    compiled = tc.compile_loop(loop)
+    fast = per_call(at_times(compiled.jitted().function() if numba else compiled.function(),
+                             tc.initial_state(loop, t0=4.0)), 20000)
+    print(f"target: compiled right-hand side of the paper's loop <= {TARGET_US:g} us "
+          f"({'numba' if numba else 'Python, numba not installed'}): "
           f"{fast:.1f} us, {'met' if fast <= TARGET_US else 'NOT met'}")
     grid = np.linspace(0.0, 10.0, 10001)
     X = np.repeat(tc.initial_state(loop, t0=4.0)[:, None], grid.size, axis=1)

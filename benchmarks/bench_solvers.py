@@ -1,4 +1,4 @@
-"""Solver study on the compiled engine: cost and metric convergence of the paper's twelve runs.
+"""Solver study on the default engine: cost and metric convergence of the paper's twelve runs.
 
 For each candidate setting (a method and a tolerance set), every run of the
 reproduction (ARSTC, ARSC, ARC on the positioning and servo commands, 10 s,
@@ -43,8 +43,11 @@ def scaled(tolerances, factor, method):
             "atol": {k: v * factor for k, v in tolerances["atol"].items()}}
 
 
-CANDIDATES = {f"{method}, tolerances x{factor:g}": scaled(RELEASE_0_1, factor, method)
-              for method in ("BDF", "LSODA", "Radau") for factor in (1, 10)}
+#: method None: the default, odeint (LSODA driven from Fortran) falling back to BDF when
+#: LSODA reports excess work
+CANDIDATES = {f"{method or 'odeint+BDF fallback'}, tolerances x{factor:g}":
+              scaled(RELEASE_0_1, factor, method)
+              for method in (None, "odeint", "BDF", "LSODA", "Radau") for factor in (1, 10)}
 
 
 def run(loop, settings):
@@ -64,8 +67,17 @@ def robustness(settings, T=2.0):
     that stalls can be stopped after STALL evaluations.
     """
     loop = tc.closed_loop("ARSTC", "servo", tc.blocks.road_disturbance(scale=2950.0))
+    if settings["method"] in (None, "odeint"):        # through simulate: its own step limit
+        start = time.perf_counter()
+        try:
+            resp = tc.simulate(loop, T=T, **settings)
+        except tc.SimulationError as exc:
+            return f"stalls ({str(exc).split(': ', 1)[-1][:60]})"
+        note = " after odeint stalled" if "fallback_from" in resp.solver else ""
+        return f"{time.perf_counter() - start:.2f} s for {T:g} s{note}"
     compiled = tc.compile_loop(loop)
-    f, x0 = compiled.function(), tc.initial_state(loop)
+    f = compiled.jitted().function() if tc.jit.available() else compiled.function()
+    x0 = tc.initial_state(loop)
     count = [0]
 
     def counted(t, x):

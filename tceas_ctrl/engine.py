@@ -38,7 +38,7 @@ import control as ct
 import numpy as np
 
 from ._compat import block_functions, interconnect_layout
-from .blocks._base import Kernel, block_info
+from .blocks._base import Kernel, block_info, state_space_form
 
 __all__ = ["compile_loop", "CompiledLoop", "AlgebraicLoopError", "finite_difference_jacobian"]
 
@@ -98,7 +98,8 @@ def _kernel_of(block, params):
             return C @ np.asarray(x, dtype=float).reshape(-1, t.size) + D @ np.asarray(
                 u, dtype=float).reshape(-1, t.size)
 
-        return Kernel(output, update, output_many), bool(np.any(D)), True
+        return Kernel(output, update, output_many, state_space_form(A, B, C, D)), bool(
+            np.any(D)), True
     local = dict(block.params)
     local.update(params)
     update, output = block_functions(block, local)

@@ -2,31 +2,36 @@
 
 :func:`simulate` is a generic solver wrapper. By default it integrates the
 loop compiled by :func:`tceas_ctrl.engine.compile_loop` (every block
-evaluated once per call, in signal order) with
-:func:`scipy.integrate.solve_ivp` and reconstructs the outputs in one
-vectorized pass; ``engine="interconnect"`` runs the same diagram through
-:func:`control.input_output_response` instead. Both return the same
-:class:`control.TimeResponseData` (labels, and values to the solver's
-tolerance). What a loop's blocks are (initial state, kinds of state for the
-tolerances) comes from the wiring layer, :mod:`tceas_ctrl.wiring`.
+evaluated once per call, in signal order; compiled to machine code by
+:mod:`tceas_ctrl.jit_loop` where numba is installed) and reconstructs the
+outputs in one vectorized pass; ``engine="interconnect"`` runs the same
+diagram through :func:`control.input_output_response` instead. All return
+the same :class:`control.TimeResponseData` (labels, and values to the
+solver's tolerance). What a loop's blocks are (initial state, kinds of state
+for the tolerances) comes from the wiring layer, :mod:`tceas_ctrl.wiring`.
 
-Solver choice, by measurement on the compiled engine
-(``benchmarks/bench_solvers.py`` prints the figures; the user guide gives
-them):
+Solver choice, by measurement (``benchmarks/bench_solvers.py`` prints the
+figures; the user guide gives them):
 
 * The paper's gains put the closed-loop poles at -2200, -3600, -5000 and
   -8500 rad/s while the reference moves on a time scale of a second: the
   loop is stiff. Explicit methods are held to steps of a few tenths of a
   millisecond by stability alone.
-* The controller cancels the model, so the closed-loop Jacobian is nearly
-  constant; an implicit method with a finite-difference Jacobian taken once
-  at the start (:func:`constant_jacobian`) converges its Newton iterations
-  at every step.
-* BDF is the default. On the twelve runs of the reproduction LSODA takes
-  74 % of its time (its step logic is Fortran) and Radau 2.2 times, all
-  converged; but LSODA stalls on large disturbances (the calibrated road:
-  steps of 1e-10 s near a speed reversal), where BDF runs normally. BDF's
-  Newton matrix is factored through LAPACK directly (:class:`_DirectLU`).
+* The default is LSODA driven by :func:`scipy.integrate.odeint`: the
+  ODEPACK code of ``solve_ivp(method='LSODA')``, but with its step loop in
+  Fortran, so a step costs a few microseconds instead of SciPy's tens of
+  microseconds of Python step logic, which dominated every run once the
+  right-hand side was compiled. It uses its own finite-difference Jacobian,
+  refreshed as it needs (with the constant one some road runs took 40 times
+  more steps). ODEPACK is not re-entrant, so odeint runs one at a time per
+  process (a lock; processes run in parallel).
+* LSODA's switch between its stiff and non-stiff methods can stall on large
+  disturbances (the calibrated road: excess work near 0.44 s). A run with
+  the default method on which LSODA fails is integrated again with BDF
+  (the ``fallback``), with a finite-difference Jacobian taken once at the
+  start (:func:`constant_jacobian`; the controller cancels the model, so the
+  closed-loop Jacobian is nearly constant) and its Newton matrix factored
+  through LAPACK directly (:class:`_DirectLU`).
 * The tracking errors are tiny (1e-11 to 1e-7 rad) beside angles of up to
   0.6 rad, so the tolerances must be absolute and per state kind
   (:func:`tceas_ctrl.state_kinds`): an error ``dw`` in a speed reaches the
@@ -39,13 +44,15 @@ them):
   estimates), where the implicit solvers stall.
 * With the defaults, tightening every tolerance tenfold changes ``Me``,
   ``Ae``, ``Se`` of the paper's twelve runs (two commands, three
-  controllers, with and without the road) by at most 0.14 % (the test suite
-  checks the positioning and servo runs; the benchmark all of them).
-  Looser tolerances do not pass that rule reliably: tenfold looser BDF
-  changes a disturbance-free metric by 2 %, and LSODA's error is not
-  monotone in the tolerance there.
+  controllers, with and without the road) by at most 0.26 %, and they stay
+  within 0.27 % of the 0.1 release's tables (the test suite checks the
+  positioning and servo runs; the benchmark all of them). Tenfold looser
+  tolerances fail that rule (a disturbance-free metric moves by 3.1 %).
 """
 
+import math
+import threading
+import warnings
 from types import MappingProxyType
 
 import numpy as np
@@ -66,12 +73,16 @@ __all__ = ["simulate", "constant_jacobian", "SimulationError", "DEFAULT_SOLVER",
 #: (a mapping proxy): pass ``method``, ``rtol``, ``atol`` or ``jacobian`` to
 #: :func:`simulate` to change them for a run.
 DEFAULT_SOLVER = MappingProxyType({
-    "method": "BDF", "rtol": 1e-12,
+    "method": "odeint", "fallback": "BDF", "rtol": 1e-12,
     "atol": MappingProxyType({"angle": 1e-13, "speed": 1e-10, "estimate": 1e-14,
                               "vehicle": 1e-7, "other": 1e-9}),
-    "jacobian": "constant"})
+    "jacobian": "auto"})
 
-_IMPLICIT = ("Radau", "BDF", "LSODA")
+_IMPLICIT = ("Radau", "BDF", "LSODA", "odeint")
+
+#: Steps odeint may take between two output points before it reports "excess work".
+ODEINT_MAX_STEPS = 20_000
+_ODEINT_LOCK = threading.Lock()
 
 
 class _FinishAtBound:
@@ -279,15 +290,23 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     theta_hat0 : array_like, shape (6,), optional
         Initial friction estimate, if `X0` is omitted.
     method, rtol, atol, max_step : optional
-        Solver settings passed to :func:`scipy.integrate.solve_ivp`; the
-        defaults are :data:`DEFAULT_SOLVER`. `atol` may be a dict per kind of
-        state (:func:`tceas_ctrl.absolute_tolerances`).
-    jacobian : {'constant', 'solver'} or array_like, optional
-        Newton matrix for the implicit methods (Radau, BDF, LSODA):
+        Solver settings; the defaults are :data:`DEFAULT_SOLVER`. `method` is
+        ``'odeint'`` (LSODA through :func:`scipy.integrate.odeint`, its step
+        loop in Fortran: the default) or a :func:`scipy.integrate.solve_ivp`
+        method (``'BDF'``, ``'Radau'``, ``'LSODA'``, ``'RK45'``, ... or an
+        ``OdeSolver`` subclass). With the default method, a run on which
+        LSODA reports excess work (its stiffness switch can stall on large
+        disturbances) is integrated again with the default's ``fallback``
+        (BDF); ``resp.solver['fallback_from']`` then says why. A method given
+        here has no fallback. `atol` may be a dict per kind of state
+        (:func:`tceas_ctrl.absolute_tolerances`).
+    jacobian : {'auto', 'constant', 'solver'} or array_like, optional
+        Newton matrix for the implicit methods (odeint, Radau, BDF, LSODA):
         ``'constant'`` uses a finite-difference Jacobian at the start,
-        ``'solver'`` lets SciPy estimate and refresh it, an array is used
-        as given. Ignored by explicit methods. Default from
-        :data:`DEFAULT_SOLVER`.
+        ``'solver'`` lets the solver estimate and refresh it, an array is used
+        as given, ``'auto'`` (the default) is ``'solver'`` for odeint and
+        ``'constant'`` for the others (chosen by measurement). Ignored by
+        explicit methods.
     U : float or array_like, optional
         External inputs, if `sys` has any (closed loops have none): a
         constant, one constant per input, or an array of shape
@@ -342,6 +361,8 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     if not isinstance(sys, ct.NonlinearIOSystem):
         raise TypeError(f"sys = {sys!r} is not allowed: must be a control.NonlinearIOSystem")
     engine = check_choice("engine", engine, ENGINES)
+    requested = {"engine": engine, "method": method, "X0": X0, "theta_hat0": theta_hat0,
+                 "jacobian": jacobian}
     if ct.isdtime(sys, strict=True):
         raise ValueError(f"sys = {sys.name!r} is discrete-time (dt = {sys.dt!r}): simulate "
                          "integrates continuous-time systems; use "
@@ -365,10 +386,20 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         if value is not None:
             settings[key] = value
     method = settings["method"]
-    if not (method in _SOLVERS or method == "LSODA" or (
+    if requested["method"] is not None:
+        settings["fallback"] = None          # the method asked for, and no other
+    elif engine == "interconnect":
+        # python-control integrates with solve_ivp: the default's fallback method
+        method = settings["method"] = settings["fallback"]
+        settings["fallback"] = None
+    if not (method in _SOLVERS or method in ("LSODA", "odeint") or (
             isinstance(method, type) and issubclass(method, scipy.integrate.OdeSolver))):
         raise ValueError(f"method = {method!r} is not allowed: must be one of "
-                         f"{sorted(_SOLVERS) + ['LSODA']} or a scipy OdeSolver subclass")
+                         f"{sorted(_SOLVERS) + ['LSODA', 'odeint']} or a scipy OdeSolver "
+                         "subclass")
+    if method == "odeint" and engine == "interconnect":
+        raise ValueError("method = 'odeint' is not allowed with engine='interconnect' "
+                         "(python-control integrates with solve_ivp): use another method")
     kwargs = {"rtol": check_range("rtol", settings["rtol"], 0.0, 0.1, low_open=True),
               "atol": absolute_tolerances(sys, settings["atol"])}
     if max_step is not None:
@@ -399,13 +430,19 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
             watch = _Watch(lambda t, x: sys.dynamics(t, x, u(t)), t0)
 
     jacobian = settings["jacobian"]
+    if isinstance(jacobian, str) and jacobian == "auto":
+        # measured: LSODA with its own finite-difference Jacobian, updated as it needs,
+        # takes 10 000 steps on every road run; with the constant one it can need 400 000.
+        # solve_ivp's BDF does best with the constant one.
+        jacobian = "solver" if method == "odeint" else "constant"
     implicit = method in _IMPLICIT or (isinstance(method, type) and issubclass(
         method, (scipy.integrate.BDF, scipy.integrate.Radau, scipy.integrate.LSODA)))
     jac = None
     if implicit and sys.nstates:
         if isinstance(jacobian, str):
             if jacobian not in ("constant", "solver"):
-                raise ValueError(f"jacobian = {jacobian!r} is not allowed: must be 'constant', "
+                raise ValueError(f"jacobian = {jacobian!r} is not allowed: must be 'auto', "
+                                 "'constant', "
                                  "'solver' or an array")
         else:
             jac = np.asarray(jacobian, dtype=float)
@@ -420,7 +457,9 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         if jac is not None:
             # LSODA wants a callable; Radau and BDF take the constant array.
             kwargs["jac"] = (lambda t, y, _j=jac: _j) if method == "LSODA" else jac
-        if engine in ("numba", "compiled"):
+        if method == "odeint":
+            resp = _solve_odeint(sys, compiled, watch, timepts, X0, inputs, jac, kwargs)
+        elif engine in ("numba", "compiled"):
             resp = _solve_compiled(sys, compiled, watch, timepts, X0, inputs, solver, kwargs)
         else:
             resp = ct.input_output_response(
@@ -433,6 +472,18 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
                               f"t = {watch.t:.6g} s: {exc}"
                               + _diagnosis(sys, feedthrough, watch, inputs, u), watch.t) from exc
 
+    if (not resp.success and requested["method"] is None and settings.get("fallback")
+            and method == "odeint"):
+        # LSODA's stiffness switch can stall on large disturbances (measured: the calibrated
+        # road, "excess work"); the default then integrates again with its fallback, BDF
+        again = simulate(sys, T, dt=dt, t0=t0, X0=requested["X0"],
+                         theta_hat0=requested["theta_hat0"], method=settings["fallback"],
+                         rtol=rtol, atol=atol, max_step=max_step,
+                         jacobian=requested["jacobian"], U=U,
+                         engine=requested["engine"], feedthrough=feedthrough)
+        again.solver["fallback_from"] = (f"odeint at t = {watch.t:.6g} s: {resp.message} "
+                                         f"({watch.nfev} evaluations)")
+        return again
     if not resp.success:
         raise SimulationError(f"simulation of {sys.name!r} failed at t = {watch.t:.6g} s "
                               f"(of {T:g} s): {resp.message}"
@@ -504,6 +555,51 @@ def _stiffness_hint(sys, message):
     return (f"; the adaptation gain Gamma reaches {largest:.3g}, {largest / paper:.3g} times the "
             f"paper's largest ({paper:g}): the estimates then move far faster than the loop "
             "and the solver's steps collapse; use gains within a few decades of the paper's")
+
+
+def _solve_odeint(sys, compiled, watch, timepts, X0, inputs, jac, kwargs):
+    """LSODA through :func:`scipy.integrate.odeint`: the step loop in Fortran, not Python.
+
+    The same ODEPACK LSODA as ``solve_ivp(method='LSODA')``, but driven from
+    Fortran from one output point to the next; only the right-hand side and
+    the (constant) Jacobian call back into Python.
+    """
+    dfun = None if jac is None else (lambda t, y, _j=jac: _j)
+    rhs = watch.function
+
+    def function(t, x):
+        dx = rhs(t, x)
+        total = math.fsum(dx)
+        if total != total or total in (math.inf, -math.inf):
+            # LSODA carries a NaN on silently to the end: stop at the first one
+            raise FloatingPointError("the state derivative is not finite")
+        return dx
+
+    # ODEPACK keeps its state in Fortran common blocks: one odeint at a time per process
+    with _ODEINT_LOCK, warnings.catch_warnings():
+        # a failure is reported through `info` (and as SimulationError), not as a warning
+        warnings.simplefilter("ignore", scipy.integrate.ODEintWarning)
+        Y, info = scipy.integrate.odeint(
+            function, X0, timepts, Dfun=dfun, tfirst=True, rtol=kwargs["rtol"],
+            atol=kwargs["atol"], hmax=kwargs.get("max_step", 0.0), mxstep=ODEINT_MAX_STEPS,
+            tcrit=timepts[-1:], full_output=True)     # tcrit: no step past the end
+    message = str(info["message"])
+    success = message == "Integration successful."
+    if not success:
+        # odeint returns the whole grid; rows after the failure hold no solution
+        reached = float(info["tcur"][-1]) if len(info["tcur"]) else float(timepts[0])
+        keep = int(np.searchsorted(timepts, reached, side="right"))
+        timepts, Y = timepts[:keep], Y[:keep]
+    Y = Y.T
+    inputs = inputs[:, :timepts.size]
+    outputs = compiled.outputs(timepts, Y, inputs) if timepts.size else np.zeros(
+        (sys.noutputs, 0))
+    return ct.TimeResponseData(
+        timepts, outputs, Y, inputs, issiso=sys.issiso(),
+        output_labels=sys.output_labels, input_labels=sys.input_labels,
+        state_labels=sys.state_labels, sysname=sys.name,
+        title="Input/output response for " + sys.name, return_x=True,
+        success=success, message=None if success else "odeint (LSODA) failed: " + message)
 
 
 def _solve_compiled(sys, compiled, watch, timepts, X0, inputs, solver, kwargs):

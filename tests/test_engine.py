@@ -111,8 +111,9 @@ def test_feedthrough_blocks_are_ordered_by_their_signals():
 
 def test_simulate_engines_agree():
     loop = tc.closed_loop("ARSTC", "servo", road_disturbance(seed=5))
-    fast = tc.simulate(loop, T=1.0, engine="compiled")
-    slow = tc.simulate(loop, T=1.0, engine="interconnect")
+    # the same solver (the interconnect's default is BDF: solve_ivp)
+    fast = tc.simulate(loop, T=1.0, engine="compiled", method="BDF")
+    slow = tc.simulate(loop, T=1.0, engine="interconnect", method="BDF")
     assert fast.output_labels == slow.output_labels and fast.state_labels == slow.state_labels
     assert fast.sysname == slow.sysname == loop.name
     assert fast.solver["engine"] == "compiled" and slow.solver["engine"] == "interconnect"
@@ -195,6 +196,7 @@ def test_assumed_feedthrough_can_be_declared():
 def test_compiled_loops_release_their_source_lines():
     import gc
     import linecache
+    gc.collect()          # loops of earlier tests that only cycles keep (numba's) go first
     compiled = compile_loop(tc.closed_loop("ARSC", "servo"))
     names = [k for k in linecache.cache if k.startswith("<tceas-ctrl compiled loop")]
     assert names
@@ -261,7 +263,7 @@ def test_an_array_jacobian_is_used_as_given():
     loop = tc.closed_loop("ARSC", "positioning")
     jac = tc.simulation.constant_jacobian(loop, 0.0, tc.initial_state(loop))
     given = tc.simulate(loop, T=0.2, jacobian=jac)
-    default = tc.simulate(loop, T=0.2)
+    default = tc.simulate(loop, T=0.2, jacobian="constant")       # the same matrix
     np.testing.assert_array_equal(given.states, default.states)
     assert given.solver["jacobian"] == "array"
 

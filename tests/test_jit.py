@@ -21,6 +21,8 @@ def _loops():
     loops = {f"{c} {r}": tc.closed_loop(c, r) for c in ("ARSTC", "ARSC", "ARC")
              for r in ("positioning", "servo")}
     loops["road"] = tc.closed_loop("ARSTC", "servo", road_disturbance(seed=2))
+    loops["road, state-space vehicle"] = tc.closed_loop(
+        "ARSC", "positioning", road_disturbance(seed=3, vehicle_model="state_space"))
     loops["mismatch"] = tc.closed_loop("ARC", "servo", controller_model=model)
     loops["smooth"] = tc.closed_loop(
         "ARSTC", "servo", gains=tc.ControllerGains(robust="both", eps=1e-3, delta_d=1.0))

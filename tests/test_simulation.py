@@ -106,7 +106,7 @@ def test_default_solver_is_the_documented_one():
     """README, the simulation module and the benchmark figures describe these values;
     change them together."""
     assert tc.DEFAULT_SOLVER == {
-        "method": "BDF", "rtol": 1e-12, "jacobian": "constant",
+        "method": "odeint", "fallback": "BDF", "rtol": 1e-12, "jacobian": "auto",
         "atol": {"angle": 1e-13, "speed": 1e-10, "estimate": 1e-14, "vehicle": 1e-7,
                  "other": 1e-9}}
 

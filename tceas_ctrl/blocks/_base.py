@@ -25,7 +25,7 @@ import control as ct
 import numpy as np
 
 __all__ = ["BlockInfo", "Kernel", "JitForm", "block_info", "ROLES", "STATE_KINDS",
-           "IgnoredParamsWarning"]
+           "IgnoredParamsWarning", "state_space_form"]
 
 #: Outputs of a reference block: angle, speed and acceleration per axis.
 REFERENCE_SIGNALS = ("xdh", "xda", "vdh", "vda", "adh", "ada")
@@ -122,6 +122,43 @@ class Kernel:
     update: Optional[Callable] = None
     output_many: Optional[Callable] = None
     jit: Optional[JitForm] = None
+
+
+def state_space_rates(t, x, u, k, xp):
+    """Compiled kernel of a linear block: ``A x + B u`` as an array (``k = (A, B, C, D)``, flat)."""
+    A, B = k[0], k[1]
+    nx, nu = len(x), len(u)
+    out = np.zeros(nx)
+    for i in range(nx):
+        acc = 0.0
+        for j in range(nx):
+            acc += A[i * nx + j] * x[j]
+        for j in range(nu):
+            acc += B[i * nu + j] * u[j]
+        out[i] = acc
+    return out
+
+
+def state_space_outputs(t, x, u, k, xp):
+    """Compiled kernel of a linear block: ``C x + D u`` as an array."""
+    C, D = k[2], k[3]
+    nx, nu = len(x), len(u)
+    ny = C.size // nx if nx else D.size // nu
+    out = np.zeros(ny)
+    for i in range(ny):
+        acc = 0.0
+        for j in range(nx):
+            acc += C[i * nx + j] * x[j]
+        for j in range(nu):
+            acc += D[i * nu + j] * u[j]
+        out[i] = acc
+    return out
+
+
+def state_space_form(A, B, C, D):
+    """The :class:`JitForm` of the linear system ``(A, B, C, D)``."""
+    return JitForm(output=state_space_outputs, update=state_space_rates,
+                   constants=tuple(np.asarray(m, dtype=float).reshape(-1) for m in (A, B, C, D)))
 
 
 def _zeros(n):

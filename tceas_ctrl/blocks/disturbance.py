@@ -100,6 +100,8 @@ def disturbance_block(dh=0.0, da=0.0, fc=0.0, fs=0.0, name="disturbance"):
         return (f_dh(t), f_da(t), f_fc(t), f_fs(t))
 
     def output_many(t, x, u):
+        if jit is not None:              # constants: no call per time
+            return [np.full(np.shape(t), value) for value in jit.constants]
         return [_on_grid(f, t) for f in functions]
 
     return make_block(Kernel(output=output, output_many=output_many, jit=jit), (),

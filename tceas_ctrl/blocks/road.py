@@ -39,7 +39,8 @@ from ..model.vehicle import (HULL_SIGNALS, ROAD_SIGNALS, VEHICLE_STATES, Vehicle
 from ..params import PlantParams
 from ..signals.road import RoadProfile
 from .disturbance import _on_grid, _signal
-from ._base import DISTURBANCE_TORQUES, BlockInfo, JitForm, Kernel, make_block
+from ._base import (DISTURBANCE_TORQUES, BlockInfo, JitForm, Kernel, make_block,
+                    state_space_form)
 
 __all__ = ["road_block", "vehicle_block", "road_vehicle_block", "mount_load_block",
            "road_disturbance", "harmonic_sum_outputs", "mount_load_outputs"]
@@ -219,7 +220,8 @@ def vehicle_block(vehicle_params=None, name="vehicle"):
 
     # D = 0 (the road reaches the hull through the wheels): no feedthrough, so the
     # compiled loop evaluates it first and passes zero inputs to its output
-    block.tceas = BlockInfo(role="vehicle", kernel=Kernel(output, update, output_many),
+    block.tceas = BlockInfo(role="vehicle", kernel=Kernel(output, update, output_many,
+                                                          state_space_form(A, B, C, D)),
                             feedthrough=bool(np.any(D)), initial_state=initial,
                             state_kinds=("vehicle",) * A.shape[0],
                             tolerance_scales=(1.0,) * A.shape[0], params=vehicle)

@@ -81,7 +81,7 @@ def test_a_user_block_with_params_runs_on_both_engines():
     loop = closed_loop("ARC", "positioning", disturbance=user)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", IgnoredParamsWarning)
-        compiled = tc.simulate(loop, T=0.01)
+        compiled = tc.simulate(loop, T=0.01, method="BDF")          # the interconnect's
         interconnect = tc.simulate(loop, T=0.01, engine="interconnect")
     np.testing.assert_allclose(compiled.outputs, interconnect.outputs, rtol=1e-7, atol=1e-9)
 
