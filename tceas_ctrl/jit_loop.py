@@ -121,11 +121,18 @@ _modules = {}
 _modules_lock = threading.Lock()
 
 
-def _load(source, functions):
-    """Import the generated `source` from the cache directory (once per process)."""
+def _load(source, functions, classes=()):
+    """Import the generated `source` from the cache directory (once per process).
+
+    Its name hashes the source, the bytecode of `functions` and what they
+    call, and the fields of the named-tuple `classes` (whose order the
+    compiled code fixes).
+    """
     import numba
     digest = hashlib.sha256(source.encode())
     digest.update(_fingerprint(functions).encode())
+    for cls in classes:
+        digest.update(f"{cls.__module__}.{cls.__qualname__}{cls._fields}".encode())
     digest.update(f"format 1 numba {numba.__version__} numpy {np.__version__}".encode())
     key = digest.hexdigest()[:24]
     with _modules_lock:
@@ -167,6 +174,7 @@ class _Module:
     def __init__(self, what):
         self.what = what
         self.imports, self.classes, self.functions, self.bodies = {}, {}, [], []
+        self.cache_size = 1
 
     def _function(self, func):
         if func not in self.imports:
@@ -174,18 +182,44 @@ class _Module:
             self.functions.append(func)
         return self.imports[func]
 
-    def add_function(self, c, name, from_table, outputs=False):
+    def add_function(self, c, name, from_table, outputs=False, cached=False):
         """Add ``name(t, x, u, s, P)`` evaluating the CompiledLoop `c`; return its constants.
 
         Blocks in `from_table` read their outputs from ``s``, in the order of
         ``c``'s evaluation. The function returns the state derivatives (the
         next state, for a discrete-time loop) as an array, and with `outputs`
-        also the loop's outputs: ``(next, y)``.
+        also the loop's outputs: ``(next, y)``. With `cached` it takes a
+        seventh argument ``cache``, an array that keeps the outputs of the
+        compiled blocks of time alone at the last ``t`` (``cache[0]``):
+        implicit solvers evaluate several times at one time (Newton
+        iterations, finite-difference Jacobians), and a road's harmonic sum
+        is most of a right-hand side.
         """
         blocks = c._blocks
         values, body, column = [], ["    xp = SCALAR"], 0
+        timed = [b for b in c._order if cached and b in c._sources and b not in from_table]
+        if timed:
+            slots, n = {}, 1
+            for b in timed:
+                slots[b] = range(n, n + len(blocks[b].outputs))
+                n += len(blocks[b].outputs)
+            self.cache_size = n
+            body.append("    # blocks of time alone: computed once per time")
+            body.append("    if t != cache[0]:")
+            for b in timed:
+                ys = [f"y{k}" for k in blocks[b].outputs]
+                body.append(f"        {_target(ys)} = {self._function(blocks[b].kernel.jit.output)}"
+                            f"(t, (), (), k{b}, xp)")
+                body += [f"        cache[{i}] = {y}" for i, y in zip(slots[b], ys)]
+            body.append("        cache[0] = t")
+            body.append("    else:")
+            for b in timed:
+                ys = [f"y{k}" for k in blocks[b].outputs]
+                body.append("    " + _assign(ys, [f"cache[{i}]" for i in slots[b]]))
         for b in c._order:
             block = blocks[b]
+            if b in timed:
+                continue
             body.append(f"    # {block.name!r}: outputs"
                         + ("" if block.feedthrough else " (no feedthrough)"))
             ys = [f"y{k}" for k in block.outputs]
@@ -226,7 +260,8 @@ class _Module:
                 continue
             node = _flatten(block.kernel.jit.constants, values)
             unpack.append(f"    k{b} = {_rebuild(node, self.classes)}       # {block.name!r}")
-        self.bodies.append(["", "", "@numba.njit(cache=True)", f"def {name}(t, x, u, s, P):"]
+        arguments = "t, x, u, s, P, cache" if cached else "t, x, u, s, P"
+        self.bodies.append(["", "", "@numba.njit(cache=True)", f"def {name}({arguments}):"]
                            + unpack + body)
         return values
 
@@ -286,7 +321,7 @@ class JitLoop:
         self.python_sources = tuple(blocks[b].name for b in self._python_sources)
         self.source, functions, constants = self._generate()
         self.constants = np.array(constants, dtype=float)
-        module = _load(self.source, functions)
+        module = _load(self.source, functions, self._classes)
         self._rhs = module.rhs
         self._outputs = [blocks[b].kernel.output for b in self._python_sources]
         self._n_source_outputs = sum(len(blocks[b].outputs) for b in self._python_sources)
@@ -295,7 +330,10 @@ class JitLoop:
 
     def _generate(self):
         module = _Module(f"the loop {self.compiled.name!r}: {' -> '.join(self.compiled.order)}")
-        values = module.add_function(self.compiled, "rhs", set(self._python_sources))
+        values = module.add_function(self.compiled, "rhs", set(self._python_sources),
+                                     cached=True)
+        self._classes = tuple(module.classes)
+        self._cache_size = module.cache_size
         return module.source(), module.functions, values
 
     # --- evaluation --------------------------------------------------------------------
@@ -316,12 +354,14 @@ class JitLoop:
         """
         rhs, P = self._rhs, self.constants
         inputs = np.asarray(self.compiled._inputs(u), dtype=float)
+        # this function's own cache of the blocks of time alone (so one per run and thread)
+        cache = np.full(self._cache_size, np.nan)
         python = self.compiled.function(u)
         sources = self._source_values
         if not self._outputs:
             def f(t, x):
                 try:
-                    return rhs(t, x, inputs, _EMPTY, P)
+                    return rhs(t, x, inputs, _EMPTY, P, cache)
                 except Exception:
                     python(t, np.asarray(x, dtype=float))    # raises with the Python message
                     raise
@@ -329,7 +369,7 @@ class JitLoop:
 
         def f(t, x):
             try:
-                return rhs(t, x, inputs, sources(t), P)
+                return rhs(t, x, inputs, sources(t), P, cache)
             except Exception:
                 python(t, np.asarray(x, dtype=float))    # raises with the Python message
                 raise
@@ -424,7 +464,7 @@ class JitSampledRun:
             dtype=float)
         module.add_source(_SAMPLED_RUN)
         self.source = module.source()
-        self._run = _load(self.source, module.functions).run
+        self._run = _load(self.source, module.functions, tuple(module.classes)).run
 
     def run(self, xc0, xd0, t0, Ts, h, substeps, rk4, table_c, table_d, plant_index, iu,
             angles, bound, n_samples, n_outputs):
