@@ -228,6 +228,8 @@ _CONTROLLERS = {"tracking": ("ARSTC",), "errors": CONTROLLERS, "estimates": ("AR
 # SVG ids are salted with a random uuid and stamped with the date unless told
 # otherwise: a fixed salt and no date make the files reproducible byte for byte
 _SVG_SALT = "tceas-ctrl"
+# resolution of the written PNG files (and of the layout computed for every format)
+_DPI = 120
 
 
 def _check(number):
@@ -372,7 +374,9 @@ def write_figure(fig, out_dir, stem, formats=("png", "svg")):
     """Write `fig` as ``<stem>.<format>`` for every format; byte-reproducible SVG.
 
     The SVG carries no date and a fixed id salt, so the same figure gives
-    the same file whichever process writes it.
+    the same file whichever process writes it. The figure's layout engine
+    (constrained, tight) is run once, at the files' dpi, and every format is
+    written with that layout; the engine is given back to `fig` afterwards.
 
     Returns
     -------
@@ -381,11 +385,26 @@ def write_figure(fig, out_dir, stem, formats=("png", "svg")):
     """
     out_dir = Path(out_dir)
     written = []
-    with matplotlib.rc_context({"svg.hashsalt": _SVG_SALT}):
-        for fmt in formats:
-            name = f"{stem}.{fmt}"
-            fig.savefig(out_dir / name, dpi=120, metadata=FIGURE_METADATA.get(fmt))
-            written.append(name)
+    engine, dpi = fig.get_layout_engine(), fig.dpi
+    try:
+        if engine is not None:
+            # savefig would run the layout (two passes over every axes' tight
+            # box) and a dry draw again for each format: the layout is most of
+            # a figure's cost and comes out the same, so run it once here
+            fig.set_dpi(_DPI)
+            engine.execute(fig)
+            with matplotlib.rc_context({"figure.autolayout": False,
+                                        "figure.constrained_layout.use": False}):
+                fig.set_layout_engine(None)
+        with matplotlib.rc_context({"svg.hashsalt": _SVG_SALT}):
+            for fmt in formats:
+                name = f"{stem}.{fmt}"
+                fig.savefig(out_dir / name, dpi=_DPI, metadata=FIGURE_METADATA.get(fmt))
+                written.append(name)
+    finally:
+        fig.set_dpi(dpi)
+        if engine is not None:
+            fig.set_layout_engine(engine)
     return written
 
 
