@@ -13,6 +13,8 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
+from matplotlib.backend_bases import FigureCanvasBase
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..params import THETA_NAMES, FrictionParams
@@ -385,8 +387,12 @@ def write_figure(fig, out_dir, stem, formats=("png", "svg")):
     """
     out_dir = Path(out_dir)
     written = []
-    engine, dpi = fig.get_layout_engine(), fig.dpi
+    engine, dpi, canvas = fig.get_layout_engine(), fig.dpi, fig.canvas
     try:
+        if type(canvas) is FigureCanvasBase:
+            # a pyplot-free figure: with an Agg canvas the layout and the PNG
+            # share one renderer, and so its cache of text sizes
+            FigureCanvasAgg(fig)
         if engine is not None:
             # savefig would run the layout (two passes over every axes' tight
             # box) and a dry draw again for each format: the layout is most of
@@ -405,6 +411,7 @@ def write_figure(fig, out_dir, stem, formats=("png", "svg")):
         fig.set_dpi(dpi)
         if engine is not None:
             fig.set_layout_engine(engine)
+        fig.set_canvas(canvas)
     return written
 
 
