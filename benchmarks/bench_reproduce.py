@@ -4,7 +4,8 @@ Run: ``python benchmarks/bench_reproduce.py [--jobs N] [--T SECONDS]``. Prints
 the wall time of each phase and what overlaps. Target (issue 8): at most 10 s
 on this 2-core machine when it is quiet.
 
-Every time printed is a wall time. The runs' own wall times are also
+Every time printed is a wall time but the figures' CPU time (which other
+work on the machine disturbs less). The runs' own wall times are also
 summed: with N workers that sum exceeds the simulation phase's wall time by
 up to N times, it is not a CPU time.
 """
@@ -48,6 +49,8 @@ def main():
               "time after the last run")
     else:
         print(f"  figures, after the runs           {t['figures_after_runs']:6.1f} s")
+    print(f"  figures' CPU time, summed         {t['figures_cpu']:6.1f} s  "
+          f"{t['figures_cpu'] / figures:.2f} s a figure (PNG and SVG)")
     print(f"  tables + report                   {t['report']:6.1f} s")
     print(f"  total (reproduce)                 {t['wall']:6.1f} s  ({wall:.1f} s measured "
           "around the call)")

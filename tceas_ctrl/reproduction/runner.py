@@ -24,10 +24,10 @@ def study_specs(T=10.0, seed=0, road_class="E", scenarios=("road", "ideal"), sca
 
 
 def _timed_save_figure(number, results, out_dir, scenario):
-    """:func:`save_figure` in a worker: the file names and the wall time it took."""
-    start = time.perf_counter()
+    """:func:`save_figure` in a worker: the file names, the wall and the CPU time it took."""
+    start, cpu = time.perf_counter(), time.process_time()
     names = save_figure(number, results, out_dir, scenario)
-    return names, time.perf_counter() - start
+    return names, time.perf_counter() - start, time.process_time() - cpu
 
 
 def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
@@ -90,7 +90,9 @@ def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
     timing.setdefault("runs", time.perf_counter() - start)
     files = []
     if figures_to is not None:
-        timing["figures_summed"] = sum(wall for _, wall in drawn.values())
+        timing["figures_summed"] = sum(wall for _, wall, _ in drawn.values())
+        # the wall times above grow with whatever else the cores run
+        timing["figures_cpu"] = sum(cpu for _, _, cpu in drawn.values())
         timing["figures_after_runs"] = time.perf_counter() - start - timing["runs"]
         files = [name for f in figures for name in drawn[f][0]]
     return {spec.key: results[spec.key] for spec in specs}, files
@@ -129,6 +131,7 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
         ``timings``, wall times in s: ``runs`` (from the first run started
         to the last one done, figures drawn alongside in a pool),
         ``figures_summed`` (the figures' drawing times added up),
+        ``figures_cpu`` (their CPU times added up),
         ``figures_after_runs`` (from the last run done to the last figure
         written), ``calibrated_runs`` (if any), ``report`` (tables,
         comparison and report) and ``wall``.

@@ -76,7 +76,8 @@ def test_results_come_in_a_fixed_order(short_run, short_run_pool):
 def test_timings_are_reported(short_run, short_run_pool):
     for _, summary in (short_run, short_run_pool):
         t = summary["timings"]
-        assert set(t) == {"runs", "figures_summed", "figures_after_runs", "report", "wall"}
+        assert set(t) == {"runs", "figures_summed", "figures_cpu", "figures_after_runs", "report",
+                          "wall"}
         assert all(v >= 0 for v in t.values())
         assert t["wall"] == pytest.approx(summary["wall"])
         assert t["runs"] + t["figures_after_runs"] + t["report"] <= t["wall"]
