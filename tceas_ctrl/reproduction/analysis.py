@@ -25,7 +25,7 @@ from .paper import (AXES, CONTROLLERS, FIGURES, PAPER_HORIZON, PAPER_TABLES, REF
                     TABLE_RUNS)
 
 __all__ = ["TIE", "BOUNDS_SLACK", "table_rows", "check_claims", "estimate_bounds", "PredictionRow",
-           "EstimateRow", "Difference", "ReportNumbers", "analyse_report"]
+           "EstimateRow", "Difference", "ReportNumbers", "analyse_report", "critical_rates"]
 
 
 _METRICS = ("Me", "Ae", "Se")
@@ -494,7 +494,25 @@ def _ideal_numbers(results, scenario):
     return ideal, (min(shares), max(shares)), gap
 
 
-def analyse_report(results, meta, scenario="road"):
+def critical_rates():
+    """The lowest sample rates at which the report's sampled ARSTC loop is stable, Hz.
+
+    The linearized loop at the positioning command's operating point,
+    without and with one sample of delay. It needs no run, so
+    :func:`~tceas_ctrl.reproduction.reproduce` computes it in its worker
+    pool while the runs go on.
+
+    Returns
+    -------
+    dict
+        ``{0: rate, 1: rate}``, keyed by the delay in samples.
+    """
+    from ..linear.sampled import critical_sample_rate
+    qh, qa = (float(v) for v in PositioningReference().amplitude)
+    return {d: critical_sample_rate("ARSTC", d, qh=qh, qa=qa, rtol=1e-2) for d in (0, 1)}
+
+
+def analyse_report(results, meta, scenario="road", rates=None):
     """Compute every number of ``report.md`` from the runs and their settings.
 
     Parameters
@@ -509,12 +527,13 @@ def analyse_report(results, meta, scenario="road"):
         ``road_class``, ``solver`` and optionally ``calibration``
         (``{'scale': ...}``), as :func:`~tceas_ctrl.reproduction.runner.reproduce` gives them.
     scenario : str, optional
+    rates : dict, optional
+        :func:`critical_rates`, if computed already; computed if omitted.
 
     Returns
     -------
     ReportNumbers
     """
-    from ..linear.sampled import critical_sample_rate
     loop = analytic_loop()
     gains = ControllerGains()
     operating_point = tuple(float(v) for v in PositioningReference().amplitude)
@@ -560,9 +579,7 @@ def analyse_report(results, meta, scenario="road"):
         ratio_range=(min(ratios), max(ratios)),
         delay_margins=(min(v["delay_margin"] for v in loop.values()),
                        max(v["delay_margin"] for v in loop.values())),
-        critical_rates={d: critical_sample_rate("ARSTC", d, qh=operating_point[0],
-                                                qa=operating_point[1], rtol=1e-2)
-                        for d in (0, 1)},
+        critical_rates=critical_rates() if rates is None else rates,
         coincidence=_coincidence(results, scenario),
         servo_vs_positioning=_servo_vs_positioning(results, scenario),
         command_gap_before_switch=_command_gap(results, scenario, switch),

@@ -321,7 +321,7 @@ def render_report(numbers):
     return doc
 
 
-def write_report(results, out_dir, meta, scenario="road"):
+def write_report(results, out_dir, meta, scenario="road", rates=None):
     """Write ``report.md``: analyse the runs, then :func:`render_report`.
 
     Parameters
@@ -334,6 +334,9 @@ def write_report(results, out_dir, meta, scenario="road"):
         horizon, seed, solver, timings).
     scenario : str, optional
         The scenario of the tables.
+    rates : dict, optional
+        :func:`~tceas_ctrl.reproduction.analysis.critical_rates`, if computed
+        already (e.g. in a worker); computed if omitted.
 
     Returns
     -------
@@ -341,5 +344,5 @@ def write_report(results, out_dir, meta, scenario="road"):
         The file written.
     """
     path = out_dir / "report.md"
-    path.write_text(render_report(analyse_report(results, meta, scenario)).markdown())
+    path.write_text(render_report(analyse_report(results, meta, scenario, rates)).markdown())
     return path

@@ -8,6 +8,7 @@ from .. import __version__
 from ..outputs import finish, prepare
 from ..parallel import Progress, available_cores, worker_pool
 from ..simulation import DEFAULT_SOLVER
+from .analysis import critical_rates
 from .figures import figure_runs, save_figure
 from .paper import CONTROLLERS, FIGURES, PAPER_TABLES, REFERENCES
 from .report import write_comparison, write_report, write_tables
@@ -145,7 +146,11 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     timings = {}
     # one pool for every batch; with one job everything runs in this process
     with worker_pool(jobs) as pool:
+        # the report's sampled-loop analysis needs no run (about 1 s): done in
+        # a worker while the runs go on, instead of after the last figure
+        rates = None if pool is None else pool.submit(critical_rates)
         results, files = _run_all(specs, pool, jobs, progress, figures_to=out, timing=timings)
+        rates = None if rates is None else rates.result()
         meta = {"command": command, "version": __version__, "T": T, "dt": specs[0].dt,
                 "seed": seed, "road_class": road_class, "jobs": jobs,
                 "solver": {**DEFAULT_SOLVER, "atol": dict(DEFAULT_SOLVER["atol"])}}
@@ -164,7 +169,7 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     meta["runs"] = len(results)
     meta["sim_wall"] = sum(r.wall_time for r in results.values())
     meta["wall"] = time.perf_counter() - start
-    files.append(write_report(results, out, meta).name)
+    files.append(write_report(results, out, meta, rates=rates).name)
     finish(out, files, seed=seed, T=T, road_class=road_class)
     end = time.perf_counter()
     timings.update(report=end - report_start, wall=end - start)
