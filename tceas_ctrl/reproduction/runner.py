@@ -146,8 +146,8 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     timings = {}
     # one pool for every batch; with one job everything runs in this process
     with worker_pool(jobs) as pool:
-        # the report's sampled-loop analysis needs no run (about 1 s): done in
-        # a worker while the runs go on, instead of after the last figure
+        # the report's sampled-loop analysis needs no run (0.3 to 1 s of CPU):
+        # done in a worker while the runs go on, not after the last figure
         rates = None if pool is None else pool.submit(critical_rates)
         results, files = _run_all(specs, pool, jobs, progress, figures_to=out, timing=timings)
         rates = None if rates is None else rates.result()

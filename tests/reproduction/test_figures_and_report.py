@@ -12,7 +12,7 @@ from tceas_ctrl.params import AdaptationParams, FrictionParams, THETA_NAMES
 from tceas_ctrl.plotting import error_unit
 from tceas_ctrl.reproduction import check_claims
 from tceas_ctrl.reproduction.figures import (THETA_UNITS, figure, figure_runs, figure_stem,
-                                             largest_difference, scaled_unit)
+                                             largest_difference, scaled_unit, write_figure)
 from tceas_ctrl.reproduction.paper import FIGURES
 from tceas_ctrl.reproduction.analysis import (BOUNDS_SLACK, _prediction, analyse_report,
                                               estimate_bounds)
@@ -148,6 +148,16 @@ def test_ideal_figures_are_written_and_listed(study):
     report = (out / "report.md").read_text()
     assert "`figure_04_ideal` ... `figure_15_ideal` (no disturbance)" in report
     assert figure_stem(6, "ideal") == "figure_06_ideal" and figure_stem(6) == "figure_06"
+
+
+def test_write_figure_lays_out_once_and_leaves_the_figure_as_it_was(results, tmp_path):
+    fig = figure(6, results)
+    engine, canvas, dpi = fig.get_layout_engine(), fig.canvas, fig.dpi
+    assert write_figure(fig, tmp_path, "f") == ["f.png", "f.svg"]
+    assert fig.get_layout_engine() is engine and fig.canvas is canvas and fig.dpi == dpi
+    # the files have the constrained layout: the panels moved in from the defaults
+    fresh = figure(6, results)
+    assert fig.axes[0].get_position().x0 != fresh.axes[0].get_position().x0
 
 
 def test_report_numbers_come_from_the_dataclass(results):

@@ -65,6 +65,14 @@ def test_figures_drawn_in_the_pool_are_the_same_files(short_run, short_run_pool)
         assert (pooled / name).read_bytes() == (out / name).read_bytes(), name
 
 
+def test_pooled_report_equals_the_in_process_one(short_run, short_run_pool):
+    # the pool computes the critical sample rates in a worker; in-process the report does
+    def body(out):
+        return [line for line in (out / "report.md").read_text().splitlines()
+                if not line.startswith(("Command:", "tceas-ctrl "))]
+    assert body(short_run_pool[0]) == body(short_run[0])
+
+
 def test_results_come_in_a_fixed_order(short_run, short_run_pool):
     specs = study_specs(T=0.3)
     specs.sort(key=lambda s: s.scenario != "road")
