@@ -158,6 +158,10 @@ class SimulationError(RuntimeError):
         super().__init__(message)
         self.t_reached = t_reached
 
+    def __reduce__(self):
+        # rebuilt with both arguments when it crosses a process pool
+        return type(self), (str(self), self.t_reached)
+
 
 def constant_jacobian(sys, t0, X0, U=None):
     """Finite-difference Jacobian of the right-hand side of `sys` at ``(t0, X0)``.
@@ -586,9 +590,9 @@ def _solve_odeint(sys, compiled, watch, timepts, X0, inputs, jac, kwargs):
     message = str(info["message"])
     success = message == "Integration successful."
     if not success:
-        # odeint returns the whole grid; rows after the failure hold no solution
-        reached = float(info["tcur"][-1]) if len(info["tcur"]) else float(timepts[0])
-        keep = int(np.searchsorted(timepts, reached, side="right"))
+        # odeint returns the whole grid, and its diagnostics, uninitialized past the failure:
+        # keep the output points before the last evaluated time
+        keep = int(np.searchsorted(timepts, watch.t, side="left"))
         timepts, Y = timepts[:keep], Y[:keep]
     Y = Y.T
     inputs = inputs[:, :timepts.size]

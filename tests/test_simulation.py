@@ -333,3 +333,20 @@ def test_an_output_grid_too_large_is_refused_before_allocating():
     with pytest.raises(ValueError, match=r"give 100000001 grid points, above the 2000001 "
                                          "allowed .* use a larger dt"):
         tc.simulate(tc.closed_loop("ARC"), T=1.0, dt=1e-8)
+
+
+def test_simulation_error_crosses_a_process_pool():
+    import pickle
+    error = pickle.loads(pickle.dumps(tc.SimulationError("failed at t = 0.4 s", 0.4)))
+    assert str(error) == "failed at t = 0.4 s" and error.t_reached == 0.4
+
+
+def test_a_failed_odeint_run_keeps_only_solved_points():
+    # the calibrated road stalls LSODA near 0.44 s (the default then falls back to BDF)
+    loop = tc.closed_loop("ARSTC", "servo", tc.blocks.road_disturbance(scale=2950.0))
+    with pytest.raises(tc.SimulationError, match=r"odeint \(LSODA\) failed") as info:
+        tc.simulate(loop, T=0.6, method="odeint")
+    assert 0.3 < info.value.t_reached < 0.6
+    fallback = tc.simulate(loop, T=0.6)
+    assert fallback.solver["method"] == "BDF" and "odeint at t = " in fallback.solver[
+        "fallback_from"]
