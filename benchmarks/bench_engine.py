@@ -31,7 +31,9 @@ def rhs_cost(loop, engine):
 def main():
     print(f"solver: {tc.DEFAULT_SOLVER}")
     print(f"{'run (10 s)':32s}{'engine':>14s}{'wall s':>9s}{'nfev':>8s}")
-    print("(the right-hand side's share says what a compiled-kernel library could save at most)")
+    print("(right-hand side: cost per call at a new time each call x evaluations; the numba "
+          "engine computes blocks of time alone once per time, so a run that evaluates "
+          "repeatedly at one time can show more than 100 %)")
     worst = {"road": 0.0, "ideal": 0.0}
     for scenario in ("ideal", "road"):
         for reference in ("positioning", "servo"):

@@ -46,6 +46,8 @@ def split(loop):
 
 
 def main():
+    print("(wall and us/period: simulate_sampled's default engine, numba if installed; digital "
+          "us and rhs us: one digital step and one plant right-hand side in the Python engine)")
     print(f"{'10 s run at 10 kHz':40s}{'method':>7s}{'wall s':>9s}{'us/period':>11s}"
           f"{'digital us':>12s}{'rhs us':>8s}")
     worst = 0.0

@@ -329,7 +329,8 @@ class JitLoop:
     # --- generation --------------------------------------------------------------------
 
     def _generate(self):
-        module = _Module(f"the loop {self.compiled.name!r}: {' -> '.join(self.compiled.order)}")
+        # the block order only, not the loop's name: loops of one structure share a module
+        module = _Module(f"a loop {' -> '.join(self.compiled.order)}")
         values = module.add_function(self.compiled, "rhs", set(self._python_sources),
                                      cached=True)
         self._classes = tuple(module.classes)
@@ -456,7 +457,8 @@ class JitSampledRun:
                    and (blk.states or (blk.outputs and blk.kernel.output is not None))]
         if missing:
             raise JitUnsupportedError(missing, continuous.name)
-        module = _Module(f"the sampled loop {continuous.name!r} + {digital.name!r}")
+        module = _Module(f"a sampled loop {' -> '.join(continuous.order)} + "
+                         f"{' -> '.join(digital.order)}")
         self.continuous_constants = np.array(
             module.add_function(continuous, "crhs", set(continuous._sources)), dtype=float)
         self.digital_constants = np.array(

@@ -82,6 +82,10 @@ _IMPLICIT = ("Radau", "BDF", "LSODA", "odeint")
 
 #: Steps odeint may take between two output points before it reports "excess work".
 ODEINT_MAX_STEPS = 20_000
+#: Right-hand-side evaluations per output point after which an odeint run counts as
+#: stalled (a normal run needs 1 to 4; measured: one campaign draw ground on for 350 s
+#: without reaching the per-interval limit). The default then falls back to BDF.
+ODEINT_MAX_EVALUATIONS_PER_POINT = 50
 _ODEINT_LOCK = threading.Lock()
 
 
@@ -561,6 +565,10 @@ def _stiffness_hint(sys, message):
             "and the solver's steps collapse; use gains within a few decades of the paper's")
 
 
+class _Stalled(Exception):
+    """An odeint run used up its evaluation budget."""
+
+
 def _solve_odeint(sys, compiled, watch, timepts, X0, inputs, jac, kwargs):
     """LSODA through :func:`scipy.integrate.odeint`: the step loop in Fortran, not Python.
 
@@ -570,8 +578,13 @@ def _solve_odeint(sys, compiled, watch, timepts, X0, inputs, jac, kwargs):
     """
     dfun = None if jac is None else (lambda t, y, _j=jac: _j)
     rhs = watch.function
+    budget = ODEINT_MAX_EVALUATIONS_PER_POINT * max(timepts.size, 100)
 
     def function(t, x):
+        if watch.nfev >= budget:
+            raise _Stalled(f"stalled: {budget} right-hand-side evaluations "
+                           f"({ODEINT_MAX_EVALUATIONS_PER_POINT} per output point) by "
+                           f"t = {t:.6g} s")
         dx = rhs(t, x)
         total = math.fsum(dx)
         if total != total or total in (math.inf, -math.inf):
@@ -583,11 +596,15 @@ def _solve_odeint(sys, compiled, watch, timepts, X0, inputs, jac, kwargs):
     with _ODEINT_LOCK, warnings.catch_warnings():
         # a failure is reported through `info` (and as SimulationError), not as a warning
         warnings.simplefilter("ignore", scipy.integrate.ODEintWarning)
-        Y, info = scipy.integrate.odeint(
-            function, X0, timepts, Dfun=dfun, tfirst=True, rtol=kwargs["rtol"],
-            atol=kwargs["atol"], hmax=kwargs.get("max_step", 0.0), mxstep=ODEINT_MAX_STEPS,
-            tcrit=timepts[-1:], full_output=True)     # tcrit: no step past the end
-    message = str(info["message"])
+        try:
+            Y, info = scipy.integrate.odeint(
+                function, X0, timepts, Dfun=dfun, tfirst=True, rtol=kwargs["rtol"],
+                atol=kwargs["atol"], hmax=kwargs.get("max_step", 0.0),
+                mxstep=ODEINT_MAX_STEPS, tcrit=timepts[-1:],     # tcrit: no step past the end
+                full_output=True)
+            message = str(info["message"])
+        except _Stalled as exc:
+            Y, message = np.zeros((timepts.size, len(X0))), str(exc)
     success = message == "Integration successful."
     if not success:
         # odeint returns the whole grid, and its diagnostics, uninitialized past the failure:

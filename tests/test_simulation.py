@@ -350,3 +350,12 @@ def test_a_failed_odeint_run_keeps_only_solved_points():
     fallback = tc.simulate(loop, T=0.6)
     assert fallback.solver["method"] == "BDF" and "odeint at t = " in fallback.solver[
         "fallback_from"]
+
+
+def test_an_odeint_run_over_its_budget_falls_back(monkeypatch):
+    monkeypatch.setattr(tc.simulation, "ODEINT_MAX_EVALUATIONS_PER_POINT", 1)
+    loop = tc.closed_loop("ARSC", "positioning")
+    with pytest.raises(tc.SimulationError, match=r"stalled: 100 right-hand-side evaluations"):
+        tc.simulate(loop, T=0.05, method="odeint")
+    resp = tc.simulate(loop, T=0.05)
+    assert resp.solver["method"] == "BDF" and "stalled" in resp.solver["fallback_from"]
