@@ -33,7 +33,7 @@ print(loop.output_labels)
 # Simulate
 # --------
 # `simulate` starts the plant on the reference, uses the stiff solver chosen
-# by measurement (BDF with a constant Jacobian and per-state tolerances) and
+# by measurement (LSODA through odeint, BDF as its fallback, per-state tolerances) and
 # returns python-control's `TimeResponseData` on a 1 ms grid. `resp.solver`
 # says how it was obtained.
 

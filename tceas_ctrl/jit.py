@@ -16,10 +16,12 @@ and the like), so one compiled function serves every parameter value: a
 campaign of a thousand different plants compiles once, and numba keeps the
 machine code on disk between processes (:func:`cache_dir`).
 
-Why numba, measured (``benchmarks/bench_rhs.py``, the user guide has the
-figures): one right-hand side of the paper's loop costs about 10 us in the
-Python compiled loop, and SciPy's BDF spends about 40 % of a road run in it;
-the compiled form costs about 1 us.
+Why numba, measured (``benchmarks/bench_rhs.py``, ``bench_engine.py`` and
+``bench_sampled.py``; the user guide has the figures): one right-hand side of
+the paper's loop costs 17 us in the Python compiled loop and 2 us compiled
+(on a slow day); a 10 s road run takes 0.75 s against 0.23 s, and a 10 s
+sampled-data run at 10 kHz, whose loop of 100 000 periods is Python
+otherwise, about 10 s against 0.5 s.
 """
 
 import math
