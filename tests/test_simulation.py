@@ -342,11 +342,12 @@ def test_simulation_error_crosses_a_process_pool():
 
 
 def test_a_failed_odeint_run_keeps_only_solved_points():
-    # the calibrated road stalls LSODA near 0.44 s (the default then falls back to BDF)
+    # the calibrated road stalls LSODA (near 0.44 s with numba: excess work; at 0.19 s in
+    # Python, where rounding differs: its evaluation budget); the default falls back to BDF
     loop = tc.closed_loop("ARSTC", "servo", tc.blocks.road_disturbance(scale=2950.0))
     with pytest.raises(tc.SimulationError, match=r"odeint \(LSODA\) failed") as info:
         tc.simulate(loop, T=0.6, method="odeint")
-    assert 0.3 < info.value.t_reached < 0.6
+    assert 0.0 < info.value.t_reached < 0.6
     fallback = tc.simulate(loop, T=0.6)
     assert fallback.solver["method"] == "BDF" and "odeint at t = " in fallback.solver[
         "fallback_from"]
