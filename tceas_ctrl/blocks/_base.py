@@ -124,35 +124,29 @@ class Kernel:
     jit: Optional[JitForm] = None
 
 
-def state_space_rates(t, x, u, k, xp):
-    """Compiled kernel of a linear block: ``A x + B u`` as an array (``k = (A, B, C, D)``, flat)."""
-    A, B = k[0], k[1]
+def _affine(M, N, x, u, rows):
+    """``M x + N u`` for flattened ``M`` (rows x len(x)) and ``N`` (rows x len(u))."""
     nx, nu = len(x), len(u)
-    out = np.zeros(nx)
-    for i in range(nx):
+    out = np.zeros(rows)
+    for i in range(rows):
         acc = 0.0
         for j in range(nx):
-            acc += A[i * nx + j] * x[j]
+            acc += M[i * nx + j] * x[j]
         for j in range(nu):
-            acc += B[i * nu + j] * u[j]
+            acc += N[i * nu + j] * u[j]
         out[i] = acc
     return out
+
+
+def state_space_rates(t, x, u, k, xp):
+    """Compiled kernel of a linear block: ``A x + B u`` as an array (``k = (A, B, C, D)``, flat)."""
+    return _affine(k[0], k[1], x, u, len(x))
 
 
 def state_space_outputs(t, x, u, k, xp):
     """Compiled kernel of a linear block: ``C x + D u`` as an array."""
-    C, D = k[2], k[3]
     nx, nu = len(x), len(u)
-    ny = C.size // nx if nx else D.size // nu
-    out = np.zeros(ny)
-    for i in range(ny):
-        acc = 0.0
-        for j in range(nx):
-            acc += C[i * nx + j] * x[j]
-        for j in range(nu):
-            acc += D[i * nu + j] * u[j]
-        out[i] = acc
-    return out
+    return _affine(k[2], k[3], x, u, k[2].size // nx if nx else k[3].size // nu)
 
 
 def state_space_form(A, B, C, D):

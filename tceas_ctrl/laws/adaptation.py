@@ -44,7 +44,7 @@ from ..backend import SCALAR
 from ..params import AdaptationParams, FrictionParams, PlantParams
 
 __all__ = ["project", "adaptation_function", "AdaptiveLaw", "AdaptationConstants",
-           "adaptation_rate", "adaptation_step", "adaptation_estimate"]
+           "scaled_tau", "adaptation_rate", "adaptation_step", "adaptation_estimate"]
 
 
 class AdaptationConstants(NamedTuple):
@@ -63,39 +63,40 @@ def _projected(update, th, lo, hi):
     return 0.0 if (th >= hi and update > 0.0) or (th <= lo and update < 0.0) else update
 
 
+def scaled_tau(qh, wh, wa, z2h, z2a, k, xp):
+    """Kernel: ``Gamma tau = -Gamma phi^T M^-1 z2``, six floats (AdaptationConstants `k`)."""
+    M11, M22 = inertia(qh, k.model, xp)
+    gh = -z2h / M11
+    ga = -z2a / M22
+    ph0, ph1, ph2 = tanh_regressor(wh, k.fh, xp)
+    pa0, pa1, pa2 = tanh_regressor(wa, k.fa, xp)
+    g = k.gamma
+    return (g[0] * (ph0 * gh), g[1] * (ph1 * gh), g[2] * (ph2 * gh),
+            g[3] * (pa0 * ga), g[4] * (pa1 * ga), g[5] * (pa2 * ga))
+
+
 def adaptation_rate(qh, wh, wa, z2h, z2a, theta, k, xp):
     """Kernel: ``Proj(Gamma tau)``, six floats, for the constants `k` (AdaptationConstants).
 
     Floats only (``xp=SCALAR``, also compiled by :mod:`tceas_ctrl.jit`).
     """
-    M11, M22 = inertia(qh, k.model, xp)
-    gh = -z2h / M11
-    ga = -z2a / M22
-    ph0, ph1, ph2 = tanh_regressor(wh, k.fh, xp)
-    pa0, pa1, pa2 = tanh_regressor(wa, k.fa, xp)
-    g, lo, hi = k.gamma, k.lo, k.hi
-    return (_projected(g[0] * (ph0 * gh), theta[0], lo[0], hi[0]),
-            _projected(g[1] * (ph1 * gh), theta[1], lo[1], hi[1]),
-            _projected(g[2] * (ph2 * gh), theta[2], lo[2], hi[2]),
-            _projected(g[3] * (pa0 * ga), theta[3], lo[3], hi[3]),
-            _projected(g[4] * (pa1 * ga), theta[4], lo[4], hi[4]),
-            _projected(g[5] * (pa2 * ga), theta[5], lo[5], hi[5]))
+    up = scaled_tau(qh, wh, wa, z2h, z2a, k, xp)
+    lo, hi = k.lo, k.hi
+    return (_projected(up[0], theta[0], lo[0], hi[0]), _projected(up[1], theta[1], lo[1], hi[1]),
+            _projected(up[2], theta[2], lo[2], hi[2]), _projected(up[3], theta[3], lo[3], hi[3]),
+            _projected(up[4], theta[4], lo[4], hi[4]), _projected(up[5], theta[5], lo[5], hi[5]))
 
 
 def adaptation_step(qh, wh, wa, z2h, z2a, theta, Ts, k, xp):
     """Kernel of the digital law: ``clip(theta + Ts Gamma tau, box)``, six floats."""
-    M11, M22 = inertia(qh, k.model, xp)
-    gh = -z2h / M11
-    ga = -z2a / M22
-    ph0, ph1, ph2 = tanh_regressor(wh, k.fh, xp)
-    pa0, pa1, pa2 = tanh_regressor(wa, k.fa, xp)
-    g, lo, hi = k.gamma, k.lo, k.hi
-    return (xp.clip(theta[0] + Ts * (g[0] * (ph0 * gh)), lo[0], hi[0]),
-            xp.clip(theta[1] + Ts * (g[1] * (ph1 * gh)), lo[1], hi[1]),
-            xp.clip(theta[2] + Ts * (g[2] * (ph2 * gh)), lo[2], hi[2]),
-            xp.clip(theta[3] + Ts * (g[3] * (pa0 * ga)), lo[3], hi[3]),
-            xp.clip(theta[4] + Ts * (g[4] * (pa1 * ga)), lo[4], hi[4]),
-            xp.clip(theta[5] + Ts * (g[5] * (pa2 * ga)), lo[5], hi[5]))
+    up = scaled_tau(qh, wh, wa, z2h, z2a, k, xp)
+    lo, hi = k.lo, k.hi
+    return (xp.clip(theta[0] + Ts * up[0], lo[0], hi[0]),
+            xp.clip(theta[1] + Ts * up[1], lo[1], hi[1]),
+            xp.clip(theta[2] + Ts * up[2], lo[2], hi[2]),
+            xp.clip(theta[3] + Ts * up[3], lo[3], hi[3]),
+            xp.clip(theta[4] + Ts * up[4], lo[4], hi[4]),
+            xp.clip(theta[5] + Ts * up[5], lo[5], hi[5]))
 
 
 def adaptation_estimate(theta, k, xp):
