@@ -75,15 +75,28 @@ def _init_worker():
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
+#: Seconds the workers have, together, to end after SIGTERM before they are killed.
+STOP_GRACE = 0.5
+
+
 def stop_workers():
-    """Terminate every child process of this process (after an interruption)."""
+    """Terminate every child process of this process (after an interruption).
+
+    SIGTERM first; whatever is still alive after :data:`STOP_GRACE` seconds in
+    all (a worker deep in compiled code, or one just forked that has not yet
+    reset its signal handlers) is killed, so an interruption never waits on
+    a worker.
+    """
     children = multiprocessing.active_children()
     for child in children:
         child.terminate()
+    deadline = time.monotonic() + STOP_GRACE
     for child in children:
-        child.join(timeout=2.0)
+        child.join(timeout=max(0.0, deadline - time.monotonic()))
+    for child in children:
         if child.is_alive():
             child.kill()
+            child.join(timeout=1.0)
 
 
 @contextlib.contextmanager

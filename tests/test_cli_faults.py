@@ -76,7 +76,8 @@ def test_an_interrupted_reproduction_stops_and_is_marked_incomplete(tmp_path, si
     proc.send_signal(sig)
     start = time.monotonic()
     _, err = proc.communicate(timeout=30)
-    assert time.monotonic() - start < 5.0
+    took = time.monotonic() - start
+    assert took < 5.0, f"stopping took {took:.1f} s; stderr: {err[-2000:]}"
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
     time.sleep(0.5)
