@@ -64,9 +64,12 @@ def _children_of(pid):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_an_interrupted_reproduction_stops_and_is_marked_incomplete(tmp_path, sig):
     out = tmp_path / "out"
+    # as from a terminal: a background job of a shell (a CI script run with `&`) starts with
+    # SIGINT ignored, which Python then keeps, so Ctrl-C would not reach it at all
     proc = subprocess.Popen([sys.executable, "-m", "tceas_ctrl", "reproduce", "--out", str(out),
                              "--T", "10", "--jobs", "2", "--no-progress"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while not _children_of(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.1)
