@@ -268,19 +268,11 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
 
 
 def _jitted_run(cont, dig, engine):
-    """The numba sample loop for `engine` 'numba' (or raise) or 'auto' (or None)."""
+    """The numba sample loop for `engine` (:func:`tceas_ctrl.jit_loop.select`)."""
     if engine == "compiled":
-        return None
-    from .jit import JitUnavailableError, available
-    if engine == "auto" and not available():
-        return None
-    from .jit_loop import JitSampledRun, JitUnsupportedError
-    try:
-        return JitSampledRun(cont, dig)
-    except (JitUnavailableError, JitUnsupportedError):
-        if engine == "numba":
-            raise
-        return None
+        return None                      # no import of the numba machinery at all
+    from .jit_loop import JitSampledRun, select
+    return select(engine, lambda: JitSampledRun(cont, dig))
 
 
 def _finish(loop, cont, dig, grid, X_grid, k_of, sampled, t0, Ts, method, substeps, n_samples,

@@ -32,7 +32,7 @@ import numpy as np
 
 from . import jit
 
-__all__ = ["JitLoop", "JitSampledRun", "JitUnsupportedError"]
+__all__ = ["JitLoop", "JitSampledRun", "JitUnsupportedError", "select"]
 
 
 class JitUnsupportedError(ValueError):
@@ -152,6 +152,43 @@ def _load(source, functions, classes=()):
         spec.loader.exec_module(module)
         _modules[key] = module
         return module
+
+
+def _require_numba():
+    if not jit.available():
+        raise jit.JitUnavailableError(
+            "numba is not installed (pip install 'tceas-ctrl[fast]') or is disabled by "
+            f"{jit.DISABLE_VARIABLE}=1")
+
+
+def _uncompilable(c, from_python):
+    """Blocks of the CompiledLoop `c` that need a compiled form and have none.
+
+    Blocks in `from_python` (functions of time alone) are evaluated outside
+    and do not need one; nor does a block without states whose outputs are
+    its states.
+    """
+    return [block.name for b, block in enumerate(c._blocks)
+            if b not in from_python and block.kernel.jit is None
+            and (block.states or (block.outputs and block.kernel.output is not None))]
+
+
+def select(engine, make):
+    """The numba form ``make()`` for `engine` ``'numba'`` (or raise), ``'auto'`` (or None).
+
+    ``'compiled'`` gives None: the caller runs its Python form. Under
+    ``'auto'`` a missing numba, or a block without a compiled form, gives
+    None as well; under ``'numba'`` they raise :class:`JitUnavailableError`
+    or :class:`JitUnsupportedError`.
+    """
+    if engine == "compiled" or (engine == "auto" and not jit.available()):
+        return None
+    try:
+        return make()
+    except (jit.JitUnavailableError, JitUnsupportedError):
+        if engine == "numba":
+            raise
+        return None
 
 
 def _states(block):
@@ -301,10 +338,7 @@ class JitLoop:
     """
 
     def __init__(self, compiled):
-        if not jit.available():
-            raise jit.JitUnavailableError(
-                "numba is not installed (pip install 'tceas-ctrl[fast]') or is disabled by "
-                f"{jit.DISABLE_VARIABLE}=1")
+        _require_numba()
         if compiled.discrete:
             raise ValueError(f"{compiled.name!r} is discrete-time: the numba engine compiles "
                              "continuous-time loops")
@@ -312,10 +346,7 @@ class JitLoop:
         blocks = compiled._blocks
         self._python_sources = [b for b in compiled._order if b in compiled._sources
                                 and blocks[b].kernel.jit is None]
-        missing = [blocks[b].name for b in range(len(blocks))
-                   if b not in self._python_sources and blocks[b].kernel.jit is None
-                   and (blocks[b].states or (blocks[b].outputs
-                                             and blocks[b].kernel.output is not None))]
+        missing = _uncompilable(compiled, self._python_sources)
         if missing:
             raise JitUnsupportedError(missing, compiled.name)
         self.python_sources = tuple(blocks[b].name for b in self._python_sources)
@@ -448,13 +479,9 @@ class JitSampledRun:
     """
 
     def __init__(self, continuous, digital):
-        if not jit.available():
-            raise jit.JitUnavailableError(
-                "numba is not installed (pip install 'tceas-ctrl[fast]') or is disabled by "
-                f"{jit.DISABLE_VARIABLE}=1")
-        missing = [blk.name for c in (continuous, digital) for b, blk in enumerate(c._blocks)
-                   if b not in c._sources and blk.kernel.jit is None
-                   and (blk.states or (blk.outputs and blk.kernel.output is not None))]
+        _require_numba()
+        missing = (_uncompilable(continuous, continuous._sources)
+                   + _uncompilable(digital, digital._sources))
         if missing:
             raise JitUnsupportedError(missing, continuous.name)
         module = _Module(f"a sampled loop {' -> '.join(continuous.order)} + "

@@ -516,19 +516,11 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
 
 
 def _jitted(compiled, engine):
-    """The numba form of `compiled` for `engine` 'numba' (or raise) or 'auto' (or None)."""
+    """The numba form of `compiled` for `engine` (:func:`tceas_ctrl.jit_loop.select`)."""
     if engine == "compiled":
-        return None
-    from .jit import JitUnavailableError, available
-    if engine == "auto" and not available():
-        return None
-    from .jit_loop import JitUnsupportedError
-    try:
-        return compiled.jitted()
-    except (JitUnavailableError, JitUnsupportedError):
-        if engine == "numba":
-            raise
-        return None
+        return None                      # no import of the numba machinery at all
+    from .jit_loop import select
+    return select(engine, compiled.jitted)
 
 
 def _diagnosis(sys, feedthrough, watch, inputs, u):
@@ -611,29 +603,25 @@ def _solve_odeint(sys, compiled, watch, timepts, X0, inputs, jac, kwargs):
         # keep the output points before the last evaluated time
         keep = int(np.searchsorted(timepts, watch.t, side="left"))
         timepts, Y = timepts[:keep], Y[:keep]
-    Y = Y.T
-    inputs = inputs[:, :timepts.size]
-    outputs = compiled.outputs(timepts, Y, inputs) if timepts.size else np.zeros(
-        (sys.noutputs, 0))
-    return ct.TimeResponseData(
-        timepts, outputs, Y, inputs, issiso=sys.issiso(),
-        output_labels=sys.output_labels, input_labels=sys.input_labels,
-        state_labels=sys.state_labels, sysname=sys.name,
-        title="Input/output response for " + sys.name, return_x=True,
-        success=success, message=None if success else "odeint (LSODA) failed: " + message)
+    return _compiled_response(sys, compiled, timepts, Y.T, inputs, success,
+                              None if success else "odeint (LSODA) failed: " + message)
 
 
 def _solve_compiled(sys, compiled, watch, timepts, X0, inputs, solver, kwargs):
     """solve_ivp on the compiled right-hand side; outputs in one vectorized pass."""
     soln = scipy.integrate.solve_ivp(watch.function, (timepts[0], timepts[-1]), X0, method=solver,
                                      t_eval=timepts, **kwargs)
-    inputs = inputs[:, :soln.t.size]
-    outputs = compiled.outputs(soln.t, soln.y, inputs) if soln.t.size else np.zeros(
-        (sys.noutputs, 0))
+    return _compiled_response(sys, compiled, soln.t, soln.y, inputs, soln.success,
+                              None if soln.success else "solve_ivp failed: " + soln.message)
+
+
+def _compiled_response(sys, compiled, t, Y, inputs, success, message):
+    """The response on the solved points `t`, outputs rebuilt in one vectorized pass."""
+    inputs = inputs[:, :t.size]
+    outputs = compiled.outputs(t, Y, inputs) if t.size else np.zeros((sys.noutputs, 0))
     return ct.TimeResponseData(
-        soln.t, outputs, soln.y, inputs, issiso=sys.issiso(),
+        t, outputs, Y, inputs, issiso=sys.issiso(),
         output_labels=sys.output_labels, input_labels=sys.input_labels,
         state_labels=sys.state_labels, sysname=sys.name,
         title="Input/output response for " + sys.name, return_x=True,
-        success=soln.success, message=None if soln.success else "solve_ivp failed: "
-        + soln.message)
+        success=success, message=message)
