@@ -1,4 +1,13 @@
-"""The one place that relies on how python-control lays out an interconnected system.
+"""The one place that relies on what python-control and SciPy do not promise.
+
+Two kinds of reliance live here and nowhere else:
+
+* SciPy's ``OdeSolver`` step protocol and BDF's ``lu``/``solve_lu``
+  attributes, which :data:`SOLVE_IVP_METHODS` extends (the end-of-interval
+  fix of :class:`FinishAtBound`, the direct LAPACK calls of
+  :class:`DirectLU`); ``tests/test_compat.py`` checks that the installed
+  SciPy still has them.
+* How python-control lays out an interconnected system:
 
 :mod:`tceas_ctrl.engine` compiles a diagram from the attributes that
 :class:`control.InterconnectedSystem` documents (``syslist``,
@@ -16,6 +25,9 @@ from dataclasses import dataclass
 
 import control as ct
 import numpy as np
+import scipy.integrate
+import scipy.linalg
+import scipy.sparse
 
 __all__ = []   # private to the package
 
@@ -103,3 +115,66 @@ def block_functions(block, params):
             return np.asarray(outfcn(t, np.asarray(x, dtype=float), np.asarray(u, dtype=float),
                                      params), dtype=float).reshape(-1).tolist()
     return update, output
+
+
+class FinishAtBound:
+    """Finish a step that lands a few ulps short of ``t_bound``.
+
+    SciPy's step-size logic can end a step at ``t_bound - 1 ulp`` (for
+    example when halving the last step); the next step would be shorter than
+    the solver's minimum and it reports "Required step size is less than
+    spacing between numbers" although it has reached the end. Measured here
+    with Radau on a 1 s ARSTC run. Relies on ``OdeSolver.step``, ``status``,
+    ``t``, ``t_bound`` and ``direction``.
+    """
+
+    def step(self):
+        message = super().step()
+        if self.status == "running":
+            gap = (self.t_bound - self.t) * self.direction
+            if 0 < gap <= 8 * np.spacing(abs(self.t_bound)):
+                self.t = self.t_bound
+                self.status = "finished"
+        return message
+
+
+_GETRF, _GETRS = scipy.linalg.lapack.dgetrf, scipy.linalg.lapack.dgetrs
+
+
+class DirectLU:
+    """BDF's dense LU through LAPACK directly: the same factorization, less overhead.
+
+    SciPy's BDF factors and solves through its attributes ``lu`` and
+    ``solve_lu`` (:func:`scipy.linalg.lu_factor` and
+    :func:`scipy.linalg.lu_solve`), whose argument checks cost more than the
+    10x10 solves themselves (measured: a disturbance-free ARSTC run takes
+    0.22 s with these, 0.27 s without). These call the same LAPACK routines
+    (``dgetrf``, ``dgetrs``), so the numbers are identical.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        if scipy.sparse.issparse(self.J) or self.y.dtype != np.float64:
+            return
+
+        def lu(A):
+            self.nlu += 1
+            factor, pivots, info = _GETRF(A, overwrite_a=True)
+            if info < 0:
+                raise ValueError(f"LAPACK dgetrf: illegal argument {-info}")
+            return factor, pivots
+
+        def solve_lu(LU, b):
+            x, info = _GETRS(LU[0], LU[1], b, overwrite_b=True)
+            if info < 0:
+                raise ValueError(f"LAPACK dgetrs: illegal argument {-info}")
+            return x
+
+        self.lu, self.solve_lu = lu, solve_lu
+
+
+#: solve_ivp's methods by name, as :func:`tceas_ctrl.simulate` runs them (``'LSODA'``
+#: is passed to solve_ivp by name).
+SOLVE_IVP_METHODS = {name: type(name, (FinishAtBound, getattr(scipy.integrate, name)), {})
+                     for name in ("RK23", "RK45", "DOP853", "Radau")}
+SOLVE_IVP_METHODS["BDF"] = type("BDF", (FinishAtBound, DirectLU, scipy.integrate.BDF), {})

@@ -3,9 +3,9 @@
 python-control's interconnect evaluates a diagram by sweeping every block's
 output function until the signals stop changing (for the paper's loop,
 three sweeps over its six blocks per right-hand side).
-:func:`compile_loop` reads the same diagram (the blocks and the connection
-matrices of a :func:`control.interconnect` system) and writes one
-right-hand-side function that
+:func:`compile_loop` reads the same diagram as a
+:class:`~tceas_ctrl.program.LoopProgram` (the ordered, typed steps of one
+evaluation) and emits it as one Python right-hand-side function that
 
 * evaluates first the blocks whose outputs do not depend on their inputs
   (the plant, the adaptation, the reference, a road), then the others
@@ -16,8 +16,9 @@ right-hand-side function that
 * refuses a diagram whose direct-feedthrough blocks form a cycle (an
   algebraic loop), naming the blocks of the cycle.
 
-A block that is not one of tceas-ctrl's (no kernel) is called through its
-python-control update and output functions, and a linear
+The numba back end (:mod:`tceas_ctrl.jit_loop`) emits the same program as
+machine code. A block that is not one of tceas-ctrl's (no kernel) is called
+through its python-control update and output functions, and a linear
 :class:`control.StateSpace` through its matrices, so any continuous-time
 diagram without an algebraic loop compiles. Such a block is assumed to have
 feedthrough (its outputs may depend on its inputs) unless it has no output
@@ -32,115 +33,77 @@ what the diagram computes, in what order.
 import linecache
 import threading
 import weakref
-from dataclasses import dataclass
 
 import control as ct
 import numpy as np
 
-from ._compat import block_functions, interconnect_layout
-from .blocks._base import Kernel, block_info, state_space_form
+from .program import (AlgebraicLoopError, OutputCall, StateOutputs, TableRead, UpdateCall,
+                      loop_program, render_sum)
 
-__all__ = ["compile_loop", "CompiledLoop", "AlgebraicLoopError", "finite_difference_jacobian"]
+__all__ = ["compile_loop", "CompiledLoop", "AlgebraicLoopError", "finite_difference_jacobian",
+           "python_source"]
 
 
-class AlgebraicLoopError(ValueError):
-    """The diagram has a cycle of blocks whose outputs depend on their inputs.
+def python_source(program, *, tabulated=False, with_outputs=False):
+    """Emit a :class:`~tceas_ctrl.program.LoopProgram` as a Python function ``rhs``.
 
-    Attributes
+    Parameters
     ----------
-    cycle : list of str
-        Names of the blocks on the cycle, the first repeated at the end.
+    program : LoopProgram
+    tabulated : bool
+        Read the blocks of time alone from a fourth argument ``s`` (the
+        function is ``rhs(t, x, u, s)``, `x` a list of floats) instead of
+        calling them.
+    with_outputs : bool
+        Return ``(derivatives, outputs)``.
+
+    Returns
+    -------
+    source : str
+    namespace : dict
+        The kernels the source calls, by the names it uses.
     """
-
-    def __init__(self, cycle, assumed=()):
-        self.cycle = list(cycle)
-        message = ("algebraic loop: the outputs of " + " -> ".join(
-            repr(name) for name in self.cycle) + " depend on each other at the same instant "
-            "(every block on the cycle has direct feedthrough)")
-        assumed = [name for name in dict.fromkeys(self.cycle) if name in assumed]
-        if assumed:
-            message += (f"; {assumed} are not tceas-ctrl blocks and were assumed to have "
-                        "feedthrough: if their outputs depend only on their states, say so with "
-                        f"feedthrough={{{assumed[0]!r}: False}} (compile_loop or simulate), or "
-                        "use simulate(..., engine='interconnect')")
+    if tabulated:
+        program = program.tabulated(set(program.of_time_alone))
+    namespace = {}
+    lines = ["def rhs(t, x, u, s):" if tabulated else "def rhs(t, x, u):"]
+    if not tabulated:      # the fixed-step integrators keep their states as lists already
+        lines.append("    x = list(x)" if program.discrete else "    x = x.tolist()")
+    parts = []
+    for step in program.steps:
+        b = step.block
+        block = program.blocks[b]
+        ys = ", ".join(f"y{k}" for k in block.outputs) + ("," if len(block.outputs) == 1 else "")
+        states = f"x[{block.states.start}:{block.states.stop}]" if block.states else "()"
+        if isinstance(step, UpdateCall):
+            namespace[f"upd{b}"] = block.kernel.update
+            lines.append(f"    # {block.name!r}: "
+                         + ("next state" if program.discrete else "state derivatives"))
+            lines.append(f"    d{b} = upd{b}(t, {states}, {program.block_inputs(block)})")
+            parts.append(f"*d{b}")
+            continue
+        lines.append(f"    # {block.name!r}: outputs"
+                     + ("" if block.feedthrough else " (no feedthrough)"))
+        if isinstance(step, TableRead):
+            lines.append(f"    {ys} = s[{step.column}:{step.column + len(block.outputs)}]")
+        elif isinstance(step, StateOutputs):
+            start = block.states.start
+            lines.append(f"    {ys} = x[{start}:{start + len(block.outputs)}]")
         else:
-            message += "; break it with a block that has states"
-        super().__init__(message)
-
-
-@dataclass(frozen=True)
-class _Block:
-    """One block of the compiled diagram: its kernel and where its signals live."""
-
-    name: str
-    kernel: Kernel
-    feedthrough: bool
-    states: range           # indices in the diagram's state vector
-    inputs: range           # indices in the stacked block inputs
-    outputs: range          # indices in the stacked block outputs
-
-
-def _kernel_of(block, params):
-    """``(kernel, feedthrough, declared)`` of a block: its own, or from python-control's API."""
-    info = block_info(block)
-    if info is not None:
-        return info.kernel, info.feedthrough, True
-    if isinstance(block, ct.StateSpace):
-        A, B, C, D = (np.asarray(m, dtype=float) for m in (block.A, block.B, block.C, block.D))
-
-        def update(t, x, u):
-            return (A @ np.asarray(x, dtype=float) + B @ np.asarray(u, dtype=float)).tolist()
-
-        def output(t, x, u):
-            return (C @ np.asarray(x, dtype=float) + D @ np.asarray(u, dtype=float)).tolist()
-
-        def output_many(t, x, u):
-            return C @ np.asarray(x, dtype=float).reshape(-1, t.size) + D @ np.asarray(
-                u, dtype=float).reshape(-1, t.size)
-
-        return Kernel(output, update, output_many, state_space_form(A, B, C, D)), bool(
-            np.any(D)), True
-    local = dict(block.params)
-    local.update(params)
-    update, output = block_functions(block, local)
-    if output is None:
-        # python-control's convention: no output function means y = x
-        return Kernel(None, update, None), False, True
-    # unknown: assume the outputs may depend on the inputs
-    return Kernel(output, update if block.nstates else None, None), True, False
-
-
-def _order(blocks, connect_map, assumed=()):
-    """Evaluation order of the outputs; raises AlgebraicLoopError for a cycle."""
-    owner = np.empty(connect_map.shape[1], dtype=int)
-    for b, block in enumerate(blocks):
-        owner[list(block.outputs)] = b
-    feeds = {b: sorted({int(owner[k]) for i in block.inputs
-                        for k in np.flatnonzero(connect_map[i])})
-             for b, block in enumerate(blocks)}
-    order = [b for b, block in enumerate(blocks) if not block.feedthrough]
-    state = {b: "done" for b in order}      # feedthrough blocks: absent, "open" or "done"
-
-    def visit(b, path):
-        state[b] = "open"
-        for a in feeds[b]:
-            if state.get(a) == "open":
-                cycle = path[path.index(a):] + [a]
-                raise AlgebraicLoopError([blocks[i].name for i in cycle], assumed)
-            if a not in state:
-                visit(a, path + [a])
-        state[b] = "done"
-        order.append(b)
-
-    for b, block in enumerate(blocks):
-        if block.feedthrough and b not in state:
-            visit(b, [b])
-    return order
-
-
-def _terms(row):
-    """Nonzero entries of a connection row: ``[(index, gain), ...]``."""
-    return [(int(k), float(row[k])) for k in np.flatnonzero(row)]
+            namespace[f"out{b}"] = block.kernel.output
+            if block.feedthrough:
+                inputs = program.block_inputs(block)
+            else:
+                namespace[f"zeros{b}"] = (0.0,) * len(block.inputs)
+                inputs = f"zeros{b}"
+            lines.append(f"    {ys} = out{b}(t, {states}, {inputs})")
+    result = f"[{', '.join(parts)}]"       # a list: solve_ivp converts it anyway
+    if with_outputs:
+        lines.append("    # the diagram's outputs")
+        outs = ", ".join(program.output_expression(j) for j in range(len(program.outputs)))
+        result = f"{result}, [{outs}]"
+    lines.append(f"    return {result}")
+    return "\n".join(lines) + "\n", namespace
 
 
 class CompiledLoop:
@@ -153,6 +116,9 @@ class CompiledLoop:
     ----------
     system : control.NonlinearIOSystem
         The diagram it was compiled from (not modified).
+    program : LoopProgram
+        What one evaluation does, step by step (:mod:`tceas_ctrl.program`):
+        what every back end emits.
     order : tuple of str
         Block names in the order their outputs are evaluated.
     source : str
@@ -172,51 +138,20 @@ class CompiledLoop:
     _serial_lock = threading.Lock()
 
     def __init__(self, sys, feedthrough=None):
-        if not isinstance(sys, ct.NonlinearIOSystem):
-            raise TypeError(f"sys = {sys!r} is not allowed: must be a control.NonlinearIOSystem")
-        self.discrete = bool(ct.isdtime(sys, strict=True))
-        self.dt = sys.dt if self.discrete else 0
-        layout = interconnect_layout(sys)
+        self.program = program = loop_program(sys, feedthrough)
         self.system = sys
         self.name = sys.name
+        self.discrete, self.dt = program.discrete, program.dt
         self.nstates, self.ninputs, self.noutputs = sys.nstates, sys.ninputs, sys.noutputs
         self.state_labels = list(sys.state_labels)
         self.input_labels = list(sys.input_labels)
         self.output_labels = list(sys.output_labels)
-        self._layout = layout
-        overrides = dict(feedthrough or {})
-        unknown = set(overrides) - {b.name for b in layout.blocks}
-        if unknown:
-            raise ValueError(f"feedthrough names {sorted(unknown)}, which are not blocks of "
-                             f"{sys.name!r}; its blocks: {[b.name for b in layout.blocks]}")
-        blocks, assumed, xi, ui, yi = [], [], 0, 0, 0
-        for block in layout.blocks:
-            if ct.isdtime(block, strict=True) and not self.discrete:
-                raise ValueError(f"block {block.name!r} is discrete-time (dt = {block.dt!r}) in "
-                                 f"the continuous-time diagram {sys.name!r}")
-            kernel, through, declared = _kernel_of(block, layout.params)
-            if block.name in overrides:
-                through = bool(overrides[block.name])
-                if not through and kernel.output is None and not block.nstates:
-                    raise ValueError(f"feedthrough[{block.name!r}] = False is not allowed for "
-                                     "a block without states or output function")
-            elif not declared:
-                assumed.append(block.name)
-            blocks.append(_Block(block.name, kernel, through,
-                                 range(xi, xi + block.nstates), range(ui, ui + block.ninputs),
-                                 range(yi, yi + block.noutputs)))
-            xi, ui, yi = xi + block.nstates, ui + block.ninputs, yi + block.noutputs
-        self._blocks = blocks
-        self._n_block_inputs, self._n_block_outputs = ui, yi
-        self._feeds = [(_terms(layout.connect_map[i]), _terms(layout.input_map[i]))
-                       for i in range(ui)]
-        self._order = _order(blocks, layout.connect_map, assumed)
-        self.order = tuple(blocks[b].name for b in self._order)
+        self._block_output_labels = [label for block in getattr(sys, "syslist", [sys])
+                                     for label in block.output_labels]
+        self.order = program.order
         # blocks without inputs or states: functions of time alone, which a fixed-step
         # integrator can tabulate ahead for all its stage times in one vectorized call
-        self._sources = [b for b in self._order if not blocks[b].inputs and not blocks[b].states
-                         and blocks[b].outputs and blocks[b].kernel.output is not None]
-        self.sources = tuple(blocks[b].name for b in self._sources)
+        self.sources = tuple(program.blocks[b].name for b in program.of_time_alone)
         self._generated = {}
         self.source, self._rhs = self._generate(False, False)
         self._jitted, self._jit_lock = None, threading.Lock()
@@ -234,87 +169,12 @@ class CompiledLoop:
         with self._jit_lock:
             if self._jitted is None:
                 from .jit_loop import JitLoop      # numba is optional: imported on demand
-                self._jitted = JitLoop(self)
+                self._jitted = JitLoop(self.program)
             return self._jitted
 
-    # --- the generated right-hand side -------------------------------------------------
-
-    def _input_expression(self, i):
-        from_outputs, from_inputs = self._feeds[i]
-        terms = [f"y{k}" if g == 1.0 else f"{g!r} * y{k}" for k, g in from_outputs]
-        terms += [f"u[{m}]" if g == 1.0 else f"{g!r} * u[{m}]" for m, g in from_inputs]
-        if not terms:
-            return "0.0"
-        return terms[0] if len(terms) == 1 else "(" + " + ".join(terms) + ")"
-
-    def _inputs_tuple(self, block):
-        items = [self._input_expression(i) for i in block.inputs]
-        return "(" + "".join(f"{e}, " for e in items) + ")"
-
-    def _output_expression(self, j):
-        """Diagram output `j` as an expression of the block outputs and inputs."""
-        row = self._layout.output_map[j]
-        terms = []
-        for k, g in _terms(row):
-            expr = (f"y{k}" if k < self._n_block_outputs
-                    else self._input_expression(k - self._n_block_outputs))
-            terms.append(expr if g == 1.0 else f"{g!r} * {expr}")
-        if not terms:
-            return "0.0"
-        return terms[0] if len(terms) == 1 else "(" + " + ".join(terms) + ")"
-
     def _generate(self, tabulated, with_outputs):
-        namespace = {}
-        head = "def rhs(t, x, u, s):" if tabulated else "def rhs(t, x, u):"
-        # the fixed-step integrators keep their states as lists of floats already
-        lines = [head] + ([] if tabulated else [
-            "    x = x.tolist()" if not self.discrete else "    x = list(x)"])
-        column = 0
-        for b in self._order:
-            block = self._blocks[b]
-            lines.append(f"    # {block.name!r}: outputs"
-                         + ("" if block.feedthrough else " (no feedthrough)"))
-            ys = [f"y{k}" for k in block.outputs]
-            if not ys:
-                continue
-            target = ", ".join(ys) + ("," if len(ys) == 1 else "")
-            if tabulated and b in self._sources:      # read from the table
-                lines.append(f"    {target} = s[{column}:{column + len(ys)}]")
-                column += len(ys)
-                continue
-            xs = f"x[{block.states.start}:{block.states.stop}]" if block.states else "()"
-            if block.kernel.output is None:          # outputs are the first states
-                start = block.states.start
-                lines.append(f"    {target} = x[{start}:{start + len(ys)}]")
-                continue
-            namespace[f"out{b}"] = block.kernel.output
-            if block.feedthrough:
-                inputs = self._inputs_tuple(block)
-            else:
-                namespace[f"zeros{b}"] = (0.0,) * len(block.inputs)
-                inputs = f"zeros{b}"
-            lines.append(f"    {target} = out{b}(t, {xs}, {inputs})")
-        parts = []
-        for b, block in enumerate(self._blocks):
-            if not block.states:
-                continue
-            if block.kernel.update is None:
-                raise ValueError(f"block {block.name!r} has {len(block.states)} states but its "
-                                 "kernel has no update function")
-            namespace[f"upd{b}"] = block.kernel.update
-            lines.append(f"    # {block.name!r}: " + ("next state" if self.discrete
-                                                      else "state derivatives"))
-            lines.append(f"    d{b} = upd{b}(t, x[{block.states.start}:{block.states.stop}], "
-                         f"{self._inputs_tuple(block)})")
-            parts.append(f"*d{b}")
-        # a list: solve_ivp converts it (np.asarray) anyway
-        result = f"[{', '.join(parts)}]"
-        if with_outputs:
-            outs = ", ".join(self._output_expression(j) for j in range(self.noutputs))
-            lines.append("    # the diagram's outputs")
-            result = f"{result}, [{outs}]"
-        lines.append(f"    return {result}")
-        source = "\n".join(lines) + "\n"
+        source, namespace = python_source(self.program, tabulated=tabulated,
+                                          with_outputs=with_outputs)
         with CompiledLoop._serial_lock:
             CompiledLoop._serial += 1
             filename = f"<tceas-ctrl compiled loop {CompiledLoop._serial}>"
@@ -364,8 +224,8 @@ class CompiledLoop:
         """
         t = np.asarray(t, dtype=float).reshape(-1)
         rows = []
-        for b in self._sources:
-            block = self._blocks[b]
+        for b in self.program.of_time_alone:
+            block = self.program.blocks[b]
             if block.kernel.output_many is not None:
                 values = block.kernel.output_many(t, [], [])
                 rows += [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in values]
@@ -456,26 +316,25 @@ class CompiledLoop:
         X = np.asarray(X, dtype=float).reshape(self.nstates, n)
         U = np.zeros((self.ninputs, n)) if U is None else np.asarray(
             U, dtype=float).reshape(self.ninputs, n)
-        Y = np.zeros((self._n_block_outputs, n))
-        UB = np.zeros((self._n_block_inputs, n))
-
+        program = self.program
+        Y = np.zeros((sum(len(b.outputs) for b in program.blocks), n))
+        UB = np.zeros((len(program.feeds), n))
         filled = set()       # blocks whose inputs UB already holds
 
         def block_inputs(block):
             filled.add(block.name)
             for i in block.inputs:
-                from_outputs, from_inputs = self._feeds[i]
-                UB[i] = sum((g * Y[k] for k, g in from_outputs), np.zeros(n)) + sum(
-                    (g * U[m] for m, g in from_inputs), np.zeros(n))
+                UB[i] = sum(((Y if kind == "y" else U)[k] * g for kind, k, g in
+                             program.feeds[i]), np.zeros(n))
             return UB[block.inputs.start:block.inputs.stop]
 
-        for b in self._order:
-            block = self._blocks[b]
-            if not block.outputs:
+        for step in program.steps:
+            if isinstance(step, UpdateCall):
                 continue
+            block = program.blocks[step.block]
             xs = X[block.states.start:block.states.stop]
             kernel = block.kernel
-            if kernel.output is None:
+            if isinstance(step, StateOutputs):
                 Y[block.outputs.start:block.outputs.stop] = xs[:len(block.outputs)]
                 continue
             us = block_inputs(block) if block.feedthrough else np.zeros((len(block.inputs), n))
@@ -487,7 +346,7 @@ class CompiledLoop:
                 for p in range(n):
                     Y[block.outputs.start:block.outputs.stop, p] = kernel.output(
                         float(t[p]), xs[:, p].tolist(), us[:, p].tolist())
-        for block in self._blocks:
+        for block in program.blocks:
             if block.name not in filled:
                 block_inputs(block)
         return UB, Y
@@ -511,13 +370,14 @@ class CompiledLoop:
         with np.errstate(all="ignore"):
             UB, Y = self.signals([t], x.reshape(-1, 1), U)
         UB, Y = UB[:, 0], Y[:, 0]
-        labels = [lab for block in self._layout.blocks for lab in block.output_labels]
+        labels = self._block_output_labels
+        blocks = self.program.blocks
 
         def finite(values):
             return bool(np.all(np.isfinite(values)))
 
-        for b in self._order:
-            block = self._blocks[b]
+        for name in self.order:
+            block = next(b for b in blocks if b.name == name)
             ys = Y[block.outputs.start:block.outputs.stop]
             if finite(ys):
                 continue
@@ -530,8 +390,8 @@ class CompiledLoop:
                     "(its states and inputs are finite)")
         if not (finite(Y) and finite(UB) and finite(x)):
             return None                       # non-finite states: made earlier in the run
-        for block in self._blocks:
-            if not block.states or block.kernel.update is None:
+        for block in blocks:
+            if not block.states:
                 continue
             ins = UB[block.inputs.start:block.inputs.stop]
             with np.errstate(all="ignore"):
@@ -549,7 +409,7 @@ class CompiledLoop:
     def outputs(self, t, X, U=None):
         """The diagram's outputs along a trajectory: shape (noutputs, n), one vectorized pass."""
         UB, Y = self.signals(t, X, U)
-        return self._layout.output_map @ np.vstack([Y, UB])
+        return self.program.output_map @ np.vstack([Y, UB])
 
     def output(self, t, x, u=None):
         """The diagram's outputs at one time and state, shape (noutputs,)."""

@@ -1,12 +1,13 @@
-"""The numba engine: a compiled loop's right-hand side as one machine-code function.
+"""The numba engine: a loop program emitted as one machine-code function.
 
-:meth:`CompiledLoop.jitted() <tceas_ctrl.engine.CompiledLoop.jitted>` turns
-the signal-ordered evaluation of :mod:`tceas_ctrl.engine` into Python source
-that numba compiles: the same blocks in the same order, each through the
-compiled form of its own kernel (its :class:`~tceas_ctrl.blocks.JitForm`),
-every signal a local variable. The blocks' numbers are packed into one float
-array and unpacked into their named tuples inside the compiled function, so
-one compilation serves every parameter value.
+:meth:`CompiledLoop.jitted() <tceas_ctrl.engine.CompiledLoop.jitted>` emits
+the loop's :class:`~tceas_ctrl.program.LoopProgram` (the same steps that the
+Python back end of :mod:`tceas_ctrl.engine` emits) as Python source that
+numba compiles: each block through the compiled form of its own kernel (its
+:class:`~tceas_ctrl.blocks.JitForm`), every signal a local variable. This
+module reads only the public program. The blocks' numbers are packed into
+one float array and unpacked into their named tuples inside the compiled
+function, so one compilation serves every parameter value.
 
 Blocks that numba cannot compile but that are functions of time alone (a
 user's disturbance callable, say) are evaluated in Python before each call
@@ -14,15 +15,17 @@ and passed in; any other block without a compiled form keeps the loop on
 the Python engine (:class:`JitUnsupportedError` names it).
 
 The generated module is written to :func:`tceas_ctrl.jit.cache_dir` under a
-name that hashes its source and the bytecode of every kernel it compiles,
-and numba caches its machine code there: a second process loads it instead
-of compiling (measured in ``benchmarks/bench_rhs.py``). A changed kernel
-gives a new name, so a stale compilation is never loaded.
+name that hashes its source, the source of every kernel it compiles and the
+fields of the named tuples it rebuilds, and nothing else (no address, no
+hash seed, no marshalled bytecode, whose reference flags vary between
+processes): a second process finds every module the first wrote, and numba
+loads its machine code instead of compiling. A changed kernel gives a new
+name, so a stale compilation is never loaded.
 """
 
 import hashlib
 import importlib.util
-import marshal
+import inspect
 import os
 import sys
 import threading
@@ -32,7 +35,9 @@ import numpy as np
 
 from . import jit
 
-__all__ = ["JitLoop", "JitSampledRun", "JitUnsupportedError", "select"]
+from .program import OutputCall, StateOutputs, TableRead, UpdateCall
+
+__all__ = ["JitLoop", "JitSampledRun", "JitUnsupportedError", "NumbaModule", "cache_key"]
 
 
 class JitUnsupportedError(ValueError):
@@ -105,16 +110,50 @@ def _dependencies(func, seen=None):
     return seen
 
 
+def _code_text(func):
+    """The source of `func`, or (without one) its bytecode and constants, as text."""
+    try:
+        return inspect.getsource(func)
+    except (OSError, TypeError):
+        code = func.__code__
+        return f"{code.co_code.hex()} {code.co_consts!r} {code.co_names!r}"
+
+
 def _fingerprint(functions):
-    """Hash of the bytecode and constants of `functions` and what they call."""
+    """Hash of the code of `functions` and of every tceas-ctrl function they call."""
     seen = {}
     for func in functions:
         _dependencies(func, seen)
     digest = hashlib.sha256()
     for func in sorted(seen, key=lambda f: (f.__module__, f.__qualname__)):
-        digest.update(f"{func.__module__}.{func.__qualname__}".encode())
-        digest.update(marshal.dumps(func.__code__))
+        digest.update(f"{func.__module__}.{func.__qualname__}\n{_code_text(func)}".encode())
     return digest.hexdigest()
+
+
+def cache_key(source, functions, classes=()):
+    """The cache name of a generated module: a function of its code alone.
+
+    Parameters
+    ----------
+    source : str
+        The emitted module.
+    functions : iterable of function
+        The kernels it compiles (their code and their callees' is hashed).
+    classes : iterable of type
+        The named tuples it rebuilds (their fields' order is hashed).
+
+    Returns
+    -------
+    str
+        24 hex digits; the same in every process for the same code.
+    """
+    import numba
+    digest = hashlib.sha256(source.encode())
+    digest.update(_fingerprint(functions).encode())
+    for cls in classes:
+        digest.update(f"{cls.__module__}.{cls.__qualname__}{cls._fields}".encode())
+    digest.update(f"format 2 numba {numba.__version__} numpy {np.__version__}".encode())
+    return digest.hexdigest()[:24]
 
 
 _modules = {}
@@ -122,19 +161,8 @@ _modules_lock = threading.Lock()
 
 
 def _load(source, functions, classes=()):
-    """Import the generated `source` from the cache directory (once per process).
-
-    Its name hashes the source, the bytecode of `functions` and what they
-    call, and the fields of the named-tuple `classes` (whose order the
-    compiled code fixes).
-    """
-    import numba
-    digest = hashlib.sha256(source.encode())
-    digest.update(_fingerprint(functions).encode())
-    for cls in classes:
-        digest.update(f"{cls.__module__}.{cls.__qualname__}{cls._fields}".encode())
-    digest.update(f"format 1 numba {numba.__version__} numpy {np.__version__}".encode())
-    key = digest.hexdigest()[:24]
+    """Import the generated `source` from the cache directory (once per process)."""
+    key = cache_key(source, functions, classes)
     with _modules_lock:
         if key in _modules:
             return _modules[key]
@@ -161,34 +189,15 @@ def _require_numba():
             f"{jit.DISABLE_VARIABLE}=1")
 
 
-def _uncompilable(c, from_python):
-    """Blocks of the CompiledLoop `c` that need a compiled form and have none.
+def _uncompilable(program, tabulated):
+    """Blocks of `program` that need a compiled form and have none.
 
-    Blocks in `from_python` (functions of time alone) are evaluated outside
-    and do not need one; nor does a block without states whose outputs are
-    its states.
+    Blocks in `tabulated` (functions of time alone, evaluated outside) do
+    not need one; nor does a block without states whose outputs are its states.
     """
-    return [block.name for b, block in enumerate(c._blocks)
-            if b not in from_python and block.kernel.jit is None
+    return [block.name for b, block in enumerate(program.blocks)
+            if b not in tabulated and block.kernel.jit is None
             and (block.states or (block.outputs and block.kernel.output is not None))]
-
-
-def select(engine, make):
-    """The numba form ``make()`` for `engine` ``'numba'`` (or raise), ``'auto'`` (or None).
-
-    ``'compiled'`` gives None: the caller runs its Python form. Under
-    ``'auto'`` a missing numba, or a block without a compiled form, gives
-    None as well; under ``'numba'`` they raise :class:`JitUnavailableError`
-    or :class:`JitUnsupportedError`.
-    """
-    if engine == "compiled" or (engine == "auto" and not jit.available()):
-        return None
-    try:
-        return make()
-    except (jit.JitUnavailableError, JitUnsupportedError):
-        if engine == "numba":
-            raise
-        return None
 
 
 def _states(block):
@@ -205,106 +214,104 @@ def _assign(ys, values):
     return f"    {_target(ys)} = " + ", ".join(values) + ("," if len(values) == 1 else "")
 
 
-class _Module:
-    """Source of a generated module: compiled functions of loops, sharing their imports."""
+class NumbaModule:
+    """Source of a generated module: loop programs emitted for numba, sharing their imports."""
 
     def __init__(self, what):
         self.what = what
         self.imports, self.classes, self.functions, self.bodies = {}, {}, [], []
         self.cache_size = 1
 
-    def _function(self, func):
+    def _kernel(self, func):
         if func not in self.imports:
             self.imports[func] = f"_f{len(self.imports)}"
             self.functions.append(func)
         return self.imports[func]
 
-    def add_function(self, c, name, from_table, outputs=False, cached=False):
-        """Add ``name(t, x, u, s, P)`` evaluating the CompiledLoop `c`; return its constants.
+    def _call(self, program, b, inputs):
+        block = program.blocks[b]
+        kernel = block.kernel.jit.update if inputs is None else block.kernel.jit.output
+        inputs = program.block_inputs(block) if inputs is None else inputs
+        return f"{self._kernel(kernel)}(t, {_states(block)}, {inputs}, k{b}, xp)"
 
-        Blocks in `from_table` read their outputs from ``s``, in the order of
-        ``c``'s evaluation. The function returns the state derivatives (the
-        next state, for a discrete-time loop) as an array, and with `outputs`
-        also the loop's outputs: ``(next, y)``. With `cached` it takes a
-        seventh argument ``cache``, an array that keeps the outputs of the
-        compiled blocks of time alone at the last ``t`` (``cache[0]``):
-        implicit solvers evaluate several times at one time (Newton
-        iterations, finite-difference Jacobians), and a road's harmonic sum
-        is most of a right-hand side.
+    def _once_per_time(self, program, timed):
+        """Lines that compute the blocks `timed` once per time, kept in ``cache``."""
+        body, slots, n = ["    # blocks of time alone: computed once per time",
+                          "    if t != cache[0]:"], {}, 1
+        for b in timed:
+            slots[b] = range(n, n + len(program.blocks[b].outputs))
+            n += len(slots[b])
+        for b in timed:
+            ys = [f"y{k}" for k in program.blocks[b].outputs]
+            body.append(f"        {_target(ys)} = {self._call(program, b, '()')}")
+            body += [f"        cache[{i}] = {y}" for i, y in zip(slots[b], ys)]
+        body += ["        cache[0] = t", "    else:"]
+        for b in timed:
+            ys = [f"y{k}" for k in program.blocks[b].outputs]
+            body.append("    " + _assign(ys, [f"cache[{i}]" for i in slots[b]]))
+        self.cache_size = n
+        return body
+
+    def _step(self, program, step):
+        block = program.blocks[step.block]
+        ys = [f"y{k}" for k in block.outputs]
+        if isinstance(step, TableRead):
+            return _assign(ys, [f"s[{step.column + j}]" for j in range(len(ys))])
+        if isinstance(step, StateOutputs):
+            return _assign(ys, [f"x[{block.states.start + j}]" for j in range(len(ys))])
+        inputs = program.block_inputs(block) if block.feedthrough else (
+            "(" + "0.0, " * len(block.inputs) + ")")
+        return f"    {_target(ys)} = {self._call(program, step.block, inputs)}"
+
+    def add_function(self, program, name, outputs=False, cached=False):
+        """Add ``name(t, x, u, s, P)`` evaluating `program`; return its constants.
+
+        :class:`~tceas_ctrl.program.TableRead` steps read from ``s``. The
+        function returns the state derivatives (the next state, for a
+        discrete-time program) as an array, and with `outputs` also the
+        diagram's outputs: ``(next, y)``. With `cached` it takes a seventh
+        argument ``cache``, an array that keeps the outputs of the blocks of
+        time alone at the last ``t`` (``cache[0]``): implicit solvers
+        evaluate several times at one time (Newton iterations,
+        finite-difference Jacobians), and a road's harmonic sum is most of a
+        right-hand side.
         """
-        blocks = c._blocks
-        values, body, column = [], ["    xp = SCALAR"], 0
-        timed = [b for b in c._order if cached and b in c._sources and b not in from_table]
-        if timed:
-            slots, n = {}, 1
-            for b in timed:
-                slots[b] = range(n, n + len(blocks[b].outputs))
-                n += len(blocks[b].outputs)
-            self.cache_size = n
-            body.append("    # blocks of time alone: computed once per time")
-            body.append("    if t != cache[0]:")
-            for b in timed:
-                ys = [f"y{k}" for k in blocks[b].outputs]
-                body.append(f"        {_target(ys)} = {self._function(blocks[b].kernel.jit.output)}"
-                            f"(t, (), (), k{b}, xp)")
-                body += [f"        cache[{i}] = {y}" for i, y in zip(slots[b], ys)]
-            body.append("        cache[0] = t")
-            body.append("    else:")
-            for b in timed:
-                ys = [f"y{k}" for k in blocks[b].outputs]
-                body.append("    " + _assign(ys, [f"cache[{i}]" for i in slots[b]]))
-        for b in c._order:
-            block = blocks[b]
-            if b in timed:
-                continue
-            body.append(f"    # {block.name!r}: outputs"
-                        + ("" if block.feedthrough else " (no feedthrough)"))
-            ys = [f"y{k}" for k in block.outputs]
-            if not ys:
-                continue
-            if b in from_table:
-                body.append(_assign(ys, [f"s[{column + j}]" for j in range(len(ys))]))
-                column += len(ys)
-            elif block.kernel.output is None:            # outputs are the first states
-                body.append(_assign(ys, [f"x[{block.states.start + j}]"
-                                         for j in range(len(ys))]))
-            else:
-                inputs = c._inputs_tuple(block) if block.feedthrough else (
-                    "(" + "0.0, " * len(block.inputs) + ")")
-                body.append(f"    {_target(ys)} = "
-                            f"{self._function(block.kernel.jit.output)}(t, {_states(block)}, "
-                            f"{inputs}, k{b}, xp)")
+        timed = [s.block for s in program.steps if cached and isinstance(s, OutputCall)
+                 and program.blocks[s.block].of_time_alone]
+        body = ["    xp = SCALAR"] + (self._once_per_time(program, timed) if timed else [])
         parts = []
-        for b, block in enumerate(blocks):
-            if not block.states:
-                continue
-            body.append(f"    # {block.name!r}: " + ("next state" if c.discrete
-                                                      else "state derivatives"))
-            body.append(f"    d{b} = {self._function(block.kernel.jit.update)}(t, "
-                        f"{_states(block)}, {c._inputs_tuple(block)}, k{b}, xp)")
-            parts += [f"d{b}[{j}]" for j in range(len(block.states))]
+        for step in program.steps:
+            block = program.blocks[step.block]
+            if isinstance(step, UpdateCall):
+                body.append(f"    # {block.name!r}: "
+                            + ("next state" if program.discrete else "state derivatives"))
+                body.append(f"    d{step.block} = {self._call(program, step.block, None)}")
+                parts += [f"d{step.block}[{j}]" for j in range(len(block.states))]
+            elif step.block not in timed:
+                body.append(f"    # {block.name!r}: outputs"
+                            + ("" if block.feedthrough else " (no feedthrough)"))
+                body.append(self._step(program, step))
         body.append(f"    out = np.empty({len(parts)})")
         body += [f"    out[{i}] = {part}" for i, part in enumerate(parts)]
         if outputs:
-            body.append(f"    y = np.empty({c.noutputs})")
-            body += [f"    y[{j}] = {c._output_expression(j)}" for j in range(c.noutputs)]
-            body.append("    return out, y")
-        else:
-            body.append("    return out")
-        unpack = []
-        for b, block in enumerate(blocks):
-            if block.kernel.jit is None or b in from_table:
-                continue
-            node = _flatten(block.kernel.jit.constants, values)
-            unpack.append(f"    k{b} = {_rebuild(node, self.classes)}       # {block.name!r}")
+            body.append(f"    y = np.empty({len(program.outputs)})")
+            body += [f"    y[{j}] = {program.output_expression(j)}"
+                     for j in range(len(program.outputs))]
+        body.append("    return out, y" if outputs else "    return out")
+        values, unpack = [], []
+        read = {s.block for s in program.steps if isinstance(s, TableRead)}
+        for b, block in enumerate(program.blocks):
+            if block.kernel.jit is not None and b not in read:
+                node = _flatten(block.kernel.jit.constants, values)
+                unpack.append(f"    k{b} = {_rebuild(node, self.classes)}       # {block.name!r}")
         arguments = "t, x, u, s, P, cache" if cached else "t, x, u, s, P"
         self.bodies.append(["", "", "@numba.njit(cache=True)", f"def {name}({arguments}):"]
                            + unpack + body)
         return values
 
-    def add_source(self, text):
-        """Add hand-written source (a function using the generated ones)."""
-        self.bodies.append(["", ""] + text.strip("\n").splitlines())
+    def add_source(self, lines):
+        """Add source lines (a function using the generated ones)."""
+        self.bodies.append(["", ""] + list(lines))
 
     def source(self):
         head = [f"# generated by tceas_ctrl.jit_loop for {self.what}",
@@ -317,17 +324,26 @@ class _Module:
             head.append(f"from {cls.__module__} import {cls.__qualname__} as {alias}")
         return "\n".join(head + [line for body in self.bodies for line in body]) + "\n"
 
+    def load(self):
+        """Import the module from the cache directory (written there once)."""
+        return _load(self.source(), self.functions, tuple(self.classes))
+
+
+def _time_alone_in_python(program):
+    """Blocks of time alone without a compiled form: evaluated in Python, passed in ``s``."""
+    return tuple(b for b in program.of_time_alone if program.blocks[b].kernel.jit is None)
+
 
 class JitLoop:
-    """A continuous-time :class:`~tceas_ctrl.engine.CompiledLoop` compiled by numba.
+    """A continuous-time :class:`~tceas_ctrl.program.LoopProgram` compiled by numba.
 
     Made by :meth:`CompiledLoop.jitted() <tceas_ctrl.engine.CompiledLoop.jitted>`.
     Stateless between calls, so one object may serve several threads.
 
     Attributes
     ----------
-    compiled : CompiledLoop
-        The Python form of the same loop (outputs, diagnosis, error messages).
+    program : LoopProgram
+        What it compiled.
     source : str
         The generated module that numba compiles.
     python_sources : tuple of str
@@ -337,180 +353,141 @@ class JitLoop:
         Every block's numbers, packed (the ``P`` of the generated function).
     """
 
-    def __init__(self, compiled):
+    def __init__(self, program):
         _require_numba()
-        if compiled.discrete:
-            raise ValueError(f"{compiled.name!r} is discrete-time: the numba engine compiles "
+        if program.discrete:
+            raise ValueError(f"{program.name!r} is discrete-time: the numba engine compiles "
                              "continuous-time loops")
-        self.compiled = compiled
-        blocks = compiled._blocks
-        self._python_sources = [b for b in compiled._order if b in compiled._sources
-                                and blocks[b].kernel.jit is None]
-        missing = _uncompilable(compiled, self._python_sources)
+        self.program = program
+        in_python = _time_alone_in_python(program)
+        missing = _uncompilable(program, in_python)
         if missing:
-            raise JitUnsupportedError(missing, compiled.name)
-        self.python_sources = tuple(blocks[b].name for b in self._python_sources)
-        self.source, functions, constants = self._generate()
-        self.constants = np.array(constants, dtype=float)
-        module = _load(self.source, functions, self._classes)
-        self._rhs = module.rhs
-        self._outputs = [blocks[b].kernel.output for b in self._python_sources]
-        self._n_source_outputs = sum(len(blocks[b].outputs) for b in self._python_sources)
-
-    # --- generation --------------------------------------------------------------------
-
-    def _generate(self):
+            raise JitUnsupportedError(missing, program.name)
+        self.python_sources = tuple(program.blocks[b].name for b in in_python)
         # the block order only, not the loop's name: loops of one structure share a module
-        module = _Module(f"a loop {' -> '.join(self.compiled.order)}")
-        values = module.add_function(self.compiled, "rhs", set(self._python_sources),
-                                     cached=True)
-        self._classes = tuple(module.classes)
+        module = NumbaModule(f"a loop {' -> '.join(program.order)}")
+        self.constants = np.array(module.add_function(
+            program.tabulated(set(in_python)), "rhs", cached=True), dtype=float)
         self._cache_size = module.cache_size
-        return module.source(), module.functions, values
-
-    # --- evaluation --------------------------------------------------------------------
+        self.source = module.source()
+        self._rhs = module.load().rhs
+        self._outputs = [program.blocks[b].kernel.output for b in in_python]
 
     def _source_values(self, t):
-        if not self._outputs:
-            return _EMPTY
         values = []
         for output in self._outputs:
             values.extend(output(t, (), ()))
         return np.array(values, dtype=float)
 
     def function(self, u=None):
-        """``f(t, x)``: the compiled right-hand side with constant inputs `u`, for a solver.
-
-        A failure inside compiled code is evaluated again by the Python
-        engine at the same ``(t, x)``, so the error has its message.
-        """
+        """``f(t, x)``: the compiled right-hand side with constant inputs `u`, for a solver."""
         rhs, P = self._rhs, self.constants
-        inputs = np.asarray(self.compiled._inputs(u), dtype=float)
+        n = len(self.program.input_labels)
+        inputs = np.zeros(n) if u is None else np.asarray(u, dtype=float).reshape(n)
         # this function's own cache of the blocks of time alone (so one per run and thread)
         cache = np.full(self._cache_size, np.nan)
-        python = self.compiled.function(u)
-        sources = self._source_values
         if not self._outputs:
-            def f(t, x):
-                try:
-                    return rhs(t, x, inputs, _EMPTY, P, cache)
-                except Exception:
-                    python(t, np.asarray(x, dtype=float))    # raises with the Python message
-                    raise
-            return f
-
-        def f(t, x):
-            try:
-                return rhs(t, x, inputs, sources(t), P, cache)
-            except Exception:
-                python(t, np.asarray(x, dtype=float))    # raises with the Python message
-                raise
-        return f
+            return lambda t, x: rhs(t, x, inputs, _EMPTY, P, cache)
+        sources = self._source_values
+        return lambda t, x: rhs(t, x, inputs, sources(t), P, cache)
 
     def rhs(self, t, x, u=None):
         """State derivative at ``(t, x)`` with inputs `u` (zero if omitted), shape (nstates,)."""
         x = np.ascontiguousarray(x, dtype=float).reshape(-1)
-        if x.size != self.compiled.nstates:
-            raise ValueError(f"x has {x.size} values: {self.compiled.name!r} has "
-                             f"{self.compiled.nstates} states")
+        if x.size != self.program.nstates:
+            raise ValueError(f"x has {x.size} values: {self.program.name!r} has "
+                             f"{self.program.nstates} states")
         return self.function(u)(float(t), x)
 
     def __repr__(self):
-        return f"<JitLoop {self.compiled.name!r}: {' -> '.join(self.compiled.order)}>"
+        return f"<JitLoop {self.program.name!r}: {' -> '.join(self.program.order)}>"
 
 
 _EMPTY = np.zeros(0)
 
 
-#: The fixed-step loop of :func:`tceas_ctrl.simulate_sampled`, compiled: the same
-#: arithmetic as :func:`tceas_ctrl.hybrid._stepper`, in the same order, so both engines
-#: give the same numbers (a test compares them bit for bit).
-_SAMPLED_RUN = '''
-@numba.njit(cache=True)
-def run(xc, xd, t0, Ts, h, substeps, rk4, tab_c, tab_d, Pc, Pd, plant_index, iu, angles,
-        bound, X, R):
-    n = R.shape[0]
-    stages = 2 * substeps
-    half = 0.5 * h
-    sixth = h / 6.0
-    ud = np.empty(plant_index.size)
-    uc = np.empty(2)
-    X[0] = xc
-    for k in range(n):
-        t = t0 + k * Ts
-        for i in range(plant_index.size):
-            ud[i] = xc[plant_index[i]]
-        xd_next, yd = dstep(t, xd, ud, tab_d[k], Pd)
-        R[k] = yd
-        uc[0] = yd[iu[0]]
-        uc[1] = yd[iu[1]]
-        x = xc
-        for j in range(substeps):
-            i = k * stages + 2 * j
-            tj = t + j * h
-            k1 = crhs(tj, x, uc, tab_c[i], Pc)
-            if rk4:
-                k2 = crhs(tj + half, x + half * k1, uc, tab_c[i + 1], Pc)
-                k3 = crhs(tj + half, x + half * k2, uc, tab_c[i + 1], Pc)
-                k4 = crhs(tj + h, x + h * k3, uc, tab_c[i + 2], Pc)
-                x = x + sixth * (k1 + 2.0 * (k2 + k3) + k4)
-            else:
-                k2 = crhs(tj + half, x + half * k1, uc, tab_c[i + 1], Pc)
-                x = x + h * k2
-        xc, xd = x, xd_next
-        X[k + 1] = xc
-        for a in range(angles.size):
-            value = xc[angles[a]]
-            if value != value:
-                return 1, k, a
-            if not -bound < value < bound:
-                return 2, k, a
-    return 0, n, 0
-'''
+def _sampled_run_source(tableau):
+    """The fixed-step sample loop, its Runge-Kutta step emitted from `tableau`.
+
+    The same arithmetic, in the same order, as the Python loop of
+    :mod:`tceas_ctrl.evaluators` (a test compares them bit for bit).
+    ``progress[0]`` and ``XD`` keep the sample under way and its digital
+    state, so that a failure can be explained from there.
+    """
+    names = list(tableau.scaled(1.0))
+    points = tableau.points
+    stage = tableau.stage_source(
+        "array", "crhs({t}, {x}, uc, tab_c[i + {s}], Pc)", t="tj", indent=" " * 12)
+    return [
+        "@numba.njit(cache=True)",
+        "def run(xc, xd, t0, Ts, h, substeps, C, tab_c, tab_d, Pc, Pd, plant_index, iu, "
+        "angles, bound, X, R, XD, progress):",
+        "    " + ", ".join(names) + ", = " + ", ".join(f"C[{i}]" for i in range(len(names))),
+        "    n = R.shape[0]", "    ud = np.empty(plant_index.size)", "    uc = np.empty(2)",
+        "    X[0] = xc",
+        "    for k in range(n):",
+        "        progress[0] = k", "        XD[:] = xd", "        t = t0 + k * Ts",
+        "        for i in range(plant_index.size):", "            ud[i] = xc[plant_index[i]]",
+        "        xd_next, yd = dstep(t, xd, ud, tab_d[k], Pd)", "        R[k] = yd",
+        "        uc[0] = yd[iu[0]]", "        uc[1] = yd[iu[1]]", "        x = xc",
+        "        for j in range(substeps):",
+        f"            i = (k * substeps + j) * {points}", "            tj = t + j * h",
+        *stage,
+        "        xc, xd = x, xd_next", "        X[k + 1] = xc",
+        "        for a in range(angles.size):", "            value = xc[angles[a]]",
+        "            if value != value:", "                return 1, k, a",
+        "            if not -bound < value < bound:", "                return 2, k, a",
+        "    return 0, n, 0"]
 
 
 class JitSampledRun:
     """The sample loop of :func:`tceas_ctrl.simulate_sampled`, compiled by numba.
 
-    The digital diagram's step, the continuous diagram's right-hand side
+    The digital program's step, the continuous program's right-hand side
     (every block of time alone read from a table, as the Python loop does)
-    and the fixed-step integration across each period, in one machine-code
+    and the fixed-step integration across each period (its stages emitted
+    from a :class:`~tceas_ctrl.tableaux.Tableau`), in one machine-code
     function.
     """
 
-    def __init__(self, continuous, digital):
+    def __init__(self, continuous, digital, tableau):
         _require_numba()
-        missing = (_uncompilable(continuous, continuous._sources)
-                   + _uncompilable(digital, digital._sources))
+        c_table, d_table = set(continuous.of_time_alone), set(digital.of_time_alone)
+        missing = _uncompilable(continuous, c_table) + _uncompilable(digital, d_table)
         if missing:
             raise JitUnsupportedError(missing, continuous.name)
-        module = _Module(f"a sampled loop {' -> '.join(continuous.order)} + "
-                         f"{' -> '.join(digital.order)}")
+        module = NumbaModule(f"a sampled loop {' -> '.join(continuous.order)} + "
+                             f"{' -> '.join(digital.order)} ({tableau.name})")
         self.continuous_constants = np.array(
-            module.add_function(continuous, "crhs", set(continuous._sources)), dtype=float)
+            module.add_function(continuous.tabulated(c_table), "crhs"), dtype=float)
         self.digital_constants = np.array(
-            module.add_function(digital, "dstep", set(digital._sources), outputs=True),
+            module.add_function(digital.tabulated(d_table), "dstep", outputs=True),
             dtype=float)
-        module.add_source(_SAMPLED_RUN)
+        module.add_source(_sampled_run_source(tableau))
+        self.tableau = tableau
         self.source = module.source()
-        self._run = _load(self.source, module.functions, tuple(module.classes)).run
+        self._run = module.load().run
 
-    def run(self, xc0, xd0, t0, Ts, h, substeps, rk4, table_c, table_d, plant_index, iu,
-            angles, bound, n_samples, n_outputs):
-        """Integrate `n_samples` periods; return ``(X, R, status, k, angle)``.
+    def run(self, schedule, xc0, xd0, progress):
+        """Integrate the samples of `schedule`; return ``(X, R, status, k, angle)``.
 
         `X` holds the continuous state at every sample (and the end), `R`
         the digital outputs at every sample. ``status`` is 0 (finished), 1
         (angle ``angles[angle]`` not finite after sample `k`) or 2 (it left
-        ``+-bound``).
+        ``+-bound``). `progress` is an object whose attributes ``k``, ``X``
+        and ``xd`` say, after a failure, the sample under way, the states
+        reached and its digital state.
         """
-        X = np.empty((n_samples + 1, xc0.size))
-        R = np.empty((n_samples, n_outputs))
+        n, d = schedule.n_samples, np.ascontiguousarray(xd0, dtype=float)
+        X, R = np.empty((n + 1, len(xc0))), np.empty((n, schedule.n_digital_outputs))
+        progress.X, progress.xd, progress.k = X, np.empty(d.size), np.zeros(1, dtype=np.int64)
+        coefficients = np.array(list(self.tableau.scaled(schedule.h).values()))
         status, k, a = self._run(
-            np.ascontiguousarray(xc0, dtype=float), np.ascontiguousarray(xd0, dtype=float),
-            float(t0), float(Ts), float(h), int(substeps), bool(rk4),
-            np.ascontiguousarray(table_c, dtype=float), np.ascontiguousarray(table_d, dtype=float),
+            np.ascontiguousarray(xc0, dtype=float), d, float(schedule.t0), float(schedule.Ts),
+            float(schedule.h), int(schedule.substeps), coefficients,
+            np.ascontiguousarray(schedule.table_c.T), np.ascontiguousarray(schedule.table_d.T),
             self.continuous_constants, self.digital_constants,
-            np.asarray(plant_index, dtype=np.int64), np.asarray(iu, dtype=np.int64),
-            np.asarray(angles, dtype=np.int64), float(bound), X, R)
-        return X, R, int(status), int(k), int(a)
+            np.asarray(schedule.plant_index, dtype=np.int64),
+            np.asarray(schedule.iu, dtype=np.int64), np.asarray(schedule.angles, dtype=np.int64),
+            float(schedule.bound), X, R, progress.xd, progress.k)
+        return X[:k + 2] if status else X, R, int(status), int(k), int(a)

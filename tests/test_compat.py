@@ -1,4 +1,4 @@
-"""What tceas-ctrl assumes about python-control's interconnections: fails loudly if it changes.
+"""What tceas-ctrl assumes about python-control and SciPy: fails loudly if it changes.
 
 :mod:`tceas_ctrl._compat` reads ``syslist``, ``connect_map``, ``input_map``,
 ``output_map`` and ``params`` of an interconnected system. These tests check
@@ -84,3 +84,31 @@ def test_user_blocks_are_not_touched():
     assert dict(a._current_params) == before
     np.testing.assert_array_equal(fast, diagram.dynamics(0.0, [1.0], []))   # the merged k
     assert dict(a._current_params) != before       # python-control's own call refreshes it
+
+
+def test_scipy_bdf_still_factors_through_lu_and_solve_lu():
+    """DirectLU replaces BDF's ``lu``/``solve_lu`` attributes and counts ``nlu``."""
+    import scipy.integrate
+    from tceas_ctrl._compat import SOLVE_IVP_METHODS
+
+    plain = scipy.integrate.BDF(lambda t, y: -y, 0.0, np.ones(3), 1.0)
+    for name in ("lu", "solve_lu", "nlu", "J", "y"):
+        assert hasattr(plain, name), f"scipy BDF has no attribute {name!r} any more"
+    ours = SOLVE_IVP_METHODS["BDF"](lambda t, y: -y, 0.0, np.ones(3), 1.0)
+    assert ours.lu is not plain.lu
+    while ours.status == "running":
+        ours.step()
+    assert ours.status == "finished" and ours.nlu > 0
+    assert abs(ours.y[0] - np.exp(-1.0)) < 1e-3
+
+
+def test_scipy_ode_solvers_still_step_as_finish_at_bound_expects():
+    """FinishAtBound reads ``status``, ``t``, ``t_bound`` and ``direction`` after ``step()``."""
+    from tceas_ctrl._compat import SOLVE_IVP_METHODS
+    for name, cls in SOLVE_IVP_METHODS.items():
+        solver = cls(lambda t, y: -y, 0.0, np.ones(2), 0.1)
+        for attr in ("status", "t", "t_bound", "direction"):
+            assert hasattr(solver, attr), f"scipy {name} has no attribute {attr!r} any more"
+        while solver.status == "running":
+            assert solver.step() is None
+        assert solver.status == "finished" and solver.t == 0.1

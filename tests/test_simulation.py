@@ -122,7 +122,7 @@ def test_explicit_solver_agrees(paper_runs):
 
 def test_a_step_ending_one_ulp_short_of_the_horizon_finishes():
     """SciPy's step logic can stop at t_bound - 1 ulp and then fail; the wrapper finishes."""
-    from tceas_ctrl.simulation import _FinishAtBound
+    from tceas_ctrl._compat import FinishAtBound as _FinishAtBound
 
     class Short:                     # a solver whose step lands one ulp short
         def __init__(self):

@@ -1,0 +1,199 @@
+"""The integrations an :class:`~tceas_ctrl.solver_plan.Attempt` runs: odeint, solve_ivp, interconnect.
+
+:func:`integrate` does one attempt's work on an
+:class:`~tceas_ctrl.evaluators.Evaluator` and returns an :class:`Outcome`
+(the solved points, whether the solver finished, its message); it raises
+only what the right-hand side raises. Turning a failure into a
+:class:`~tceas_ctrl.simulation.SimulationError`, and falling back to the
+next attempt, is the simulation loop's job.
+"""
+
+import math
+import threading
+import warnings
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import control as ct
+import numpy as np
+import scipy.integrate
+
+from .engine import finite_difference_jacobian
+
+__all__ = ["integrate", "Outcome", "Watch", "ODEINT_MAX_STEPS"]
+
+#: Steps odeint may take between two output points before it reports "excess work".
+ODEINT_MAX_STEPS = 20_000
+_ODEINT_LOCK = threading.Lock()
+
+
+class Watch:
+    """Count right-hand-side evaluations and the time reached; one per attempt (thread-safe).
+
+    ``watch.function(t, x)`` is what the solver calls; the count lives in
+    this object, never on the user's system.
+    """
+
+    def __init__(self, rhs, t0):
+        self.rhs, self._state = rhs, [t0, 0, None]
+        state = self._state
+
+        def function(t, x):
+            state[0] = t
+            state[1] += 1
+            state[2] = x          # a reference only: read when a run fails
+            return rhs(t, x)
+        self.function = function
+
+    @property
+    def t(self):
+        return self._state[0]
+
+    @property
+    def x(self):
+        """The state of the last evaluation (None before the first)."""
+        return self._state[2]
+
+    @property
+    def nfev(self):
+        return self._state[1]
+
+
+@dataclass
+class Outcome:
+    """What one attempt gave.
+
+    Attributes
+    ----------
+    t : ndarray
+        The output points solved (all of them if `success`).
+    Y : ndarray, shape (nstates, len(t))
+    success : bool
+    message : str or None
+        The solver's reason if it failed.
+    watch : Watch
+    response : control.TimeResponseData or None
+        The interconnect engine's own response (its outputs are python-control's).
+    """
+
+    t: np.ndarray
+    Y: np.ndarray
+    success: bool
+    message: Optional[str]
+    watch: Watch
+    response: Any = None
+
+
+class _Stalled(Exception):
+    """An odeint run used up its evaluation budget."""
+
+
+def _odeint(attempt, watch, timepts, X0, jac, budget_per_point):
+    """LSODA through :func:`scipy.integrate.odeint`: the step loop in Fortran, not Python.
+
+    The same ODEPACK LSODA as ``solve_ivp(method='LSODA')``, but driven from
+    Fortran from one output point to the next; only the right-hand side and
+    the (constant) Jacobian call back into Python.
+    """
+    dfun = None if jac is None else (lambda t, y, _j=jac: _j)
+    rhs = watch.function
+    budget = budget_per_point * max(timepts.size, 100)
+
+    def function(t, x):
+        if watch.nfev >= budget:
+            raise _Stalled(f"stalled: {budget} right-hand-side evaluations "
+                           f"({budget_per_point} per output point) by t = {t:.6g} s")
+        dx = rhs(t, x)
+        total = math.fsum(dx)
+        if total != total or total in (math.inf, -math.inf):
+            # LSODA carries a NaN on silently to the end: stop at the first one
+            raise FloatingPointError("the state derivative is not finite")
+        return dx
+
+    # ODEPACK keeps its state in Fortran common blocks: one odeint at a time per process
+    with _ODEINT_LOCK, warnings.catch_warnings():
+        # a failure is reported through `info` (and as SimulationError), not as a warning
+        warnings.simplefilter("ignore", scipy.integrate.ODEintWarning)
+        try:
+            Y, info = scipy.integrate.odeint(
+                function, X0, timepts, Dfun=dfun, tfirst=True, rtol=attempt.rtol,
+                atol=attempt.atol, hmax=attempt.max_step or 0.0, mxstep=ODEINT_MAX_STEPS,
+                tcrit=timepts[-1:], full_output=True)     # tcrit: no step past the end
+            message = str(info["message"])
+        except _Stalled as exc:
+            Y, message = np.zeros((timepts.size, len(X0))), str(exc)
+    if message == "Integration successful.":
+        return Outcome(timepts, Y.T, True, None, watch)
+    # odeint returns the whole grid, and its diagnostics, uninitialized past the failure:
+    # keep the output points before the last evaluated time
+    keep = int(np.searchsorted(timepts, watch.t, side="left"))
+    return Outcome(timepts[:keep], Y[:keep].T, False, "odeint (LSODA) failed: " + message,
+                   watch)
+
+
+def _solve_ivp_kwargs(attempt, jac):
+    kwargs = {"rtol": attempt.rtol, "atol": attempt.atol}
+    if attempt.max_step is not None:
+        kwargs["max_step"] = attempt.max_step
+    if jac is not None:
+        # LSODA wants a callable; Radau and BDF take the constant array.
+        kwargs["jac"] = (lambda t, y, _j=jac: _j) if attempt.method == "LSODA" else jac
+    return kwargs
+
+
+def _solve_ivp(attempt, watch, timepts, X0, jac):
+    """solve_ivp on the evaluator's right-hand side."""
+    soln = scipy.integrate.solve_ivp(watch.function, (timepts[0], timepts[-1]), X0,
+                                     method=attempt.solver, t_eval=timepts,
+                                     **_solve_ivp_kwargs(attempt, jac))
+    return Outcome(soln.t, soln.y, bool(soln.success),
+                   None if soln.success else "solve_ivp failed: " + soln.message, watch)
+
+
+def _interconnect(attempt, watch, timepts, X0, jac, sys, inputs):
+    """python-control's input_output_response, its right-hand side counted by `watch`."""
+    count = watch.function
+    counted = ct.nlsys(lambda t, x, u, params: count(t, x),
+                       lambda t, x, u, params: sys.output(t, x, u),
+                       inputs=list(sys.input_labels), outputs=list(sys.output_labels),
+                       states=list(sys.state_labels), name=sys.name, params={})
+    resp = ct.input_output_response(
+        counted, timepts, inputs, X0, solve_ivp_method=attempt.solver,
+        solve_ivp_kwargs=_solve_ivp_kwargs(attempt, jac), ignore_errors=True,
+        return_states=True)
+    return Outcome(resp.time, np.atleast_2d(resp.states), bool(resp.success), resp.message,
+                   watch, resp)
+
+
+def integrate(attempt, evaluator, watch, timepts, X0, inputs, *, budget_per_point):
+    """Run one attempt from ``X0`` over the output grid `timepts`.
+
+    Parameters
+    ----------
+    attempt : Attempt
+    evaluator : Evaluator
+    watch : Watch
+        Counts the evaluations of ``evaluator.rhs`` (the caller reads how far
+        the solver got from it, also when this raises).
+    timepts : ndarray
+    X0 : ndarray
+    inputs : ndarray, shape (ninputs, len(timepts))
+        The external inputs on the grid (the interconnect engine reads them).
+    budget_per_point : int
+        Right-hand-side evaluations per output point after which an odeint
+        run counts as stalled.
+
+    Returns
+    -------
+    Outcome
+    """
+    jac = attempt.jacobian if isinstance(attempt.jacobian, np.ndarray) else None
+    if attempt.constant_jacobian:
+        jac = finite_difference_jacobian(evaluator.rhs, timepts[0], X0)   # not in nfev
+    if not attempt.implicit:
+        jac = None
+    if attempt.method == "odeint":
+        return _odeint(attempt, watch, timepts, X0, jac, budget_per_point)
+    if evaluator.engine == "interconnect":
+        return _interconnect(attempt, watch, timepts, X0, jac, evaluator.system, inputs)
+    return _solve_ivp(attempt, watch, timepts, X0, jac)
