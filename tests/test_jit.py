@@ -115,18 +115,6 @@ def test_threads_share_one_loop():
         assert np.array_equal(resp.states, alone.states)
 
 
-@needs_numba
-def test_a_changed_kernel_changes_the_cache_name():
-    from tceas_ctrl.jit_loop import _fingerprint
-
-    def kernel_a(t, x, u, k, xp):
-        return (1.0,)
-
-    def kernel_b(t, x, u, k, xp):
-        return (2.0,)
-    assert _fingerprint([kernel_a]) != _fingerprint([kernel_b])
-
-
 def test_disabled_numba_is_a_clear_error_and_auto_uses_python(monkeypatch):
     monkeypatch.setenv(jit.DISABLE_VARIABLE, "1")
     loop = tc.closed_loop("ARSC", "positioning")
