@@ -27,7 +27,7 @@ import numpy as np
 import scipy.integrate
 
 import tceas_ctrl as tc
-from tceas_ctrl.simulation import _SOLVERS
+from tceas_ctrl._compat import SOLVE_IVP_METHODS
 
 #: A run that needs more evaluations than this has stalled (a normal 10 s road run needs
 #: about 15 000 to 40 000).
@@ -91,7 +91,7 @@ def robustness(settings, T=2.0):
     start = time.perf_counter()
     try:
         scipy.integrate.solve_ivp(
-            counted, (0.0, T), x0, method=_SOLVERS.get(method, method),
+            counted, (0.0, T), x0, method=SOLVE_IVP_METHODS.get(method, method),
             t_eval=np.linspace(0.0, T, int(round(T * 1000)) + 1), rtol=settings["rtol"],
             atol=tc.absolute_tolerances(loop, settings["atol"]),
             jac=(lambda t, y: jac) if method == "LSODA" else jac)

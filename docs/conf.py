@@ -109,3 +109,4 @@ def _parameter_tables():
 sys.path.insert(0, str(HERE))
 _reproduction()
 _parameter_tables()
+__import__("engine_walkthrough").write_walkthrough(HERE / "_generated")

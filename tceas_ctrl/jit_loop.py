@@ -351,6 +351,8 @@ class JitLoop:
         before each call.
     constants : ndarray
         Every block's numbers, packed (the ``P`` of the generated function).
+    dispatcher : numba dispatcher
+        The generated ``rhs(t, x, u, s, P, cache)``.
     """
 
     def __init__(self, program):
@@ -370,7 +372,7 @@ class JitLoop:
             program.tabulated(set(in_python)), "rhs", cached=True), dtype=float)
         self._cache_size = module.cache_size
         self.source = module.source()
-        self._rhs = module.load().rhs
+        self.dispatcher = module.load().rhs
         self._outputs = [program.blocks[b].kernel.output for b in in_python]
 
     def _source_values(self, t):
@@ -381,7 +383,7 @@ class JitLoop:
 
     def function(self, u=None):
         """``f(t, x)``: the compiled right-hand side with constant inputs `u`, for a solver."""
-        rhs, P = self._rhs, self.constants
+        rhs, P = self.dispatcher, self.constants
         n = len(self.program.input_labels)
         inputs = np.zeros(n) if u is None else np.asarray(u, dtype=float).reshape(n)
         # this function's own cache of the blocks of time alone (so one per run and thread)

@@ -37,7 +37,7 @@ figures; the user guide gives them):
   (the ``fallback``), with a finite-difference Jacobian taken once at the
   start (:func:`constant_jacobian`; the controller cancels the model, so the
   closed-loop Jacobian is nearly constant) and its Newton matrix factored
-  through LAPACK directly (:class:`_DirectLU`).
+  through LAPACK directly (:class:`tceas_ctrl._compat.DirectLU`).
 * The tracking errors are tiny (1e-11 to 1e-7 rad) beside angles of up to
   0.6 rad, so the tolerances must be absolute and per state kind
   (:func:`tceas_ctrl.state_kinds`): an error ``dw`` in a speed reaches the
