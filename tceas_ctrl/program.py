@@ -90,8 +90,7 @@ class ProgramBlock:
 
 @dataclass(frozen=True)
 class TableRead:
-    """Outputs of block `block` read from the table ``s`` at columns ``column, column + 1, ...``."""
-
+    """Outputs of block `block` read from the table ``s`` from column `column` on."""
     block: int
     column: int
 
@@ -99,21 +98,18 @@ class TableRead:
 @dataclass(frozen=True)
 class StateOutputs:
     """Outputs of block `block` are its first states."""
-
     block: int
 
 
 @dataclass(frozen=True)
 class OutputCall:
-    """Outputs of block `block` from its output kernel (its inputs passed if it has feedthrough)."""
-
+    """Outputs of block `block` from its output kernel (with its inputs if it feeds through)."""
     block: int
 
 
 @dataclass(frozen=True)
 class UpdateCall:
-    """State derivatives (next state, in discrete time) of block `block` from its update kernel."""
-
+    """State derivatives (next state, in discrete time) of block `block`."""
     block: int
 
 
