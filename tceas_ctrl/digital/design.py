@@ -59,7 +59,8 @@ def crossover_hz(gains=None, controller="ARSTC"):
 
 def phase_margins(digital, gain_scale, controller="ARSTC"):
     """Discrete phase margins ``(h, a)`` of the sampled loop at rest, deg (-inf if unstable)."""
-    from ..linear.sampled import is_stable, sampled_margins, sampled_point, sampled_poles
+    from ..linear.margins import is_stable
+    from ..linear.sampled import sampled_margins, sampled_point, sampled_poles
     point = sampled_point(controller, digital, gains=ControllerGains().scaled(gain_scale))
     if not is_stable(sampled_poles(point)):
         return (-math.inf, -math.inf)

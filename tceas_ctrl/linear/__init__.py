@@ -5,7 +5,7 @@
   loop transfers broken at a plant input;
 * :mod:`~tceas_ctrl.linear.margins`: margins on the state-space model,
   sensitivity peaks, disk margins and bandwidth, the sample rate a
-  zero-order hold needs;
+  zero-order hold needs, the stability of discrete poles;
 * :mod:`~tceas_ctrl.linear.sampled`: the sampled-data loop in discrete time
   (zero-order-hold plant, digital controller with its delay), its poles,
   margins and critical sample rate;
@@ -22,11 +22,12 @@ from .analytic import analytic_loop, analytic_loop_system
 from .linearize import (linear_blocks, linear_loop, linear_plant, loop_transfer,
                         loop_transfer_matrix)
 from .margins import (DEFAULT_OMEGA, NOISE_GAIN, LoopMargins, LoopRobustness,
-                      disk_gain_interval, loop_margins, loop_robustness, zoh_sample_rate)
+                      disk_gain_interval, is_stable, loop_margins, loop_robustness,
+                      zoh_sample_rate)
 from .maps import MarginMap, friction_slope, margin_map
 from .report import linear_report, render_linear
 from .report_numbers import LinearAnalysis, LinearReportConfig, analyse_linear
-from .sampled import (SampledPoint, critical_sample_rate, is_stable, sampled_linear_loop,
+from .sampled import (SampledPoint, critical_sample_rate, sampled_linear_loop,
                       sampled_loop_transfer, sampled_margins, sampled_point, sampled_poles,
                       simulated_critical_rate)
 from .points import (LoopPoint, OperatingPointError, frozen_point, points_from_response,

@@ -19,7 +19,8 @@ from scipy.optimize import brentq, minimize_scalar
 from .._validation import check_range
 
 __all__ = ["LoopMargins", "loop_margins", "zoh_sample_rate", "DEFAULT_OMEGA", "NOISE_GAIN",
-           "LoopRobustness", "loop_robustness", "disk_gain_interval"]
+           "LoopRobustness", "loop_robustness", "disk_gain_interval", "is_stable",
+           "INTEGRATOR_TOLERANCE"]
 
 #: Frequency grid of the margin search, rad/s.
 DEFAULT_OMEGA = np.logspace(-1, 6, 3000)
@@ -222,6 +223,35 @@ def loop_margins(L, omega=None):
                        unstable_pole=worst, discrete=bool(ct.isdtime(L, strict=True)))
 
 
+#: Poles this close to ``z = 1`` are the adaptive law's integrators (see :func:`is_stable`).
+INTEGRATOR_TOLERANCE = 1e-6
+
+
+def is_stable(poles, integrators=None):
+    """Whether discrete closed-loop poles are stable: ``|z| < 1`` but for ``z = 1`` modes.
+
+    At rest the friction regressor vanishes (``phi(0) = 0``), so the six
+    estimates of the adaptive law are integrators the loop neither excites
+    nor observes: poles at ``z = 1`` (``s = 0``) up to the finite
+    differences of the linearization. Poles within
+    :data:`INTEGRATOR_TOLERANCE` of ``z = 1`` are therefore not counted;
+    every other pole must lie strictly inside the unit circle.
+    `integrators`, if given, caps how many poles may be set aside (the
+    number of adaptation states), so that no other mode near ``z = 1`` is
+    hidden.
+    """
+    poles = np.asarray(poles, dtype=complex)
+    near = np.abs(poles - 1.0)
+    skip = near <= INTEGRATOR_TOLERANCE
+    if integrators is not None:      # at most that many, the nearest to z = 1
+        order = np.argsort(near)
+        skip = np.zeros(poles.size, dtype=bool)
+        skip[order[:int(integrators)]] = True
+        skip &= near <= INTEGRATOR_TOLERANCE
+    rest = poles[~skip]
+    return bool(rest.size == 0 or np.max(np.abs(rest)) < 1.0)
+
+
 def _closed_loop_stability(L):
     """``(stable, worst)`` of ``1 + L = 0`` from the state-space model of the SISO `L`.
 
@@ -234,11 +264,10 @@ def _closed_loop_stability(L):
     closed = A - B @ C / (1.0 + D[0, 0])
     poles = np.linalg.eigvals(closed)
     if ct.isdtime(L, strict=True):
-        from .sampled import is_stable
         stable = is_stable(poles)
         return stable, (math.nan if stable else float(np.max(np.abs(poles))))
-    # the adaptive law's integrators sit at s = 0 (see tceas_ctrl.linear.sampled)
-    rest = poles.real[np.abs(poles) > 1e-6]
+    # the adaptive law's integrators sit at s = 0 (see is_stable)
+    rest = poles.real[np.abs(poles) > INTEGRATOR_TOLERANCE]
     stable = bool(np.all(rest < 0.0))
     return stable, (math.nan if stable else float(np.max(rest)))
 

@@ -38,11 +38,11 @@ from ..blocks import PLANT_STATES
 from ..params import DigitalParams, FrictionParams
 from ..signals.reference import CallableReference
 from ..wiring import sampled_initial_state, sampled_loop
-from .margins import loop_margins
+from .margins import is_stable, loop_margins
 
 __all__ = ["SampledPoint", "sampled_point", "sampled_linear_loop", "sampled_poles",
            "sampled_loop_transfer", "sampled_margins", "critical_sample_rate",
-           "simulated_critical_rate", "is_stable", "INTEGRATOR_TOLERANCE"]
+           "simulated_critical_rate"]
 
 
 @dataclass
@@ -228,35 +228,6 @@ def sampled_margins(point, at="uh", points=4000):
     nyquist = math.pi / L.dt
     omega = np.logspace(-1, math.log10(nyquist * (1 - 1e-6)), int(points))
     return loop_margins(L, omega)
-
-
-#: Poles this close to ``z = 1`` are the adaptive law's integrators (see :func:`is_stable`).
-INTEGRATOR_TOLERANCE = 1e-6
-
-
-def is_stable(poles, integrators=None):
-    """Whether discrete closed-loop poles are stable: ``|z| < 1`` but for ``z = 1`` modes.
-
-    At rest the friction regressor vanishes (``phi(0) = 0``), so the six
-    estimates of the adaptive law are integrators the loop neither excites
-    nor observes: poles at ``z = 1`` (``s = 0``) up to the finite
-    differences of the linearization. Poles within
-    :data:`INTEGRATOR_TOLERANCE` of ``z = 1`` are therefore not counted;
-    every other pole must lie strictly inside the unit circle.
-    `integrators`, if given, caps how many poles may be set aside (the
-    number of adaptation states), so that no other mode near ``z = 1`` is
-    hidden.
-    """
-    poles = np.asarray(poles, dtype=complex)
-    near = np.abs(poles - 1.0)
-    skip = near <= INTEGRATOR_TOLERANCE
-    if integrators is not None:      # at most that many, the nearest to z = 1
-        order = np.argsort(near)
-        skip = np.zeros(poles.size, dtype=bool)
-        skip[order[:int(integrators)]] = True
-        skip &= near <= INTEGRATOR_TOLERANCE
-    rest = poles[~skip]
-    return bool(rest.size == 0 or np.max(np.abs(rest)) < 1.0)
 
 
 def _stable(controller, rate, delay, qh, qa, loop_kwargs):

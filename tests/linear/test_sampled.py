@@ -7,7 +7,8 @@ import pytest
 
 import tceas_ctrl as tc
 from tceas_ctrl.linear import frozen_point, loop_margins, loop_transfer
-from tceas_ctrl.linear.sampled import (critical_sample_rate, is_stable, sampled_linear_loop,
+from tceas_ctrl.linear.margins import is_stable
+from tceas_ctrl.linear.sampled import (critical_sample_rate, sampled_linear_loop,
                                        sampled_margins, sampled_point, sampled_poles,
                                        simulated_critical_rate)
 
