@@ -3,7 +3,8 @@
 Analysis only: :func:`analyse_report` computes every number the report
 prints into a :class:`ReportNumbers`, from the runs and the code's own
 parameters; :mod:`~tceas_ctrl.reproduction.report` renders it. The only numbers typed in are the
-paper's own (:mod:`~tceas_ctrl.reproduction.paper`).
+paper's own (:mod:`~tceas_ctrl.reproduction.paper`). It imports no plotting:
+python-control (which imports pyplot) only inside the functions that need a loop.
 """
 
 import inspect
@@ -13,19 +14,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..blocks.road import road_disturbance
-from ..linear.analytic import analytic_loop
 from ..model.mechanics import dynamics_terms, matrices, plant_constants
 from ..model.vehicle import VehicleParams
 from ..params import AdaptationParams, ControllerGains, FrictionParams, THETA_NAMES
 from ..signals.reference import PositioningReference, ServoReference
 from ..signals.road import RoadProfile
-from .figures import THETA_UNITS, figure_stem, largest_difference
 from .paper import (AXES, CONTROLLERS, FIGURES, PAPER_HORIZON, PAPER_TABLES, REFERENCES,
                     TABLE_RUNS)
 
-__all__ = ["TIE", "BOUNDS_SLACK", "table_rows", "check_claims", "estimate_bounds", "PredictionRow",
-           "EstimateRow", "Difference", "ReportNumbers", "analyse_report", "critical_rates"]
+__all__ = ["TIE", "BOUNDS_SLACK", "THETA_UNITS", "table_rows", "check_claims", "estimate_bounds",
+           "PredictionRow", "EstimateRow", "Difference", "ReportNumbers", "analyse_report",
+           "critical_rates", "largest_difference", "figure_stem"]
 
 
 _METRICS = ("Me", "Ae", "Se")
@@ -34,6 +33,10 @@ _METRICS = ("Me", "Ae", "Se")
 #: Differences below this relative size are ties: the metrics are converged to
 #: well under 1 % (tightening every tolerance tenfold moves them by at most 0.14 %).
 TIE = 0.01
+
+
+#: Units of the estimated friction amplitudes (:class:`~tceas_ctrl.params.AxisFriction`).
+THETA_UNITS = {"fs1": "N m", "fc1": "N m", "fb1": "N m s/rad"}
 
 
 def _compare(a, b):
@@ -302,6 +305,7 @@ def _prediction(results, scenario):
         Per reference and axis of the ARSTC runs; Me in mrad, torques in N m,
         the mean inertia in kg m^2.
     """
+    from ..linear.analytic import analytic_loop       # lazy: python-control imports pyplot
     loop = analytic_loop()
     # the diagonal of M(q) at every sample from the scalar kernel and the
     # constants folded once: matrices() would check its arguments and the
@@ -413,6 +417,7 @@ class ReportNumbers:
 
 def _road_settings(road_class, seed):
     """The road and vehicle a run uses (:func:`~tceas_ctrl.reproduction.runs.build_loop`)."""
+    from ..blocks.road import road_disturbance      # lazy: python-control imports pyplot
     defaults = inspect.signature(road_disturbance).parameters
     profile = RoadProfile(road_class, seed=seed, n_bins=defaults["n_bins"].default,
                           coherence=defaults["coherence"].default)
@@ -442,6 +447,29 @@ def _estimate_rows(results, scenario, loop, operating_point):
                                 float(x[i, -1] - x[i, 0]), float(truth[i]),
                                 float(Mi**2 * loop[axis]["kz"] / box.gamma[i])))
     return rows
+
+
+def largest_difference(results, scenario, reference, name, a="ARSTC", b="ARSC"):
+    """``max |a - b|`` of signal `name` between two controllers' runs, and `a`'s peak.
+
+    Parameters
+    ----------
+    results : dict
+        ``{(scenario, reference, controller): RunResult}``.
+    scenario, reference : str
+        The runs compared.
+    name : str
+        A signal of the runs (``'z1h'``, ``'uh'``, ...).
+    a, b : str, optional
+        The controllers (ARSTC and ARSC by default).
+
+    Returns
+    -------
+    difference, peak : float
+    """
+    x = results[(scenario, reference, a)].signal(name)
+    y = results[(scenario, reference, b)].signal(name)
+    return float(np.max(np.abs(x - y))), float(np.max(np.abs(x)))
 
 
 def _coincidence(results, scenario):
@@ -494,6 +522,33 @@ def _ideal_numbers(results, scenario):
     return ideal, (min(shares), max(shares)), gap
 
 
+def _check_figure(number):
+    if number not in FIGURES:
+        raise ValueError(f"number = {number!r} is not allowed: the paper's figures are 4-15")
+
+
+def figure_stem(number, scenario="road"):
+    """The file name of figure `number` without extension: the road's have no suffix.
+
+    Parameters
+    ----------
+    number : int
+        The paper's figure, 4-15.
+    scenario : str, optional
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> figure_stem(6), figure_stem(6, "ideal")
+    ('figure_06', 'figure_06_ideal')
+    """
+    _check_figure(number)
+    return f"figure_{number:02d}" if scenario == "road" else f"figure_{number:02d}_{scenario}"
+
+
 def critical_rates():
     """The lowest sample rates at which the report's sampled ARSTC loop is stable, Hz.
 
@@ -534,6 +589,7 @@ def analyse_report(results, meta, scenario="road", rates=None):
     -------
     ReportNumbers
     """
+    from ..linear.analytic import analytic_loop
     loop = analytic_loop()
     gains = ControllerGains()
     operating_point = tuple(float(v) for v in PositioningReference().amplitude)

@@ -21,17 +21,16 @@ from ..params import THETA_NAMES, FrictionParams
 from ..plotting import error_unit
 from ..signals.reference import PositioningReference, ServoReference
 from ..reporting import FIGURE_METADATA
+from .analysis import TIE, THETA_UNITS, _check_figure, figure_stem, largest_difference
 from .paper import CONTROLLERS, FIGURES
 
-__all__ = ["figure", "figure_size", "figure_runs", "figure_stem", "save_figure", "save_figures",
-           "write_figure", "scaled_unit", "largest_difference", "THETA_UNITS"]
+__all__ = ["figure", "figure_size", "figure_runs", "save_figure", "save_figures",
+           "write_figure", "scaled_unit"]
 
 _COLORS = {"ARSTC": "tab:red", "ARSC": "tab:blue", "ARC": "tab:green"}
 # ARSTC and ARSC can coincide: draw ARSC dashed on top so both stay visible
 _STYLE = {"ARSTC": dict(lw=1.6, ls="-"), "ARSC": dict(lw=0.9, ls="--"),
           "ARC": dict(lw=0.8, ls="-")}
-#: Units of the estimated friction amplitudes (:class:`~tceas_ctrl.params.AxisFriction`).
-THETA_UNITS = {"fs1": "N m", "fc1": "N m", "fb1": "N m s/rad"}
 _PREFIXES = ((1.0, ""), (1e-3, "m"), (1e-6, "u"), (1e-9, "n"), (1e-12, "p"), (1e-15, "f"))
 # caption characters per inch of figure width at the captions' 10 pt: wider
 # captions are wrapped, which constrained layout then makes room for
@@ -75,29 +74,6 @@ def scaled_unit(values, unit):
     return 1.0 / _PREFIXES[-1][0], _PREFIXES[-1][1] + unit
 
 
-def largest_difference(results, scenario, reference, name, a="ARSTC", b="ARSC"):
-    """``max |a - b|`` of signal `name` between two controllers' runs, and `a`'s peak.
-
-    Parameters
-    ----------
-    results : dict
-        ``{(scenario, reference, controller): RunResult}``.
-    scenario, reference : str
-        The runs compared.
-    name : str
-        A signal of the runs (``'z1h'``, ``'uh'``, ...).
-    a, b : str, optional
-        The controllers (ARSTC and ARSC by default).
-
-    Returns
-    -------
-    difference, peak : float
-    """
-    x = results[(scenario, reference, a)].signal(name)
-    y = results[(scenario, reference, b)].signal(name)
-    return float(np.max(np.abs(x - y))), float(np.max(np.abs(x)))
-
-
 def _largest_estimate_change(run):
     """The largest ``|theta_hat(t) - theta_hat(0)|`` of a run, None if it has no estimates."""
     names = [f"thetahat[{i}]" for i in range(len(THETA_NAMES))]
@@ -131,7 +107,6 @@ def _difference_panel(ax, results, scenario, reference, name, unit):
     ax.plot(x.time, scale * diff, color="k", lw=0.7)
     ax.set_ylabel(f"ARSTC - ARSC\n({label})")
     share = biggest / peak if peak else float("nan")
-    from .analysis import TIE       # here: analysis imports this module
     title = (f"largest |ARSTC - ARSC| {scale * biggest:.3g} {label}, {share:.2g} of ARSTC's "
              f"peak |{name}|" + (" (they coincide)" if share < TIE else ""))
     moved = _largest_estimate_change(x)
@@ -234,11 +209,6 @@ _SVG_SALT = "tceas-ctrl"
 _DPI = 120
 
 
-def _check(number):
-    if number not in FIGURES:
-        raise ValueError(f"number = {number!r} is not allowed: the paper's figures are 4-15")
-
-
 def _servo_note(results, scenario, number):
     """Why a servo figure looks like its positioning twin, from the run's own command."""
     run = results[(scenario, "servo", "ARSTC")]
@@ -273,7 +243,7 @@ def figure(number, results, scenario="road", fig=None):
     -------
     matplotlib.figure.Figure
     """
-    _check(number)
+    _check_figure(number)
     kind, reference, axis, caption = FIGURES[number]
     caption = f"Fig. {number} ({scenario} scenario): {caption}"
     if fig is None:
@@ -305,7 +275,7 @@ def figure_size(number):
     >>> figure_size(10)
     (7, 8)
     """
-    _check(number)
+    _check_figure(number)
     return _SIZES[FIGURES[number][0]]
 
 
@@ -329,7 +299,7 @@ def figure_runs(number, scenario="road"):
     >>> len(figure_runs(6))
     3
     """
-    _check(number)
+    _check_figure(number)
     kind, reference, _, _ = FIGURES[number]
     return tuple((scenario, reference, c) for c in _CONTROLLERS[kind])
 
@@ -348,28 +318,6 @@ def save_figure(number, results, out_dir, scenario="road", formats=("png", "svg"
     """
     return write_figure(figure(number, results, scenario), out_dir,
                         figure_stem(number, scenario), formats)
-
-
-def figure_stem(number, scenario="road"):
-    """The file name of figure `number` without extension: the road's have no suffix.
-
-    Parameters
-    ----------
-    number : int
-        The paper's figure, 4-15.
-    scenario : str, optional
-
-    Returns
-    -------
-    str
-
-    Examples
-    --------
-    >>> figure_stem(6), figure_stem(6, "ideal")
-    ('figure_06', 'figure_06_ideal')
-    """
-    _check(number)
-    return f"figure_{number:02d}" if scenario == "road" else f"figure_{number:02d}_{scenario}"
 
 
 def write_figure(fig, out_dir, stem, formats=("png", "svg")):

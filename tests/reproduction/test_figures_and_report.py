@@ -11,11 +11,11 @@ from tceas_ctrl.model.vehicle import VehicleParams
 from tceas_ctrl.params import AdaptationParams, FrictionParams, THETA_NAMES
 from tceas_ctrl.plotting import error_unit
 from tceas_ctrl.reproduction import check_claims
-from tceas_ctrl.reproduction.figures import (THETA_UNITS, figure, figure_runs, figure_stem,
-                                             largest_difference, scaled_unit, write_figure)
+from tceas_ctrl.reproduction.figures import figure, figure_runs, scaled_unit, write_figure
 from tceas_ctrl.reproduction.paper import FIGURES
-from tceas_ctrl.reproduction.analysis import (BOUNDS_SLACK, _prediction, analyse_report,
-                                              estimate_bounds)
+from tceas_ctrl.reproduction.analysis import (BOUNDS_SLACK, THETA_UNITS, _prediction,
+                                              analyse_report, estimate_bounds, figure_stem,
+                                              largest_difference)
 from tceas_ctrl.reproduction.report import render_report
 from tceas_ctrl.simulation import DEFAULT_SOLVER
 
