@@ -39,18 +39,18 @@ __all__ = [
     "sampled_initial_state", "simulate_sampled", "plot_loop",
 ]
 
-#: Public name -> the submodule defining it.
+#: Public name -> the submodule defining it (relative to this package).
 _ORIGIN = {
-    "AxisMetrics": "metrics", "TrackingMetrics": "metrics", "tracking_metrics": "metrics",
-    "THETA_NAMES": "params", "AdaptationParams": "params", "AxisFriction": "params",
-    "DigitalParams": "params",
-    "ControllerGains": "params", "FrictionParams": "params", "PlantParams": "params",
-    "DEFAULT_SOLVER": "simulation", "SimulationError": "simulation", "simulate": "simulation",
-    "LOOP_OUTPUTS": "wiring", "closed_loop": "wiring", "initial_state": "wiring",
-    "absolute_tolerances": "wiring", "state_kinds": "wiring", "sampled_loop": "wiring",
-    "SampledLoop": "wiring", "sampled_initial_state": "wiring", "simulate_sampled": "hybrid",
-    "plot_loop": "plotting",
-    "compile_loop": "engine", "CompiledLoop": "engine", "AlgebraicLoopError": "engine",
+    "AxisMetrics": ".metrics", "TrackingMetrics": ".metrics", "tracking_metrics": ".metrics",
+    "THETA_NAMES": ".params", "AdaptationParams": ".params", "AxisFriction": ".params",
+    "DigitalParams": ".params",
+    "ControllerGains": ".params", "FrictionParams": ".params", "PlantParams": ".params",
+    "DEFAULT_SOLVER": ".simulation", "SimulationError": ".simulation", "simulate": ".simulation",
+    "LOOP_OUTPUTS": ".wiring", "closed_loop": ".wiring", "initial_state": ".wiring",
+    "absolute_tolerances": ".wiring", "state_kinds": ".wiring", "sampled_loop": ".wiring",
+    "SampledLoop": ".wiring", "sampled_initial_state": ".wiring", "simulate_sampled": ".hybrid",
+    "plot_loop": ".plotting",
+    "compile_loop": ".engine", "CompiledLoop": ".engine", "AlgebraicLoopError": ".engine",
 }
 # the submodules an eager import of the names above used to leave as attributes
 _SUBMODULES = ("_validation", "backend", "blocks", "engine", "hybrid", "jit", "jit_loop", "laws",
@@ -68,7 +68,7 @@ def _version():
 
 def __getattr__(name):
     if name in _ORIGIN:
-        value = getattr(importlib.import_module(f".{_ORIGIN[name]}", __name__), name)
+        value = getattr(importlib.import_module(_ORIGIN[name], __name__), name)
     elif name in _SUBMODULES:
         value = importlib.import_module(f".{name}", __name__)
     elif name == "__version__":
