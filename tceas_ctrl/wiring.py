@@ -21,7 +21,8 @@ Every signal has one name; :func:`control.interconnect` connects an output to
 every input of the same name.
 
 This layer also knows what the blocks of a diagram are (by their role in
-:class:`~tceas_ctrl.blocks.BlockInfo`, never by their name): where a loop
+:class:`~tceas_ctrl.blocks.BlockInfo`, never by their name:
+:func:`blocks_by_role`): where a loop
 starts (:func:`initial_state`) and how its states are scaled for the
 solver's tolerances (:func:`state_kinds`, :func:`absolute_tolerances`), so
 that :func:`tceas_ctrl.simulate` stays a generic solver wrapper.
@@ -41,14 +42,14 @@ from .blocks import (COMMANDED_VOLTAGES, CONTROL_INPUTS, DELAYED_VOLTAGES, DISTU
                      digital_adaptation_block, digital_controller_block, disturbance_block,
                      encoder_block, plant_block, reference_block, speed_estimator_block,
                      tanh_friction_block, voltage_limit_block)
-from .blocks._base import STATE_KINDS
+from .blocks._base import ROLES, STATE_KINDS
 from .laws.tracking import VARIANTS, Variant
 from .params import DigitalParams, FrictionParams, PlantParams
 
 __all__ = ["closed_loop", "sampled_loop", "SampledLoop", "sampled_initial_state",
            "check_initial_state", "LOOP_OUTPUTS", "DIGITAL_OUTPUTS",
            "CONTINUOUS_OUTPUTS", "initial_state", "state_kinds",
-           "absolute_tolerances", "blocks_of"]
+           "absolute_tolerances", "blocks_of", "blocks_by_role"]
 
 #: Outputs of every closed loop built by :func:`closed_loop` (plus ``thetahat[i]``
 #: for the adaptive controllers).
@@ -205,7 +206,7 @@ class SampledLoop:
     @property
     def reference(self):
         """The reference signal (a :class:`~tceas_ctrl.signals.ReferenceSignal`)."""
-        return _reference_signal(blocks_of(self.digital))
+        return _reference_signal(self.digital)
 
     def __repr__(self):
         p = self.params
@@ -390,6 +391,41 @@ def blocks_of(sys):
     return list(getattr(sys, "syslist", [sys]))
 
 
+def blocks_by_role(sys, role):
+    """The blocks of `sys` with a role, each with its information and its states in `sys`.
+
+    The one look-up of a diagram's blocks by role (never by name).
+
+    Parameters
+    ----------
+    sys : control.InputOutputSystem
+        A diagram (its blocks in order), or a lone block.
+    role : str or tuple of str
+        A role of :data:`~tceas_ctrl.blocks.ROLES`, or several.
+
+    Returns
+    -------
+    list of (block, BlockInfo, slice)
+        In the diagram's order; the slice indexes the block's states in the
+        state vector of `sys`. A block that is not tceas-ctrl's has no role.
+
+    Examples
+    --------
+    >>> import tceas_ctrl as tc
+    >>> loop = tc.closed_loop("ARSTC", "positioning")
+    >>> [(b.name, states) for b, info, states in blocks_by_role(loop, "adaptation")]
+    [('adaptation', slice(4, 10, None))]
+    """
+    roles = {check_choice("role", r, ROLES) for r in ((role,) if isinstance(role, str) else role)}
+    found, start = [], 0
+    for block in blocks_of(sys):
+        info = block_info(block)
+        if info is not None and info.role in roles:
+            found.append((block, info, slice(start, start + block.nstates)))
+        start += block.nstates
+    return found
+
+
 class _BlockReference:
     """Evaluate a static reference block that is not one of ours."""
 
@@ -402,16 +438,12 @@ class _BlockReference:
         return tuple(float(y[i]) for i in self._index)
 
 
-def _by_role(blocks, role):
-    return [b for b in blocks if block_info(b) is not None and block_info(b).role == role]
-
-
-def _reference_signal(blocks):
+def _reference_signal(sys):
     """The signal of the block that provides the reference, if any."""
-    ours = _by_role(blocks, "reference")
+    ours = blocks_by_role(sys, "reference")
     if ours:
-        return block_info(ours[0]).params
-    for b in blocks:
+        return ours[0][1].params
+    for b in blocks_of(sys):
         if {"xdh", "xda", "vdh", "vda"} <= set(b.output_labels):
             if b.nstates or b.ninputs:
                 raise ValueError(f"the reference block {b.name!r} has states or inputs, so "
@@ -454,20 +486,18 @@ def initial_state(sys, t0=0.0, theta_hat0=None):
     if not isinstance(sys, ct.InputOutputSystem):
         raise TypeError(f"sys = {sys!r} is not allowed: must be a control.NonlinearIOSystem")
     t0 = as_real("t0", t0)
-    blocks = blocks_of(sys)
-    if theta_hat0 is not None and not _by_role(blocks, "adaptation"):
+    if theta_hat0 is not None and not blocks_by_role(sys, "adaptation"):
         raise ValueError(f"theta_hat0 = {theta_hat0!r} is given but {sys.name!r} has no "
                          "adaptation block (ARSC has none)")
-    return _initial_of(blocks, t0, {"reference": _reference_signal(blocks),
-                                    "theta_hat0": theta_hat0})
+    return _initial_of(sys, t0, {"reference": _reference_signal(sys), "theta_hat0": theta_hat0})
 
 
-def _initial_of(blocks, t0, context):
-    """The blocks' default initial states, concatenated."""
-    roads = _by_role(blocks, "road")
-    context = {"road": block_info(roads[0]) if roads else None, **context}
+def _initial_of(sys, t0, context):
+    """The default initial states of the blocks of `sys`, concatenated."""
+    roads = blocks_by_role(sys, "road")
+    context = {"road": roads[0][1] if roads else None, **context}
     x0 = []
-    for b in blocks:
+    for b in blocks_of(sys):
         if b.nstates == 0:
             continue
         info = block_info(b)
@@ -496,21 +526,20 @@ def sampled_initial_state(loop, t0=0.0, theta_hat0=None):
         raise TypeError(f"loop = {loop!r} is not allowed: must be a SampledLoop "
                         "(tceas_ctrl.sampled_loop)")
     t0 = as_real("t0", t0)
-    digital_blocks = blocks_of(loop.digital)
-    if theta_hat0 is not None and not _by_role(digital_blocks, "adaptation"):
+    if theta_hat0 is not None and not blocks_by_role(loop.digital, "adaptation"):
         raise ValueError(f"theta_hat0 = {theta_hat0!r} is given but {loop.name!r} has no "
                          "adaptation block (ARSC has none)")
     context = {"reference": loop.reference, "theta_hat0": theta_hat0}
-    xc = _initial_of(blocks_of(loop.continuous), t0, context)
+    xc = _initial_of(loop.continuous, t0, context)
     plant = dict(zip(PLANT_STATES, xc[:4]))
-    encoder = block_info(_by_role(digital_blocks, "encoder")[0])
+    encoder = blocks_by_role(loop.digital, "encoder")[0][1]
     context["measured"] = list(encoder.kernel.output(t0, (), (plant["qh"], plant["qa"])))
     u = [plant[s] for s in loop.digital.input_labels]
-    xd = _initial_of(digital_blocks, t0, context)
+    xd = _initial_of(loop.digital, t0, context)
     y = loop.digital.output(t0, xd, u)
     labels = loop.digital.output_labels
     context["command"] = [float(y[labels.index(s)]) for s in COMMANDED_VOLTAGES]
-    return xc, _initial_of(digital_blocks, t0, context)
+    return xc, _initial_of(loop.digital, t0, context)
 
 
 def check_initial_state(sys, x0, name="X0"):
@@ -525,19 +554,14 @@ def check_initial_state(sys, x0, name="X0"):
     ValueError
         Naming the entry of `x0`, its state and the box.
     """
-    start = 0
-    for block in blocks_of(sys):
-        info = block_info(block)
-        if info is not None and info.role == "adaptation" and block.nstates:
-            lo, hi = info.params.theta_min, info.params.theta_max
-            for i in range(block.nstates):
-                value = float(x0[start + i])
-                if not lo[i] <= value <= hi[i]:
-                    raise ValueError(
-                        f"{name}[{start + i}] ({sys.state_labels[start + i]}) = {value!r} is "
-                        f"not allowed: an estimate must lie in [theta_min, theta_max] = "
-                        f"[{lo[i]!r}, {hi[i]!r}]")
-        start += block.nstates
+    for _, info, states in blocks_by_role(sys, "adaptation"):
+        lo, hi = info.params.theta_min, info.params.theta_max
+        for i, k in enumerate(range(states.start, states.stop)):
+            value = float(x0[k])
+            if not lo[i] <= value <= hi[i]:
+                raise ValueError(
+                    f"{name}[{k}] ({sys.state_labels[k]}) = {value!r} is not allowed: an "
+                    f"estimate must lie in [theta_min, theta_max] = [{lo[i]!r}, {hi[i]!r}]")
 
 
 def _state_facts(sys):

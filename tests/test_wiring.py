@@ -85,6 +85,18 @@ def test_reference_as_block_or_callable():
     assert loop.syslist[-2].tceas.params.evaluate(2.0)[0] == pytest.approx(0.2)
 
 
+def test_blocks_by_role_gives_blocks_infos_and_state_slices():
+    from tceas_ctrl.wiring import blocks_by_role
+    loop = tc.closed_loop("ARSTC", friction=lugre_friction_block())
+    found = blocks_by_role(loop, ("friction", "plant"))
+    assert [(b.name, info.role, s) for b, info, s in found] == [
+        ("plant", "plant", slice(0, 4)), ("friction", "friction", slice(10, 12))]
+    assert [b.name for b, _, _ in blocks_by_role(plant_block(), "plant")] == ["plant"]
+    assert blocks_by_role(tc.closed_loop("ARSC"), "adaptation") == []
+    with pytest.raises(ValueError, match="role = 'plnat' is not allowed"):
+        blocks_by_role(loop, "plnat")
+
+
 def test_friction_block_can_be_swapped():
     loop = tc.closed_loop("ARSTC", friction=lugre_friction_block())
     assert loop.state_labels[-2:] == ["friction_zh", "friction_za"]

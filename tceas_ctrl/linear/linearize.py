@@ -17,18 +17,13 @@ when ``1 + L = 0``).
 import control as ct
 import numpy as np
 
-from ..blocks import block_info
 from ..engine import compile_loop
+from ..wiring import blocks_by_role
 
 __all__ = ["linear_blocks", "linear_loop", "loop_transfer", "loop_transfer_matrix",
            "linear_plant"]
 
 _CONSTANT_ROLES = ("reference", "road", "vehicle")
-
-
-def _role(block):
-    info = block_info(block)
-    return info.role if info is not None else None
 
 
 def _slices(loop):
@@ -67,10 +62,11 @@ def linear_blocks(point, eps=1e-7):
     """
     loop = point.loop
     ulist = compile_loop(loop).signals([point.t], np.reshape(point.x, (-1, 1)))[0][:, 0]
-    constant = {s for b in loop.syslist if _role(b) in _CONSTANT_ROLES for s in b.output_labels}
+    skipped = [b for b, _, _ in blocks_by_role(loop, _CONSTANT_ROLES)]
+    constant = {s for b in skipped for s in b.output_labels}
     blocks = []
     for block, xs, us in _slices(loop):
-        if _role(block) in _CONSTANT_ROLES:
+        if any(block is b for b in skipped):
             continue
         lin = ct.linearize(block, point.x[xs], ulist[us], t=point.t, eps=eps,
                            copy_names=True, name=block.name)
@@ -81,7 +77,7 @@ def linear_blocks(point, eps=1e-7):
 
 def _names_of(point, role):
     """Names of the loop's blocks with `role` (found by role, never by name)."""
-    return [b.name for b in point.loop.syslist if _role(b) == role]
+    return [b.name for b, _, _ in blocks_by_role(point.loop, role)]
 
 
 def _by_role(point, blocks, role):

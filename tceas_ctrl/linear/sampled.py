@@ -37,7 +37,7 @@ from .._validation import as_real, check_range
 from ..blocks import PLANT_STATES
 from ..params import DigitalParams, FrictionParams
 from ..signals.reference import CallableReference
-from ..wiring import sampled_initial_state, sampled_loop
+from ..wiring import blocks_by_role, sampled_initial_state, sampled_loop
 from .margins import is_stable, loop_margins
 
 __all__ = ["SampledPoint", "sampled_point", "sampled_linear_loop", "sampled_poles",
@@ -233,13 +233,8 @@ def sampled_margins(point, at="uh", points=4000):
 def _stable(controller, rate, delay, qh, qa, loop_kwargs):
     digital = DigitalParams(rate=rate, delay_samples=delay)
     point = sampled_point(controller, digital, qh=qh, qa=qa, **loop_kwargs)
-    return is_stable(sampled_poles(point), integrators=_adaptation_states(point))
-
-
-def _adaptation_states(point):
-    from ..blocks import block_info
-    return sum(b.nstates for b in point.loop.digital.syslist
-               if block_info(b) is not None and block_info(b).role == "adaptation")
+    integrators = sum(b.nstates for b, _, _ in blocks_by_role(point.loop.digital, "adaptation"))
+    return is_stable(sampled_poles(point), integrators=integrators)
 
 
 def _bisect(stable, low, high, rtol):
