@@ -7,46 +7,54 @@
 * ``tceas-ctrl campaign [SPEC] --out DIR``: a Monte Carlo robustness campaign
   (resumable; local pool or a Dask cluster).
 
-Only :mod:`argparse` is imported up front; each subcommand imports what it
-needs, so ``tceas-ctrl --help`` loads no python-control, SciPy or NumPy.
+Each command has its parser builder and its handler (``_COMMANDS``). Only
+:mod:`argparse` is imported up front (:mod:`os` and :mod:`sys` are loaded
+already); each handler imports what it needs, so ``tceas-ctrl --help`` loads
+no python-control, SciPy or NumPy.
 """
 
 import argparse
+import os
 import sys
 
 __all__ = ["main"]
 
-
-def _positive_float(text):
-    value = float(text)
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a finite "
-                                         "number > 0")
-    return value
+#: Longest horizon of ``reproduce``, s: 1e5 points of the 1 ms grid per signal.
+MAX_T = 100.0
+#: Shortest horizon of ``reproduce``, s: 100 points of the 1 ms grid, below which the
+#: tables would be statistics of the first milliseconds of the transient.
+MIN_T = 0.1
 
 
-def _natural_int(text):
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be >= 0")
-    return value
+def _checked(name, convert, allowed, rule):
+    """An argparse type `name`: the text converted, refused unless `allowed`, naming the `rule`."""
+    def check(text):
+        value = convert(text)
+        if not allowed(value):
+            raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be {rule}")
+        return value
+    check.__name__ = name       # argparse names it in "invalid <name> value"
+    return check
 
 
-def _positive_int(text):
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be >= 1")
-    return value
+_positive_float = _checked("_positive_float", float, lambda v: 0 < v < float("inf"),
+                           "a finite number > 0")
+_natural_int = _checked("_natural_int", int, lambda v: v >= 0, ">= 0")
+_positive_int = _checked("_positive_int", int, lambda v: v >= 1, ">= 1")
+
+# the option of three commands, word for word
+_JOBS = dict(type=_positive_int, default=None, help="worker processes (default: the available "
+             "cores)")
 
 
-def _parser():
-    parser = argparse.ArgumentParser(
-        prog="tceas-ctrl", description="Two-axis coupled electromechanical actuation "
-        "system: reproduction of the paper's study, linear analysis, and the digital "
-        "implementation study.")
-    parser.add_argument("--debug", action="store_true",
-                        help="show the traceback of an error instead of one line")
-    sub = parser.add_subparsers(dest="command", required=True)
+def _check_ms_grid(T, most=None):
+    """``--T`` a whole multiple of the runs' 1 ms output grid (and at most `most` s)."""
+    if abs(T / 1e-3 - round(T / 1e-3)) > 1e-9 * T / 1e-3 or (most is not None and T > most):
+        raise ValueError(f"--T {T!r} is not allowed: must be a whole multiple of the 1 ms "
+                         "output grid" + ("" if most is None else f" and <= {most:g} s"))
+
+
+def _reproduce_parser(sub):
     rep = sub.add_parser("reproduce", help="run the paper's study; write figures 4-15, "
                          "tables 1-4 and a report")
     rep.add_argument("--out", required=True, help="output directory")
@@ -56,12 +64,42 @@ def _parser():
     rep.add_argument("--seed", type=_natural_int, default=0, help="road seed (default 0)")
     rep.add_argument("--road-class", default="E", choices=list("ABCDEFGH"),
                      help="ISO 8608 road class (default E, the paper's)")
-    rep.add_argument("--jobs", type=_positive_int, default=None,
-                     help="worker processes (default: the available cores)")
+    rep.add_argument("--jobs", **_JOBS)
     rep.add_argument("--calibrated", action="store_true",
                      help="also run the labelled calibrated scenario (road scaled to the "
                           "paper's table-1 ARSTC Me; needs --T 10)")
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _reproduce(args, command):
+    if args.T > MAX_T:       # the values, checked before the first run
+        raise ValueError(f"--T {args.T!r} is not allowed: must be <= {MAX_T:g} s (memory: each "
+                         "run keeps its signals on the 1 ms grid; split a longer study)")
+    if args.T < MIN_T:
+        raise ValueError(f"--T {args.T!r} is not allowed: must be >= {MIN_T:g} s (at least "
+                         f"{MIN_T / 1e-3:.0f} samples of the 1 ms grid per metric)")
+    from .reproduction.paper import PAPER_HORIZON   # the calibrated scale fits a 10 s Me
+    if args.calibrated and args.T != PAPER_HORIZON:
+        raise ValueError(f"--calibrated with --T {args.T:g} is not allowed: the calibrated "
+                         f"scale fits the paper's table-1 Me, which is taken over the paper's "
+                         f"{PAPER_HORIZON:g} s; use --T {PAPER_HORIZON:g}")
+    _check_ms_grid(args.T)
+    if args.T <= 3.0:
+        print(f"tceas-ctrl: warning: --T {args.T:g} s ends by 3 s, where the servo command "
+              "departs from the positioning one: tables 3 and 4 will repeat tables 1 and 2 "
+              "(the report says so)", file=sys.stderr)
+    from pathlib import Path
+
+    from .reproduction import reproduce
+    summary = reproduce(args.out, T=args.T, seed=args.seed, road_class=args.road_class,
+                        jobs=args.jobs, calibrated=args.calibrated,
+                        progress=not args.no_progress, command=command)
+    print(f"wrote {len(summary['files'])} files to {args.out} in {summary['wall']:.1f} s")
+    print((Path(args.out) / "table_1.md").read_text())
+    return 0
+
+
+def _linear_parser(sub):
     lin = sub.add_parser("linear-report", help="linear analysis at operating points: margins, "
                          "Bode, Nyquist, singular values, margin map (HTML, Markdown, CSV)")
     lin.add_argument("--out", required=True, help="output directory")
@@ -79,6 +117,27 @@ def _parser():
                      "rad/s")
     lin.add_argument("--remaining-pm", type=float, help="phase margin a sampled "
                      "implementation must keep, deg (default 45)")
+
+
+def _linear(args, command):
+    from .linear.report_numbers import LinearReportConfig
+    from .params import ControllerGains
+    if args.config and not os.path.isfile(args.config):
+        raise ValueError(f"--config {args.config!r} is not allowed: no such file")
+    cfg = LinearReportConfig.from_file(args.config) if args.config else LinearReportConfig()
+    gains = {n: getattr(args, n) for n in ("k1", "k2", "k2s") if getattr(args, n)}
+    changes = {"controller": args.controller, "qh_grid": args.qh_grid, "speeds": args.speeds,
+               "remaining_phase_margin": args.remaining_pm}
+    data = cfg.to_dict()
+    data.update({k: v for k, v in changes.items() if v is not None})
+    data["gains"] = ControllerGains.from_dict({**data["gains"], **gains})
+    from .linear.report import linear_report
+    summary = linear_report(args.out, LinearReportConfig(**data), command=command)
+    print(f"wrote {len(summary['files'])} files to {args.out}; open {args.out}/report.html")
+    return 0
+
+
+def _digital_parser(sub):
     dig = sub.add_parser(
         "digital", help="the controller as it runs on hardware: the full study (no "
         "configuration option), or one configuration (any of --rate ... --gain-scale)",
@@ -108,47 +167,15 @@ def _parser():
                      help="horizon, s (default 10; in the full study the sweeps' horizon, "
                           "default 1.5)")
     dig.add_argument("--seed", type=_natural_int, default=0, help="road seed (default 0)")
-    dig.add_argument("--jobs", type=_positive_int, default=None,
-                     help="worker processes (default: the available cores)")
+    dig.add_argument("--jobs", **_JOBS)
     dig.add_argument("--no-progress", action="store_true", help="no progress bar")
-    camp = sub.add_parser(
-        "campaign", help="Monte Carlo robustness campaign over model error, friction and "
-        "roads (resumable: run the same command again)",
-        description="Runs every draw of SPEC (a JSON or TOML file; the documented default "
-        "spec if omitted) with every controller, appends runs.csv as runs finish, and "
-        "writes summary.md, summary.csv and figures. Re-running the same command resumes.")
-    camp.add_argument("spec", nargs="?", help="spec file (.json or .toml)")
-    camp.add_argument("--out", required=True, help="output directory")
-    camp.add_argument("--draws", type=_positive_int, help="number of draws (overrides the spec)")
-    camp.add_argument("--T", type=_positive_float, help="horizon of each run, s")
-    camp.add_argument("--seed", type=_natural_int, help="seed of the draws")
-    camp.add_argument("--jobs", type=_positive_int, help="worker processes (default: the "
-                      "available cores)")
-    camp.add_argument("--scheduler", help="a Dask scheduler address, or 'local' for a Dask "
-                      "LocalCluster (needs the [dask] extra); default: a local process pool")
-    camp.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return parser
-
-
-def _campaign(args, argv):
-    command = "tceas-ctrl " + " ".join(argv)
-    from .campaign import load_spec, run_campaign
-    spec = load_spec(args.spec, draws=args.draws, T=args.T, seed=args.seed)
-    summary = run_campaign(spec, args.out, jobs=args.jobs, scheduler=args.scheduler,
-                           progress=not args.no_progress, command=command)
-    failed = sum(1 for r in summary["rows"].values() if r["status"] != "ok")
-    print(f"ran {summary['ran']} runs ({len(summary['rows'])} in runs.csv, {failed} failed) "
-          f"in {summary['wall']:.1f} s; read {args.out}/summary.md")
-    return 0
 
 
 _CONFIGURATION = ("rate", "delay_samples", "encoder_bits", "velocity", "voltage_limit",
                   "gain_scale", "controller", "reference")
 
 
-def _digital(args, argv):
-    from .params import DigitalParams
-    command = "tceas-ctrl " + " ".join(argv)
+def _digital(args, command):
     if not any(getattr(args, name) is not None for name in _CONFIGURATION) and not args.no_road:
         from .digital import digital_study
         summary = digital_study(args.out, T_sweep=args.T or 1.5, seed=args.seed,
@@ -156,11 +183,12 @@ def _digital(args, argv):
         print(f"wrote {len(summary['files'])} files to {args.out} in {summary['wall']:.1f} s; "
               f"read {args.out}/digital_report.md")
         return 0
+    from pathlib import Path
+
     from .digital import digital_configuration
+    from .params import DigitalParams
     T = args.T or 10.0
-    if abs(T / 1e-3 - round(T / 1e-3)) > 1e-9 * T / 1e-3 or T > MAX_T:
-        raise ValueError(f"--T {T!r} is not allowed: must be a whole multiple of the 1 ms "
-                         f"output grid and <= {MAX_T:g} s")
+    _check_ms_grid(T, most=MAX_T)
     digital = DigitalParams(
         rate=args.rate if args.rate is not None else 10000.0,
         delay_samples=args.delay_samples or 0, encoder_bits=args.encoder_bits,
@@ -181,52 +209,57 @@ def _digital(args, argv):
               file=sys.stderr)
     print(f"wrote {args.out}/metrics.csv ({len(summary['results'])} runs, {len(failed)} "
           f"failed) in {summary['wall']:.1f} s")
-    print((__import__("pathlib").Path(args.out) / "metrics.csv").read_text())
+    print((Path(args.out) / "metrics.csv").read_text())
     return 0
 
 
-def _linear_config(args):
-    from .linear.report_numbers import LinearReportConfig
-    from .params import ControllerGains
-    if args.config and not __import__("os").path.isfile(args.config):
-        raise ValueError(f"--config {args.config!r} is not allowed: no such file")
-    cfg = LinearReportConfig.from_file(args.config) if args.config else LinearReportConfig()
-    gains = {n: getattr(args, n) for n in ("k1", "k2", "k2s") if getattr(args, n)}
-    changes = {"controller": args.controller, "qh_grid": args.qh_grid, "speeds": args.speeds,
-               "remaining_phase_margin": args.remaining_pm}
-    data = cfg.to_dict()
-    data.update({k: v for k, v in changes.items() if v is not None})
-    data["gains"] = ControllerGains.from_dict({**data["gains"], **gains})
-    return LinearReportConfig(**data)
+def _campaign_parser(sub):
+    camp = sub.add_parser(
+        "campaign", help="Monte Carlo robustness campaign over model error, friction and "
+        "roads (resumable: run the same command again)",
+        description="Runs every draw of SPEC (a JSON or TOML file; the documented default "
+        "spec if omitted) with every controller, appends runs.csv as runs finish, and "
+        "writes summary.md, summary.csv and figures. Re-running the same command resumes.")
+    camp.add_argument("spec", nargs="?", help="spec file (.json or .toml)")
+    camp.add_argument("--out", required=True, help="output directory")
+    camp.add_argument("--draws", type=_positive_int, help="number of draws (overrides the spec)")
+    camp.add_argument("--T", type=_positive_float, help="horizon of each run, s")
+    camp.add_argument("--seed", type=_natural_int, help="seed of the draws")
+    camp.add_argument("--jobs", **_JOBS)
+    camp.add_argument("--scheduler", help="a Dask scheduler address, or 'local' for a Dask "
+                      "LocalCluster (needs the [dask] extra); default: a local process pool")
+    camp.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-#: Longest horizon of ``reproduce``, s: 1e5 points of the 1 ms grid per signal.
-MAX_T = 100.0
-#: Shortest horizon of ``reproduce``, s: 100 points of the 1 ms grid, below which the
-#: tables would be statistics of the first milliseconds of the transient.
-MIN_T = 0.1
+def _campaign(args, command):
+    from .campaign import load_spec, run_campaign
+    spec = load_spec(args.spec, draws=args.draws, T=args.T, seed=args.seed)
+    summary = run_campaign(spec, args.out, jobs=args.jobs, scheduler=args.scheduler,
+                           progress=not args.no_progress, command=command)
+    failed = sum(1 for r in summary["rows"].values() if r["status"] != "ok")
+    print(f"ran {summary['ran']} runs ({len(summary['rows'])} in runs.csv, {failed} failed) "
+          f"in {summary['wall']:.1f} s; read {args.out}/summary.md")
+    return 0
 
 
-def _check_reproduce(args):
-    """The reproduction's values, checked before the first run."""
-    if args.T > MAX_T:
-        raise ValueError(f"--T {args.T!r} is not allowed: must be <= {MAX_T:g} s (memory: each "
-                         "run keeps its signals on the 1 ms grid; split a longer study)")
-    if args.T < MIN_T:
-        raise ValueError(f"--T {args.T!r} is not allowed: must be >= {MIN_T:g} s (at least "
-                         f"{MIN_T / 1e-3:.0f} samples of the 1 ms grid per metric)")
-    from .reproduction.paper import PAPER_HORIZON   # the calibrated scale fits a 10 s Me
-    if args.calibrated and args.T != PAPER_HORIZON:
-        raise ValueError(f"--calibrated with --T {args.T:g} is not allowed: the calibrated "
-                         f"scale fits the paper's table-1 Me, which is taken over the paper's "
-                         f"{PAPER_HORIZON:g} s; use --T {PAPER_HORIZON:g}")
-    if abs(args.T / 1e-3 - round(args.T / 1e-3)) > 1e-9 * args.T / 1e-3:
-        raise ValueError(f"--T {args.T!r} is not allowed: must be a whole multiple of the "
-                         "1 ms output grid")
-    if args.T <= 3.0:
-        print(f"tceas-ctrl: warning: --T {args.T:g} s ends by 3 s, where the servo command "
-              "departs from the positioning one: tables 3 and 4 will repeat tables 1 and 2 "
-              "(the report says so)", file=sys.stderr)
+#: Command -> (its parser builder, its handler ``(args, command line) -> exit status``).
+_COMMANDS = {"reproduce": (_reproduce_parser, _reproduce),
+             "linear-report": (_linear_parser, _linear),
+             "digital": (_digital_parser, _digital),
+             "campaign": (_campaign_parser, _campaign)}
+
+
+def _parser():
+    parser = argparse.ArgumentParser(
+        prog="tceas-ctrl", description="Two-axis coupled electromechanical actuation "
+        "system: reproduction of the paper's study, linear analysis, and the digital "
+        "implementation study.")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an error instead of one line")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for build, _ in _COMMANDS.values():
+        build(sub)
+    return parser
 
 
 def main(argv=None):
@@ -239,10 +272,11 @@ def main(argv=None):
     """
     argv = sys.argv[1:] if argv is None else argv
     args = _parser().parse_args(argv)
+    handler = _COMMANDS[args.command][1]
     from .parallel import Interrupted, terminate_as_interrupt
     try:
         with terminate_as_interrupt():
-            return _run(args, argv)
+            return handler(args, "tceas-ctrl " + " ".join(argv))
     except (KeyboardInterrupt, Interrupted) as exc:
         print(f"tceas-ctrl: interrupted ({exc or 'Ctrl-C'}); the workers are stopped; "
               f"{getattr(args, 'out', 'the output directory')} is marked incomplete in its "
@@ -253,31 +287,6 @@ def main(argv=None):
             raise
         print(f"tceas-ctrl: error: {exc}", file=sys.stderr)
         return 2
-
-
-def _run(args, argv):
-    if args.command == "reproduce":
-        _check_reproduce(args)
-        from pathlib import Path
-
-        from .reproduction import reproduce
-        summary = reproduce(args.out, T=args.T, seed=args.seed, road_class=args.road_class,
-                            jobs=args.jobs, calibrated=args.calibrated,
-                            progress=not args.no_progress,
-                            command="tceas-ctrl " + " ".join(argv))
-        print(f"wrote {len(summary['files'])} files to {args.out} in {summary['wall']:.1f} s")
-        print((Path(args.out) / "table_1.md").read_text())
-    elif args.command == "linear-report":
-        from .linear.report import linear_report
-        config = _linear_config(args)
-        summary = linear_report(args.out, config, command="tceas-ctrl " + " ".join(argv))
-        print(f"wrote {len(summary['files'])} files to {args.out}; open "
-              f"{args.out}/report.html")
-    elif args.command == "digital":
-        return _digital(args, argv)
-    elif args.command == "campaign":
-        return _campaign(args, argv)
-    return 0
 
 
 if __name__ == "__main__":
