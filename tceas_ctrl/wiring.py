@@ -392,9 +392,7 @@ def blocks_of(sys):
 
 
 def blocks_by_role(sys, role):
-    """The blocks of `sys` with a role, each with its information and its states in `sys`.
-
-    The one look-up of a diagram's blocks by role (never by name).
+    """The blocks of `sys` that have `role`, with their BlockInfo and states (never by name).
 
     Parameters
     ----------

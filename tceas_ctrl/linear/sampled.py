@@ -67,11 +67,6 @@ class SampledPoint:
     label: str = ""
 
 
-def _true_estimate(friction_params):
-    f = friction_params or FrictionParams()
-    return [f.h.fs1, f.h.fc1, f.h.fb1, f.a.fs1, f.a.fc1, f.a.fb1]
-
-
 def sampled_point(controller="ARSTC", digital=None, qh=0.1, qa=0.6, wh=0.0, wa=0.0,
                   label=None, **loop_kwargs):
     """A sampled-data loop sitting on the ramp ``x1d(t) = q + qdot t`` at ``t = 0``.
@@ -106,9 +101,9 @@ def sampled_point(controller="ARSTC", digital=None, qh=0.1, qa=0.6, wh=0.0, wa=0
     # the linear analysis takes exact angles: the encoder's rounding has no derivative
     digital = replace(digital or DigitalParams(), encoder_bits=None, encoder_noise=0.0)
     loop = sampled_loop(controller, CallableReference(ramp), digital=digital, **loop_kwargs)
-    theta = None
-    if any(s.startswith("thetahat") for s in loop.digital.output_labels):
-        theta = _true_estimate(loop_kwargs.get("friction_params"))
+    theta = None                 # the adaptation, if any, at the true friction
+    if blocks_by_role(loop.digital, "adaptation"):
+        theta = (loop_kwargs.get("friction_params") or FrictionParams()).theta
     xc, xd = sampled_initial_state(loop, 0.0, theta_hat0=theta)
     u_in = [xc[PLANT_STATES.index(s)] for s in loop.digital.input_labels]
     y = loop.digital.output(0.0, xd, u_in)

@@ -432,13 +432,11 @@ def _road_settings(road_class, seed):
 
 def _estimate_rows(results, scenario, loop, operating_point):
     box = AdaptationParams()          # the reproduction's runs use the paper's
-    run = results[(scenario, "positioning", "ARSTC")]
-    if _estimate_array(run) is None:  # a run that stored no estimates: no rows
+    x = _estimate_array(results[(scenario, "positioning", "ARSTC")])
+    if x is None:                     # a run that stored no estimates: no rows
         return []
     M = matrices(list(operating_point), [0.0, 0.0])[0]
     truth = FrictionParams().theta
-    run = results[(scenario, "positioning", "ARSTC")]
-    x = _estimate_array(run)
     rows = []
     for i, name in enumerate(THETA_NAMES):
         axis = "ha"[i // 3]
