@@ -11,9 +11,8 @@ module per stage:
 * :mod:`~tceas_ctrl.reproduction.report`: rendering and writing them;
 * :mod:`~tceas_ctrl.reproduction.paper`: the paper's own numbers.
 
-The names are imported on first use (PEP 562), so that importing one stage
-(the numbers of :mod:`~tceas_ctrl.reproduction.analysis`) does not import the
-others (the runner, the figures and matplotlib).
+The names are imported on first use (PEP 562): importing one stage (the numbers)
+does not import the others (the runner, the figures and matplotlib).
 """
 
 import importlib
