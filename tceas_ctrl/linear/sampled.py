@@ -37,12 +37,12 @@ from .._validation import as_real, check_range
 from ..blocks import PLANT_STATES
 from ..params import DigitalParams, FrictionParams
 from ..signals.reference import CallableReference
-from ..wiring import sampled_initial_state, sampled_loop
-from .margins import loop_margins
+from ..wiring import blocks_by_role, sampled_initial_state, sampled_loop
+from .margins import is_stable, loop_margins
 
 __all__ = ["SampledPoint", "sampled_point", "sampled_linear_loop", "sampled_poles",
            "sampled_loop_transfer", "sampled_margins", "critical_sample_rate",
-           "simulated_critical_rate", "is_stable", "INTEGRATOR_TOLERANCE"]
+           "simulated_critical_rate"]
 
 
 @dataclass
@@ -65,11 +65,6 @@ class SampledPoint:
     x_digital: np.ndarray
     u: np.ndarray
     label: str = ""
-
-
-def _true_estimate(friction_params):
-    f = friction_params or FrictionParams()
-    return [f.h.fs1, f.h.fc1, f.h.fb1, f.a.fs1, f.a.fc1, f.a.fb1]
 
 
 def sampled_point(controller="ARSTC", digital=None, qh=0.1, qa=0.6, wh=0.0, wa=0.0,
@@ -106,9 +101,9 @@ def sampled_point(controller="ARSTC", digital=None, qh=0.1, qa=0.6, wh=0.0, wa=0
     # the linear analysis takes exact angles: the encoder's rounding has no derivative
     digital = replace(digital or DigitalParams(), encoder_bits=None, encoder_noise=0.0)
     loop = sampled_loop(controller, CallableReference(ramp), digital=digital, **loop_kwargs)
-    theta = None
-    if any(s.startswith("thetahat") for s in loop.digital.output_labels):
-        theta = _true_estimate(loop_kwargs.get("friction_params"))
+    theta = None                 # the adaptation, if any, at the true friction
+    if blocks_by_role(loop.digital, "adaptation"):
+        theta = (loop_kwargs.get("friction_params") or FrictionParams()).theta
     xc, xd = sampled_initial_state(loop, 0.0, theta_hat0=theta)
     u_in = [xc[PLANT_STATES.index(s)] for s in loop.digital.input_labels]
     y = loop.digital.output(0.0, xd, u_in)
@@ -230,45 +225,11 @@ def sampled_margins(point, at="uh", points=4000):
     return loop_margins(L, omega)
 
 
-#: Poles this close to ``z = 1`` are the adaptive law's integrators (see :func:`is_stable`).
-INTEGRATOR_TOLERANCE = 1e-6
-
-
-def is_stable(poles, integrators=None):
-    """Whether discrete closed-loop poles are stable: ``|z| < 1`` but for ``z = 1`` modes.
-
-    At rest the friction regressor vanishes (``phi(0) = 0``), so the six
-    estimates of the adaptive law are integrators the loop neither excites
-    nor observes: poles at ``z = 1`` (``s = 0``) up to the finite
-    differences of the linearization. Poles within
-    :data:`INTEGRATOR_TOLERANCE` of ``z = 1`` are therefore not counted;
-    every other pole must lie strictly inside the unit circle.
-    `integrators`, if given, caps how many poles may be set aside (the
-    number of adaptation states), so that no other mode near ``z = 1`` is
-    hidden.
-    """
-    poles = np.asarray(poles, dtype=complex)
-    near = np.abs(poles - 1.0)
-    skip = near <= INTEGRATOR_TOLERANCE
-    if integrators is not None:      # at most that many, the nearest to z = 1
-        order = np.argsort(near)
-        skip = np.zeros(poles.size, dtype=bool)
-        skip[order[:int(integrators)]] = True
-        skip &= near <= INTEGRATOR_TOLERANCE
-    rest = poles[~skip]
-    return bool(rest.size == 0 or np.max(np.abs(rest)) < 1.0)
-
-
 def _stable(controller, rate, delay, qh, qa, loop_kwargs):
     digital = DigitalParams(rate=rate, delay_samples=delay)
     point = sampled_point(controller, digital, qh=qh, qa=qa, **loop_kwargs)
-    return is_stable(sampled_poles(point), integrators=_adaptation_states(point))
-
-
-def _adaptation_states(point):
-    from ..blocks import block_info
-    return sum(b.nstates for b in point.loop.digital.syslist
-               if block_info(b) is not None and block_info(b).role == "adaptation")
+    integrators = sum(b.nstates for b, _, _ in blocks_by_role(point.loop.digital, "adaptation"))
+    return is_stable(sampled_poles(point), integrators=integrators)
 
 
 def _bisect(stable, low, high, rtol):
