@@ -66,8 +66,7 @@ from .evaluators import ENGINES, continuous_evaluator
 from .integrators import Watch, integrate
 from .params import AdaptationParams
 from .solver_plan import DEFAULT_SOLVER, solver_plan
-from .blocks._base import block_info
-from .wiring import blocks_of, check_initial_state, initial_state
+from .wiring import blocks_by_role, check_initial_state, initial_state
 
 __all__ = ["simulate", "constant_jacobian", "SimulationError", "DEFAULT_SOLVER", "ENGINES"]
 
@@ -317,9 +316,9 @@ def _stiffness_hint(sys, outcome):
     """Why the step size collapsed, when the loop's adaptation gains explain it."""
     if "step size" not in str(outcome.message):
         return ""
-    gains = [max(block_info(b).params.gamma) for b in blocks_of(sys)  # TODO role lookup
-             if block_info(b) is not None and block_info(b).role == "adaptation"]
-    largest, paper = max(gains, default=0.0), max(AdaptationParams().gamma)
+    largest = max((max(info.params.gamma) for _, info, _ in blocks_by_role(sys, "adaptation")),
+                  default=0.0)
+    paper = max(AdaptationParams().gamma)
     if largest <= GAMMA_HINT_RATIO * paper:
         return ""
     return (f"; the adaptation gain Gamma reaches {largest:.3g}, {largest / paper:.3g} times the "
