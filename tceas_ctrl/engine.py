@@ -246,12 +246,16 @@ class CompiledLoop:
         dx : ndarray, shape (nstates,)
         y : ndarray, shape (noutputs,)
         """
+        dx, y = self.generated(outputs=True)(t, self._state(x), self._inputs(u))
+        return np.array(dx, dtype=float), np.array(y, dtype=float)
+
+    def _state(self, x):
+        """`x` as a float array of the loop's size."""
         x = np.asarray(x, dtype=float).reshape(-1)
         if x.size != self.nstates:
             raise ValueError(f"x has {x.size} values: {self.name!r} has {self.nstates} states "
                              f"{self.state_labels}")
-        dx, y = self.generated(outputs=True)(t, x, self._inputs(u))
-        return np.array(dx, dtype=float), np.array(y, dtype=float)
+        return x
 
     def _inputs(self, u):
         """Constant inputs as a tuple of floats (zeros if None)."""
@@ -272,11 +276,7 @@ class CompiledLoop:
         -------
         ndarray, shape (nstates,)
         """
-        x = np.asarray(x, dtype=float).reshape(-1)
-        if x.size != self.nstates:
-            raise ValueError(f"x has {x.size} values: {self.name!r} has {self.nstates} states "
-                             f"{self.state_labels}")
-        return np.array(self._rhs(t, x, self._inputs(u)), dtype=float)
+        return np.array(self._rhs(t, self._state(x), self._inputs(u)), dtype=float)
 
     def function(self, u=None):
         """``f(t, x)``: the right-hand side with constant inputs `u`, for an ODE solver.
