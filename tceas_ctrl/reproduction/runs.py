@@ -2,17 +2,13 @@
 
 A :class:`RunSpec` is small and picklable, so runs can go to worker
 processes; :func:`execute` builds the loop in the worker, simulates it, and
-returns a :class:`RunResult` holding plain arrays.
+returns a :class:`~tceas_ctrl.execution.RunResult` holding plain arrays.
 """
 
-import time
-from dataclasses import dataclass, field
-
-import numpy as np
+from dataclasses import dataclass
 
 from ..blocks.road import road_disturbance
-from ..metrics import tracking_metrics
-from ..simulation import simulate
+from ..execution import RunResult, execute_loop
 from ..wiring import closed_loop
 
 __all__ = ["RunSpec", "RunResult", "execute"]
@@ -55,25 +51,18 @@ class RunSpec:
         return (self.scenario, self.reference, self.controller)
 
 
-@dataclass
-class RunResult:
-    """Outcome of one run: the signals, the metrics and how they were obtained."""
-
-    spec: RunSpec
-    time: np.ndarray
-    signals: dict
-    states: dict
-    metrics: dict
-    solver: dict
-    wall_time: float
-    extra: dict = field(default_factory=dict)
-
-    def signal(self, name):
-        return self.signals[name]
-
-
 def build_loop(spec):
-    """The closed loop of a run."""
+    """The closed loop of a run.
+
+    Parameters
+    ----------
+    spec : RunSpec
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        :func:`~tceas_ctrl.closed_loop` with the scenario's disturbance.
+    """
     disturbance = None
     if spec.scenario in ("road", "calibrated"):
         disturbance = road_disturbance(spec.road_class, seed=spec.seed, scale=spec.scale)
@@ -84,24 +73,15 @@ def build_loop(spec):
 
 
 def execute(spec):
-    """Simulate one run and collect what the figures, tables and report need."""
-    start = time.perf_counter()
-    loop = build_loop(spec)
-    resp = simulate(loop, T=spec.T, dt=spec.dt)
-    wall = time.perf_counter() - start
-    signals = {name: np.asarray(resp.outputs[i]) for i, name in enumerate(resp.output_labels)}
-    states = {name: np.asarray(resp.states[i]) for i, name in enumerate(resp.state_labels)
-              if "thetahat" in name}
-    metrics = tracking_metrics(resp).to_dict()
-    dt = spec.dt
-    extra = {}
-    for u in ("uh", "ua"):
-        values = signals[u]
-        extra[f"{u}_max"] = float(np.max(np.abs(values)))
-        # chattering: total variation of the input per second of run
-        extra[f"{u}_variation"] = float(np.sum(np.abs(np.diff(values))) / (spec.T))
-        extra[f"{u}_rate_rms"] = float(np.sqrt(np.mean((np.diff(values) / dt) ** 2)))
-    for d in ("dh", "da"):
-        extra[f"{d}_rms"] = float(np.sqrt(np.mean(signals[d] ** 2)))
-    return RunResult(spec=spec, time=np.asarray(resp.time), signals=signals, states=states,
-                     metrics=metrics, solver=dict(resp.solver), wall_time=wall, extra=extra)
+    """Simulate one run and collect what the figures, tables and report need.
+
+    Parameters
+    ----------
+    spec : RunSpec
+
+    Returns
+    -------
+    RunResult
+        See :func:`tceas_ctrl.execution.execute_loop`.
+    """
+    return execute_loop(build_loop(spec), spec.T, spec.dt, spec)
