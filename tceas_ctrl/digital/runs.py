@@ -2,10 +2,10 @@
 
 A :class:`DigitalRunSpec` is small and picklable (it goes to worker
 processes); :func:`execute_digital` builds the sampled-data loop in the
-worker, simulates it with :func:`tceas_ctrl.simulate_sampled`, and returns a
-:class:`~tceas_ctrl.reproduction.runs.RunResult` like the reproduction's
-(so that the paper's claims can be checked on it), with the status of the
-run and, for a run that failed (an unstable loop), its cause.
+worker and runs it with :func:`~tceas_ctrl.execution.execute_loop`, as the
+reproduction does (so that the paper's claims can be checked on its
+:class:`~tceas_ctrl.execution.RunResult`), adding the status of the run and,
+for a run that failed (an unstable loop), its cause.
 """
 
 import time
@@ -14,10 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..blocks.road import road_disturbance
-from ..hybrid import simulate_sampled
-from ..metrics import tracking_metrics
+from ..execution import RunResult, execute_loop
 from ..params import ControllerGains, DigitalParams
-from ..reproduction.runs import RunResult
 from ..simulation import SimulationError
 from ..wiring import sampled_loop
 
@@ -77,41 +75,30 @@ class DigitalRunSpec:
 def execute_digital(spec):
     """Simulate one run; a failed (unstable) run is returned with its cause, not raised.
 
+    Parameters
+    ----------
+    spec : DigitalRunSpec
+
     Returns
     -------
     RunResult
-        ``extra`` holds ``status`` ('ok' or 'failed'), ``cause``, and for a
-        completed run ``uh_max``, ``ua_max`` (applied, V), ``uh_cmd_max``,
-        ``ua_cmd_max`` (commanded), ``saturated_fraction`` (share of samples
-        with either axis limited), ``uh_variation`` and ``ua_variation``
-        (total variation of the applied voltage per second).
+        :func:`~tceas_ctrl.execution.execute_loop`'s, its ``extra`` with
+        ``status`` ('ok' or 'failed') and ``cause``. A failed run has no
+        signals, metrics nor voltages, and ``t_failed``, the time reached.
     """
-    start = time.perf_counter()
     disturbance = road_disturbance(spec.road_class, seed=spec.seed) if spec.road else None
     loop = sampled_loop(spec.controller, spec.reference, disturbance, digital=spec.digital,
                         gains=ControllerGains().scaled(spec.gain_scale))
+    start = time.perf_counter()
     try:
-        resp = simulate_sampled(loop, T=spec.T, dt=spec.dt)
+        result = execute_loop(loop, spec.T, spec.dt, spec)
     except SimulationError as exc:
         return RunResult(spec=spec, time=np.zeros(0), signals={}, states={}, metrics={},
                          solver={}, wall_time=time.perf_counter() - start,
                          extra={"status": "failed", "cause": str(exc),
                                 "t_failed": exc.t_reached})
-    wall = time.perf_counter() - start
-    signals = {name: np.asarray(resp.outputs[i]) for i, name in enumerate(resp.output_labels)}
-    sampled = {name: np.asarray(resp.sampled.outputs[i])
-               for i, name in enumerate(resp.sampled.output_labels)}
-    states = {name: sampled[name] for name in sampled if name.startswith("thetahat")}
-    extra = {"status": "ok", "cause": ""}
-    for u in ("uh", "ua"):
-        extra[f"{u}_max"] = float(np.max(np.abs(sampled[u])))
-        extra[f"{u}_cmd_max"] = float(np.max(np.abs(sampled[f"{u}_cmd"])))
-        extra[f"{u}_variation"] = float(np.sum(np.abs(np.diff(sampled[u]))) / spec.T)
-    extra["saturated_fraction"] = float(np.mean(np.maximum(sampled["sat_h"],
-                                                           sampled["sat_a"])))
-    return RunResult(spec=spec, time=np.asarray(resp.time), signals=signals, states=states,
-                     metrics=tracking_metrics(resp).to_dict(), solver=dict(resp.solver),
-                     wall_time=wall, extra=extra)
+    result.extra.update(status="ok", cause="")
+    return result
 
 
 def metrics_rows(result):
