@@ -4,7 +4,8 @@
 (``numpy.random.SeedSequence(seed).spawn(draws)``), so draw ``i`` is the same
 whatever the number of draws run before it, the executor or the order; all
 controllers run on the same draw (a paired comparison). :func:`execute_task`
-builds the loop of one (draw, controller) and returns one row of
+builds the loop of one (draw, controller), runs it with
+:func:`~tceas_ctrl.execution.execute_loop` and returns one row of
 ``runs.csv``; a run that fails (invalid drawn parameters, a solver failure,
 an unstable loop) returns its row with status ``failed`` and the cause.
 """
@@ -84,23 +85,28 @@ def build(spec, values, controller):
 
 
 def execute_task(task):
-    """Run ``(spec, draw index, values, controller)``; return its ``runs.csv`` row (a dict)."""
-    from ..hybrid import simulate_sampled
-    from ..metrics import tracking_metrics
-    from ..simulation import simulate
+    """Run one (draw, controller) of a campaign.
+
+    Parameters
+    ----------
+    task : tuple
+        ``(spec, draw index, values, controller)``: the :class:`~tceas_ctrl.campaign.CampaignSpec`,
+        the draw and its ``{quantity: value}``, and the controller.
+
+    Returns
+    -------
+    dict
+        The ``runs.csv`` row (:func:`row_columns`); a failure of the build,
+        the simulation or the metrics gives status 'failed', NaN results and
+        its cause.
+    """
+    from ..execution import execute_loop
 
     spec, index, values, controller = task
     row = {"draw": index, "controller": controller, **values}
     start = time.perf_counter()
     try:
-        loop = build(spec, values, controller)
-        if spec.implementation == "continuous":
-            resp = simulate(loop, T=spec.T, dt=spec.dt)
-            u = {a: np.asarray(resp.outputs[f"u{a}"]) for a in "ha"}
-        else:
-            resp = simulate_sampled(loop, T=spec.T, dt=spec.dt)
-            u = {a: np.asarray(resp.sampled.outputs[f"u{a}"]) for a in "ha"}
-        metrics = tracking_metrics(resp).to_dict()
+        result = execute_loop(build(spec, values, controller), spec.T, spec.dt)
     except Exception as exc:   # recorded with its cause; the campaign goes on
         row.update({c: float("nan") for c in METRIC_COLUMNS})
         row.update(wall_s=time.perf_counter() - start, status="failed",
@@ -108,7 +114,7 @@ def execute_task(task):
         return row
     for axis in ("h", "a"):
         for metric in ("Me", "Ae", "Se"):
-            row[f"{metric}_{axis}"] = metrics[axis][metric]
-        row[f"umax_{axis}"] = float(np.max(np.abs(u[axis])))
+            row[f"{metric}_{axis}"] = result.metrics[axis][metric]
+        row[f"umax_{axis}"] = result.extra[f"u{axis}_max"]
     row.update(wall_s=time.perf_counter() - start, status="ok", cause="")
     return row
