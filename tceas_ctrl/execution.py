@@ -43,7 +43,8 @@ class RunResult:
     solver : dict
         ``resp.solver`` of the simulation.
     wall_time : float
-        Seconds the simulation and its statistics took (the loop was built before).
+        Seconds from the start of the run (see :func:`execute_loop`) to the
+        end of its statistics.
     extra : dict
         :func:`voltage_statistics`, and whatever the study adds (the digital
         study's ``status`` and ``cause``).
@@ -100,7 +101,7 @@ def voltage_statistics(voltages, T):
     return stats
 
 
-def execute_loop(loop, T, dt, spec=None):
+def execute_loop(loop, T, dt, spec=None, started=None):
     """Simulate a built loop and measure it.
 
     Parameters
@@ -113,6 +114,9 @@ def execute_loop(loop, T, dt, spec=None):
         Horizon and output grid, s.
     spec : object, optional
         What the run is, stored in the result.
+    started : float, optional
+        :func:`time.perf_counter` when the run began, so that the wall time
+        counts the building of the loop; the call's start if omitted.
 
     Returns
     -------
@@ -126,7 +130,7 @@ def execute_loop(loop, T, dt, spec=None):
     SimulationError
         If the simulation fails (the studies decide what a failure becomes).
     """
-    start = time.perf_counter()
+    start = time.perf_counter() if started is None else started
     if isinstance(loop, SampledLoop):
         resp = simulate_sampled(loop, T=T, dt=dt)
         at_samples = _by_label(resp.sampled)

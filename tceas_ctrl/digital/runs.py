@@ -86,12 +86,12 @@ def execute_digital(spec):
         ``status`` ('ok' or 'failed') and ``cause``. A failed run has no
         signals, metrics nor voltages, and ``t_failed``, the time reached.
     """
+    start = time.perf_counter()
     disturbance = road_disturbance(spec.road_class, seed=spec.seed) if spec.road else None
     loop = sampled_loop(spec.controller, spec.reference, disturbance, digital=spec.digital,
                         gains=ControllerGains().scaled(spec.gain_scale))
-    start = time.perf_counter()
     try:
-        result = execute_loop(loop, spec.T, spec.dt, spec)
+        result = execute_loop(loop, spec.T, spec.dt, spec, started=start)
     except SimulationError as exc:
         return RunResult(spec=spec, time=np.zeros(0), signals={}, states={}, metrics={},
                          solver={}, wall_time=time.perf_counter() - start,

@@ -5,6 +5,7 @@ processes; :func:`execute` builds the loop in the worker, simulates it, and
 returns a :class:`~tceas_ctrl.execution.RunResult` holding plain arrays.
 """
 
+import time
 from dataclasses import dataclass
 
 from ..blocks.road import road_disturbance
@@ -84,4 +85,5 @@ def execute(spec):
     RunResult
         See :func:`tceas_ctrl.execution.execute_loop`.
     """
-    return execute_loop(build_loop(spec), spec.T, spec.dt, spec)
+    start = time.perf_counter()
+    return execute_loop(build_loop(spec), spec.T, spec.dt, spec, started=start)
