@@ -1,7 +1,7 @@
 """Running many simulations: a progress bar, a worker pool, and a map over it.
 
-Shared by the reproduction (``tceas-ctrl reproduce``) and the digital study
-(``tceas-ctrl digital``).
+Shared by the reproduction (``tceas-ctrl reproduce``), the digital study
+(``tceas-ctrl digital``) and the campaign's local pool (``tceas-ctrl campaign``).
 """
 
 import contextlib
