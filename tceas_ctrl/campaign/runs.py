@@ -4,8 +4,7 @@
 (``numpy.random.SeedSequence(seed).spawn(draws)``), so draw ``i`` is the same
 whatever the number of draws run before it, the executor or the order; all
 controllers run on the same draw (a paired comparison). :func:`execute_task`
-builds the loop of one (draw, controller), runs it with
-:func:`~tceas_ctrl.execution.execute_loop` and returns one row of
+runs the loop of one (draw, controller) and returns one row of
 ``runs.csv``; a run that fails (invalid drawn parameters, a solver failure,
 an unstable loop) returns its row with status ``failed`` and the cause.
 """
@@ -85,21 +84,7 @@ def build(spec, values, controller):
 
 
 def execute_task(task):
-    """Run one (draw, controller) of a campaign.
-
-    Parameters
-    ----------
-    task : tuple
-        ``(spec, draw index, values, controller)``: the :class:`~tceas_ctrl.campaign.CampaignSpec`,
-        the draw and its ``{quantity: value}``, and the controller.
-
-    Returns
-    -------
-    dict
-        The ``runs.csv`` row (:func:`row_columns`); a failure of the build,
-        the simulation or the metrics gives status 'failed', NaN results and
-        its cause.
-    """
+    """Run ``(spec, draw index, values, controller)``; return its ``runs.csv`` row (a dict)."""
     from ..execution import execute_loop
 
     spec, index, values, controller = task

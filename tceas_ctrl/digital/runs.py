@@ -2,10 +2,8 @@
 
 A :class:`DigitalRunSpec` is small and picklable (it goes to worker
 processes); :func:`execute_digital` builds the sampled-data loop in the
-worker and runs it with :func:`~tceas_ctrl.execution.execute_loop`, as the
-reproduction does (so that the paper's claims can be checked on its
-:class:`~tceas_ctrl.execution.RunResult`), adding the status of the run and,
-for a run that failed (an unstable loop), its cause.
+worker and runs it as the reproduction does (so that the paper's claims can
+be checked on it), adding the status of the run and its cause if it failed.
 """
 
 import time
@@ -75,16 +73,13 @@ class DigitalRunSpec:
 def execute_digital(spec):
     """Simulate one run; a failed (unstable) run is returned with its cause, not raised.
 
-    Parameters
-    ----------
-    spec : DigitalRunSpec
-
     Returns
     -------
     RunResult
-        :func:`~tceas_ctrl.execution.execute_loop`'s, its ``extra`` with
-        ``status`` ('ok' or 'failed') and ``cause``. A failed run has no
-        signals, metrics nor voltages, and ``t_failed``, the time reached.
+        ``extra`` holds the voltage statistics of
+        :func:`~tceas_ctrl.execution.execute_loop`, ``status`` ('ok' or
+        'failed') and ``cause``; a failed run has only those two and
+        ``t_failed``.
     """
     start = time.perf_counter()
     disturbance = road_disturbance(spec.road_class, seed=spec.seed) if spec.road else None

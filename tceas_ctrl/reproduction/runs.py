@@ -53,17 +53,7 @@ class RunSpec:
 
 
 def build_loop(spec):
-    """The closed loop of a run.
-
-    Parameters
-    ----------
-    spec : RunSpec
-
-    Returns
-    -------
-    control.InterconnectedSystem
-        :func:`~tceas_ctrl.closed_loop` with the scenario's disturbance.
-    """
+    """The closed loop of a run."""
     disturbance = None
     if spec.scenario in ("road", "calibrated"):
         disturbance = road_disturbance(spec.road_class, seed=spec.seed, scale=spec.scale)
@@ -74,16 +64,6 @@ def build_loop(spec):
 
 
 def execute(spec):
-    """Simulate one run and collect what the figures, tables and report need.
-
-    Parameters
-    ----------
-    spec : RunSpec
-
-    Returns
-    -------
-    RunResult
-        See :func:`tceas_ctrl.execution.execute_loop`.
-    """
+    """Simulate one run and collect what the figures, tables and report need."""
     start = time.perf_counter()
     return execute_loop(build_loop(spec), spec.T, spec.dt, spec, started=start)
