@@ -263,9 +263,7 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
         scales = dict(run_many(_design_scale, designs, pool, jobs, bar,
                                label=lambda d: f"design rule {d.rate:g} Hz"))
         sweeps, claims = study_plan(base, T_sweep, T_claims, seed, road_class, scales)
-        unique = {}
-        for _, _, spec in sweeps:
-            unique.setdefault(spec, None)
+        unique = dict.fromkeys(spec for _, _, spec in sweeps)   # equal configurations run once
         # the paper's long runs first, then the rest by length
         runs = list(claims) + sorted(unique, key=lambda s: -s.T * s.digital.rate)
         bar.total = len(runs) + len(stability_items) + len(designs)

@@ -139,9 +139,8 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     """
     start = time.perf_counter()
     out = prepare(out, command)
-    specs_count = len(study_specs(T, seed, road_class))
-    jobs = min(jobs or available_cores(), available_cores(), specs_count)
     specs = study_specs(T, seed, road_class)
+    jobs = min(jobs or available_cores(), available_cores(), len(specs))
     specs.sort(key=lambda s: s.scenario != "road")        # the long runs first
     timings = {}
     # one pool for every batch; with one job everything runs in this process
