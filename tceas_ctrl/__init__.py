@@ -22,9 +22,8 @@ Layout, following the block diagram:
 * :mod:`tceas_ctrl.simulation` and :mod:`tceas_ctrl.metrics`;
 * :mod:`tceas_ctrl.hybrid`: :func:`simulate_sampled`, the digital controller
   (:func:`sampled_loop`) at its samples with the plant in between.
-* :mod:`tceas_ctrl.execution`: one run of a built loop, with its metrics and
-  voltage statistics, as the reproduction, the digital study and the
-  campaign run it.
+* :mod:`tceas_ctrl.execution`: one run of a built loop and its statistics,
+  as every study runs it.
 
 The names are imported on first use (PEP 562), so that ``tceas-ctrl --help``
 and ``import tceas_ctrl.cli`` do not pay for python-control, SciPy and NumPy.

@@ -47,8 +47,8 @@ class RunResult:
         return self.signals[name]
 
 
-def _by_label(data):
-    return {name: np.asarray(data.outputs[i]) for i, name in enumerate(data.output_labels)}
+def _by_label(values, labels):
+    return {name: np.asarray(values[i]) for i, name in enumerate(labels)}
 
 
 def _voltage_statistics(u, T):
@@ -88,17 +88,14 @@ def execute_loop(loop, T, dt, spec=None, started=None):
         If the simulation fails: what a failure becomes is the study's choice.
     """
     start = time.perf_counter() if started is None else started
-    if isinstance(loop, SampledLoop):
-        resp = simulate_sampled(loop, T=T, dt=dt)
-        samples = _by_label(resp.sampled)   # the voltages as held for the plant
-        states = {name: v for name, v in samples.items() if "thetahat" in name}
-    else:
-        resp = simulate(loop, T=T, dt=dt)
-        samples = None
-        states = {name: np.asarray(resp.states[i]) for i, name in enumerate(resp.state_labels)
-                  if "thetahat" in name}
-    signals = _by_label(resp)
-    extra = _voltage_statistics(signals if samples is None else samples, T)
-    return RunResult(spec=spec, time=np.asarray(resp.time), signals=signals, states=states,
+    sampled = isinstance(loop, SampledLoop)
+    resp = (simulate_sampled if sampled else simulate)(loop, T=T, dt=dt)
+    signals = _by_label(resp.outputs, resp.output_labels)
+    # a sampled-data loop's voltages and estimates: at its samples, as held for the plant
+    samples = _by_label(resp.sampled.outputs, resp.sampled.output_labels) if sampled else signals
+    states = samples if sampled else _by_label(resp.states, resp.state_labels)
+    return RunResult(spec=spec, time=np.asarray(resp.time), signals=signals,
+                     states={name: v for name, v in states.items() if "thetahat" in name},
                      metrics=tracking_metrics(resp).to_dict(), solver=dict(resp.solver),
-                     wall_time=time.perf_counter() - start, extra=extra)
+                     extra=_voltage_statistics(samples, T),
+                     wall_time=time.perf_counter() - start)

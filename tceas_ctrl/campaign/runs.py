@@ -97,9 +97,7 @@ def execute_task(task):
         row.update(wall_s=time.perf_counter() - start, status="failed",
                    cause=f"{type(exc).__name__}: {exc}".replace("\n", " "))
         return row
-    for axis in ("h", "a"):
-        for metric in ("Me", "Ae", "Se"):
-            row[f"{metric}_{axis}"] = result.metrics[axis][metric]
-        row[f"umax_{axis}"] = result.extra[f"u{axis}_max"]
-    row.update(wall_s=time.perf_counter() - start, status="ok", cause="")
+    row.update({f"{m}_{a}": result.metrics[a][m] for a in "ha" for m in ("Me", "Ae", "Se")})
+    row.update(umax_h=result.extra["uh_max"], umax_a=result.extra["ua_max"],
+               wall_s=time.perf_counter() - start, status="ok", cause="")
     return row

@@ -30,10 +30,8 @@ class DigitalRunSpec:
 
     Attributes
     ----------
-    controller : str
-        'ARSTC', 'ARSC' or 'ARC'.
-    reference : str
-        'positioning' or 'servo'.
+    controller, reference : str
+        'ARSTC', 'ARSC' or 'ARC'; 'positioning' or 'servo'.
     digital : DigitalParams
     gain_scale : float
         ``k1, k2, k2s`` multiplied by it.
@@ -101,14 +99,9 @@ def metrics_rows(result):
 
     A failed run has status 'failed' and empty (NaN) metrics, never numbers.
     """
-    spec, extra = result.spec, result.extra
-    rows = []
-    for axis in ("h", "a"):
-        m = result.metrics.get(axis, {})
-        rows.append({"controller": spec.controller, "reference": spec.reference, "axis": axis,
-                     "Me": m.get("Me", float("nan")), "Ae": m.get("Ae", float("nan")),
-                     "Se": m.get("Se", float("nan")),
-                     "umax": extra.get(f"u{axis}_max", float("nan")),
-                     "saturated_fraction": extra.get("saturated_fraction", float("nan")),
-                     "status": extra["status"]})
-    return rows
+    spec, extra, nan = result.spec, result.extra, float("nan")
+    return [{"controller": spec.controller, "reference": spec.reference, "axis": axis,
+             **{k: result.metrics.get(axis, {}).get(k, nan) for k in ("Me", "Ae", "Se")},
+             "umax": extra.get(f"u{axis}_max", nan),
+             "saturated_fraction": extra.get("saturated_fraction", nan),
+             "status": extra["status"]} for axis in ("h", "a")]

@@ -214,15 +214,12 @@ def _boundary_row(item):
 
 def _sweep_row(name, value, result):
     spec, extra, m = result.spec, result.extra, result.metrics
-    row = {"sweep": name, "value": value, "controller": spec.controller,
-           "status": extra["status"], "rate_hz": spec.digital.rate,
-           "gain_scale": spec.gain_scale, "cause": extra["cause"]}
-    for axis in ("h", "a"):
-        for metric in ("Me", "Ae", "Se"):
-            row[f"{metric}_{axis}"] = m[axis][metric] if m else math.nan
-    for key in ("uh_max", "ua_max", "uh_cmd_max", "ua_cmd_max", "saturated_fraction"):
-        row[key] = extra.get(key, math.nan)
-    return row
+    return {"sweep": name, "value": value, "controller": spec.controller,
+            "status": extra["status"], "rate_hz": spec.digital.rate,
+            "gain_scale": spec.gain_scale, "cause": extra["cause"],
+            **{f"{k}_{a}": m[a][k] if m else math.nan for a in "ha" for k in ("Me", "Ae", "Se")},
+            **{key: extra.get(key, math.nan)
+               for key in ("uh_max", "ua_max", "uh_cmd_max", "ua_cmd_max", "saturated_fraction")}}
 
 
 def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=None,

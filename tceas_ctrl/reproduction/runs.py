@@ -21,10 +21,8 @@ class RunSpec:
 
     Attributes
     ----------
-    controller : str
-        'ARSTC', 'ARSC' or 'ARC'.
-    reference : str
-        'positioning' or 'servo'.
+    controller, reference : str
+        'ARSTC', 'ARSC' or 'ARC'; 'positioning' or 'servo'.
     scenario : str
         'road' (the ISO 8608 road), 'ideal' (no disturbance) or 'calibrated'
         (the road with every amplitude scaled by `scale`).
