@@ -2,10 +2,8 @@
 
 A :class:`DigitalRunSpec` is small and picklable (it goes to worker
 processes); :func:`execute_digital` builds the sampled-data loop in the
-worker, simulates it with :func:`tceas_ctrl.simulate_sampled`, and returns a
-:class:`~tceas_ctrl.reproduction.runs.RunResult` like the reproduction's
-(so that the paper's claims can be checked on it), with the status of the
-run and, for a run that failed (an unstable loop), its cause.
+worker and runs it as the reproduction does (so that the paper's claims can
+be checked on it), adding the status of the run and its cause if it failed.
 """
 
 import time
@@ -14,10 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..blocks.road import road_disturbance
-from ..hybrid import simulate_sampled
-from ..metrics import tracking_metrics
+from ..execution import RunResult, execute_loop
 from ..params import ControllerGains, DigitalParams
-from ..reproduction.runs import RunResult
 from ..simulation import SimulationError
 from ..wiring import sampled_loop
 
@@ -34,10 +30,8 @@ class DigitalRunSpec:
 
     Attributes
     ----------
-    controller : str
-        'ARSTC', 'ARSC' or 'ARC'.
-    reference : str
-        'positioning' or 'servo'.
+    controller, reference : str
+        'ARSTC', 'ARSC' or 'ARC'; 'positioning' or 'servo'.
     digital : DigitalParams
     gain_scale : float
         ``k1, k2, k2s`` multiplied by it.
@@ -80,38 +74,24 @@ def execute_digital(spec):
     Returns
     -------
     RunResult
-        ``extra`` holds ``status`` ('ok' or 'failed'), ``cause``, and for a
-        completed run ``uh_max``, ``ua_max`` (applied, V), ``uh_cmd_max``,
-        ``ua_cmd_max`` (commanded), ``saturated_fraction`` (share of samples
-        with either axis limited), ``uh_variation`` and ``ua_variation``
-        (total variation of the applied voltage per second).
+        ``extra`` holds the voltage statistics of
+        :func:`~tceas_ctrl.execution.execute_loop`, ``status`` ('ok' or
+        'failed') and ``cause``; a failed run has only those two and
+        ``t_failed``.
     """
     start = time.perf_counter()
     disturbance = road_disturbance(spec.road_class, seed=spec.seed) if spec.road else None
     loop = sampled_loop(spec.controller, spec.reference, disturbance, digital=spec.digital,
                         gains=ControllerGains().scaled(spec.gain_scale))
     try:
-        resp = simulate_sampled(loop, T=spec.T, dt=spec.dt)
+        result = execute_loop(loop, spec.T, spec.dt, spec, started=start)
     except SimulationError as exc:
         return RunResult(spec=spec, time=np.zeros(0), signals={}, states={}, metrics={},
                          solver={}, wall_time=time.perf_counter() - start,
                          extra={"status": "failed", "cause": str(exc),
                                 "t_failed": exc.t_reached})
-    wall = time.perf_counter() - start
-    signals = {name: np.asarray(resp.outputs[i]) for i, name in enumerate(resp.output_labels)}
-    sampled = {name: np.asarray(resp.sampled.outputs[i])
-               for i, name in enumerate(resp.sampled.output_labels)}
-    states = {name: sampled[name] for name in sampled if name.startswith("thetahat")}
-    extra = {"status": "ok", "cause": ""}
-    for u in ("uh", "ua"):
-        extra[f"{u}_max"] = float(np.max(np.abs(sampled[u])))
-        extra[f"{u}_cmd_max"] = float(np.max(np.abs(sampled[f"{u}_cmd"])))
-        extra[f"{u}_variation"] = float(np.sum(np.abs(np.diff(sampled[u]))) / spec.T)
-    extra["saturated_fraction"] = float(np.mean(np.maximum(sampled["sat_h"],
-                                                           sampled["sat_a"])))
-    return RunResult(spec=spec, time=np.asarray(resp.time), signals=signals, states=states,
-                     metrics=tracking_metrics(resp).to_dict(), solver=dict(resp.solver),
-                     wall_time=wall, extra=extra)
+    result.extra.update(status="ok", cause="")
+    return result
 
 
 def metrics_rows(result):
@@ -119,14 +99,9 @@ def metrics_rows(result):
 
     A failed run has status 'failed' and empty (NaN) metrics, never numbers.
     """
-    spec, extra = result.spec, result.extra
-    rows = []
-    for axis in ("h", "a"):
-        m = result.metrics.get(axis, {})
-        rows.append({"controller": spec.controller, "reference": spec.reference, "axis": axis,
-                     "Me": m.get("Me", float("nan")), "Ae": m.get("Ae", float("nan")),
-                     "Se": m.get("Se", float("nan")),
-                     "umax": extra.get(f"u{axis}_max", float("nan")),
-                     "saturated_fraction": extra.get("saturated_fraction", float("nan")),
-                     "status": extra["status"]})
-    return rows
+    spec, extra, nan = result.spec, result.extra, float("nan")
+    return [{"controller": spec.controller, "reference": spec.reference, "axis": axis,
+             **{k: result.metrics.get(axis, {}).get(k, nan) for k in ("Me", "Ae", "Se")},
+             "umax": extra.get(f"u{axis}_max", nan),
+             "saturated_fraction": extra.get("saturated_fraction", nan),
+             "status": extra["status"]} for axis in ("h", "a")]

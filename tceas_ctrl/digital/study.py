@@ -214,15 +214,12 @@ def _boundary_row(item):
 
 def _sweep_row(name, value, result):
     spec, extra, m = result.spec, result.extra, result.metrics
-    row = {"sweep": name, "value": value, "controller": spec.controller,
-           "status": extra["status"], "rate_hz": spec.digital.rate,
-           "gain_scale": spec.gain_scale, "cause": extra["cause"]}
-    for axis in ("h", "a"):
-        for metric in ("Me", "Ae", "Se"):
-            row[f"{metric}_{axis}"] = m[axis][metric] if m else math.nan
-    for key in ("uh_max", "ua_max", "uh_cmd_max", "ua_cmd_max", "saturated_fraction"):
-        row[key] = extra.get(key, math.nan)
-    return row
+    return {"sweep": name, "value": value, "controller": spec.controller,
+            "status": extra["status"], "rate_hz": spec.digital.rate,
+            "gain_scale": spec.gain_scale, "cause": extra["cause"],
+            **{f"{k}_{a}": m[a][k] if m else math.nan for a in "ha" for k in ("Me", "Ae", "Se")},
+            **{key: extra.get(key, math.nan)
+               for key in ("uh_max", "ua_max", "uh_cmd_max", "ua_cmd_max", "saturated_fraction")}}
 
 
 def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=None,
@@ -263,9 +260,7 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
         scales = dict(run_many(_design_scale, designs, pool, jobs, bar,
                                label=lambda d: f"design rule {d.rate:g} Hz"))
         sweeps, claims = study_plan(base, T_sweep, T_claims, seed, road_class, scales)
-        unique = {}
-        for _, _, spec in sweeps:
-            unique.setdefault(spec, None)
+        unique = dict.fromkeys(spec for _, _, spec in sweeps)   # equal configurations run once
         # the paper's long runs first, then the rest by length
         runs = list(claims) + sorted(unique, key=lambda s: -s.T * s.digital.rate)
         bar.total = len(runs) + len(stability_items) + len(designs)
