@@ -31,7 +31,7 @@ from ._compat import block_functions, interconnect_layout
 from .blocks._base import Kernel, block_info, state_space_form
 
 __all__ = ["loop_program", "LoopProgram", "ProgramBlock", "TableRead", "StateOutputs",
-           "OutputCall", "UpdateCall", "AlgebraicLoopError", "render_sum"]
+           "OutputCall", "UpdateCall", "render_sum"]   # AlgebraicLoopError: see engine
 
 
 class AlgebraicLoopError(ValueError):
