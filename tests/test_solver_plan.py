@@ -1,0 +1,61 @@
+"""The solver plan: every option checked and resolved once, the fallback as a second attempt."""
+
+import numpy as np
+import pytest
+import scipy.integrate
+
+import tceas_ctrl as tc
+from tceas_ctrl.solver_plan import DEFAULT_SOLVER, solver_plan
+
+
+@pytest.fixture(scope="module")
+def loop():
+    return tc.closed_loop("ARSTC", "servo")
+
+
+def test_the_default_is_odeint_then_bdf(loop):
+    plan = solver_plan(loop, "auto")
+    first, fallback = plan.attempts
+    assert first.method == "odeint" and first.solver is None and first.jacobian == "solver"
+    assert fallback.method == "BDF" and fallback.jacobian == "constant"
+    assert np.array_equal(first.atol, tc.absolute_tolerances(loop, DEFAULT_SOLVER["atol"]))
+    assert plan.settings["fallback"] == "BDF"
+
+
+def test_a_method_asked_for_has_no_fallback_and_interconnect_takes_bdf(loop):
+    assert [a.method for a in solver_plan(loop, "auto", method="Radau").attempts] == ["Radau"]
+    assert [a.method for a in solver_plan(loop, "interconnect").attempts] == ["BDF"]
+    explicit = solver_plan(loop, "auto", method=scipy.integrate.RK45).attempts[0]
+    assert not explicit.implicit and explicit.solver is scipy.integrate.RK45
+
+
+def test_the_record_keeps_the_keys_of_resp_solver(loop):
+    plan = solver_plan(loop, "auto", max_step=0.01)
+    record = plan.record(plan.attempts[1], "numba", 10, 1.0, fallback_from="odeint at ...")
+    assert set(record) == {"method", "fallback", "rtol", "atol", "jacobian", "max_step",
+                           "engine", "nfev", "t_reached", "fallback_from"}
+    assert record["method"] == "BDF" and record["fallback"] is None
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"method": "Euler"}, r"method = 'Euler' is not allowed: must be one of"),
+    ({"rtol": 0.5}, r"rtol"),
+    ({"atol": {"angle": 1e-9}}, r"atol has no entry 'speed'"),
+    ({"max_step": -1.0}, r"max_step"),
+    ({"jacobian": "exact"}, r"jacobian = 'exact' is not allowed"),
+    ({"jacobian": np.eye(3)}, r"jacobian has shape \(3, 3\): must be a finite \(10, 10\) array"),
+])
+def test_bad_options_are_refused_by_name(loop, options, match):
+    with pytest.raises(ValueError, match=match):
+        solver_plan(loop, "auto", **options)
+
+
+def test_a_tolerance_that_is_no_number_is_a_type_error(loop):
+    with pytest.raises(TypeError, match="rtol = 'tight' is not allowed: must be a real number"):
+        solver_plan(loop, "auto", rtol="tight")
+
+
+def test_odeint_is_refused_on_the_interconnect_engine(loop):
+    with pytest.raises(ValueError, match="method = 'odeint' is not allowed with "
+                                         "engine='interconnect'"):
+        solver_plan(loop, "interconnect", method="odeint")
