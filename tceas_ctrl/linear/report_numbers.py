@@ -294,11 +294,6 @@ class LinearAnalysis:
         """The rows the margin tables print: an open row equal to its closed row is left out."""
         return [r for r in self.loops if not (r.other == "open" and r.same_as_closed)]
 
-    def closed_row(self, point, at):
-        """The row of `point` broken at `at` with the other loop closed."""
-        return next(r for r in self.loops if r.point == point and r.break_at == at
-                    and r.other == "closed")
-
     def open_row(self, point, at):
         """The row of `point` broken at `at` with the other loop open."""
         return next(r for r in self.loops if r.point == point and r.break_at == at
@@ -343,6 +338,77 @@ def _cause(margins, held_poles, at):
             f"s = {match[0].real:+.3g} 1/s")
 
 
+def _operating_point(qh, qa, wh, wa):
+    """A point with the voltages that hold the plant at rest at its angles."""
+    eq = static_equilibrium(qh, qa)
+    return {"qh": qh, "qa": qa, "wh": wh, "wa": wa, "uh_hold": float(eq.inputs[0]),
+            "ua_hold": float(eq.inputs[1])}
+
+
+def _point_rows(cfg, p, point, blocks):
+    """The four rows of one point: broken at uh and ua, the other loop closed and open."""
+    coarse = linear_blocks(point, eps=RESOLUTION_STEPS[1])
+    rows = []
+    for at in ("uh", "ua"):
+        closed = loop_transfer(point, at, "closed", blocks)
+        opened = loop_transfer(point, at, "open", blocks)
+        Hc = _response(closed)
+        tolerance = _relative_difference(Hc, _response(loop_transfer(point, at, "closed",
+                                                                     coarse)))
+        difference = _relative_difference(Hc, _response(opened))
+        for other, L in (("closed", closed), ("open", opened)):
+            m = loop_margins(L)
+            cause = (_cause(m, _held_axis_poles(point, blocks, at), at)
+                     if other == "open" and not m.stable else "")
+            rows.append(LoopRow(
+                tuple(float(v) for v in p), at, other, m, loop_robustness(L),
+                zoh_sample_rate(m, cfg.remaining_phase_margin),
+                same_as_closed=other == "open" and difference <= tolerance,
+                difference=difference, tolerance=tolerance, cause=cause))
+    return rows
+
+
+def _analytic_loops(cfg):
+    """The analytic loops per axis: systems, margins, robustness and zero-order-hold rates."""
+    systems = {axis: analytic_loop_system(axis, cfg.gains, cfg.controller) for axis in "ha"}
+    margins = {axis: loop_margins(L) for axis, L in systems.items()}
+    return (systems, margins, {axis: loop_robustness(L) for axis, L in systems.items()},
+            {axis: zoh_sample_rate(m, cfg.remaining_phase_margin) for axis, m in margins.items()})
+
+
+def _sampled_row(cfg, rate, delay):
+    """The sampled loop at the first point's angles, at rest: stability, margins if stable."""
+    qh0, qa0 = cfg.points[0][:2]
+    spoint = sampled_point(cfg.controller, DigitalParams(rate=rate, delay_samples=delay),
+                           qh=qh0, qa=qa0, gains=cfg.gains)
+    stable = is_stable(sampled_poles(spoint))
+    return SampledRow(rate, delay, stable, {at: sampled_margins(spoint, at) if stable else None
+                                            for at in ("uh", "ua")})
+
+
+def _continuous_at_rest(cfg, loops):
+    """The continuous margins beside the sampled rows: the loop rows' own if at a point."""
+    rest = (float(cfg.points[0][0]), float(cfg.points[0][1]), 0.0, 0.0)
+    continuous = {at: next((r.margins for r in loops if r.point == rest and r.break_at == at
+                            and r.other == "closed"), None) for at in ("uh", "ua")}
+    if all(m is not None for m in continuous.values()):
+        return continuous
+    point = frozen_point(cfg.controller, *rest, gains=cfg.gains)
+    blocks = linear_blocks(point)
+    return {at: loop_margins(loop_transfer(point, at, "closed", blocks)) for at in ("uh", "ua")}
+
+
+def _figures(point, blocks, analytic_systems, plants, angles):
+    """What the figures are drawn from, at the first point."""
+    loops = {f"L at {at} (other loop closed)": loop_transfer(point, at, "closed", blocks)
+             for at in ("uh", "ua")}
+    loops.update({f"analytic L ({axis})": analytic_systems[axis] for axis in "ha"})
+    speeds = np.logspace(-4, 1, 300)
+    return {"loops": loops, "point_label": point.label,
+            "mimo": loop_transfer_matrix(point, blocks), "plants": plants,
+            "plant_angles": angles, "friction": (speeds, friction_slope(speeds))}
+
+
 def analyse_linear(config=None):
     """Compute every number of the linear report.
 
@@ -364,87 +430,26 @@ def analyse_linear(config=None):
     cfg = config or LinearReportConfig()
     if not isinstance(cfg, LinearReportConfig):
         raise TypeError(f"config = {cfg!r} is not allowed: must be a LinearReportConfig")
-    kw = {"gains": cfg.gains}
-    operating_points = []
-    for qh, qa, wh, wa in cfg.points:
-        eq = static_equilibrium(qh, qa)
-        operating_points.append({"qh": qh, "qa": qa, "wh": wh, "wa": wa,
-                                 "uh_hold": float(eq.inputs[0]),
-                                 "ua_hold": float(eq.inputs[1])})
-
-    loops, first = [], None
-    for p in cfg.points:
-        point = frozen_point(cfg.controller, *p, **kw)
-        blocks = linear_blocks(point, eps=RESOLUTION_STEPS[0])
-        coarse = linear_blocks(point, eps=RESOLUTION_STEPS[1])
-        if first is None:
-            first = (point, blocks)
-        for at in ("uh", "ua"):
-            closed = loop_transfer(point, at, "closed", blocks)
-            opened = loop_transfer(point, at, "open", blocks)
-            Hc = _response(closed)
-            tolerance = _relative_difference(Hc, _response(loop_transfer(point, at, "closed",
-                                                                         coarse)))
-            difference = _relative_difference(Hc, _response(opened))
-            for other, L in (("closed", closed), ("open", opened)):
-                m = loop_margins(L)
-                cause = (_cause(m, _held_axis_poles(point, blocks, at), at)
-                         if other == "open" and not m.stable else "")
-                loops.append(LoopRow(
-                    tuple(float(v) for v in p), at, other, m, loop_robustness(L),
-                    zoh_sample_rate(m, cfg.remaining_phase_margin),
-                    same_as_closed=other == "open" and difference <= tolerance,
-                    difference=difference, tolerance=tolerance, cause=cause))
-
-    analytic = analytic_loop(cfg.gains, cfg.controller)
-    analytic_systems = {axis: analytic_loop_system(axis, cfg.gains, cfg.controller)
-                        for axis in "ha"}
-    analytic_margins = {axis: loop_margins(L) for axis, L in analytic_systems.items()}
-    analytic_robustness = {axis: loop_robustness(L) for axis, L in analytic_systems.items()}
-    analytic_rates = {axis: zoh_sample_rate(m, cfg.remaining_phase_margin)
-                      for axis, m in analytic_margins.items()}
-
-    slopes = friction_slope(FRICTION_SPEEDS)
-    point, blocks = first
-    figures = {"loops": {f"L at {at} (other loop closed)": loop_transfer(point, at, "closed",
-                                                                          blocks)
-                         for at in ("uh", "ua")},
-               "point_label": point.label, "mimo": loop_transfer_matrix(point, blocks)}
-    figures["loops"]["analytic L (h)"] = analytic_systems["h"]
-    figures["loops"]["analytic L (a)"] = analytic_systems["a"]
     qh0, qa0 = cfg.points[0][:2]
-    plants = {w: linear_plant(frozen_point(cfg.controller, qh0, qa0, w, w, **kw))
+    points = [frozen_point(cfg.controller, *p, gains=cfg.gains) for p in cfg.points]
+    blocks = [linear_blocks(point, eps=RESOLUTION_STEPS[0]) for point in points]
+    loops = [row for p, point, b in zip(cfg.points, points, blocks)
+             for row in _point_rows(cfg, p, point, b)]
+    analytic = analytic_loop(cfg.gains, cfg.controller)
+    systems, margins, robustness, rates = _analytic_loops(cfg)
+    plants = {w: linear_plant(frozen_point(cfg.controller, qh0, qa0, w, w, gains=cfg.gains))
               for w in PLANT_SPEEDS}
-    figures["plants"] = plants
-    figures["plant_angles"] = (qh0, qa0)
-    plant_poles = {w: np.linalg.eigvals(P.A) for w, P in plants.items()}
-
-    mmap = margin_map(cfg.controller, cfg.qh_grid, cfg.speeds, cfg.qa, **kw)
-
     critical = {d: critical_sample_rate(cfg.controller, d, qh=qh0, qa=qa0, gains=cfg.gains,
                                         rtol=1e-3) for d in (0, 1)}
-    sampled = []
-    for rate in SAMPLED_RATES:
-        for delay in (0, 1):
-            spoint = sampled_point(cfg.controller, DigitalParams(rate=rate, delay_samples=delay),
-                                   qh=qh0, qa=qa0, gains=cfg.gains)
-            stable = is_stable(sampled_poles(spoint))
-            sampled.append(SampledRow(rate, delay, stable,
-                                      {at: sampled_margins(spoint, at) if stable else None
-                                       for at in ("uh", "ua")}))
-    rest = (float(qh0), float(qa0), 0.0, 0.0)
-    continuous = {at: next((r.margins for r in loops if r.point == rest and r.break_at == at
-                            and r.other == "closed"), None) for at in ("uh", "ua")}
-    if any(m is None for m in continuous.values()):
-        rest_point = frozen_point(cfg.controller, *rest, **kw)
-        rest_blocks = linear_blocks(rest_point)
-        continuous = {at: loop_margins(loop_transfer(rest_point, at, "closed", rest_blocks))
-                      for at in ("uh", "ua")}
     M = matrices([qh0, qa0], [0.0, 0.0])[0]
+    # the damping the loop imposes, (k1 + k2 + k2s) M_ii, beside the friction's slope
     damping = tuple(float((analytic[ax]["k1"] + analytic[ax]["kz"]) * M[i, i])
                     for i, ax in enumerate("ha"))
-    speeds = np.logspace(-4, 1, 300)
-    figures["friction"] = (speeds, friction_slope(speeds))
-    return LinearAnalysis(cfg, operating_points, loops, analytic, analytic_margins,
-                          analytic_robustness, analytic_rates, tuple(FRICTION_SPEEDS), slopes,
-                          plant_poles, mmap, sampled, continuous, critical, damping, figures)
+    return LinearAnalysis(
+        cfg, [_operating_point(*p) for p in cfg.points], loops, analytic, margins, robustness,
+        rates, tuple(FRICTION_SPEEDS), friction_slope(FRICTION_SPEEDS),
+        {w: np.linalg.eigvals(P.A) for w, P in plants.items()},
+        margin_map(cfg.controller, cfg.qh_grid, cfg.speeds, cfg.qa, gains=cfg.gains),
+        [_sampled_row(cfg, rate, delay) for rate in SAMPLED_RATES for delay in (0, 1)],
+        _continuous_at_rest(cfg, loops), critical, damping,
+        _figures(points[0], blocks[0], systems, plants, (qh0, qa0)))
