@@ -15,7 +15,7 @@
   margin maps over operating points and the plots;
 * :mod:`~tceas_ctrl.linear.report_numbers` and :mod:`~tceas_ctrl.linear.report`:
   ``tceas-ctrl linear-report``, as analysis (:func:`analyse_linear`) and
-  rendering (:func:`render_linear`).
+  rendering (:func:`render_linear_report`).
 """
 
 from .analytic import analytic_loop, analytic_loop_system
@@ -24,7 +24,7 @@ from .linearize import (linear_blocks, linear_loop, linear_plant, loop_transfer,
 from .margins import (DEFAULT_OMEGA, NOISE_GAIN, LoopMargins, LoopRobustness,
                       disk_gain_interval, loop_margins, loop_robustness, zoh_sample_rate)
 from .maps import MarginMap, friction_slope, margin_map
-from .report import linear_report, render_linear
+from .report import linear_report, render_linear_report
 from .report_numbers import LinearAnalysis, LinearReportConfig, analyse_linear
 from .sampled import (SampledPoint, critical_sample_rate, is_stable, sampled_linear_loop,
                       sampled_loop_transfer, sampled_margins, sampled_point, sampled_poles,
@@ -39,6 +39,6 @@ __all__ = ["analytic_loop", "analytic_loop_system", "linear_blocks", "linear_loo
            "OperatingPointError", "frozen_point", "points_from_response",
            "static_equilibrium", "MarginMap", "margin_map", "friction_slope",
            "LinearReportConfig", "linear_report", "LinearAnalysis", "analyse_linear",
-           "render_linear", "SampledPoint", "sampled_point",
+           "render_linear_report", "SampledPoint", "sampled_point",
            "sampled_linear_loop", "sampled_poles", "sampled_loop_transfer", "sampled_margins",
            "critical_sample_rate", "simulated_critical_rate", "is_stable"]

@@ -3,10 +3,10 @@
 Analysis apart from rendering:
 :func:`~tceas_ctrl.linear.report_numbers.analyse_linear` computes every
 number of the report into a
-:class:`~tceas_ctrl.linear.report_numbers.LinearAnalysis`; :func:`render_linear` writes
-it into a :class:`~tceas_ctrl.reporting.Document` (Markdown and HTML at
-once) and every sentence of its prose is computed from that dataclass, from
-the same rows its tables print; :func:`linear_report` analyses, renders and
+:class:`~tceas_ctrl.linear.report_numbers.LinearAnalysis`; :func:`render_linear_report`
+writes it into a :class:`~tceas_ctrl.reporting.Document`, a small function per
+section, every sentence of its prose computed from that dataclass, from the
+same rows its tables print; :func:`linear_report` analyses, renders and
 writes ``report.html`` (self-contained, figures embedded, opens offline),
 ``report.md`` (figures as PNG files beside it) and the tables as CSV:
 operating points, margins per point and loop-breaking point, the margin
@@ -27,7 +27,7 @@ from .plots import (bode_figure, friction_slope_figure, margin_map_figure, nyqui
                     plant_bode_figure, singular_values_figure)
 from .report_numbers import LinearReportConfig, RESOLUTION_STEPS, analyse_linear
 
-__all__ = ["render_linear", "interpretation", "linear_report"]
+__all__ = ["render_linear_report", "interpretation", "linear_report"]
 
 
 def _write_csv(path, rows):
@@ -46,18 +46,10 @@ def _point_label(p):
     return "(" + ", ".join(f"{v:g}" for v in p) + ")"
 
 
-def _other_label(row, analysis):
-    if row.other == "closed":
-        twin = analysis.open_row(row.point, row.break_at)
-        if twin.same_as_closed:
-            return "closed = open"
-    return row.other
-
-
-def _lower_gm(m):
-    if m.lower_gain_margin > 0:
-        return _f(m.lower_gain_margin)
-    return "none (noise)" if m.noise_gains else "none"
+def _labels(row, a):
+    """A margin-table row's first cells; 'closed = open' where one row stands for both."""
+    merged = row.other == "closed" and a.open_row(row.point, row.break_at).same_as_closed
+    return [_point_label(row.point), row.break_at, "closed = open" if merged else row.other]
 
 
 def _margin_cells(row):
@@ -66,8 +58,10 @@ def _margin_cells(row):
     if m.note:
         return ["-"] * 7 + [row.note]
     noise = m.lower_gain_margin_note if m.noise_gains else ""
+    lower = (_f(m.lower_gain_margin) if m.lower_gain_margin > 0 else
+             "none (noise)" if m.noise_gains else "none")
     return [_f(m.gain_crossover / (2 * math.pi), 6), _f(m.gain_crossover, 6),
-            _f(m.phase_margin, 6), _f(1e6 * m.delay_margin), _f(m.gain_margin), _lower_gm(m),
+            _f(m.phase_margin, 6), _f(1e6 * m.delay_margin), _f(m.gain_margin), lower,
             _f(row.zoh_rate / 1e3), f"lower GM {noise}" if noise else ""]
 
 
@@ -102,26 +96,7 @@ def _poles_sentence(speed, poles):
     return f"at {speed:g} rad/s stable (real parts up to {real.max():.3g} 1/s)"
 
 
-def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
-    """Write `analysis` into `doc`: headings, tables, figures and prose.
-
-    Parameters
-    ----------
-    analysis : LinearAnalysis
-    doc : tceas_ctrl.reporting.Document
-    command : str, optional
-        Recorded in the report.
-
-    Returns
-    -------
-    Document
-        `doc`.
-    """
-    a, cfg = analysis, analysis.config
-    doc.heading(f"Linear analysis of the {cfg.controller} loop", 1)
-    doc.para(f"Command: {command}. tceas-ctrl {__version__}. Gains k1 = {cfg.gains.k1}, "
-             f"k2 = {cfg.gains.k2}, k2s = {cfg.gains.k2s}.")
-
+def _render_operating_points(doc, a):
     doc.heading("Operating points analysed")
     doc.para("The frozen points analysed below (the loop tracks a ramp through (q, qdot) with "
              "zero error, so the speeds need not be zero), with the voltages that hold the "
@@ -132,30 +107,34 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
               [[r["qh"], r["qa"], r["wh"], r["wa"], _f(r["uh_hold"]), _f(r["ua_hold"])]
                for r in a.operating_points])
 
-    doc.heading("Margins per axis and loop-breaking point")
-    printed = a.printed_rows()
+
+def _merged_note(a):
+    """What 'closed = open' means and how many pairs it merged, at the computed resolution."""
     merged = [r for r in a.loops if r.other == "open" and r.same_as_closed]
+    if not merged:
+        return ("No loop with the other axis open equals the one with it closed to within the "
+                "linearization's resolution: both are printed.")
+    tolerances = [r.tolerance for r in a.rows(other="open")]
+    largest = max(r.difference for r in merged)
+    return (f"'closed = open': the loop transfer with the other axis open equals the one with "
+            f"it closed to within the linearization's resolution, so one row stands for both "
+            f"({len(merged)} of {len(a.rows(other='open'))} pairs). The resolution is computed "
+            "at each point: the largest relative change of L over the grid between "
+            f"finite-difference steps {_short(RESOLUTION_STEPS[0])} and "
+            f"{_short(RESOLUTION_STEPS[1])} (here {_f(min(tolerances), 2)} to "
+            f"{_f(max(tolerances), 2)}); "
+            + ("the merged pairs are identical." if largest == 0 else
+               f"the merged pairs differ by at most {_f(largest, 2)} (relative)."))
+
+
+def _render_margins(doc, a):
+    doc.heading("Margins per axis and loop-breaking point")
     doc.table(["point (qh, qa, wh, wa)", "break at", "other loop", "crossover (Hz)",
                "crossover (rad/s)", "PM (deg)", "delay margin (us)", "GM", "lower GM",
-               f"ZOH rate for PM {cfg.remaining_phase_margin:g} deg (kHz)", "note"],
-              [[_point_label(r.point), r.break_at, _other_label(r, a), *_margin_cells(r)]
-               for r in printed])
-    tolerances = [r.tolerance for r in a.rows(other="open")]
-    notes = [
-        f"'closed = open': the loop transfer with the other axis open equals the one with it "
-        f"closed to within the linearization's resolution, so one row stands for both "
-        f"({len(merged)} of {len(a.rows(other='open'))} pairs). The resolution is computed "
-        "at each point: the largest relative change of L over the grid between "
-        f"finite-difference steps {_short(RESOLUTION_STEPS[0])} and "
-        f"{_short(RESOLUTION_STEPS[1])} (here "
-        f"{_f(min(tolerances), 2)} to "
-        f"{_f(max(tolerances), 2)}); "
-        + (lambda d: "the merged pairs are identical." if d == 0 else
-           f"the merged pairs differ by at most {_f(d, 2)} (relative).")(
-            max(r.difference for r in merged))
-        if merged else
-        "No loop with the other axis open equals the one with it closed to within the "
-        "linearization's resolution: both are printed.",
+               f"ZOH rate for PM {a.config.remaining_phase_margin:g} deg (kHz)", "note"],
+              [[*_labels(r, a), *_margin_cells(r)] for r in a.printed_rows()])
+    doc.items([
+        _merged_note(a),
         "Margins are computed on the state-space model: its frequency response on a "
         f"grid of {DEFAULT_OMEGA.size} frequencies over [{DEFAULT_OMEGA[0]:g}, "
         f"{DEFAULT_OMEGA[-1]:g}] rad/s, each crossing refined by root finding on L(jw), "
@@ -168,16 +147,15 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
         f"Factors below {NOISE_GAIN:g} (the loop gain falling by more than "
         f"{-20 * math.log10(NOISE_GAIN):g} dB) come from a phase grazing -180 deg where |L| "
         "is huge and are beyond the linearization's accuracy: 'none (noise)', their value "
-        "in the note.",
-    ]
-    doc.items(notes)
+        "in the note."])
 
+
+def _render_robustness(doc, a):
     doc.heading("Sensitivity peaks, disk margins and bandwidth", 3)
     doc.table(["point (qh, qa, wh, wa)", "break at", "other loop", "Ms (peak of S)",
                "Mt (peak of T)", "disk margin alpha", "disk gain interval",
                "disk phase (+- deg)", "bandwidth of T (Hz)", "note"],
-              [[_point_label(r.point), r.break_at, _other_label(r, a), *_robustness_cells(r)]
-               for r in printed])
+              [[*_labels(r, a), *_robustness_cells(r)] for r in a.printed_rows()])
     doc.para("S = 1/(1 + L), T = L/(1 + L), peaks on the same grid, refined between "
              "neighbours. The balanced disk margin (skew 0) is alpha = 1/max|S - 1/2| "
              "(Seiler, Packard and Gahinet, 'An introduction to disk margins', IEEE Control "
@@ -188,26 +166,27 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
              "found at the grid's end, the supremum is approached there (|S| tends to 1 as "
              "the frequency grows for a strictly proper loop), not reached inside.")
 
-    # continuous and sampled, side by side
-    qh0, qa0 = cfg.points[0][:2]
+
+def _at_rest_cells(margins):
+    """Crossover, PM and delay margin per input; a note, or dashes, where there are none."""
+    out = []
+    for at in ("uh", "ua"):
+        m = margins[at]
+        out += (["-"] * 3 if m is None else [m.note, "-", "-"] if m.note else
+                [_f(m.gain_crossover / (2 * math.pi)), _f(m.phase_margin),
+                 _f(1e6 * m.delay_margin)])
+    return out
+
+
+def _render_sampled(doc, a):
+    qh0, qa0 = a.config.points[0][:2]
     doc.heading(f"Continuous and sampled loop at qh = {qh0:g}, qa = {qa0:g} rad, at rest", 3)
     continuous = a.continuous_at_rest
-
-    def cells(margins):
-        out = []
-        for at in ("uh", "ua"):
-            m = margins[at]
-            out += (["-"] * 3 if m is None else [m.note, "-", "-"] if m.note else
-                    [_f(m.gain_crossover / (2 * math.pi)), _f(m.phase_margin),
-                     _f(1e6 * m.delay_margin)])
-        return out
-
     rows = [["continuous", "-", "-", "yes" if all(m.stable for m in continuous.values())
-             else "no", *cells(continuous)]]
-    for s in a.sampled:
-        rows.append(["sampled (exact, z)", _f(s.rate / 1e3), s.delay,
-                     "yes" if s.stable else "no",
-                     *(cells(s.margins) if s.stable else ["unstable: no margins"] + ["-"] * 5)])
+             else "no", *_at_rest_cells(continuous)]]
+    rows += [["sampled (exact, z)", _f(s.rate / 1e3), s.delay, "yes" if s.stable else "no",
+              *(_at_rest_cells(s.margins) if s.stable else
+                ["unstable: no margins"] + ["-"] * 5)] for s in a.sampled]
     doc.table(["loop", "rate (kHz)", "delay (samples)", "stable", "crossover uh (Hz)",
                "PM uh (deg)", "delay margin uh (us)", "crossover ua (Hz)", "PM ua (deg)",
                "delay margin ua (us)"], rows)
@@ -219,6 +198,8 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
              f"{a.critical_rates[1] / 1e3:.4g} kHz with one sample of delay (the lowest rate "
              "at which every closed-loop pole lies inside the unit circle, by bisection).")
 
+
+def _render_crosscheck(doc, a):
     doc.heading("Cross-check against the exact-cancellation loop (spec section 12)")
     rows = []
     for at, axis in (("uh", "h"), ("ua", "a")):
@@ -234,6 +215,8 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
     doc.para("The differences are over the rows above with the other loop closed and valid "
              "margins.")
 
+
+def _render_friction(doc, a):
     doc.heading("The friction's local slope")
     slopes = a.friction_slopes
     doc.table(["speed (rad/s)", "dTfh/dwh (N m s/rad)", "dTfa/dwa (N m s/rad)"],
@@ -242,6 +225,8 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
                "The friction's local slope against speed, signed (symmetric-log axis): "
                "negative, shaded, in the Stribeck region")
 
+
+def _render_figures(doc, a):
     f = a.figures
     doc.heading(f"Loop transfers at {f['point_label']}")
     doc.figure(bode_figure(f["loops"]), "bode",
@@ -258,18 +243,149 @@ def render_linear(analysis, doc, command="tceas-ctrl linear-report"):
     doc.figure(plant_bode_figure({f"speed {w:g} rad/s": P for w, P in f["plants"].items()}),
                "plant_bode", f"Open-loop plant with friction, at rest and moving "
                              f"(qh = {qh_p:g}, qa = {qa_p:g} rad)")
-
     doc.heading("Margin map over operating points")
     doc.figure(margin_map_figure(a.margin_map), "margin_map",
                "Phase and delay margins over qh and axis speed (gaps: unstable or no "
                "crossover in the grid)")
+
+
+def render_linear_report(analysis, out=None, command="tceas-ctrl linear-report"):
+    """The report as a :class:`~tceas_ctrl.reporting.Document`, computing nothing.
+
+    Parameters
+    ----------
+    analysis : LinearAnalysis
+        From :func:`~tceas_ctrl.linear.report_numbers.analyse_linear`.
+    out : pathlib.Path, optional
+        Where the figures' PNG files go (None: in the HTML only).
+    command : str, optional
+        Recorded in the report.
+
+    Returns
+    -------
+    tceas_ctrl.reporting.Document
+        ``.markdown()`` is ``report.md``, ``.html_page(title)`` ``report.html``.
+    """
+    doc, cfg = Document(out), analysis.config
+    doc.heading(f"Linear analysis of the {cfg.controller} loop", 1)
+    doc.para(f"Command: {command}. tceas-ctrl {__version__}. Gains k1 = {cfg.gains.k1}, "
+             f"k2 = {cfg.gains.k2}, k2s = {cfg.gains.k2s}.")
+    for section in (_render_operating_points, _render_margins, _render_robustness,
+                    _render_sampled, _render_crosscheck, _render_friction, _render_figures):
+        section(doc, analysis)
     doc.heading("Interpretation")
-    doc.items(interpretation(a))
+    doc.items(interpretation(analysis))
     return doc
 
 
-def _map_rows(mmap):
-    return [m for at in mmap.margins for row in mmap.margins[at] for m in row]
+def _map_phase_margins(a):
+    """The phase margins of the margin map's loops that have margins, and its number of loops."""
+    rows = [m for at in a.margin_map.margins for row in a.margin_map.margins[at] for m in row]
+    return [m.phase_margin for m in rows if not m.note], len(rows)
+
+
+def _analytic_clause(a):
+    worst_w = max(a.crosscheck(at)[0] for at in ("uh", "ua"))
+    h, v = a.analytic["h"], a.analytic["a"]
+    return (f"The controller cancels the model, so the linearized loop is the analytic one: "
+            f"crossover {h['crossover']:.0f} rad/s ({h['crossover'] / (2 * math.pi):.0f} Hz) "
+            f"vertical and {v['crossover']:.0f} rad/s ({v['crossover'] / (2 * math.pi):.0f} Hz)"
+            f" horizontal, phase margin {h['phase_margin']:.1f} and {v['phase_margin']:.1f} "
+            f"deg; the linearized crossovers differ from it by at most {worst_w:.1e} "
+            "(relative). ")
+
+
+def _range_clause(a):
+    """The phase-margin ranges of the margin table and map, and their loops without margins."""
+    printed = a.printed_rows()
+    invalid = [r for r in printed if not r.valid]
+    if len(invalid) < len(printed):
+        lo, hi = a.phase_margin_range(printed)
+        text = (f"Over the margin table the phase margin varies between {_f(lo, 6)} and "
+                f"{_f(hi, 6)} deg")
+    else:
+        text = "No loop of the margin table has valid margins"
+    held = sum(bool(r.cause) for r in invalid)
+    if invalid:
+        text += (f"; {len(invalid)} of its {len(printed)} rows have none ("
+                 + "; ".join(sorted({r.margins.note.split(' (')[0] for r in invalid}))
+                 + (", all with the other axis open" if {r.other for r in invalid} == {"open"}
+                    else "")
+                 + (f", {held} of them from the held axis' own unstable mode" if held else "")
+                 + ")")
+    pm, n = _map_phase_margins(a)
+    if pm:
+        text += (f"; over the margin map (margin_map.csv) between {_f(min(pm), 6)} and "
+                 f"{_f(max(pm), 6)} deg")
+    return text + (f", {n - len(pm)} of its {n} loops without margins" if n > len(pm) else "")
+
+
+def _valid_sentences(valid):
+    """The delay and disk margins of the table's loops with margins (`valid`, not empty)."""
+    worst = min(valid, key=lambda r: r.margins.delay_margin)
+    best = max(valid, key=lambda r: r.margins.delay_margin)
+    delay = (f"The delay margins of the table range from {_f(1e6 * worst.margins.delay_margin)}"
+             f" us (broken at {worst.break_at}, point {_point_label(worst.point)}) to "
+             f"{_f(1e6 * best.margins.delay_margin)} us: a loop delay of "
+             f"{_f(1e6 * worst.margins.delay_margin)} us destabilises the "
+             f"{'vertical' if worst.break_at == 'uh' else 'horizontal'} axis.")
+    alphas = [r.robustness.disk_alpha for r in valid]
+    bandwidths = [r.robustness.bandwidth for r in valid]
+    if np.all(np.isnan(bandwidths)):
+        bandwidths = [math.nan]
+    weakest = min(valid, key=lambda r: r.robustness.disk_alpha).robustness
+    return [delay, f"The balanced disk margins are alpha = {_f(min(alphas))} to "
+            f"{_f(max(alphas))}: every loop tolerates a gain change alone in "
+            f"[{_f(weakest.disk_gain[0])}, {_f(weakest.disk_gain[1])}], a phase change alone "
+            f"of +-{_f(weakest.disk_phase)} deg, or a joint change inside that disk; Mt is at "
+            f"most {_f(max(r.robustness.mt for r in valid))} and the closed-loop bandwidth is "
+            f"{_f(np.nanmin(bandwidths) / (2 * math.pi))} to "
+            f"{_f(np.nanmax(bandwidths) / (2 * math.pi))} Hz."]
+
+
+def _zoh_sentence(a):
+    missing = [ax for ax in "ha" if a.analytic_margins[ax].note]
+    if missing:
+        return ("The zero-order-hold rate is not computed for the "
+                + " and ".join("vertical" if ax == "h" else "horizontal" for ax in missing)
+                + " analytic loop: "
+                + "; ".join(a.analytic_margins[ax].note for ax in missing) + ".")
+    need = {ax: "more phase margin than the loop has" if math.isinf(r) else
+            f"at least {r / 1e3:.3g} kHz" for ax, r in a.analytic_zoh_rates.items()}
+    dm = min(a.analytic[ax]["delay_margin"] for ax in "ha")
+    return (f"Keeping {a.config.remaining_phase_margin:g} deg of phase margin with a "
+            f"zero-order hold (its delay approximated by half a period) needs "
+            f"{need['h']} (vertical) and {need['a']} (horizontal); the exact "
+            f"discrete-time loop is stable from {a.critical_rates[0] / 1e3:.4g} kHz without "
+            f"delay and {a.critical_rates[1] / 1e3:.4g} kHz with one sample. A 1 kHz "
+            "zero-order hold (about 500 us of delay) would "
+            + ("exceed" if 500e-6 > dm else "stay within")
+            + f" the smaller analytic delay margin, {1e6 * dm:.0f} us.")
+
+
+def _friction_sentence(a):
+    s = a.friction_slopes
+    k_min = int(np.argmin(s.min(axis=0)))
+    axis_min = int(np.argmin(s[:, k_min]))
+    poles = "; ".join(_poles_sentence(w, p) for w, p in a.plant_poles.items())
+    qh0, qa0 = a.config.points[0][:2]
+    text = (f"The friction's slope is {s[0, 0]:.4g} and {s[1, 0]:.4g} N m s/rad at rest "
+            f"(vertical, horizontal) and {s[0, -1]:.3g} and {s[1, -1]:.3g} at "
+            f"{a.friction_speeds[-1]:g} rad/s")
+    if s.min() < 0:
+        text += (f"; it is most negative, {s[axis_min, k_min]:.4g} N m s/rad, at "
+                 f"{a.friction_speeds[k_min]:g} rad/s "
+                 f"({'vertical' if axis_min == 0 else 'horizontal'}, the Stribeck region)")
+    text += (f". The open-loop plant with friction (qh = {qh0:g}, qa = {qa0:g} rad, both axes "
+             f"at the speed) is {poles}. Beside the damping the loop imposes ((k1 + k2 + k2s) "
+             f"M_ii = {a.loop_damping[0]:.2g} and {a.loop_damping[1]:.2g} N m s/rad) these "
+             "slopes are at most "
+             f"{max(np.abs(s[i]).max() / a.loop_damping[i] for i in (0, 1)):.1e} of it")
+    pm = _map_phase_margins(a)[0]
+    if pm:          # the speeds' whole effect on the margins, from the map's range
+        text += (f"; over the margin map, speeds included, the phase margin spans "
+                 f"{_f(max(pm) - min(pm), 3)} deg")
+    return text + "."
 
 
 def interpretation(analysis):
@@ -284,114 +400,14 @@ def interpretation(analysis):
     -------
     list of str
     """
-    a, cfg = analysis, analysis.config
-    out = []
-    printed = a.printed_rows()
-    valid = [r for r in printed if r.valid]
-    worst_w = max(a.crosscheck(at)[0] for at in ("uh", "ua"))
-    h, v = a.analytic["h"], a.analytic["a"]
-    first = (f"The controller cancels the model, so the linearized loop is the analytic one: "
-             f"crossover {h['crossover']:.0f} rad/s ({h['crossover'] / (2 * math.pi):.0f} Hz) "
-             f"vertical and {v['crossover']:.0f} rad/s ({v['crossover'] / (2 * math.pi):.0f} Hz)"
-             f" horizontal, phase margin {h['phase_margin']:.1f} and {v['phase_margin']:.1f} "
-             f"deg; the linearized crossovers differ from it by at most {worst_w:.1e} "
-             "(relative). ")
-    if valid:
-        lo, hi = a.phase_margin_range(printed)
-        first += (f"Over the margin table the phase margin varies between {_f(lo, 6)} and "
-                  f"{_f(hi, 6)} deg")
-    else:
-        first += "No loop of the margin table has valid margins"
-    invalid = [r for r in printed if not r.valid]
-    if invalid:
-        others = sorted({r.other for r in invalid})
-        first += (f"; {len(invalid)} of its {len(printed)} rows have none ("
-                  + "; ".join(sorted({r.margins.note.split(' (')[0] for r in invalid}))
-                  + (", all with the other axis open" if others == ["open"] else "")
-                  + (f", {sum(bool(r.cause) for r in invalid)} of them from the held axis' "
-                     "own unstable mode" if any(r.cause for r in invalid) else "") + ")")
-    map_rows = _map_rows(a.margin_map)
-    map_pm = [m.phase_margin for m in map_rows if not m.note]
-    if map_pm:
-        first += (f"; over the margin map (margin_map.csv) between {_f(min(map_pm), 6)} and "
-                  f"{_f(max(map_pm), 6)} deg")
-    bad_map = [m for m in map_rows if m.note]
-    if bad_map:
-        first += f", {len(bad_map)} of its {len(map_rows)} loops without margins"
-    out.append(first + ".")
-
-    if valid:
-        worst = min(valid, key=lambda r: r.margins.delay_margin)
-        best = max(valid, key=lambda r: r.margins.delay_margin)
-        out.append(f"The delay margins of the table range from "
-                   f"{_f(1e6 * worst.margins.delay_margin)} us (broken at {worst.break_at}, "
-                   f"point {_point_label(worst.point)}) to {_f(1e6 * best.margins.delay_margin)}"
-                   f" us: a loop delay of {_f(1e6 * worst.margins.delay_margin)} us "
-                   f"destabilises the {'vertical' if worst.break_at == 'uh' else 'horizontal'}"
-                   " axis.")
-        alphas = [r.robustness.disk_alpha for r in valid]
-        bandwidths = [r.robustness.bandwidth for r in valid]
-        if np.all(np.isnan(bandwidths)):
-            bandwidths = [math.nan]
-        weakest = min(valid, key=lambda r: r.robustness.disk_alpha).robustness
-        out.append(f"The balanced disk margins are alpha = {_f(min(alphas))} to "
-                   f"{_f(max(alphas))}: every loop tolerates a gain change alone in "
-                   f"[{_f(weakest.disk_gain[0])}, {_f(weakest.disk_gain[1])}], a phase "
-                   f"change alone of +-{_f(weakest.disk_phase)} deg, or a joint change inside "
-                   "that disk; Mt is at most "
-                   f"{_f(max(r.robustness.mt for r in valid))} and the closed-loop bandwidth "
-                   f"is {_f(np.nanmin(bandwidths) / (2 * math.pi))} to "
-                   f"{_f(np.nanmax(bandwidths) / (2 * math.pi))} Hz.")
-
-    rates = a.analytic_zoh_rates
-    missing = [ax for ax in "ha" if a.analytic_margins[ax].note]
-    if missing:
-        out.append("The zero-order-hold rate is not computed for the "
-                   + " and ".join("vertical" if ax == "h" else "horizontal" for ax in missing)
-                   + " analytic loop: " + "; ".join(a.analytic_margins[ax].note
-                                                    for ax in missing) + ".")
-    else:
-        dm = min(a.analytic[ax]["delay_margin"] for ax in "ha")
-
-        def need(r):
-            return "more phase margin than the loop has" if math.isinf(r) else \
-                f"at least {r / 1e3:.3g} kHz"
-        out.append(f"Keeping {cfg.remaining_phase_margin:g} deg of phase margin with a "
-                   f"zero-order hold (its delay approximated by half a period) needs "
-                   f"{need(rates['h'])} (vertical) and {need(rates['a'])} (horizontal); the "
-                   f"exact discrete-time loop is stable from {a.critical_rates[0] / 1e3:.4g} "
-                   f"kHz without delay and {a.critical_rates[1] / 1e3:.4g} kHz with one "
-                   f"sample. A 1 kHz zero-order hold (about 500 us of delay) would "
-                   + ("exceed" if 500e-6 > dm else "stay within")
-                   + f" the smaller analytic delay margin, {1e6 * dm:.0f} us.")
-
-    s = a.friction_slopes
-    k_min = int(np.argmin(s.min(axis=0)))
-    axis_min = int(np.argmin(s[:, k_min]))
-    poles = "; ".join(_poles_sentence(w, p) for w, p in a.plant_poles.items())
-    qh0, qa0 = cfg.points[0][:2]
-    text = (f"The friction's slope is {s[0, 0]:.4g} and {s[1, 0]:.4g} N m s/rad at rest "
-            f"(vertical, horizontal) and {s[0, -1]:.3g} and {s[1, -1]:.3g} at "
-            f"{a.friction_speeds[-1]:g} rad/s")
-    if s.min() < 0:
-        text += (f"; it is most negative, {s[axis_min, k_min]:.4g} N m s/rad, at "
-                 f"{a.friction_speeds[k_min]:g} rad/s "
-                 f"({'vertical' if axis_min == 0 else 'horizontal'}, the Stribeck region)")
-    text += (f". The open-loop plant with friction (qh = {qh0:g}, qa = {qa0:g} rad, both axes "
-             f"at the speed) is {poles}. Beside the damping the loop imposes ((k1 + k2 + k2s) "
-             f"M_ii = {a.loop_damping[0]:.2g} and {a.loop_damping[1]:.2g} N m s/rad) these "
-             f"slopes are at most "
-             f"{max(np.abs(s[i]).max() / a.loop_damping[i] for i in (0, 1)):.1e} of it")
-    if map_pm:          # the margin map's phase margins, from the first sentence
-        text += (f"; over the margin map, speeds included, the phase margin spans "
-                 f"{_f(max(map_pm) - min(map_pm), 3)} deg")
-    text += "."
-    out.append(text)
-    return out
+    valid = [r for r in analysis.printed_rows() if r.valid]
+    return ([_analytic_clause(analysis) + _range_clause(analysis) + "."]
+            + (_valid_sentences(valid) if valid else [])
+            + [_zoh_sentence(analysis), _friction_sentence(analysis)])
 
 
 def linear_report(out, config=None, command="tceas-ctrl linear-report"):
-    """Write the linear analysis report to `out`: analyse, then :func:`render_linear`.
+    """Write the linear analysis report to `out`: analyse, then :func:`render_linear_report`.
 
     Parameters
     ----------
@@ -416,21 +432,19 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
     cfg = config or LinearReportConfig()
     out = prepare(out, command)
     analysis = analyse_linear(cfg)
-    doc = render_linear(analysis, Document(out), command)
-    margin_rows = [r.csv_row(analysis.analytic) for r in analysis.loops]
-    _write_csv(out / "operating_points.csv", analysis.operating_points)
-    _write_csv(out / "margins.csv", margin_rows)
-    _write_csv(out / "friction_slope.csv",
-               [{"speed": w, "slope_h": analysis.friction_slopes[0, k],
-                 "slope_a": analysis.friction_slopes[1, k]}
-                for k, w in enumerate(analysis.friction_speeds)])
-    _write_csv(out / "margin_map.csv", analysis.margin_map.rows())
-    _write_csv(out / "sampled_margins.csv", [r.csv_row() for r in analysis.sampled])
+    doc = render_linear_report(analysis, out, command)
+    slopes = analysis.friction_slopes
+    tables = {"operating_points.csv": analysis.operating_points,
+              "margins.csv": [r.csv_row(analysis.analytic) for r in analysis.loops],
+              "friction_slope.csv": [{"speed": w, "slope_h": slopes[0, k], "slope_a": slopes[1, k]}
+                                     for k, w in enumerate(analysis.friction_speeds)],
+              "margin_map.csv": analysis.margin_map.rows(),
+              "sampled_margins.csv": [r.csv_row() for r in analysis.sampled]}
+    for name, rows in tables.items():
+        _write_csv(out / name, rows)
     (out / "report.md").write_text(doc.markdown())
     (out / "report.html").write_text(doc.html_page("Linear analysis"))
     (out / "config.json").write_text(json.dumps(cfg.to_dict(), indent=2))
-    files = doc.files + ["report.md", "report.html", "config.json", "operating_points.csv",
-                         "margins.csv", "friction_slope.csv", "margin_map.csv",
-                         "sampled_margins.csv"]
+    files = doc.files + ["report.md", "report.html", "config.json", *tables]
     finish(out, files)
-    return {"files": files, "margins": margin_rows, "analysis": analysis}
+    return {"files": files, "margins": tables["margins.csv"], "analysis": analysis}

@@ -12,9 +12,8 @@ from tceas_ctrl.linear import analytic_loop_system, loop_margins
 from tceas_ctrl.linear.maps import margin_map
 from tceas_ctrl.linear.margins import NOISE_GAIN
 from tceas_ctrl.linear.plots import bode_figure, friction_slope_figure, margin_map_figure
-from tceas_ctrl.linear.report import interpretation, render_linear
+from tceas_ctrl.linear.report import interpretation, render_linear_report
 from tceas_ctrl.linear.report_numbers import PLANT_SPEEDS, LinearAnalysis, analyse_linear
-from tceas_ctrl.reporting import Document
 
 
 def _table(markdown, header_cell):
@@ -44,7 +43,7 @@ def markdown(report_dir):
 def test_linear_report_is_analysis_then_rendering(analysis, markdown):
     assert isinstance(analysis, LinearAnalysis)
     # rendering the same analysis again gives the same Markdown: nothing is computed in it
-    doc = render_linear(analysis, Document(None))          # the fixture's default command
+    doc = render_linear_report(analysis)          # the fixture's default command
     again = [line for line in doc.markdown().splitlines() if line and not line.startswith("![")]
     written = [line for line in markdown.splitlines() if line and not line.startswith("![")]
     assert again == written
