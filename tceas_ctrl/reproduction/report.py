@@ -1,6 +1,6 @@
 """The reproduction's report and tables, rendered from :mod:`~tceas_ctrl.reproduction.analysis`.
 
-``report.md`` is written by :func:`render_report` from a
+``report.md`` is written by :func:`render_reproduction_report` from a
 :class:`~tceas_ctrl.reproduction.analysis.ReportNumbers` (small section renderers on
 :class:`tceas_ctrl.reporting.Document`); tables 1-4 and the comparison are
 written as CSV and Markdown.
@@ -13,7 +13,7 @@ from .analysis import TIE, _METRICS, analyse_report, check_claims, table_rows
 from .figures import figure_stem, scaled_unit
 from .paper import AXES, CONTROLLERS, FIGURES, PAPER_TABLES, TABLE_RUNS
 
-__all__ = ["write_tables", "write_comparison", "render_report", "write_report"]
+__all__ = ["write_tables", "write_comparison", "render_reproduction_report", "write_report"]
 
 
 def write_tables(results, out_dir, scenario="road"):
@@ -300,7 +300,7 @@ def _render_files(doc, n):
     doc.md += [f"![Figure 6]({stem}.png)", ""]
 
 
-def render_report(numbers):
+def render_reproduction_report(numbers):
     """The report as a :class:`~tceas_ctrl.reporting.Document`, computing nothing.
 
     Parameters
@@ -322,7 +322,7 @@ def render_report(numbers):
 
 
 def write_report(results, out_dir, meta, scenario="road", rates=None):
-    """Write ``report.md``: analyse the runs, then :func:`render_report`.
+    """Write ``report.md``: analyse the runs, then :func:`render_reproduction_report`.
 
     Parameters
     ----------
@@ -344,5 +344,6 @@ def write_report(results, out_dir, meta, scenario="road", rates=None):
         The file written.
     """
     path = out_dir / "report.md"
-    path.write_text(render_report(analyse_report(results, meta, scenario, rates)).markdown())
+    numbers = analyse_report(results, meta, scenario, rates)
+    path.write_text(render_reproduction_report(numbers).markdown())
     return path

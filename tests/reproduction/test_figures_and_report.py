@@ -16,7 +16,7 @@ from tceas_ctrl.reproduction.figures import (THETA_UNITS, figure, figure_runs, f
 from tceas_ctrl.reproduction.paper import FIGURES
 from tceas_ctrl.reproduction.analysis import (BOUNDS_SLACK, _prediction, analyse_report,
                                               estimate_bounds)
-from tceas_ctrl.reproduction.report import render_report
+from tceas_ctrl.reproduction.report import render_reproduction_report
 from tceas_ctrl.simulation import DEFAULT_SOLVER
 
 ESTIMATES_CLAIM = "the estimates stay in [theta_min, theta_max]"
@@ -166,7 +166,7 @@ def test_report_numbers_come_from_the_dataclass(results):
     assert numbers.speed_kmh == pytest.approx(30.0)
     assert numbers.vehicle_mass == vehicle.sprung_mass + 8 * vehicle.unsprung_mass
     assert numbers.operating_point == (0.1, 0.6)
-    text = render_report(numbers).markdown()
+    text = render_reproduction_report(numbers).markdown()
     for fragment in (f"{numbers.harmonics} harmonics per track",
                      f"over {numbers.band[0]:g}-{numbers.band[1]:g} cycles/m",
                      f"coherence {numbers.coherence:g}", f"at {numbers.speed_kmh:g} km/h",
@@ -178,7 +178,7 @@ def test_report_numbers_come_from_the_dataclass(results):
     changed = dataclasses.replace(numbers, harmonics=123, speed_kmh=47.0,
                                   band=(0.5, 7.0), gains={**numbers.gains, "k1": (11, 22)},
                                   operating_point=(0.25, 0.75), paper_T=12.0)
-    other = render_report(changed).markdown()
+    other = render_reproduction_report(changed).markdown()
     for fragment in ("123 harmonics per track", "at 47 km/h", "over 0.5-7 cycles/m",
                      "k1 = (11, 22)", "q = (0.25, 0.75) rad", "the paper's is 12 s"):
         assert fragment in other and fragment not in text, fragment
