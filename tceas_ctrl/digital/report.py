@@ -1,18 +1,19 @@
 """``digital_report.md``: the digital study's numbers in prose and tables.
 
-Every number here is read from the :class:`~tceas_ctrl.digital.DigitalStudy`;
-the renderer computes nothing the study does not hold, except ratios and
-ranges of its values.
+:func:`render_digital_report` writes a :class:`~tceas_ctrl.digital.DigitalStudy`
+into a :class:`~tceas_ctrl.reporting.Document`, a small function per section.
+Every number here is read from the study; the renderer computes nothing the
+study does not hold, except ratios and ranges of its values.
 """
 
 import math
 from pathlib import Path
 
 from ..reproduction.paper import AXES, CONTROLLERS, PAPER_TABLES, TABLE_RUNS
-from ..reporting import format_number as _g, markdown_table
+from ..reporting import Document, format_number as _g
 from ..reproduction.analysis import TIE
 
-__all__ = ["write_report", "render_report"]
+__all__ = ["write_report", "render_digital_report"]
 
 _SWEEP_TITLES = {"encoder_bits": "Encoder resolution (bits per revolution)",
                  "speed_estimator": "Speed estimator",
@@ -20,10 +21,6 @@ _SWEEP_TITLES = {"encoder_bits": "Encoder resolution (bits per revolution)",
                          "rate / 10",
                  "gain_scale": "Gain scale at the base rate",
                  "voltage_limit": "Voltage limit (V; inf: none)"}
-
-
-def _table(header, rows):
-    return [markdown_table(header, rows)]
 
 
 def _configuration(p, scale):
@@ -34,145 +31,176 @@ def _configuration(p, scale):
             f"{p.delay_samples} sample(s) of delay, {limit}, gains x{scale:.3g}")
 
 
-def render_report(study):
-    """The report as a list of Markdown lines."""
-    meta, base = study.meta, study.base
-    answer = study.magnitude_answer()
-    lines = ["# The controller as it runs on hardware: the digital study", "",
-             f"Command: `{meta.get('command', 'tceas-ctrl digital')}`; tceas-ctrl "
+def _render_header(doc, study):
+    meta = study.meta
+    doc.heading("The controller as it runs on hardware: the digital study", 1)
+    doc.para(f"Command: `{meta.get('command', 'tceas-ctrl digital')}`; tceas-ctrl "
              f"{meta['version']}; road class {meta['road_class']}, seed {meta['seed']}; "
              f"{meta['runs']} sampled-data runs plus the stability bisections on "
              f"{meta['jobs']} worker(s), {meta['wall']:.0f} s wall for the runs "
-             f"(their own wall times add up to {meta['sim_wall_summed']:.0f} s).", ""]
+             f"(their own wall times add up to {meta['sim_wall_summed']:.0f} s).")
 
-    lines += ["## Answer", ""]
-    pme, pae = answer["paper_me"], answer["paper_ae"]
-    ome, oae = answer["ours_me"], answer["ours_ae"]
-    overlap = oae[1] >= pae[0] and oae[0] <= pae[1]
-    lines += [
-        f"Under the realistic implementation ({_configuration(base, study.base_scale)}) "
-        f"our errors in the paper's runs are Me {_g(ome[0])} to {_g(ome[1])} mrad and Ae "
-        f"{_g(oae[0])} to {_g(oae[1])} mrad; the paper prints Me {_g(pme[0])} to "
-        f"{_g(pme[1])} mrad and Ae {_g(pae[0])} to {_g(pae[1])} mrad.", ""]
-    if overlap:
-        lines += ["Our Ae range overlaps the paper's: this implementation gives errors of "
-                  "the paper's size.", ""]
+
+def _render_answer(doc, study):
+    answer = study.magnitude_answer()
+    pme, pae, ome, oae = (answer[k] for k in ("paper_me", "paper_ae", "ours_me", "ours_ae"))
+    doc.heading("Answer")
+    doc.para(f"Under the realistic implementation ({_configuration(study.base, study.base_scale)}"
+             f") our errors in the paper's runs are Me {_g(ome[0])} to {_g(ome[1])} mrad and Ae "
+             f"{_g(oae[0])} to {_g(oae[1])} mrad; the paper prints Me {_g(pme[0])} to "
+             f"{_g(pme[1])} mrad and Ae {_g(pae[0])} to {_g(pae[1])} mrad.")
+    if oae[1] >= pae[0] and oae[0] <= pae[1]:
+        doc.para("Our Ae range overlaps the paper's: this implementation gives errors of the "
+                 "paper's size.")
     elif oae[1] < pae[0]:
-        lines += [f"The two ranges do not overlap: the paper's smallest Ae is "
-                  f"{_g(answer['ratio_ae'], 3)} times our largest.", ""]
+        doc.para(f"The two ranges do not overlap: the paper's smallest Ae is "
+                 f"{_g(answer['ratio_ae'], 3)} times our largest.")
     else:
-        lines += [f"The two ranges do not overlap: our smallest Ae is "
-                  f"{_g(oae[0] / pae[1], 3)} times the paper's largest.", ""]
+        doc.para(f"The two ranges do not overlap: our smallest Ae is {_g(oae[0] / pae[1], 3)} "
+                 "times the paper's largest.")
     band = answer["in_band"]
-    if band:
-        lines += [f"{len(band)} of the {len(study.sweeps)} sweep runs have an Ae within the "
-                  f"paper's range ({_g(pae[0])} to {_g(pae[1])} mrad) on both axes:", ""]
-        lines += _table(["sweep", "value", "controller", "Ae h", "Ae a", "at limit"],
-                        [[r["sweep"], r["value"], r["controller"], r["Ae_h"], r["Ae_a"],
-                          f"{100 * r['saturated_fraction']:.1f} %"] for r in band])
-        lines += [""]
-    else:
-        lines += ["No sweep run has an Ae within the paper's range on both axes.", ""]
+    if not band:
+        doc.para("No sweep run has an Ae within the paper's range on both axes.")
+        return
+    doc.para(f"{len(band)} of the {len(study.sweeps)} sweep runs have an Ae within the "
+             f"paper's range ({_g(pae[0])} to {_g(pae[1])} mrad) on both axes:")
+    doc.table(["sweep", "value", "controller", "Ae h", "Ae a", "at limit"],
+              [[r["sweep"], r["value"], r["controller"], r["Ae_h"], r["Ae_a"],
+                f"{100 * r['saturated_fraction']:.1f} %"] for r in band])
 
-    lines += ["## Stability: the critical sample rate", "",
-              "At the paper's gains, exact sampled angles and speeds, no voltage limit. "
-              "Linear: the lowest rate at which every pole of the linearized sampled loop "
-              "(zero-order-hold plant, digital controller with its delay line) lies inside "
-              "the unit circle. Simulated: bisection on nonlinear runs of the positioning "
-              f"command kicked by {_g(meta['stability_kick'])} rad (stable when the kick has "
-              "decayed).", ""]
+
+def _render_stability(doc, study):
+    doc.heading("Stability: the critical sample rate")
+    doc.para("At the paper's gains, exact sampled angles and speeds, no voltage limit. "
+             "Linear: the lowest rate at which every pole of the linearized sampled loop "
+             "(zero-order-hold plant, digital controller with its delay line) lies inside "
+             "the unit circle. Simulated: bisection on nonlinear runs of the positioning "
+             f"command kicked by {_g(study.meta['stability_kick'])} rad (stable when the kick "
+             "has decayed).")
     rows, gaps = [], []
     for r in study.stability:
         lin, sim = r["critical_rate_linear_hz"], r["critical_rate_simulated_hz"]
         gap = sim / lin - 1 if math.isfinite(lin) and math.isfinite(sim) else math.nan
         gaps.append(abs(gap))
         rows.append([r["controller"], r["delay_samples"], lin, sim, f"{100 * gap:+.2f} %"])
-    lines += _table(["controller", "delay (samples)", "linear (Hz)", "simulated (Hz)",
-                     "difference"], rows)
+    doc.table(["controller", "delay (samples)", "linear (Hz)", "simulated (Hz)",
+               "difference"], rows)
     finite = [g for g in gaps if math.isfinite(g)]
-    lines += ["", f"The two agree within {100 * max(finite):.2f} % (the simulated "
-                  f"bisection's tolerance is {100 * meta['stability_rtol']:g} %)." if finite
-              else "", ""]
+    if finite:
+        doc.para(f"The two agree within {100 * max(finite):.2f} % (the simulated bisection's "
+                 f"tolerance is {100 * study.meta['stability_rtol']:g} %).")
 
-    m = study.margins
-    ratio = base.rate / (study.base_scale * study.crossover_hz)
-    lines += ["## Design rule", "",
-              "Scaling `k1, k2, k2s` by `S` scales the loop's crossover by `S`; the "
-              "implementation's lag (hold, delay, speed estimate) grows with `w_c Ts`. The "
-              f"rule: the largest `S <= 1` at which the linearized sampled loop keeps a phase "
-              f"margin of at least {_g(meta['design_phase_margin'])} deg on both axes "
-              "(exact in discrete time, bisection on `S`). At the paper's gains the faster "
-              f"axis crosses over at {_g(study.crossover_hz)} Hz. For the realistic "
-              f"configuration the rule gives S = {_g(study.base_scale, 3)}, a crossover of "
-              f"`fs / {_g(ratio, 3)}`; its phase margins are "
-              f"{_g(m['h']['phase_margin'], 3)} deg (vertical) and "
-              f"{_g(m['a']['phase_margin'], 3)} deg (horizontal), its delay margins "
-              f"{_g(1e6 * m['h']['delay_margin'], 3)} and "
-              f"{_g(1e6 * m['a']['delay_margin'], 3)} us. (The textbook `fs / 10`, gains x"
-              f"{_g(meta['fixed_ratio_scale'], 3)}, would leave phase margins of "
-              f"{_g(meta['fixed_ratio_margins'][0], 3)} and "
-              f"{_g(meta['fixed_ratio_margins'][1], 3)} deg.)", ""]
+
+def _render_design_rule(doc, study):
+    meta, m = study.meta, study.margins
+    ratio = study.base.rate / (study.base_scale * study.crossover_hz)
+    doc.heading("Design rule")
+    doc.para("Scaling `k1, k2, k2s` by `S` scales the loop's crossover by `S`; the "
+             "implementation's lag (hold, delay, speed estimate) grows with `w_c Ts`. The "
+             f"rule: the largest `S <= 1` at which the linearized sampled loop keeps a phase "
+             f"margin of at least {_g(meta['design_phase_margin'])} deg on both axes "
+             "(exact in discrete time, bisection on `S`). At the paper's gains the faster "
+             f"axis crosses over at {_g(study.crossover_hz)} Hz. For the realistic "
+             f"configuration the rule gives S = {_g(study.base_scale, 3)}, a crossover of "
+             f"`fs / {_g(ratio, 3)}`; its phase margins are "
+             f"{_g(m['h']['phase_margin'], 3)} deg (vertical) and "
+             f"{_g(m['a']['phase_margin'], 3)} deg (horizontal), its delay margins "
+             f"{_g(1e6 * m['h']['delay_margin'], 3)} and "
+             f"{_g(1e6 * m['a']['delay_margin'], 3)} us. (The textbook `fs / 10`, gains x"
+             f"{_g(meta['fixed_ratio_scale'], 3)}, would leave phase margins of "
+             f"{_g(meta['fixed_ratio_margins'][0], 3)} and "
+             f"{_g(meta['fixed_ratio_margins'][1], 3)} deg.)")
     rate_rows = sorted({(r["value"], r["gain_scale"]) for r in study.sweeps
                         if r["sweep"] == "rate"})
-    lines += ["Gains the rule allows per rate (the rate sweep):", ""]
-    lines += _table(["rate (Hz)", "gain scale S", "continuous crossover (Hz)",
-                     "fs / crossover"],
-                    [[rate, s, s * study.crossover_hz, rate / (s * study.crossover_hz)]
-                     for rate, s in rate_rows])
-    lines += [""]
-    lines += ["Critical rate against gain scale (linear, ARSTC): the boundary of "
-              "`digital_stability_boundary.png`.", ""]
-    lines += _table(["gain scale", "delay 0 (Hz)", "delay 1 (Hz)"], [
+    doc.para("Gains the rule allows per rate (the rate sweep):")
+    doc.table(["rate (Hz)", "gain scale S", "continuous crossover (Hz)", "fs / crossover"],
+              [[rate, s, s * study.crossover_hz, rate / (s * study.crossover_hz)]
+               for rate, s in rate_rows])
+    doc.para("Critical rate against gain scale (linear, ARSTC): the boundary of "
+             "`digital_stability_boundary.png`.")
+    doc.table(["gain scale", "delay 0 (Hz)", "delay 1 (Hz)"], [
         [s, *[next(r["critical_rate_linear_hz"] for r in study.boundary
                    if r["gain_scale"] == s and r["delay_samples"] == d) for d in (0, 1)]]
         for s in sorted({r["gain_scale"] for r in study.boundary})])
-    lines += [""]
 
-    lines += ["## Sweeps", "",
-              f"From the realistic configuration, one thing changed at a time; positioning "
-              f"command on the road, {meta['T_sweep']:g} s. Ae per axis (mrad), the largest "
-              "commanded voltage (the voltage the controller needs), the share of samples "
-              "at the limit. Failed: the loop went unstable (cause in `sweeps.csv`).", ""]
+
+def _sweep_row(r):
+    if r["status"] != "ok":
+        return [r["value"], r["controller"], "failed", "-", "-", "-", "-"]
+    return [r["value"], r["controller"], r["Ae_h"], r["Ae_a"], max(r["Me_h"], r["Me_a"]),
+            max(r["uh_cmd_max"], r["ua_cmd_max"]), f"{100 * r['saturated_fraction']:.1f} %"]
+
+
+def _render_sweeps(doc, study):
+    doc.heading("Sweeps")
+    doc.para(f"From the realistic configuration, one thing changed at a time; positioning "
+             f"command on the road, {study.meta['T_sweep']:g} s. Ae per axis (mrad), the "
+             "largest commanded voltage (the voltage the controller needs), the share of "
+             "samples at the limit. Failed: the loop went unstable (cause in `sweeps.csv`).")
     for name, title in _SWEEP_TITLES.items():
-        rows = []
-        for r in (r for r in study.sweeps if r["sweep"] == name):
-            if r["status"] != "ok":
-                rows.append([r["value"], r["controller"], "failed", "-", "-", "-", "-"])
-                continue
-            rows.append([r["value"], r["controller"], r["Ae_h"], r["Ae_a"],
-                         max(r["Me_h"], r["Me_a"]), max(r["uh_cmd_max"], r["ua_cmd_max"]),
-                         f"{100 * r['saturated_fraction']:.1f} %"])
-        lines += [f"### {title}", ""]
-        lines += _table(["value", "controller", "Ae h", "Ae a", "max Me", "max |u_cmd| (V)",
-                         "at limit"], rows)
-        lines += [""]
+        doc.heading(title, 3)
+        doc.table(["value", "controller", "Ae h", "Ae a", "max Me", "max |u_cmd| (V)",
+                   "at limit"], [_sweep_row(r) for r in study.sweeps if r["sweep"] == name])
 
-    lines += ["## The paper's tables under the realistic implementation", "",
-              f"Both commands on the road, {meta['T_claims']:g} s, {_configuration(base, study.base_scale)}. "
-              "Ours beside the paper's (mrad).", ""]
+
+def _render_tables(doc, study):
+    doc.heading("The paper's tables under the realistic implementation")
+    doc.para(f"Both commands on the road, {study.meta['T_claims']:g} s, "
+             f"{_configuration(study.base, study.base_scale)}. Ours beside the paper's (mrad).")
     for number, table in study.tables().items():
         reference, axis = TABLE_RUNS[number]
-        lines += [f"Table {number} ({reference}, {AXES[axis]} axis):", ""]
-        lines += _table(["controller", "Me", "Ae", "Se", "paper Me", "paper Ae", "paper Se"],
-                        [[c, *table[c], *PAPER_TABLES[number][c]] for c in CONTROLLERS])
-        lines += [""]
+        doc.para(f"Table {number} ({reference}, {AXES[axis]} axis):")
+        doc.table(["controller", "Me", "Ae", "Se", "paper Me", "paper Ae", "paper Se"],
+                  [[c, *table[c], *PAPER_TABLES[number][c]] for c in CONTROLLERS])
 
-    lines += ["## The paper's claims, re-checked", "",
-              f"'tie' means the deciding difference is below {TIE:.0%}."]
-    lines += [""] + _table(["claim", "paper's numbers", "ours", "detail"], [
-        [c["claim"], {True: "yes", False: "no", None: "figures"}[c["paper"]], c["ours"],
-         c["detail"]] for c in study.claims])
-    lines += ["", "## Not modelled", "",
-              "The quantities here come from the realistic configuration's choices, which "
-              "are stated in `tceas_ctrl.digital.design`. "
-              "Current loops and the amplifier's bandwidth, encoder interpolation errors, "
-              "structural modes, backlash and the co-simulation's multibody effects; the "
-              "linear analysis takes exact angles and an inactive voltage limit.", ""]
-    return lines
+
+def _render_claims(doc, study):
+    doc.heading("The paper's claims, re-checked")
+    doc.para(f"'tie' means the deciding difference is below {TIE:.0%}.")
+    doc.table(["claim", "paper's numbers", "ours", "detail"],
+              [[c["claim"], {True: "yes", False: "no", None: "figures"}[c["paper"]], c["ours"],
+                c["detail"]] for c in study.claims])
+    doc.heading("Not modelled")
+    doc.para("The quantities here come from the realistic configuration's choices, which "
+             "are stated in `tceas_ctrl.digital.design`. Current loops and the amplifier's "
+             "bandwidth, encoder interpolation errors, structural modes, backlash and the "
+             "co-simulation's multibody effects; the linear analysis takes exact angles and "
+             "an inactive voltage limit.")
+
+
+def render_digital_report(study):
+    """The report as a :class:`~tceas_ctrl.reporting.Document`, computing nothing.
+
+    Parameters
+    ----------
+    study : DigitalStudy
+        From :func:`~tceas_ctrl.digital.run_study`.
+
+    Returns
+    -------
+    tceas_ctrl.reporting.Document
+        ``.markdown()`` is ``digital_report.md``.
+    """
+    doc = Document()
+    for section in (_render_header, _render_answer, _render_stability, _render_design_rule,
+                    _render_sweeps, _render_tables, _render_claims):
+        section(doc, study)
+    return doc
 
 
 def write_report(study, out_dir):
-    """Write ``digital_report.md``; return its path."""
+    """Write ``digital_report.md``.
+
+    Parameters
+    ----------
+    study : DigitalStudy
+    out_dir : str or pathlib.Path
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
     path = Path(out_dir) / "digital_report.md"
-    path.write_text("\n".join(render_report(study)) + "\n")
+    path.write_text(render_digital_report(study).markdown())
     return path
