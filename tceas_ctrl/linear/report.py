@@ -37,11 +37,6 @@ def _write_csv(path, rows):
         writer.writerows(rows)
 
 
-def _short(x):
-    """``1e-07`` as ``1e-7``."""
-    return f"{x:g}".replace("e-0", "e-").replace("e+0", "e+")
-
-
 def _point_label(p):
     return "(" + ", ".join(f"{v:g}" for v in p) + ")"
 
@@ -65,17 +60,13 @@ def _margin_cells(row):
             _f(row.zoh_rate / 1e3), f"lower GM {noise}" if noise else ""]
 
 
-def _peak_cell(value, name, r):
-    return _f(value) + (" (end)" if name in r.at_edge else "")
-
-
 def _robustness_cells(row):
     r = row.robustness
     if not r.stable:
         return ["-"] * 6 + ["unstable: no margins (see the margin table)"]
-    return [_peak_cell(r.ms, "ms", r), _peak_cell(r.mt, "mt", r),
-            _peak_cell(r.disk_alpha, "disk", r),
-            f"[{_f(r.disk_gain[0])}, {_f(r.disk_gain[1])}]", _f(r.disk_phase),
+    peaks = [_f(v) + (" (end)" if name in r.at_edge else "")     # a supremum at the grid's end
+             for name, v in (("ms", r.ms), ("mt", r.mt), ("disk", r.disk_alpha))]
+    return [*peaks, f"[{_f(r.disk_gain[0])}, {_f(r.disk_gain[1])}]", _f(r.disk_phase),
             _f(r.bandwidth / (2 * math.pi)), ""]
 
 
@@ -116,12 +107,12 @@ def _merged_note(a):
                 "linearization's resolution: both are printed.")
     tolerances = [r.tolerance for r in a.rows(other="open")]
     largest = max(r.difference for r in merged)
+    steps = [f"{x:g}".replace("e-0", "e-") for x in RESOLUTION_STEPS]       # 1e-7, not 1e-07
     return (f"'closed = open': the loop transfer with the other axis open equals the one with "
             f"it closed to within the linearization's resolution, so one row stands for both "
             f"({len(merged)} of {len(a.rows(other='open'))} pairs). The resolution is computed "
             "at each point: the largest relative change of L over the grid between "
-            f"finite-difference steps {_short(RESOLUTION_STEPS[0])} and "
-            f"{_short(RESOLUTION_STEPS[1])} (here {_f(min(tolerances), 2)} to "
+            f"finite-difference steps {steps[0]} and {steps[1]} (here {_f(min(tolerances), 2)} to "
             f"{_f(max(tolerances), 2)}); "
             + ("the merged pairs are identical." if largest == 0 else
                f"the merged pairs differ by at most {_f(largest, 2)} (relative)."))

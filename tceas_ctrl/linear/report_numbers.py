@@ -387,7 +387,7 @@ def _sampled_row(cfg, rate, delay):
 
 
 def _continuous_at_rest(cfg, loops):
-    """The continuous margins beside the sampled rows: the loop rows' own if at a point."""
+    """The continuous margins beside the sampled rows: the rows' own if that point was analysed."""
     rest = (float(cfg.points[0][0]), float(cfg.points[0][1]), 0.0, 0.0)
     continuous = {at: next((r.margins for r in loops if r.point == rest and r.break_at == at
                             and r.other == "closed"), None) for at in ("uh", "ua")}
