@@ -160,6 +160,9 @@ def _render_claims(doc, study):
     doc.table(["claim", "paper's numbers", "ours", "detail"],
               [[c["claim"], {True: "yes", False: "no", None: "figures"}[c["paper"]], c["ours"],
                 c["detail"]] for c in study.claims])
+
+
+def _render_not_modelled(doc, study):
     doc.heading("Not modelled")
     doc.para("The quantities here come from the realistic configuration's choices, which "
              "are stated in `tceas_ctrl.digital.design`. Current loops and the amplifier's "
@@ -183,7 +186,7 @@ def render_digital_report(study):
     """
     doc = Document()
     for section in (_render_header, _render_answer, _render_stability, _render_design_rule,
-                    _render_sweeps, _render_tables, _render_claims):
+                    _render_sweeps, _render_tables, _render_claims, _render_not_modelled):
         section(doc, study)
     return doc
 
