@@ -326,7 +326,7 @@ def digital_study(out, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=
         ``study`` (the :class:`DigitalStudy`), ``files``, ``wall`` (s).
     """
     from .figures import write_figures
-    from .report import write_report
+    from .report import write_digital_report
 
     start = time.perf_counter()
     out = prepare(out, command)
@@ -353,7 +353,7 @@ def digital_study(out, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=
     files += write_figures(study, out)
     study.meta["command"] = command
     study.meta["wall_before_report"] = time.perf_counter() - start
-    files.append(write_report(study, out).name)
+    files.append(write_digital_report(study, out).name)
     finish(out, files)
     return {"study": study, "files": files, "wall": time.perf_counter() - start}
 

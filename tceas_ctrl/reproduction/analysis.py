@@ -359,7 +359,7 @@ class Difference:
 class ReportNumbers:
     """Every number the reproduction report states, computed from the runs.
 
-    :func:`analyse_report` fills it; :func:`render_report` only formats it.
+    :func:`analyse_report` fills it; :func:`~tceas_ctrl.reproduction.report.render_reproduction_report` only formats it.
     Errors in mrad unless named otherwise, times in s, torques in N m.
     """
 

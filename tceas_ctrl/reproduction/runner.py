@@ -11,7 +11,7 @@ from ..simulation import DEFAULT_SOLVER
 from .analysis import critical_rates
 from .figures import figure_runs, save_figure
 from .paper import CONTROLLERS, FIGURES, PAPER_TABLES, REFERENCES
-from .report import write_comparison, write_report, write_tables
+from .report import write_comparison, write_reproduction_report, write_tables
 from .runs import RunSpec, execute
 
 __all__ = ["reproduce", "study_specs"]
@@ -168,7 +168,7 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
     meta["runs"] = len(results)
     meta["sim_wall"] = sum(r.wall_time for r in results.values())
     meta["wall"] = time.perf_counter() - start
-    files.append(write_report(results, out, meta, rates=rates).name)
+    files.append(write_reproduction_report(results, out, meta, rates=rates).name)
     finish(out, files, seed=seed, T=T, road_class=road_class)
     end = time.perf_counter()
     timings.update(report=end - report_start, wall=end - start)
