@@ -13,7 +13,8 @@ from .analysis import TIE, _METRICS, analyse_report, check_claims, figure_stem, 
 from .figures import scaled_unit
 from .paper import AXES, CONTROLLERS, FIGURES, PAPER_TABLES, TABLE_RUNS
 
-__all__ = ["write_tables", "write_comparison", "render_reproduction_report", "write_reproduction_report"]
+__all__ = ["write_tables", "write_comparison", "render_reproduction_report",
+           "write_reproduction_report"]
 
 
 def write_tables(results, out_dir, scenario="road"):
