@@ -393,14 +393,6 @@ class JitLoop:
         sources = self._source_values
         return lambda t, x: rhs(t, x, inputs, sources(t), P, cache)
 
-    def rhs(self, t, x, u=None):
-        """State derivative at ``(t, x)`` with inputs `u` (zero if omitted), shape (nstates,)."""
-        x = np.ascontiguousarray(x, dtype=float).reshape(-1)
-        if x.size != self.program.nstates:
-            raise ValueError(f"x has {x.size} values: {self.program.name!r} has "
-                             f"{self.program.nstates} states")
-        return self.function(u)(float(t), x)
-
     def __repr__(self):
         return f"<JitLoop {self.program.name!r}: {' -> '.join(self.program.order)}>"
 
