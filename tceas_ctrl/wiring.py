@@ -141,18 +141,12 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     >>> loop.state_labels[:4]
     ['plant_qh', 'plant_qa', 'plant_wh', 'plant_wa']
     """
-    variant, plant_params, model, shape, disturbances = _common_parts(
-        controller, disturbance, name, plant_params, friction_params, controller_model,
-        controller_friction, gains, adaptation_params)
+    variant, plant_params, model, shape, disturbances, friction, hull, summed = _common_parts(
+        controller, disturbance, friction, name, plant_params, friction_params, controller_model,
+        controller_friction, gains, adaptation_params, sum_disturbances)
     ref = _reference(reference)
-    if friction is None:
-        friction = tanh_friction_block(friction_params)
-    _check_block("friction", friction, FRICTION_TORQUES)
-
     blocks = [plant_block(plant_params)]
-    outputs = list(LOOP_OUTPUTS)
-    # hull motion, if a vehicle is in the loop
-    outputs += [s for b in disturbances for s in b.output_labels if s.startswith("hull_")]
+    outputs = list(LOOP_OUTPUTS) + hull
     if variant.adaptive:
         blocks.append(adaptation_block(adaptation_params, controller_model=model,
                                        controller_friction=shape))
@@ -160,9 +154,7 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     blocks += [friction, *disturbances, ref,
                controller_block(variant, gains, controller_model=model,
                                 controller_friction=shape, adaptation_params=adaptation_params)]
-
-    _check_names(blocks)
-    _check_provided(blocks, summed=_summed(sum_disturbances, disturbances))
+    _check_provided(blocks, summed=summed)
     return ct.interconnect(blocks, inputs=[], outputs=outputs,
                            name=name or f"{variant.name}_loop")
 
@@ -250,25 +242,18 @@ def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, 
     (0.0002, ['uh', 'ua'])
     """
     digital = instance_or_default("digital", digital, DigitalParams)
-    variant, plant_params, model, shape, disturbances = _common_parts(
-        controller, disturbance, name, plant_params, friction_params, controller_model,
-        controller_friction, gains, adaptation_params)
+    variant, plant_params, model, shape, disturbances, friction, hull, summed = _common_parts(
+        controller, disturbance, friction, name, plant_params, friction_params, controller_model,
+        controller_friction, gains, adaptation_params, sum_disturbances)
     Ts = digital.Ts
     ref = _reference(reference, dt=Ts)
     if ref.dt != Ts:
         raise ValueError(f"reference block {ref.name!r} has dt = {ref.dt!r}: the digital "
                          f"controller runs at Ts = {Ts!r}")
-    if friction is None:
-        friction = tanh_friction_block(friction_params)
-    _check_block("friction", friction, FRICTION_TORQUES)
-
     cont_blocks = [plant_block(plant_params), friction, *disturbances]
-    _check_names(cont_blocks)
-    _check_provided(cont_blocks, external=CONTROL_INPUTS,
-                    summed=_summed(sum_disturbances, disturbances))
-    outputs = list(CONTINUOUS_OUTPUTS) + [s for b in disturbances for s in b.output_labels
-                                          if s.startswith("hull_")]
-    continuous = ct.interconnect(cont_blocks, inputs=list(CONTROL_INPUTS), outputs=outputs,
+    _check_provided(cont_blocks, external=CONTROL_INPUTS, summed=summed)
+    continuous = ct.interconnect(cont_blocks, inputs=list(CONTROL_INPUTS),
+                                 outputs=list(CONTINUOUS_OUTPUTS) + hull,
                                  name=f"{name or variant.name}_continuous")
 
     dig_blocks = [ref, encoder_block(digital), speed_estimator_block(digital),
@@ -282,7 +267,6 @@ def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, 
                                                    controller_friction=shape, digital=digital))
         outputs += THETA_HAT
     dig_blocks += [delay_block(digital), voltage_limit_block(digital)]
-    _check_names(dig_blocks)
     _check_provided(dig_blocks, external=PLANT_STATES)
     inputs = [s for s in PLANT_STATES if any(s in b.input_labels for b in dig_blocks)]
     digital_diagram = ct.interconnect(dig_blocks, inputs=inputs, outputs=outputs,
@@ -291,9 +275,12 @@ def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, 
                        name or f"{variant.name}_sampled_loop")
 
 
-def _common_parts(controller, disturbance, name, plant_params, friction_params, controller_model,
-                  controller_friction, gains=None, adaptation_params=None):
-    """Checked ``(variant, plant_params, model, shape, disturbances)`` of a loop."""
+def _common_parts(controller, disturbance, friction, name, plant_params, friction_params,
+                  controller_model, controller_friction, gains, adaptation_params,
+                  sum_disturbances):
+    """Checked ``(variant, plant_params, model, shape, disturbances, friction, hull, summed)``:
+    the friction block (tanh by default), the ``hull_*`` outputs, the signals that may be summed.
+    """
     variant = controller if isinstance(controller, Variant) else VARIANTS[
         check_choice("controller", controller, tuple(VARIANTS))]
     if gains is not None and not variant.nonlinear_robust and gains.robust != "linear":
@@ -330,7 +317,16 @@ def _common_parts(controller, disturbance, name, plant_params, friction_params, 
     if missing:
         names = ", ".join(repr(b.name) for b in disturbances)
         raise ValueError(f"disturbance block {names} lacks the output(s) {missing}")
-    return variant, plant_params, model, shape, disturbances
+    if friction is None:
+        friction = tanh_friction_block(friction_params)
+    _check_block("friction", friction, FRICTION_TORQUES)
+    if not isinstance(sum_disturbances, bool):
+        raise TypeError(f"sum_disturbances = {sum_disturbances!r} is not allowed: must be True "
+                        "or False")
+    hull = [s for b in disturbances for s in b.output_labels if s.startswith("hull_")]
+    summed = {"signals": DISTURBANCE_TORQUES if sum_disturbances else (),
+              "blocks": {b.name for b in disturbances}}
+    return variant, plant_params, model, shape, disturbances, friction, hull, summed
 
 
 def _reference(reference, dt=0):
@@ -347,24 +343,13 @@ def _reference(reference, dt=0):
     return reference_block(reference, dt=dt)
 
 
-def _check_names(blocks):
+def _check_provided(blocks, external=(), summed=None):
+    """Distinct block names, one source per signal (but `summed`), every input provided."""
     names = [b.name for b in blocks]
     duplicated = sorted({n for n in names if names.count(n) > 1})
     if duplicated:
         raise ValueError(f"block name(s) {duplicated} appear twice in the loop {names}: "
                          "give the blocks distinct names")
-
-
-def _summed(sum_disturbances, disturbances):
-    """The signals that may have several sources: the disturbance torques, if asked."""
-    if not isinstance(sum_disturbances, bool):
-        raise TypeError(f"sum_disturbances = {sum_disturbances!r} is not allowed: must be True "
-                        "or False")
-    return {"signals": DISTURBANCE_TORQUES if sum_disturbances else (),
-            "blocks": {b.name for b in disturbances}}
-
-
-def _check_provided(blocks, external=(), summed=None):
     summed = summed or {"signals": (), "blocks": set()}
     drivers = {}
     for b in blocks:
