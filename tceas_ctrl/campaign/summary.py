@@ -16,13 +16,13 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from scipy.stats import rankdata
+
+from ..reproduction.analysis import TIE
 
 __all__ = ["summarize", "write_summary", "TIE"]
 
 _METRICS = ("Me_h", "Ae_h", "Se_h", "Me_a", "Ae_a", "Se_a")
-#: Relative differences below this are ties: the metrics' numerical uncertainty
-#: (tightening every solver tolerance tenfold moves them by up to 0.14 %).
-TIE = 0.01
 _BOOTSTRAP = 2000
 
 
@@ -32,18 +32,10 @@ def _ok(rows, controller):
 
 def _spearman(x, y):
     """Spearman's rank correlation (ties by average rank); NaN for a constant input."""
-    def ranks(v):
-        order = np.argsort(v, kind="stable")
-        r = np.empty(len(v))
-        r[order] = np.arange(len(v))
-        for value in np.unique(v):          # average the ranks of ties
-            tied = v == value
-            r[tied] = r[tied].mean()
-        return r
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     if x.size < 3 or np.ptp(x) == 0 or np.ptp(y) == 0:
         return float("nan")
-    return float(np.corrcoef(ranks(x), ranks(y))[0, 1])
+    return float(np.corrcoef(rankdata(x) - 1, rankdata(y) - 1)[0, 1])
 
 
 def summarize(spec, rows):
