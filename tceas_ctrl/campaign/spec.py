@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._validation import MAX_GRID_POINTS
-from ..params import DigitalParams, FrictionParams, PlantParams
+from ..params import DigitalParams, PlantParams
 
 __all__ = ["CampaignSpec", "Distribution", "DEFAULT_SPEC", "load_spec", "SpecError"]
 
@@ -67,6 +67,9 @@ DEFAULT_SPEC = {
 _CONTROLLERS = ("ARSTC", "ARSC", "ARC")
 _PLANT_FIELDS = tuple(f.name for f in dataclasses.fields(PlantParams))
 _FRICTION_FIELDS = ("fs1", "fs2", "fs3", "fc1", "fc2", "fb1")
+#: The arguments of each distribution (``mean`` of ``normal`` is optional).
+_ARGS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "choice": ("values",),
+         "integers": ("low", "high"), "fixed": ("value",)}
 
 
 class SpecError(ValueError):
@@ -96,14 +99,12 @@ class Distribution:
             raise SpecError(f"{where} = {data!r} is not allowed: must be a table with 'dist' "
                             "('uniform', 'normal', 'choice', 'integers' or 'fixed')")
         kind = data["dist"]
-        keys = {"uniform": ("low", "high"), "normal": ("std",), "choice": ("values",),
-                "integers": ("low", "high"), "fixed": ("value",)}
-        if kind not in keys:
+        if kind not in _ARGS:
             raise SpecError(f"{where}.dist = {kind!r} is not allowed: must be one of "
-                            + ", ".join(map(repr, keys)))
-        allowed = set(keys[kind]) | {"dist"} | ({"mean"} if kind == "normal" else set())
+                            + ", ".join(map(repr, _ARGS)))
+        allowed = set(_ARGS[kind]) | {"dist"}
         unknown = sorted(set(data) - allowed)
-        missing = [k for k in keys[kind] if k not in data]
+        missing = [k for k in _ARGS[kind] if k not in data and k != "mean"]
         if unknown or missing:
             raise SpecError(f"{where}: {kind} takes {sorted(allowed - {'dist'})}; unknown "
                             f"{unknown}, missing {missing}")
@@ -142,10 +143,8 @@ class Distribution:
         return self.args[0]
 
     def to_dict(self):
-        names = {"uniform": ("low", "high"), "normal": ("mean", "std"), "choice": ("values",),
-                 "integers": ("low", "high"), "fixed": ("value",)}[self.dist]
         values = (list(self.args),) if self.dist == "choice" else self.args
-        return {"dist": self.dist, **dict(zip(names, values))}
+        return {"dist": self.dist, **dict(zip(_ARGS[self.dist], values))}
 
 
 def _check_quantity(name, dist):
@@ -286,8 +285,3 @@ def load_spec(path=None, **overrides):
     except (ValueError, ImportError) as exc:
         raise SpecError(f"spec file {str(path)!r} cannot be read: {exc}") from None
     return CampaignSpec.from_dict(data, **overrides)
-
-
-# the friction fields a spec may vary, for the runner
-FRICTION_FIELDS = _FRICTION_FIELDS
-del FrictionParams
