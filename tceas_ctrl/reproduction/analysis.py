@@ -46,11 +46,12 @@ def _compare(a, b):
     return -1 if a < b else 1
 
 
-def _verdict(outcomes):
-    """'yes' if every comparison holds, 'tie' if none fails but some tie, else 'no'."""
-    if any(o is False for o in outcomes):
+def _verdict(pairs):
+    """'yes' if every ``a < b`` beyond TIE, 'tie' if none fails but some tie, else 'no'."""
+    outcomes = [_compare(a, b) for a, b in pairs]
+    if 1 in outcomes:
         return "no"
-    return "tie" if any(o is None for o in outcomes) else "yes"
+    return "tie" if 0 in outcomes else "yes"
 
 
 def _order(values):
@@ -187,56 +188,49 @@ def check_claims(results, scenario="road"):
         the 1 % numerical uncertainty :data:`TIE`), ``detail``.
     """
     claims = []
+    tables = {n: table_rows(results, n, scenario) for n in TABLE_RUNS}
     # 1. ordering of the controllers in every table, per metric
-    for number in TABLE_RUNS:
-        ours, paper = table_rows(results, number, scenario), PAPER_TABLES[number]
+    for number, ours in tables.items():
+        paper = PAPER_TABLES[number]
         for k, metric in enumerate(_METRICS):
             o = {c: ours[c][k] for c in CONTROLLERS}
             p = {c: paper[c][k] for c in CONTROLLERS}
-            outcomes = [{-1: True, 0: None, 1: False}[_compare(o["ARSTC"], o[c])]
-                        for c in ("ARSC", "ARC")]
             claims.append({
                 "claim": f"Table {number} {metric}: ARSTC is the best of the three",
-                "paper": min(p, key=p.get) == "ARSTC", "ours": _verdict(outcomes),
+                "paper": min(p, key=p.get) == "ARSTC",
+                "ours": _verdict([(o["ARSTC"], o[c]) for c in ("ARSC", "ARC")]),
                 "detail": f"ours {_order(o)}; paper {_order(p)}"})
     # 2. friction compensation lowers the error: ARSTC below ARSC everywhere
-    for number in TABLE_RUNS:
-        ours, paper = table_rows(results, number, scenario), PAPER_TABLES[number]
-        outcomes = [{-1: True, 0: None, 1: False}[_compare(ours["ARSTC"][k], ours["ARSC"][k])]
-                    for k in range(3)]
-        ratio = [ours["ARSTC"][k] / ours["ARSC"][k] for k in range(3)]
+    for number, ours in tables.items():
+        paper = PAPER_TABLES[number]
         claims.append({
             "claim": f"Table {number}: friction compensation lowers Me, Ae and Se "
                      "(ARSTC < ARSC)",
             "paper": all(paper["ARSTC"][k] < paper["ARSC"][k] for k in range(3)),
-            "ours": _verdict(outcomes),
+            "ours": _verdict(zip(ours["ARSTC"], ours["ARSC"])),
             "detail": "ours ARSTC/ARSC = " + ", ".join(
-                f"{m} {r:.6f}" for m, r in zip(_METRICS, ratio))})
+                f"{m} {a / b:.6f}" for m, a, b in zip(_METRICS, ours["ARSTC"], ours["ARSC"]))})
     # 3. ARC worst in Me and Ae
-    for number in TABLE_RUNS:
-        ours, paper = table_rows(results, number, scenario), PAPER_TABLES[number]
-        outcomes = [{1: True, 0: None, -1: False}[_compare(ours["ARC"][k], ours[c][k])]
-                    for k in range(2) for c in ("ARSTC", "ARSC")]
-        ratio = ours["ARC"][0] / ours["ARSTC"][0]
+    for number, ours in tables.items():
+        paper = PAPER_TABLES[number]
         claims.append({
             "claim": f"Table {number}: ARC has the largest Me and Ae",
             "paper": all(max(CONTROLLERS, key=lambda c: paper[c][k]) == "ARC"
                          for k in range(2)),
-            "ours": _verdict(outcomes),
-            "detail": f"ours ARC/ARSTC Me {ratio:.3f}; paper "
+            "ours": _verdict([(ours[c][k], ours["ARC"][k]) for k in range(2)
+                              for c in ("ARSTC", "ARSC")]),
+            "detail": f"ours ARC/ARSTC Me {ours['ARC'][0] / ours['ARSTC'][0]:.3f}; paper "
                       f"{paper['ARC'][0] / paper['ARSTC'][0]:.3f}"})
     # 4. chattering: ARSTC's inputs vary less than ARSC's
     for reference in REFERENCES:
         arstc, arsc = (results[(scenario, reference, c)].extra for c in ("ARSTC", "ARSC"))
-        outcomes = [{-1: True, 0: None, 1: False}[_compare(arstc[f"{u}_variation"],
-                                                           arsc[f"{u}_variation"])]
-                    for u in ("uh", "ua")]
-        ratios = [arstc[f"{u}_variation"] / arsc[f"{u}_variation"] for u in ("uh", "ua")]
+        pairs = [(arstc[f"{u}_variation"], arsc[f"{u}_variation"]) for u in ("uh", "ua")]
         claims.append({
             "claim": f"{reference}: ARSTC's control inputs chatter less than ARSC's "
                      "(total variation per second)",
-            "paper": None, "ours": _verdict(outcomes),
-            "detail": f"ARSTC/ARSC: uh {ratios[0]:.6f}, ua {ratios[1]:.6f}"})
+            "paper": None, "ours": _verdict(pairs),
+            "detail": f"ARSTC/ARSC: uh {pairs[0][0] / pairs[0][1]:.6f}, "
+                      f"ua {pairs[1][0] / pairs[1][1]:.6f}"})
     # 5. bounded inputs
     for reference in REFERENCES:
         peaks = {c: (results[(scenario, reference, c)].extra["uh_max"],
@@ -254,17 +248,16 @@ def check_claims(results, scenario="road"):
                    "ours": "yes" if box["inside"] else "no", "detail": _bounds_detail(box)})
     # 7. servo tracking is less accurate than positioning
     for axis, (pos, servo) in {"h": (1, 3), "a": (2, 4)}.items():
-        ours_p, ours_s = table_rows(results, pos, scenario), table_rows(results, servo, scenario)
+        ours_p, ours_s = tables[pos], tables[servo]
         paper_ok = all(PAPER_TABLES[servo][c][1] > PAPER_TABLES[pos][c][1] for c in CONTROLLERS)
-        outcomes = [{1: True, 0: None, -1: False}[_compare(ours_s[c][1], ours_p[c][1])]
-                    for c in CONTROLLERS]
         claims.append({
             "claim": f"{AXES[axis]} axis: servo errors (Ae) exceed positioning errors",
-            "paper": paper_ok, "ours": _verdict(outcomes),
+            "paper": paper_ok,
+            "ours": _verdict([(ours_p[c][1], ours_s[c][1]) for c in CONTROLLERS]),
             "detail": "ours Ae servo/positioning: " + ", ".join(
                 f"{c} {ours_s[c][1] / ours_p[c][1]:.3g}" for c in CONTROLLERS)})
     # 8. peak positioning errors below 0.5 mrad on the road (the paper: class E)
-    peak = max(table_rows(results, n, scenario)["ARSTC"][0] for n in (1, 2))
+    peak = max(tables[n]["ARSTC"][0] for n in (1, 2))
     claims.append({"claim": "ARSTC's peak positioning error stays below 0.5 mrad on the "
                             "road", "paper": True,
                    "ours": "yes" if peak < 0.5 else "no",
@@ -470,36 +463,32 @@ def largest_difference(results, scenario, reference, name, a="ARSTC", b="ARSC"):
     return float(np.max(np.abs(x - y))), float(np.max(np.abs(x)))
 
 
+def _figure_signals(kind, axis):
+    """``(signal, unit)`` of the ARSTC - ARSC panels of a figure of `kind`."""
+    return {"errors": ((f"z1{axis}", "rad"),), "inputs": (("uh", "V"), ("ua", "V"))}.get(kind, ())
+
+
+def _twin(number):
+    """The positioning figure of the kind and axis of figure `number`."""
+    kind, _, axis, _ = FIGURES[number]
+    return next(n for n, f in FIGURES.items() if f[:3] == (kind, "positioning", axis))
+
+
 def _coincidence(results, scenario):
     """ARSTC - ARSC in every signal of the error and input figures."""
-    rows = []
-    for number, (kind, reference, axis, _) in FIGURES.items():
-        names = {"errors": (f"z1{axis}",), "inputs": ("uh", "ua")}.get(kind, ())
-        for name in names:
-            largest, peak = largest_difference(results, scenario, reference, name)
-            rows.append(Difference(f"{number}", name, largest, peak,
-                                   "rad" if name.startswith("z1") else "V"))
-    return rows
+    return [Difference(f"{number}", name, *largest_difference(results, scenario, reference, name),
+                       unit) for number, (kind, reference, axis, _) in FIGURES.items()
+            for name, unit in _figure_signals(kind, axis)]
 
 
 def _servo_vs_positioning(results, scenario):
     """Figures 13-15 against 6, 7 and 10: servo minus positioning, ARSTC."""
-    rows = []
-    pairs = {"errors": {}, "inputs": {}}
-    for number, (kind, reference, axis, _) in FIGURES.items():
-        if kind in pairs:
-            pairs[kind].setdefault(axis, {})[reference] = number
-    for kind, by_axis in pairs.items():
-        for axis, numbers in by_axis.items():
-            names = (f"z1{axis}",) if kind == "errors" else ("uh", "ua")
-            for name in names:
-                pos = results[(scenario, "positioning", "ARSTC")].signal(name)
-                servo = results[(scenario, "servo", "ARSTC")].signal(name)
-                rows.append(Difference(f"{numbers['servo']} vs {numbers['positioning']}", name,
-                                       float(np.max(np.abs(servo - pos))),
-                                       float(np.max(np.abs(pos))),
-                                       "rad" if name.startswith("z1") else "V"))
-    return rows
+    pos, servo = (results[(scenario, r, "ARSTC")] for r in REFERENCES)
+    return [Difference(f"{number} vs {_twin(number)}", name,
+                       float(np.max(np.abs(servo.signal(name) - pos.signal(name)))),
+                       float(np.max(np.abs(pos.signal(name)))), unit)
+            for number, (kind, reference, axis, _) in FIGURES.items() if reference == "servo"
+            for name, unit in _figure_signals(kind, axis)]
 
 
 def _command_gap(results, scenario, switch):
@@ -598,8 +587,7 @@ def analyse_report(results, meta, scenario="road", rates=None):
     paper_Me = PAPER_TABLES[1]["ARSTC"][0]
     accel = paper_Me * 1e-3 * loop["h"]["k1"] * loop["h"]["kz"]
     estimates = _estimate_rows(results, scenario, loop, operating_point)
-    box = AdaptationParams()
-    theta_hat0 = tuple(box.theta_min if box.theta_hat0 is None else box.theta_hat0)
+    theta_hat0 = tuple(AdaptationParams().initial_estimate.tolist())
     ratios = [tables[n][c][k] / PAPER_TABLES[n][c][k]
               for n in TABLE_RUNS for c in CONTROLLERS for k in range(3)]
     ours_arc = [tables[n]["ARC"][0] / tables[n]["ARSTC"][0] for n in TABLE_RUNS]

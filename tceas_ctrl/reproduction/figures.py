@@ -21,7 +21,7 @@ from ..params import THETA_NAMES, FrictionParams
 from ..plotting import error_unit
 from ..signals.reference import PositioningReference, ServoReference
 from ..reporting import FIGURE_METADATA
-from .analysis import TIE, THETA_UNITS, _check_figure, figure_stem, largest_difference
+from .analysis import TIE, THETA_UNITS, _check_figure, _twin, figure_stem, largest_difference
 from .paper import CONTROLLERS, FIGURES
 
 __all__ = ["figure", "figure_size", "figure_runs", "save_figure", "save_figures",
@@ -216,9 +216,7 @@ def _servo_note(results, scenario, number):
     positioning = np.asarray(PositioningReference().evaluate_many(run.time), dtype=float)
     added = max(float(np.max(np.abs(run.signal(f"xd{a}") - positioning[i])))   # rows xdh, xda
                 for i, a in enumerate("ha"))
-    kind, _, axis, _ = FIGURES[number]
-    twin = next(n for n, (k, r, a, _) in FIGURES.items()
-                if (k, r, a) == (kind, "positioning", axis))
+    twin = _twin(number)
     if run.time[-1] <= servo.t_switch:
         return (f". The servo command is the positioning one over this run (its sine starts "
                 f"at t = {servo.t_switch:g} s), so this figure repeats figure {twin}.")
@@ -365,7 +363,5 @@ def write_figure(fig, out_dir, stem, formats=("png", "svg")):
 
 def save_figures(results, out_dir, scenario="road", formats=("png", "svg")):
     """Write figures 4-15 of `scenario` to `out_dir`; return the list of file names written."""
-    written = []
-    for number in FIGURES:
-        written += save_figure(number, results, out_dir, scenario, formats)
-    return written
+    return [name for number in FIGURES
+            for name in save_figure(number, results, out_dir, scenario, formats)]

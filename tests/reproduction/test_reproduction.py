@@ -146,7 +146,8 @@ def test_analytic_loop_matches_the_spec():
 
 def test_ties_and_orders():
     assert _compare(1.0, 1.005) == 0 and _compare(1.0, 1.2) == -1 and _compare(2, 1) == 1
-    assert _verdict([True, None]) == "tie" and _verdict([True, False]) == "no"
+    assert _verdict([(1.0, 2.0), (1.0, 1.005)]) == "tie" and _verdict([(1, 2), (2, 1)]) == "no"
+    assert _verdict([(1.0, 2.0), (3.0, 4.0)]) == "yes"
     assert _order({"A": 1.0, "B": 1.001, "C": 2.0}) == "A = B < C"
 
 
