@@ -35,13 +35,14 @@ def _slices(loop):
         u_index += block.ninputs
 
 
-def _rebuild(lin, inputs=None, keep=None, name=None):
-    """Copy a linear system, renaming or dropping inputs (outputs and states unchanged)."""
+def _rebuild(lin, inputs=None, keep=None, name=None, outputs=None):
+    """Copy a linear system, renaming or dropping inputs, keeping only `outputs` if given."""
     names = list(lin.input_labels)
     keep = list(range(len(names))) if keep is None else keep
+    rows = [lin.output_labels.index(s) for s in outputs] if outputs else slice(None)
     new = [(inputs or {}).get(names[j], names[j]) for j in keep]
-    return ct.ss(lin.A, lin.B[:, keep], lin.C, lin.D[:, keep], inputs=new,
-                 outputs=list(lin.output_labels), states=list(lin.state_labels),
+    return ct.ss(lin.A, lin.B[:, keep], lin.C[rows], lin.D[rows][:, keep], lin.dt, inputs=new,
+                 outputs=list(outputs or lin.output_labels), states=list(lin.state_labels),
                  name=name or lin.name)
 
 
@@ -114,11 +115,20 @@ def linear_loop(point, inputs=("dh", "da"), outputs=("qh", "qa", "z1h", "z1a", "
     return _interconnect(blocks, list(inputs), list(outputs), f"{point.loop.name}_linear")
 
 
-def _interconnect(blocks, inputs, outputs, name):
+def _interconnect(blocks, inputs, outputs, name, dt=0, sign=1.0):
+    """`blocks` wired by name as a plain StateSpace, its outputs multiplied by `sign`."""
     system = ct.interconnect(blocks, inputs=inputs, outputs=outputs, check_unused=False,
                              name=name)
-    return ct.ss(system.A, system.B, system.C, system.D, inputs=inputs, outputs=outputs,
-                 states=list(system.state_labels), name=name)
+    return ct.ss(system.A, system.B, sign * system.C, sign * system.D, dt, inputs=inputs,
+                 outputs=outputs, states=list(system.state_labels), name=name)
+
+
+def _broken(point, blocks, renames, inputs, outputs, name):
+    """``L``: the loop broken where the plant's inputs are renamed, negative feedback."""
+    blocks = linear_blocks(point) if blocks is None else blocks
+    plant = _by_role(point, blocks, "plant")
+    blocks = [_rebuild(plant, inputs=renames) if b is plant else b for b in blocks]
+    return _interconnect(blocks, inputs, outputs, name, sign=-1.0)
 
 
 def loop_transfer(point, at="uh", other="closed", blocks=None):
@@ -145,26 +155,16 @@ def loop_transfer(point, at="uh", other="closed", blocks=None):
         raise ValueError(f"at = {at!r} is not allowed: must be 'uh' or 'ua'")
     if other not in ("closed", "open"):
         raise ValueError(f"other = {other!r} is not allowed: must be 'closed' or 'open'")
-    blocks = linear_blocks(point) if blocks is None else blocks
-    plant = _by_role(point, blocks, "plant")
     renames = {at: f"{at}_in"}
     if other == "open":
         renames["ua" if at == "uh" else "uh"] = "held"
-    blocks = [_rebuild(plant, inputs=renames) if b is plant else b for b in blocks]
-    G = _interconnect(blocks, [f"{at}_in"], [at], f"L_{at}_{other}")
-    return ct.ss(G.A, G.B, -G.C, -G.D, inputs=[f"{at}_in"], outputs=[at],
-                 states=list(G.state_labels), name=f"L_{at}_{other}")
+    return _broken(point, blocks, renames, [f"{at}_in"], [at], f"L_{at}_{other}")
 
 
 def loop_transfer_matrix(point, blocks=None):
     """The 2x2 loop transfer broken at both plant inputs (inputs ``uh_in, ua_in``)."""
-    blocks = linear_blocks(point) if blocks is None else blocks
-    plant = _by_role(point, blocks, "plant")
-    blocks = [_rebuild(plant, inputs={"uh": "uh_in", "ua": "ua_in"}) if b is plant else b
-              for b in blocks]
-    G = _interconnect(blocks, ["uh_in", "ua_in"], ["uh", "ua"], "L_mimo")
-    return ct.ss(G.A, G.B, -G.C, -G.D, inputs=["uh_in", "ua_in"], outputs=["uh", "ua"],
-                 states=list(G.state_labels), name="L_mimo")
+    return _broken(point, blocks, {"uh": "uh_in", "ua": "ua_in"}, ["uh_in", "ua_in"],
+                   ["uh", "ua"], "L_mimo")
 
 
 def linear_plant(point, with_friction=True, blocks=None):

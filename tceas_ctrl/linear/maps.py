@@ -12,6 +12,9 @@ from .points import frozen_point
 
 __all__ = ["MarginMap", "margin_map", "friction_slope"]
 
+#: The margins of a row of :meth:`MarginMap.rows` (NaN where the loop has none).
+_MARGINS = ("gain_crossover", "phase_margin", "delay_margin", "gain_margin", "lower_gain_margin")
+
 
 @dataclass
 class MarginMap:
@@ -48,15 +51,9 @@ class MarginMap:
             for i, w in enumerate(self.speeds):
                 for j, q in enumerate(self.qh):
                     m = self.margins[at][i][j]
-                    valid = not m.note
                     out.append({"controller": self.controller, "break_at": at,
-                                "other_loop": self.other, "qh": q, "qa": self.qa,
-                                "speed": w,
-                                "gain_crossover": m.gain_crossover if valid else np.nan,
-                                "phase_margin": m.phase_margin if valid else np.nan,
-                                "delay_margin": m.delay_margin if valid else np.nan,
-                                "gain_margin": m.gain_margin if valid else np.nan,
-                                "lower_gain_margin": m.lower_gain_margin if valid else np.nan,
+                                "other_loop": self.other, "qh": q, "qa": self.qa, "speed": w,
+                                **{k: np.nan if m.note else getattr(m, k) for k in _MARGINS},
                                 "stable": m.stable, "note": m.note})
         return out
 
@@ -85,17 +82,15 @@ def margin_map(controller="ARSTC", qh=None, speeds=(0.0, 0.01, 0.1, 0.5), qa=0.6
     """
     qh = np.linspace(-0.1, 0.6, 8) if qh is None else np.asarray(qh, dtype=float)
     speeds = np.asarray(speeds, dtype=float)
-    result = MarginMap(controller, qh, speeds, float(qa), other,
-                       {"uh": [], "ua": []})
+    result = MarginMap(controller, qh, speeds, float(qa), other, {"uh": [], "ua": []})
     for w in speeds:
-        rows = {"uh": [], "ua": []}
+        for rows in result.margins.values():
+            rows.append([])
         for q in qh:
             point = frozen_point(controller, q, qa, w, w, **loop_kwargs)
             blocks = linear_blocks(point)
-            for at in ("uh", "ua"):
-                rows[at].append(loop_margins(loop_transfer(point, at, other, blocks)))
-        for at in rows:
-            result.margins[at].append(rows[at])
+            for at, rows in result.margins.items():
+                rows[-1].append(loop_margins(loop_transfer(point, at, other, blocks)))
     return result
 
 

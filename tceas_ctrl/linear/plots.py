@@ -119,22 +119,15 @@ def singular_values_figure(L, omega=None, title="MIMO singular values", fig=None
     omega = np.logspace(0, 6, 800) if omega is None else omega
     resp = ct.frequency_response(L, omega)
     H = resp.magnitude * np.exp(1j * resp.phase)          # (2, 2, n)
-    I = np.eye(H.shape[0])
-    sig = {"L": [], "S": [], "T": []}
-    for k in range(omega.size):
-        Lk = H[:, :, k]
-        S = np.linalg.inv(I + Lk)
-        for name, M in (("L", Lk), ("S", S), ("T", Lk @ S)):
-            sig[name].append(np.linalg.svd(M, compute_uv=False))
+    Lk = np.moveaxis(H, -1, 0)                             # (n, 2, 2)
+    S = np.linalg.inv(np.eye(H.shape[0]) + Lk)
     fig = fig if fig is not None else Figure(figsize=(7, 4.5), layout="constrained")
     ax = fig.subplots()
-    for name, style in (("L", "-"), ("S", "--"), ("T", ":")):
-        values = np.array(sig[name])
-        ax.loglog(omega, values[:, 0], style, color="tab:blue" if name == "L" else
-                  "tab:red" if name == "S" else "tab:green", label=f"sigma max {name}")
-        ax.loglog(omega, values[:, -1], style, lw=0.7,
-                  color="tab:blue" if name == "L" else "tab:red" if name == "S" else
-                  "tab:green", label=f"sigma min {name}")
+    for name, M, style, color in (("L", Lk, "-", "tab:blue"), ("S", S, "--", "tab:red"),
+                                  ("T", Lk @ S, ":", "tab:green")):
+        values = np.linalg.svd(M, compute_uv=False)
+        ax.loglog(omega, values[:, 0], style, color=color, label=f"sigma max {name}")
+        ax.loglog(omega, values[:, -1], style, lw=0.7, color=color, label=f"sigma min {name}")
     ax.axhline(1.0, color="k", lw=0.5)
     ax.set(xlabel="frequency (rad/s)", ylabel="singular value", title=title)
     ax.legend(fontsize=7, ncol=3)

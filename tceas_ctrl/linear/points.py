@@ -116,6 +116,13 @@ def static_equilibrium(qh, qa=0.0, plant_params=None, friction_params=None):
     return op
 
 
+def _ramp(qh, qa, wh, wa):
+    """``(q, w, reference)``: angles and speeds checked, the ramp ``x1d = q + w t`` through them."""
+    q = (as_real("qh", qh), as_real("qa", qa))
+    w = (as_real("wh", wh), as_real("wa", wa))
+    return q, w, CallableReference(lambda t: ((q[0] + w[0] * t, q[1] + w[1] * t), w, (0.0, 0.0)))
+
+
 def frozen_point(controller="ARSTC", qh=0.1, qa=0.6, wh=0.0, wa=0.0, label=None,
                  **loop_kwargs):
     """A closed-loop point at given angles and speeds, with zero tracking error.
@@ -138,13 +145,8 @@ def frozen_point(controller="ARSTC", qh=0.1, qa=0.6, wh=0.0, wa=0.0, label=None,
     -------
     LoopPoint
     """
-    q = (as_real("qh", qh), as_real("qa", qa))
-    w = (as_real("wh", wh), as_real("wa", wa))
-
-    def ramp(t):
-        return ((q[0] + w[0] * t, q[1] + w[1] * t), w, (0.0, 0.0))
-
-    loop = closed_loop(controller, CallableReference(ramp), **loop_kwargs)
+    q, w, ramp = _ramp(qh, qa, wh, wa)
+    loop = closed_loop(controller, ramp, **loop_kwargs)
     label = label or f"{controller} qh={q[0]:g} qa={q[1]:g} wh={w[0]:g} wa={w[1]:g}"
     return LoopPoint(loop, 0.0, initial_state(loop), label)
 

@@ -33,12 +33,13 @@ from dataclasses import dataclass, replace
 import control as ct
 import numpy as np
 
-from .._validation import as_real, check_range
+from .._validation import check_range
 from ..blocks import PLANT_STATES
 from ..params import DigitalParams, FrictionParams
-from ..signals.reference import CallableReference
 from ..wiring import blocks_by_role, sampled_initial_state, sampled_loop
+from .linearize import _interconnect, _rebuild
 from .margins import is_stable, loop_margins
+from .points import _ramp
 
 __all__ = ["SampledPoint", "sampled_point", "sampled_linear_loop", "sampled_poles",
            "sampled_loop_transfer", "sampled_margins", "critical_sample_rate",
@@ -92,15 +93,10 @@ def sampled_point(controller="ARSTC", digital=None, qh=0.1, qa=0.6, wh=0.0, wa=0
     -------
     SampledPoint
     """
-    q = (as_real("qh", qh), as_real("qa", qa))
-    w = (as_real("wh", wh), as_real("wa", wa))
-
-    def ramp(t):
-        return ((q[0] + w[0] * t, q[1] + w[1] * t), w, (0.0, 0.0))
-
+    q, w, ramp = _ramp(qh, qa, wh, wa)
     # the linear analysis takes exact angles: the encoder's rounding has no derivative
     digital = replace(digital or DigitalParams(), encoder_bits=None, encoder_noise=0.0)
-    loop = sampled_loop(controller, CallableReference(ramp), digital=digital, **loop_kwargs)
+    loop = sampled_loop(controller, ramp, digital=digital, **loop_kwargs)
     theta = None                 # the adaptation, if any, at the true friction
     if blocks_by_role(loop.digital, "adaptation"):
         theta = (loop_kwargs.get("friction_params") or FrictionParams()).theta
@@ -119,26 +115,12 @@ def _linear_parts(point, eps=1e-7):
     loop, Ts = point.loop, point.loop.Ts
     plant_c = ct.linearize(loop.continuous, point.x_continuous, point.u, t=point.t, eps=eps,
                            copy_names=True, name="plant")
-    keep = [plant_c.output_labels.index(s) for s in PLANT_STATES]
-    plant_c = ct.ss(plant_c.A, plant_c.B, plant_c.C[keep], plant_c.D[keep],
-                    inputs=list(plant_c.input_labels), outputs=list(PLANT_STATES),
-                    states=list(plant_c.state_labels), name="plant")
-    plant = ct.sample_system(plant_c, Ts, method="zoh", copy_names=True, name="plant")
+    plant = ct.sample_system(_rebuild(plant_c, outputs=PLANT_STATES), Ts, method="zoh",
+                             copy_names=True, name="plant")
     u_in = [point.x_continuous[PLANT_STATES.index(s)] for s in loop.digital.input_labels]
     controller = ct.linearize(loop.digital, point.x_digital, u_in, t=point.t, eps=eps,
                               copy_names=True, name="digital")
-    keep = [controller.output_labels.index(s) for s in ("uh", "ua")]
-    controller = ct.ss(controller.A, controller.B, controller.C[keep], controller.D[keep],
-                       Ts, inputs=list(controller.input_labels), outputs=["uh", "ua"],
-                       states=list(controller.state_labels), name="digital")
-    return plant, controller
-
-
-def _closed(plant, controller, inputs, outputs, name):
-    sys = ct.interconnect([plant, controller], inputs=inputs, outputs=outputs,
-                          check_unused=False, name=name)
-    return ct.ss(sys.A, sys.B, sys.C, sys.D, plant.dt, inputs=inputs, outputs=outputs,
-                 states=list(sys.state_labels), name=name)
+    return plant, _rebuild(controller, outputs=("uh", "ua"))
 
 
 def _closed_matrices(plant, controller):
@@ -201,13 +183,8 @@ def sampled_loop_transfer(point, at="uh"):
     if at not in ("uh", "ua"):
         raise ValueError(f"at = {at!r} is not allowed: must be 'uh' or 'ua'")
     plant, controller = _linear_parts(point)
-    names = [f"{at}_in" if s == at else s for s in plant.input_labels]
-    plant = ct.ss(plant.A, plant.B, plant.C, plant.D, plant.dt, inputs=names,
-                  outputs=list(plant.output_labels), states=list(plant.state_labels),
-                  name="plant")
-    G = _closed(plant, controller, [f"{at}_in"], [at], f"L_{at}")
-    return ct.ss(G.A, G.B, -G.C, -G.D, G.dt, inputs=[f"{at}_in"], outputs=[at],
-                 states=list(G.state_labels), name=f"L_{at}_sampled")
+    return _interconnect([_rebuild(plant, inputs={at: f"{at}_in"}), controller], [f"{at}_in"],
+                         [at], f"L_{at}_sampled", plant.dt, sign=-1.0)
 
 
 def sampled_margins(point, at="uh", points=4000):
@@ -234,6 +211,9 @@ def _stable(controller, rate, delay, qh, qa, loop_kwargs):
 
 def _bisect(stable, low, high, rtol):
     """Lowest rate in ``[low, high]`` at which ``stable(rate)``, by bisection on log(rate)."""
+    low = check_range("low", low, 0.0, low_open=True, unit="Hz")
+    high = check_range("high", high, low, low_open=True, unit="Hz")
+    rtol = check_range("rtol", rtol, 0.0, 1.0, low_open=True)
     if not stable(high):
         return math.inf
     if stable(low):
@@ -277,9 +257,6 @@ def critical_sample_rate(controller="ARSTC", delay_samples=0, *, qh=0.1, qa=0.6,
     Assumes the loop, once stable, stays stable at every higher rate (true
     of these loops: they are stable in continuous time).
     """
-    low = check_range("low", low, 0.0, low_open=True, unit="Hz")
-    high = check_range("high", high, low, low_open=True, unit="Hz")
-    rtol = check_range("rtol", rtol, 0.0, 1.0, low_open=True)
     return _bisect(lambda rate: _stable(controller, rate, delay_samples, qh, qa, loop_kwargs),
                    low, high, rtol)
 
@@ -303,9 +280,6 @@ def simulated_critical_rate(controller="ARSTC", delay_samples=0, *, reference="p
     from ..hybrid import simulate_sampled
     from ..simulation import SimulationError
 
-    low = check_range("low", low, 0.0, low_open=True, unit="Hz")
-    high = check_range("high", high, low, low_open=True, unit="Hz")
-    rtol = check_range("rtol", rtol, 0.0, 1.0, low_open=True)
     kick = check_range("kick", kick, 0.0, low_open=True, unit="rad")
     samples = int(check_range("samples", samples, 400.0, unit="samples"))
 
