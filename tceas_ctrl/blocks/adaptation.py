@@ -7,6 +7,15 @@ from ._base import THETA_HAT, JitForm, Kernel, make_block
 __all__ = ["adaptation_block", "adaptation_rates", "adaptation_outputs"]
 
 
+def _initial_estimate(law):
+    """Default initial state of an adaptation block: ``theta_hat(0)``, or the context's."""
+    def initial(t0, context):
+        theta_hat0 = context.get("theta_hat0")
+        params = law.params if theta_hat0 is None else law.params.replace(theta_hat0=theta_hat0)
+        return params.initial_estimate.tolist()
+    return initial
+
+
 def adaptation_rates(t, x, u, k, xp):
     """Compiled kernel of the adaptation block's state derivatives (AdaptationConstants `k`)."""
     qh, wh, wa, z2h, z2a = u
@@ -61,16 +70,10 @@ def adaptation_block(adaptation_params=None, controller_model=None, controller_f
     def output_many(t, x, u):
         return estimate(x, xp=ARRAY)
 
-    def initial(t0, context):
-        theta_hat0 = context.get("theta_hat0")
-        if theta_hat0 is None:
-            return law.params.initial_estimate.tolist()
-        return law.params.replace(theta_hat0=theta_hat0).initial_estimate.tolist()
-
     # the estimate is a function of the state alone: no feedthrough
     jit = JitForm(output=adaptation_outputs, update=adaptation_rates, constants=law.constants)
     return make_block(Kernel(output=output, update=update, output_many=output_many, jit=jit),
                       ("qh", "wh", "wa", "z2h", "z2a"), THETA_HAT, THETA_HAT, name,
-                      "adaptation", feedthrough=False, initial_state=initial,
+                      "adaptation", feedthrough=False, initial_state=_initial_estimate(law),
                       state_kinds=("estimate",) * 6, tolerance_scales=law.params.gamma,
                       params=law.params, law=law)

@@ -1,6 +1,6 @@
 """The controller blocks ARSTC, ARSC and ARC (spec section 7)."""
 
-from ..backend import ARRAY
+from ..backend import ARRAY, SCALAR
 from ..laws.tracking import ControlLaw, tracking_law
 from ._base import (CONTROL_INPUTS, ERRORS, PLANT_STATES, REFERENCE_SIGNALS, THETA_HAT, JitForm,
                     Kernel, make_block)
@@ -20,6 +20,27 @@ def controller_outputs_without_estimates(t, x, u, k, xp):
     """Compiled kernel of ARSC: inputs reference and plant states (no estimates)."""
     return tracking_law(u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], u[8], u[9],
                         (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), k, xp)
+
+
+def _controller_parts(controller, gains, controller_model, controller_friction,
+                      adaptation_params, measured):
+    """``(law, inputs, output, jit)`` of a controller block reading `measured` ``q, w``.
+
+    ``output(t, x, u, xp=SCALAR)`` evaluates the law on floats, or arrays with ``ARRAY``.
+    """
+    law = ControlLaw(controller, gains=gains, controller_model=controller_model,
+                     controller_friction=controller_friction,
+                     adaptation_params=adaptation_params)
+    evaluate, feedforward = law.evaluate, law.variant.friction_feedforward
+    if feedforward:
+        def output(t, x, u, xp=SCALAR):
+            return evaluate(*u[:10], u[10:], xp=xp)
+    else:
+        def output(t, x, u, xp=SCALAR):
+            return evaluate(*u, _NO_ESTIMATE, xp=xp)
+    jit = JitForm(output=controller_outputs if feedforward
+                  else controller_outputs_without_estimates, constants=law.constants)
+    return law, REFERENCE_SIGNALS + measured + (THETA_HAT if feedforward else ()), output, jit
 
 
 def controller_block(controller="ARSTC", gains=None, controller_model=None,
@@ -56,29 +77,12 @@ def controller_block(controller="ARSTC", gains=None, controller_model=None,
     >>> len(controller_block("ARSTC").input_labels), len(controller_block("ARSC").input_labels)
     (16, 10)
     """
-    law = ControlLaw(controller, gains=gains, controller_model=controller_model,
-                     controller_friction=controller_friction,
-                     adaptation_params=adaptation_params)
-    evaluate = law.evaluate
-    inputs = REFERENCE_SIGNALS + PLANT_STATES
-    if law.variant.friction_feedforward:
-        inputs += THETA_HAT
+    law, inputs, output, jit = _controller_parts(
+        controller, gains, controller_model, controller_friction, adaptation_params, PLANT_STATES)
 
-        def output(t, x, u):
-            return evaluate(*u[:10], u[10:])
+    def output_many(t, x, u):
+        return output(t, x, u, ARRAY)
 
-        def output_many(t, x, u):
-            return evaluate(*u[:10], u[10:], xp=ARRAY)
-    else:
-        def output(t, x, u):
-            return evaluate(*u, _NO_ESTIMATE)
-
-        def output_many(t, x, u):
-            return evaluate(*u, _NO_ESTIMATE, xp=ARRAY)
-
-    compiled = (controller_outputs if law.variant.friction_feedforward
-                else controller_outputs_without_estimates)
-    return make_block(Kernel(output=output, output_many=output_many,
-                             jit=JitForm(output=compiled, constants=law.constants)), inputs,
+    return make_block(Kernel(output=output, output_many=output_many, jit=jit), inputs,
                       CONTROL_INPUTS + ERRORS, (), name, "controller", feedthrough=True,
                       law=law)

@@ -26,18 +26,15 @@ from ..backend import SCALAR
 from ..laws.adaptation import AdaptiveLaw, adaptation_step
 from ..laws.sensing import (SampleNoise, difference_step, encoder_step, filtered_step,
                             observer_step, quantized, speed_estimator)
-from ..laws.tracking import ControlLaw
 from ..params import DigitalParams
-from .controller import controller_outputs, controller_outputs_without_estimates
+from .adaptation import _initial_estimate
+from .controller import _controller_parts
 from ._base import (COMMANDED_VOLTAGES, CONTROL_INPUTS, DELAYED_VOLTAGES, ESTIMATED_SPEEDS,
-                    MEASURED_ANGLES, MEASURED_ERRORS, REFERENCE_SIGNALS, SATURATION_FLAGS,
+                    MEASURED_ANGLES, MEASURED_ERRORS, SATURATION_FLAGS,
                     THETA_HAT, JitForm, Kernel, make_block)
 
 __all__ = ["encoder_block", "speed_estimator_block", "digital_controller_block",
            "digital_adaptation_block", "delay_block", "voltage_limit_block"]
-
-_NO_ESTIMATE = (0.0,) * 6
-
 
 # --- kernels of the digital blocks: f(t, x, u, k, xp), also compiled by tceas_ctrl.jit ----
 
@@ -251,22 +248,9 @@ def digital_controller_block(controller="ARSTC", gains=None, controller_model=No
         the controller sees, ``z1h_meas, z1a_meas, z2h_meas, z2a_meas``.
     """
     digital = _digital(digital)
-    law = ControlLaw(controller, gains=gains, controller_model=controller_model,
-                     controller_friction=controller_friction,
-                     adaptation_params=adaptation_params)
-    evaluate = law.evaluate
-    inputs = REFERENCE_SIGNALS + MEASURED_ANGLES + ESTIMATED_SPEEDS
-    if law.variant.friction_feedforward:
-        inputs += THETA_HAT
-
-        def output(t, x, u):
-            return evaluate(*u[:10], u[10:])
-    else:
-        def output(t, x, u):
-            return evaluate(*u, _NO_ESTIMATE)
-
-    jit = JitForm(output=controller_outputs if law.variant.friction_feedforward
-                  else controller_outputs_without_estimates, constants=law.constants)
+    law, inputs, output, jit = _controller_parts(
+        controller, gains, controller_model, controller_friction, adaptation_params,
+        MEASURED_ANGLES + ESTIMATED_SPEEDS)
     return make_block(Kernel(output=output, jit=jit), inputs,
                       COMMANDED_VOLTAGES + MEASURED_ERRORS, (), name, "controller",
                       feedthrough=True, law=law, params=digital, dt=digital.Ts)
@@ -295,16 +279,10 @@ def digital_adaptation_block(adaptation_params=None, controller_model=None,
     def update(t, x, u):
         return step(u[0], u[1], u[2], u[3], u[4], x, Ts)
 
-    def initial(t0, context):
-        theta_hat0 = context.get("theta_hat0")
-        if theta_hat0 is None:
-            return law.params.initial_estimate.tolist()
-        return law.params.replace(theta_hat0=theta_hat0).initial_estimate.tolist()
-
     jit = JitForm(update=digital_adaptation_next, constants=(law.constants, Ts))
     return make_block(Kernel(update=update, jit=jit), ("qh_meas", "wh_est", "wa_est", "z2h_meas",
                                                        "z2a_meas"), THETA_HAT, THETA_HAT, name,
-                      "adaptation", feedthrough=False, initial_state=initial,
+                      "adaptation", feedthrough=False, initial_state=_initial_estimate(law),
                       state_kinds=("estimate",) * 6, tolerance_scales=law.params.gamma,
                       params=law.params, law=law, dt=Ts)
 
@@ -364,9 +342,6 @@ def voltage_limit_block(digital=None, name="voltage_limit"):
     digital = _digital(digital)
     limit, slew, Ts = digital.voltage_limit, digital.slew_limit, digital.Ts
     vh, va = limit if limit is not None else (float("inf"),) * 2
-
-    clip = _limited
-
     if slew is None:
         k = (vh, va)
 
@@ -388,7 +363,7 @@ def voltage_limit_block(digital=None, name="voltage_limit"):
 
     def initial(t0, context):
         command = context.get("command") or (0.0, 0.0)
-        return [clip(command[0], -vh, vh), clip(command[1], -va, va)]
+        return [_limited(command[0], -vh, vh), _limited(command[1], -va, va)]
 
     return make_block(Kernel(output=output, update=update, jit=jit), DELAYED_VOLTAGES,
                       CONTROL_INPUTS + SATURATION_FLAGS, ("uh_applied", "ua_applied"), name,

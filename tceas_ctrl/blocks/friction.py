@@ -80,12 +80,10 @@ def coulomb_viscous_friction_block(h=None, a=None, name="friction"):
     a = instance_or_default("a", a, CoulombViscousAxis)
 
     def output(t, x, u):
-        wh, wa = u
-        return (h.torque(wh), a.torque(wa))
+        return (h.torque(u[0]), a.torque(u[1]))
 
     def output_many(t, x, u):
-        wh, wa = u
-        return (h.torque(wh, ARRAY), a.torque(wa, ARRAY))
+        return (h.torque(u[0], ARRAY), a.torque(u[1], ARRAY))
 
     return make_block(Kernel(output=output, output_many=output_many), _SPEEDS, FRICTION_TORQUES,
                       (), name, "friction", feedthrough=True, params=(h, a))
@@ -118,19 +116,13 @@ def lugre_friction_block(h=None, a=None, name="friction"):
     a = instance_or_default("a", a, LuGreAxis)
 
     def update(t, x, u):
-        zh, za = x
-        wh, wa = u
-        return (lugre_rate(zh, wh, h), lugre_rate(za, wa, a))
+        return (lugre_rate(x[0], u[0], h), lugre_rate(x[1], u[1], a))
 
     def output(t, x, u):
-        zh, za = x
-        wh, wa = u
-        return (lugre_output(zh, wh, h), lugre_output(za, wa, a))
+        return (lugre_output(x[0], u[0], h), lugre_output(x[1], u[1], a))
 
     def output_many(t, x, u):
-        zh, za = x
-        wh, wa = u
-        return (lugre_output(zh, wh, h, ARRAY), lugre_output(za, wa, a, ARRAY))
+        return (lugre_output(x[0], u[0], h, ARRAY), lugre_output(x[1], u[1], a, ARRAY))
 
     # the torque has the damping term sigma1 z', which depends on the speed: feedthrough
     return make_block(Kernel(output=output, update=update, output_many=output_many), _SPEEDS,

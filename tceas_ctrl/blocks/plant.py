@@ -57,8 +57,7 @@ def plant_block(plant_params=None, name="plant"):
         reference = context.get("reference")
         if reference is None:
             return [0.0] * 4
-        xdh, xda, vdh, vda = reference.evaluate(t0)[:4]
-        return [xdh, xda, vdh, vda]
+        return list(reference.evaluate(t0)[:4])
 
     # outputs are the states: no feedthrough
     return make_block(Kernel(update=update, jit=JitForm(update=plant_rates, constants=c)),
