@@ -70,16 +70,12 @@ class _Params:
         """
         if not isinstance(data, dict):
             raise TypeError(f"{cls.__name__}.from_dict needs a dict, got {type(data).__name__}")
-        names = {f.name: f for f in dataclasses.fields(cls)}
+        names = [f.name for f in dataclasses.fields(cls)]
         unknown = sorted(set(data) - set(names))
         if unknown:
             raise ValueError(f"{cls.__name__}.from_dict: unknown key(s) {unknown}; "
                              f"allowed keys are {sorted(names)}")
-        kwargs = {}
-        for key, value in data.items():
-            nested = _NESTED.get((cls.__name__, key))
-            kwargs[key] = nested.from_dict(value) if nested and isinstance(value, dict) else value
-        return cls(**kwargs)
+        return cls(**data)
 
 
 def _set(obj, name, value):
@@ -226,10 +222,6 @@ class AxisFriction(_Params):
         return (self.fs1, self.fc1, self.fb1)
 
 
-def _azimuth_friction():
-    return AxisFriction(fs1=90.0, fs2=300.0, fs3=85.0, fc1=20.0, fc2=160.0, fb1=20.0)
-
-
 @dataclass(frozen=True)
 class FrictionParams(_Params):
     """Friction of both axes (spec section 1, "true plant values").
@@ -243,7 +235,8 @@ class FrictionParams(_Params):
     """
 
     h: AxisFriction = field(default_factory=AxisFriction)
-    a: AxisFriction = field(default_factory=_azimuth_friction)
+    a: AxisFriction = field(default_factory=lambda: AxisFriction(
+        fs1=90.0, fs2=300.0, fs3=85.0, fc1=20.0, fc2=160.0, fb1=20.0))
 
     def __post_init__(self):
         for name in ("h", "a"):
@@ -268,10 +261,11 @@ class FrictionParams(_Params):
             a=dataclasses.replace(self.a, fs1=t[3], fc1=t[4], fb1=t[5]))
 
 
-def _pair(name, value, low, low_open):
+def _pair(name, value, low_open=True, unit="1/s"):
+    """`value` as a pair of floats ``(h, a)``, each > 0 (>= 0 without `low_open`)."""
     values = as_vector(name, value, 2)
     for i, (axis, v) in enumerate(zip("ha", values)):
-        check_range(f"{name}[{i}] ({axis} axis)", v, low, low_open=low_open, unit="1/s")
+        check_range(f"{name}[{i}] ({axis} axis)", v, 0.0, low_open=low_open, unit=unit)
     return values
 
 
@@ -316,9 +310,9 @@ class ControllerGains(_Params):
     delta_d: Optional[float] = None
 
     def __post_init__(self):
-        _set(self, "k1", _pair("ControllerGains.k1", self.k1, 0.0, True))
-        _set(self, "k2", _pair("ControllerGains.k2", self.k2, 0.0, True))
-        _set(self, "k2s", _pair("ControllerGains.k2s", self.k2s, 0.0, False))
+        _set(self, "k1", _pair("ControllerGains.k1", self.k1))
+        _set(self, "k2", _pair("ControllerGains.k2", self.k2))
+        _set(self, "k2s", _pair("ControllerGains.k2s", self.k2s, low_open=False))
         if self.robust not in ("linear", "smooth", "both"):
             raise ValueError(f"ControllerGains.robust = {self.robust!r} is not allowed: must "
                              "be 'linear', 'smooth' or 'both'")
@@ -350,9 +344,8 @@ class ControllerGains(_Params):
         (500.0, 850.0)
         """
         factor = check_range("factor", factor, 0.0, low_open=True)
-        return self.replace(k1=tuple(factor * k for k in self.k1),
-                            k2=tuple(factor * k for k in self.k2),
-                            k2s=tuple(factor * k for k in self.k2s))
+        return self.replace(**{n: tuple(factor * k for k in getattr(self, n))
+                               for n in ("k1", "k2", "k2s")})
 
     def theorem1_rate(self):
         """Return ``lambda1 = 2 * min eig(Lambda1)`` of the paper's theorem 1.
@@ -361,10 +354,8 @@ class ControllerGains(_Params):
         the gains satisfy the theorem's condition, and ``V1`` decays at least
         as ``exp(-lambda1 t)``.
         """
-        eigs = []
-        for k1, k2 in zip(self.k1, self.k2):
-            eigs.extend(np.linalg.eigvalsh([[k1, -0.5], [-0.5, k2]]))
-        return 2.0 * float(min(eigs))
+        return 2.0 * float(min(min(np.linalg.eigvalsh([[k1, -0.5], [-0.5, k2]]))
+                               for k1, k2 in zip(self.k1, self.k2)))
 
 
 @dataclass(frozen=True)
@@ -430,15 +421,6 @@ class AdaptationParams(_Params):
     def initial_estimate(self):
         """``theta_hat(0)`` as an array: `theta_hat0`, or `theta_min` if that is None."""
         return np.array(self.theta_min if self.theta_hat0 is None else self.theta_hat0)
-
-
-def _optional_pair(name, value, unit):
-    if value is None:
-        return None
-    values = as_vector(name, value, 2)
-    for i, (axis, v) in enumerate(zip("ha", values)):
-        check_range(f"{name}[{i}] ({axis} axis)", v, 0.0, low_open=True, unit=unit)
-    return values
 
 
 def _whole(name, value, low, high=None):
@@ -524,10 +506,9 @@ class DigitalParams(_Params):
             _set(self, "estimator_bandwidth", check_range(
                 "DigitalParams.estimator_bandwidth", self.estimator_bandwidth, 0.0,
                 self.rate / 2.0, low_open=True, high_open=True, unit="Hz, below rate / 2"))
-        _set(self, "voltage_limit", _optional_pair("DigitalParams.voltage_limit",
-                                                   self.voltage_limit, "V"))
-        _set(self, "slew_limit", _optional_pair("DigitalParams.slew_limit", self.slew_limit,
-                                                "V/s"))
+        for name, unit in (("voltage_limit", "V"), ("slew_limit", "V/s")):
+            if getattr(self, name) is not None:
+                _set(self, name, _pair(f"DigitalParams.{name}", getattr(self, name), unit=unit))
         _set(self, "seed", _whole("DigitalParams.seed", self.seed, 0, 2**63 - 1))
 
     @property
@@ -539,8 +520,3 @@ class DigitalParams(_Params):
     def bandwidth(self):
         """The estimator's cut-off or bandwidth in use, Hz (``rate / 10`` by default)."""
         return self.rate / 10.0 if self.estimator_bandwidth is None else self.estimator_bandwidth
-
-
-
-# Nested dataclass fields, so that from_dict can rebuild them from plain dicts.
-_NESTED = {("FrictionParams", "h"): AxisFriction, ("FrictionParams", "a"): AxisFriction}
