@@ -6,13 +6,12 @@ Built without pyplot (the user's backend is left alone); written with
 
 from matplotlib.figure import Figure
 
-from ..reproduction.figures import write_figure
+from ..reproduction.figures import _COLORS, write_figure
 from ..reproduction.paper import CONTROLLERS, PAPER_TABLES
 
 __all__ = ["error_vs_bits", "error_vs_rate", "stability_boundary", "time_history",
            "write_figures"]
 
-_COLORS = {"ARSTC": "tab:red", "ARSC": "tab:blue", "ARC": "tab:green"}
 _MARKERS = {"ARSTC": "o", "ARSC": "s", "ARC": "^"}
 _AXES = {"h": "vertical (elevation)", "a": "horizontal (azimuth)"}
 

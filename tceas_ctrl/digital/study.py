@@ -133,11 +133,6 @@ class DigitalStudy:
         }
 
 
-def _designs(base):
-    """The configurations whose gains the design rule sets: the base and the swept rates."""
-    return [base] + [replace(base, rate=rate) for rate in SWEEPS["rate"] if rate != base.rate]
-
-
 def _design_scale(digital):
     return digital.rate, design_gain_scale(digital)
 
@@ -170,19 +165,13 @@ def study_plan(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E
     sweeps = []
     for name, values in SWEEPS.items():
         for value in values:
-            digital, gain = base, scale
-            if name == "encoder_bits":
-                digital = replace(base, encoder_bits=value)
-            elif name == "speed_estimator":
-                digital = replace(base, speed_estimator=value)
-            elif name == "rate":
-                digital = replace(base, rate=value)
-                gain = design(digital)
-            elif name == "voltage_limit":
-                digital = replace(base, voltage_limit=None if math.isinf(value)
-                                  else (value, value))
+            if name == "gain_scale":
+                digital, gain = base, value
             else:
-                gain = value
+                setting = value if name != "voltage_limit" else (
+                    None if math.isinf(value) else (value, value))
+                digital = replace(base, **{name: setting})
+                gain = design(digital) if name == "rate" else scale
             for controller in CONTROLLERS:
                 sweeps.append((name, value, DigitalRunSpec(
                     controller, digital=digital, gain_scale=gain, study=name, value=value,
@@ -253,7 +242,8 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
     """
     start = time.perf_counter()
     stability_items = [(c, d, stability_rtol) for d in (0, 1) for c in CONTROLLERS]
-    designs = _designs(base)
+    # the configurations whose gains the design rule sets: the base and the swept rates
+    designs = [base] + [replace(base, rate=rate) for rate in SWEEPS["rate"] if rate != base.rate]
     n_runs = len(REFERENCES) * len(CONTROLLERS) + len(CONTROLLERS) * sum(
         len(v) for v in SWEEPS.values())
     jobs = min(jobs or available_cores(), n_runs)
@@ -263,11 +253,9 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
         scales = dict(run_many(_design_scale, designs, pool, jobs, bar,
                                label=lambda d: f"design rule {d.rate:g} Hz"))
         sweeps, claims = study_plan(base, T_sweep, T_claims, seed, road_class, scales)
-        unique = {}
-        for _, _, spec in sweeps:
-            unique.setdefault(spec, None)
-        # the paper's long runs first, then the rest by length
-        runs = list(claims) + sorted(unique, key=lambda s: -s.T * s.digital.rate)
+        # the paper's long runs first, then the rest (each once) by length
+        runs = list(claims) + sorted(dict.fromkeys(spec for _, _, spec in sweeps),
+                                     key=lambda s: -s.T * s.digital.rate)
         bar.total = len(runs) + len(stability_items) + len(designs)
         results = run_many(execute_digital, runs, pool, jobs, bar,
                            label=lambda spec: spec.label())
@@ -342,13 +330,9 @@ def digital_study(out, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=
                                                 "critical_rate_simulated_hz"),
                         study.stability),
              _write_csv(out / "sweeps.csv", SWEEP_COLUMNS, study.sweeps)]
-    rows = []
-    for number, table in study.tables().items():
-        for controller, values in table.items():
-            rows.append({"table": number, "controller": controller,
-                         **dict(zip(("Me", "Ae", "Se"), values)),
-                         **dict(zip(("paper_Me", "paper_Ae", "paper_Se"),
-                                    PAPER_TABLES[number][controller]))})
+    rows = [{"table": number, "controller": controller, **dict(zip(("Me", "Ae", "Se"), values)),
+             **dict(zip(("paper_Me", "paper_Ae", "paper_Se"), PAPER_TABLES[number][controller]))}
+            for number, table in study.tables().items() for controller, values in table.items()]
     files.append(_write_csv(out / "tables_realistic.csv", ("table", "controller", "Me", "Ae",
                                                            "Se", "paper_Me", "paper_Ae",
                                                            "paper_Se"), rows))
