@@ -23,6 +23,9 @@ from .spec import SpecError
 
 __all__ = ["run_campaign", "read_runs"]
 
+#: The columns of ``runs.csv`` that hold text, and those that hold whole numbers.
+_TEXT, _WHOLE = ("controller", "status", "cause", "road.class"), ("draw", "road.seed")
+
 
 def _cell(value):
     if isinstance(value, float):
@@ -43,15 +46,9 @@ def read_runs(path, spec):
             raise SpecError(f"{path} has columns {reader.fieldnames}, not those of this spec: "
                             "use another --out")
         for raw in reader:
-            row = {}
             try:
-                for key, text in raw.items():
-                    if key in ("controller", "status", "cause", "road.class"):
-                        row[key] = text
-                    elif key in ("draw", "road.seed"):
-                        row[key] = int(text)
-                    else:
-                        row[key] = float(text)
+                row = {key: text if key in _TEXT else int(text) if key in _WHOLE else float(text)
+                       for key, text in raw.items()}
             except (TypeError, ValueError):
                 continue        # a line cut by an interruption: that task runs again
             if row["controller"] in spec.controllers and 0 <= row["draw"] < spec.draws:
@@ -75,9 +72,7 @@ class _Local:
     """concurrent.futures in worker processes (or in this process for one job)."""
 
     def __init__(self, jobs):
-        self.jobs = jobs
-        self.pool = None
-        self._context = worker_pool(jobs)
+        self.jobs, self.pool, self._context = jobs, None, worker_pool(jobs)
 
     def __enter__(self):
         self.pool = self._context.__enter__()
@@ -87,8 +82,7 @@ class _Local:
         return self._context.__exit__(*exc)
 
     def map_unordered(self, function, tasks):
-        for _, result in imap_unordered(function, tasks, self.pool, self.jobs):
-            yield result
+        return (result for _, result in imap_unordered(function, tasks, self.pool, self.jobs))
 
 
 class _Dask:
