@@ -312,27 +312,20 @@ class CallableReference(ReferenceSignal):
         except (TypeError, ValueError) as exc:
             raise ValueError(f"reference function({t!r}) must return three pairs "
                              f"(xd, vd, ad): {exc}") from exc
-        xd = as_vector("reference xd", xd, 2)
-        vd = as_vector("reference vd", vd, 2)
-        ad = as_vector("reference ad", ad, 2)
-        return xd + vd + ad
+        return (as_vector("reference xd", xd, 2) + as_vector("reference vd", vd, 2)
+                + as_vector("reference ad", ad, 2))
 
 
 def as_reference(reference):
     """Turn ``'positioning'``, ``'servo'``, a ReferenceSignal or a callable into a signal."""
     if isinstance(reference, ReferenceSignal):
         return reference
-    if isinstance(reference, str):
-        key = reference.lower()
-        if key == "positioning":
-            return PositioningReference()
-        if key == "servo":
-            return ServoReference()
-        raise ValueError(f"reference = {reference!r} is not allowed: must be 'positioning', "
-                         "'servo', a ReferenceSignal, a reference block or a callable "
-                         "t -> (xd, vd, ad)")
     if callable(reference):
         return CallableReference(reference)
-    raise TypeError(f"reference = {reference!r} is not allowed: must be 'positioning', "
-                    "'servo', a ReferenceSignal, a reference block or a callable "
-                    "t -> (xd, vd, ad)")
+    signal = {"positioning": PositioningReference, "servo": ServoReference}.get(
+        reference.lower() if isinstance(reference, str) else None)
+    if signal is not None:
+        return signal()
+    raise (ValueError if isinstance(reference, str) else TypeError)(
+        f"reference = {reference!r} is not allowed: must be 'positioning', 'servo', a "
+        "ReferenceSignal, a reference block or a callable t -> (xd, vd, ad)")

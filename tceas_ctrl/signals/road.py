@@ -131,7 +131,7 @@ class RoadProfile:
 
     def __init__(self, road_class="E", seed=0, n_low=0.011, n_high=2.83, n_bins=200,
                  coherence=0.5, scale=1.0):
-        _class_value(road_class)
+        gd0 = _class_value(road_class)
         self.road_class = road_class.upper()
         self.variance = iso8608_variance(n_low, n_high, road_class)
         if isinstance(n_bins, bool) or not isinstance(n_bins, (int, np.integer)) or n_bins < 1:
@@ -145,7 +145,6 @@ class RoadProfile:
         rng = np.random.default_rng(seed)
         edges = np.geomspace(n_low, n_high, n_bins + 1)
         self.frequencies = rng.uniform(edges[:-1], edges[1:])
-        gd0 = _class_value(road_class)
         bin_variance = gd0 * _N0**2 * (1.0 / edges[:-1] - 1.0 / edges[1:])
         self.amplitudes = self.scale * np.sqrt(2.0 * bin_variance)
         left = rng.uniform(0.0, 2.0 * np.pi, n_bins)
