@@ -13,8 +13,7 @@ import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 __all__ = ["Progress", "worker_pool", "available_cores", "run_many", "imap_unordered",
-           "stop_workers",
-           "Interrupted", "terminate_as_interrupt"]
+           "stop_workers", "Interrupted", "terminate_as_interrupt"]
 
 
 def available_cores():

@@ -397,19 +397,14 @@ def loop_robustness(L, omega=None):
     S = 1.0 / (1.0 + H)
     T = H * S
 
-    def s_of(w):
-        return abs(1.0 / (1.0 + _response(L, w)))
-
     def t_of(w):
         h = _response(L, w)
         return abs(h / (1.0 + h))
 
-    def d_of(w):
-        return abs(1.0 / (1.0 + _response(L, w)) - 0.5)
-
-    ms, wms, edge_s = _peak(s_of, omega, np.abs(S))
+    ms, wms, edge_s = _peak(lambda w: abs(1.0 / (1.0 + _response(L, w))), omega, np.abs(S))
     mt, wmt, edge_t = _peak(t_of, omega, np.abs(T))
-    dmax, wd, edge_d = _peak(d_of, omega, np.abs(S - 0.5))
+    dmax, wd, edge_d = _peak(lambda w: abs(1.0 / (1.0 + _response(L, w)) - 0.5), omega,
+                             np.abs(S - 0.5))
     alpha = 1.0 / dmax
     below = np.flatnonzero((np.abs(T[:-1]) >= math.sqrt(0.5)) & (np.abs(T[1:]) < math.sqrt(0.5)))
     if abs(T[0]) < math.sqrt(0.5):

@@ -4,6 +4,7 @@ Every function draws into `fig` if given (e.g. ``plt.figure(layout="constrained"
 in a notebook or an example), else into a new pyplot-free Figure.
 """
 
+import itertools
 import math
 
 import control as ct
@@ -25,14 +26,6 @@ def _H(sys, omega):
 _REFERENCE_STYLES = (dict(ls="--", lw=1.2, color="k", marker="o", ms=4, markevery=0.08),
                      dict(ls="-.", lw=1.2, color="0.4", marker="s", ms=4, markevery=(0.04, 0.08)),
                      dict(ls=":", lw=1.5, color="k", marker="^", ms=4, markevery=0.08))
-
-
-def _hz_axis(ax):
-    """A secondary x axis in rad/s above an axis in Hz."""
-    top = ax.secondary_xaxis("top", functions=(lambda f: 2 * np.pi * f,
-                                               lambda w: w / (2 * np.pi)))
-    top.set_xlabel("frequency (rad/s)")
-    return top
 
 
 def bode_figure(loops, omega=None, title="Loop transfer", fig=None):
@@ -59,15 +52,11 @@ def bode_figure(loops, omega=None, title="Loop transfer", fig=None):
     hz = omega / (2 * np.pi)
     fig = fig if fig is not None else Figure(figsize=(7.5, 6.5), layout="constrained")
     mag_ax, ph_ax = fig.subplots(2, 1, sharex=True)
-    n_marked = n_reference = 0
+    n_marked, reference_styles = 0, itertools.cycle(_REFERENCE_STYLES)
     for label, L in loops.items():
         H = _H(L, omega)
         reference = label.startswith("analytic")
-        if reference:
-            style = _REFERENCE_STYLES[n_reference % len(_REFERENCE_STYLES)]
-            n_reference += 1
-        else:
-            style = dict(lw=2.5, alpha=0.8)
+        style = next(reference_styles) if reference else dict(lw=2.5, alpha=0.8)
         line, = mag_ax.semilogx(hz, 20 * np.log10(np.abs(H)), label=label, **style)
         ph_ax.semilogx(hz, np.degrees(np.unwrap(np.angle(H))),
                        **{**style, "color": line.get_color()})
@@ -85,7 +74,8 @@ def bode_figure(loops, omega=None, title="Loop transfer", fig=None):
     mag_ax.axhline(0.0, color="k", lw=0.5)
     ph_ax.axhline(-180.0, color="k", lw=0.5)
     mag_ax.set(ylabel="|L| (dB)", title=title)
-    _hz_axis(mag_ax)
+    mag_ax.secondary_xaxis("top", functions=(lambda f: 2 * np.pi * f, lambda w: w / (2 * np.pi))
+                           ).set_xlabel("frequency (rad/s)")
     ph_ax.set(ylabel="phase (deg)", xlabel="frequency (Hz)")
     mag_ax.legend(fontsize=8, loc="upper right")
     return fig
