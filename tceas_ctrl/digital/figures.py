@@ -112,11 +112,9 @@ def time_history(study, reference="servo"):
 
 def write_figures(study, out_dir):
     """Write the four figures (PNG and SVG); return the file names."""
-    files = []
-    for stem, draw in (("digital_error_vs_bits", error_vs_bits),
-                       ("digital_error_vs_rate", error_vs_rate),
-                       ("digital_stability_boundary", stability_boundary),
-                       ("digital_time_history", time_history)):
-        files += write_figure(draw(study), out_dir, stem)
-    return files
+    return [name for stem, draw in (("digital_error_vs_bits", error_vs_bits),
+                                    ("digital_error_vs_rate", error_vs_rate),
+                                    ("digital_stability_boundary", stability_boundary),
+                                    ("digital_time_history", time_history))
+            for name in write_figure(draw(study), out_dir, stem)]
 

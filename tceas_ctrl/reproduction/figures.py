@@ -194,14 +194,9 @@ def _inputs(results, scenario, reference, axis, caption, fig):
     return fig
 
 
-_DRAW = {"tracking": _tracking, "errors": _errors, "estimates": _estimates,
-         "inputs": _inputs}
-
-
-_SIZES = {"tracking": (7, 5), "errors": (7, 5), "estimates": (7, 6.5), "inputs": (7, 8)}
-#: The controllers whose runs each kind of figure draws.
-_CONTROLLERS = {"tracking": ("ARSTC",), "errors": CONTROLLERS, "estimates": ("ARSTC",),
-                "inputs": CONTROLLERS}
+#: Kind of figure -> (its drawing, its size in inches, the controllers whose runs it draws).
+_KINDS = {"tracking": (_tracking, (7, 5), ("ARSTC",)), "errors": (_errors, (7, 5), CONTROLLERS),
+          "estimates": (_estimates, (7, 6.5), ("ARSTC",)), "inputs": (_inputs, (7, 8), CONTROLLERS)}
 # SVG ids are salted with a random uuid and stamped with the date unless told
 # otherwise: a fixed salt and no date make the files reproducible byte for byte
 _SVG_SALT = "tceas-ctrl"
@@ -244,9 +239,9 @@ def figure(number, results, scenario="road", fig=None):
     _check_figure(number)
     kind, reference, axis, caption = FIGURES[number]
     caption = f"Fig. {number} ({scenario} scenario): {caption}"
-    if fig is None:
-        fig = Figure(figsize=_SIZES[kind], layout="constrained")
-    fig = _DRAW[kind](results, scenario, reference, axis, caption, fig)
+    draw, size, _ = _KINDS[kind]
+    fig = draw(results, scenario, reference, axis, caption,
+               Figure(figsize=size, layout="constrained") if fig is None else fig)
     if reference == "servo" and kind in ("errors", "inputs"):
         _caption(fig, fig.get_suptitle().replace("\n", " ")
                  + _servo_note(results, scenario, number))
@@ -274,7 +269,7 @@ def figure_size(number):
     (7, 8)
     """
     _check_figure(number)
-    return _SIZES[FIGURES[number][0]]
+    return _KINDS[FIGURES[number][0]][1]
 
 
 def figure_runs(number, scenario="road"):
@@ -299,7 +294,7 @@ def figure_runs(number, scenario="road"):
     """
     _check_figure(number)
     kind, reference, _, _ = FIGURES[number]
-    return tuple((scenario, reference, c) for c in _CONTROLLERS[kind])
+    return tuple((scenario, reference, c) for c in _KINDS[kind][2])
 
 
 def save_figure(number, results, out_dir, scenario="road", formats=("png", "svg")):
