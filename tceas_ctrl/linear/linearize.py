@@ -26,15 +26,6 @@ __all__ = ["linear_blocks", "linear_loop", "loop_transfer", "loop_transfer_matri
 _CONSTANT_ROLES = ("reference", "road", "vehicle")
 
 
-def _slices(loop):
-    x_index = u_index = 0
-    for block in loop.syslist:
-        yield block, slice(x_index, x_index + block.nstates), slice(u_index,
-                                                                     u_index + block.ninputs)
-        x_index += block.nstates
-        u_index += block.ninputs
-
-
 def _rebuild(lin, inputs=None, keep=None, name=None, outputs=None):
     """Copy a linear system, renaming or dropping inputs, keeping only `outputs` if given."""
     names = list(lin.input_labels)
@@ -65,12 +56,14 @@ def linear_blocks(point, eps=1e-7):
     ulist = compile_loop(loop).signals([point.t], np.reshape(point.x, (-1, 1)))[0][:, 0]
     skipped = [b for b, _, _ in blocks_by_role(loop, _CONSTANT_ROLES)]
     constant = {s for b in skipped for s in b.output_labels}
+    x_at = np.cumsum([0] + [b.nstates for b in loop.syslist])     # each block's states
+    u_at = np.cumsum([0] + [b.ninputs for b in loop.syslist])     # and inputs
     blocks = []
-    for block, xs, us in _slices(loop):
+    for k, block in enumerate(loop.syslist):
         if any(block is b for b in skipped):
             continue
-        lin = ct.linearize(block, point.x[xs], ulist[us], t=point.t, eps=eps,
-                           copy_names=True, name=block.name)
+        lin = ct.linearize(block, point.x[x_at[k]:x_at[k + 1]], ulist[u_at[k]:u_at[k + 1]],
+                           t=point.t, eps=eps, copy_names=True, name=block.name)
         keep = [j for j, s in enumerate(block.input_labels) if s not in constant]
         blocks.append(_rebuild(lin, keep=keep, name=block.name))
     return blocks

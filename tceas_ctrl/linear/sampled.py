@@ -202,13 +202,6 @@ def sampled_margins(point, at="uh", points=4000):
     return loop_margins(L, omega)
 
 
-def _stable(controller, rate, delay, qh, qa, loop_kwargs):
-    digital = DigitalParams(rate=rate, delay_samples=delay)
-    point = sampled_point(controller, digital, qh=qh, qa=qa, **loop_kwargs)
-    integrators = sum(b.nstates for b, _, _ in blocks_by_role(point.loop.digital, "adaptation"))
-    return is_stable(sampled_poles(point), integrators=integrators)
-
-
 def _bisect(stable, low, high, rtol):
     """Lowest rate in ``[low, high]`` at which ``stable(rate)``, by bisection on log(rate)."""
     low = check_range("low", low, 0.0, low_open=True, unit="Hz")
@@ -257,8 +250,13 @@ def critical_sample_rate(controller="ARSTC", delay_samples=0, *, qh=0.1, qa=0.6,
     Assumes the loop, once stable, stays stable at every higher rate (true
     of these loops: they are stable in continuous time).
     """
-    return _bisect(lambda rate: _stable(controller, rate, delay_samples, qh, qa, loop_kwargs),
-                   low, high, rtol)
+    def stable(rate):
+        point = sampled_point(controller, DigitalParams(rate=rate, delay_samples=delay_samples),
+                              qh=qh, qa=qa, **loop_kwargs)
+        adaptation = blocks_by_role(point.loop.digital, "adaptation")
+        return is_stable(sampled_poles(point), integrators=sum(b.nstates for b, _, _ in adaptation))
+
+    return _bisect(stable, low, high, rtol)
 
 
 def simulated_critical_rate(controller="ARSTC", delay_samples=0, *, reference="positioning",
