@@ -30,17 +30,6 @@ def _on_grid(function, t):
     return np.fromiter((float(function(ti)) for ti in t.tolist()), dtype=float, count=t.size)
 
 
-def _finite(name, function):
-    """`function` with every value checked: a non-finite one raises, naming the signal and t."""
-    def checked(t):
-        value = function(t)
-        if not math.isfinite(value):
-            raise ValueError(f"disturbance {name}(t = {float(t)!r}) = {value!r}: the function "
-                             f"given for {name} must return finite values (N m)")
-        return value
-    return checked
-
-
 def _signal(name, value):
     """A constant or a callable of t, checked once at t = 0 and for finiteness always."""
     if callable(value):
@@ -52,7 +41,14 @@ def _signal(name, value):
                 or not math.isfinite(float(probe))):
             raise ValueError(f"{name}(0.0) = {probe!r} is not allowed: {name} must return a "
                              "finite float (N m)")
-        return _finite(name, value)
+
+        def checked(t):          # every value checked: a non-finite one raises, naming t
+            result = value(t)
+            if not math.isfinite(result):
+                raise ValueError(f"disturbance {name}(t = {float(t)!r}) = {result!r}: the "
+                                 f"function given for {name} must return finite values (N m)")
+            return result
+        return checked
     constant = as_real(name, value)
     return lambda t: constant
 
