@@ -16,19 +16,13 @@ _MARKERS = {"ARSTC": "o", "ARSC": "s", "ARC": "^"}
 _AXES = {"h": "vertical (elevation)", "a": "horizontal (azimuth)"}
 
 
-def _paper_band(ax, metric):
-    """The paper's range of `metric` over its tables, as a grey band."""
-    k = ("Me", "Ae", "Se").index(metric)
-    values = [v[k] for table in PAPER_TABLES.values() for v in table.values()]
-    ax.axhspan(min(values), max(values), color="0.85", zorder=0,
-               label=f"paper's {metric} (tables 1-4)")
-
-
 def _sweep(study, name, xlabel, xscale, title):
     fig = Figure(figsize=(9, 3.8), layout="constrained")
     axes = fig.subplots(1, 2, sharey=True)
+    paper = [v[1] for table in PAPER_TABLES.values() for v in table.values()]    # Ae
     for ax, axis in zip(axes, ("h", "a")):
-        _paper_band(ax, "Ae")
+        ax.axhspan(min(paper), max(paper), color="0.85", zorder=0,
+                   label="paper's Ae (tables 1-4)")
         for controller in CONTROLLERS:
             rows = [r for r in study.sweeps if r["sweep"] == name
                     and r["controller"] == controller and r["status"] == "ok"]
