@@ -18,6 +18,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from scipy.stats import rankdata
 
+from ..reporting import format_number, markdown_table
 from ..reproduction.analysis import TIE
 
 __all__ = ["summarize", "write_summary", "TIE"]
@@ -75,13 +76,12 @@ def summarize(spec, rows):
                                "ci_low": float(low), "ci_high": float(high),
                                "relative": relative, "p_arstc_better": better,
                                "p_arstc_worse": worse})
-    worst, sensitivity = [], []
     lead = "ARSTC" if "ARSTC" in controllers else controllers[0]
     ok = _ok(rows, lead)
-    for d in sorted(ok, key=lambda d: -max(ok[d]["Ae_h"], ok[d]["Ae_a"]))[:5]:
-        worst.append({"draw": d, "controller": lead, "Ae_h": ok[d]["Ae_h"],
-                      "Ae_a": ok[d]["Ae_a"], **{q: ok[d][q] for q in spec.quantities}})
-    draws = sorted(ok)
+    worst = [{"draw": d, "controller": lead, "Ae_h": ok[d]["Ae_h"], "Ae_a": ok[d]["Ae_a"],
+              **{q: ok[d][q] for q in spec.quantities}}
+             for d in sorted(ok, key=lambda d: -max(ok[d]["Ae_h"], ok[d]["Ae_a"]))[:5]]
+    draws, sensitivity = sorted(ok), []
     for q in spec.quantities:
         x = [("ABCDEFGH".index(ok[d][q]) if q == "road.class" else ok[d][q]) for d in draws]
         sensitivity.append({"quantity": q, "controller": lead,
@@ -89,19 +89,6 @@ def summarize(spec, rows):
                             "rho_Ae_a": _spearman(x, [ok[d]["Ae_a"] for d in draws])})
     return {"distribution": dist, "paired": paired, "worst": worst,
             "sensitivity": sensitivity, "lead": lead}
-
-
-def _g(x):
-    if isinstance(x, str):
-        return x
-    if isinstance(x, (int, np.integer)):
-        return str(x)
-    return "-" if x != x else f"{x:.4g}"
-
-
-def _table(header, rows):
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    return lines + ["| " + " | ".join(_g(v) for v in row) + " |" for row in rows]
 
 
 def _markdown(spec, numbers):
@@ -126,29 +113,29 @@ def _markdown(spec, numbers):
                 lines.append(
                     f"* {p['pair']}, {p['metric']}: ARSTC is better by more than {TIE:.0%} "
                     f"on {100 * p['p_arstc_better']:.0f} % of {p['draws']} draws and worse on "
-                    f"{100 * p['p_arstc_worse']:.0f} %; mean difference {_g(p['mean'])} mrad, "
-                    f"95 % CI [{_g(p['ci_low'])}, {_g(p['ci_high'])}] ({verdict}).")
-        lines += ["", "Paired differences (ARSTC - other) on every metric:", ""]
-        lines += _table(["pair", "metric", "draws", "mean", "CI low", "CI high",
-                         "P(ARSTC better)", "P(ARSTC worse)"],
-                        [[p["pair"], p["metric"], p["draws"], p["mean"], p["ci_low"],
-                          p["ci_high"], p["p_arstc_better"], p["p_arstc_worse"]]
-                         for p in numbers["paired"]])
-        lines += [""]
-    lines += ["## Distributions per controller", ""]
-    lines += _table(["controller", "metric", "runs", "median", "90th percentile", "max"],
-                    [[r["controller"], r["metric"], r["runs"], r["median"], r["p90"], r["max"]]
-                     for r in numbers["distribution"]])
-    lines += ["", f"## Worst draws ({numbers['lead']}, by the larger Ae)", ""]
+                    f"{100 * p['p_arstc_worse']:.0f} %; mean difference "
+                    f"{format_number(p['mean'])} mrad, 95 % CI [{format_number(p['ci_low'])}, "
+                    f"{format_number(p['ci_high'])}] ({verdict}).")
+        lines += ["", "Paired differences (ARSTC - other) on every metric:", "",
+                  markdown_table(["pair", "metric", "draws", "mean", "CI low", "CI high",
+                                  "P(ARSTC better)", "P(ARSTC worse)"],
+                                 [[p["pair"], p["metric"], p["draws"], p["mean"], p["ci_low"],
+                                   p["ci_high"], p["p_arstc_better"], p["p_arstc_worse"]]
+                                  for p in numbers["paired"]]), ""]
     q = list(spec.quantities)
-    lines += _table(["draw", "Ae_h", "Ae_a", *q], [[w["draw"], w["Ae_h"], w["Ae_a"],
-                                                   *[w[k] for k in q]]
-                                                  for w in numbers["worst"]])
-    lines += ["", f"## Sensitivity ({numbers['lead']}): Spearman rank correlation with Ae", ""]
-    lines += _table(["quantity", "rho (Ae_h)", "rho (Ae_a)"],
-                    [[s["quantity"], s["rho_Ae_h"], s["rho_Ae_a"]]
-                     for s in numbers["sensitivity"]])
-    lines += ["", "Figures: `ecdf.png` (each controller's Ae), `paired.png` (paired "
+    lines += ["## Distributions per controller", "",
+              markdown_table(["controller", "metric", "runs", "median", "90th percentile", "max"],
+                             [[r["controller"], r["metric"], r["runs"], r["median"], r["p90"],
+                               r["max"]] for r in numbers["distribution"]]),
+              "", f"## Worst draws ({numbers['lead']}, by the larger Ae)", "",
+              markdown_table(["draw", "Ae_h", "Ae_a", *q],
+                             [[w["draw"], w["Ae_h"], w["Ae_a"], *[w[k] for k in q]]
+                              for w in numbers["worst"]]),
+              "", f"## Sensitivity ({numbers['lead']}): Spearman rank correlation with Ae", "",
+              markdown_table(["quantity", "rho (Ae_h)", "rho (Ae_a)"],
+                             [[s["quantity"], s["rho_Ae_h"], s["rho_Ae_a"]]
+                              for s in numbers["sensitivity"]]),
+              "", "Figures: `ecdf.png` (each controller's Ae), `paired.png` (paired "
               "differences).", ""]
     return lines
 
