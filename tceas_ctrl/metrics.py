@@ -57,13 +57,10 @@ class TrackingMetrics:
 
     def relative_change(self, other):
         """Largest ``|self - other| / |other|`` over the six numbers."""
-        worst = 0.0
-        for axis in ("h", "a"):
-            for key in ("Me", "Ae", "Se"):
-                ref = getattr(getattr(other, axis), key)
-                new = getattr(getattr(self, axis), key)
-                worst = max(worst, abs(new - ref) / abs(ref) if ref else abs(new - ref))
-        return worst
+        pairs = [(getattr(getattr(self, axis), key), getattr(getattr(other, axis), key))
+                 for axis in ("h", "a") for key in ("Me", "Ae", "Se")]
+        return max([0.0] + [abs(new - ref) / abs(ref) if ref else abs(new - ref)
+                            for new, ref in pairs])
 
     def __str__(self):
         lines = [f"tracking metrics (mrad), t in [{self.window[0]:g}, {self.window[1]:g}] s, "
