@@ -221,9 +221,8 @@ def speed_estimator_block(digital=None, name="speed_estimator"):
 
     def initial(t0, context):
         measured, reference = context.get("measured"), context.get("reference")
-        w0 = reference.evaluate(t0)[2:4] if reference is not None else (0.0, 0.0)
-        q0 = measured[:2] if measured is not None else (reference.evaluate(t0)[:2]
-                                                        if reference is not None else (0.0, 0.0))
+        r = reference.evaluate(t0) if reference is not None else (0.0,) * 4
+        q0, w0 = measured[:2] if measured is not None else r[:2], r[2:4]
         return estimator.initial(q0[0], w0[0]) + estimator.initial(q0[1], w0[1])
 
     return make_block(kernel, inputs, ESTIMATED_SPEEDS, states, name, "estimator",

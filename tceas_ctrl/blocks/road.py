@@ -160,9 +160,7 @@ def road_block(road_profile=None, *, vehicle_params=None, name="road"):
         ``vehicle_params`` and ``harmonics(t0)`` (the complex amplitudes per wheel,
         used for the vehicle's steady state).
     """
-    profile = road_profile if road_profile is not None else RoadProfile()
-    if not isinstance(profile, RoadProfile):
-        raise TypeError(f"road_profile = {profile!r} is not allowed: must be a RoadProfile")
+    profile = instance_or_default("road_profile", road_profile, RoadProfile)
     vehicle = instance_or_default("vehicle_params", vehicle_params, VehicleParams)
     pos = wheel_positions(vehicle)
     amps, k, _ = profile.harmonics(0)

@@ -102,17 +102,15 @@ def static_equilibrium(qh, qa=0.0, plant_params=None, friction_params=None):
     # as outputs, all four state derivatives zero)
     op = ct.find_operating_point(system, x0, [0.0, 0.0], outputs=[qh, qa],
                                  return_result=True)
-    result = op.result
-    success = bool(result.success) and op.inputs is not None
-    c = plant_constants(plant_params)
+    success = bool(op.result.success) and op.inputs is not None
     residual = float("inf") if op.inputs is None else max(abs(a) for a in accelerations(
-        qh, 0.0, 0.0, float(op.inputs[0]), float(op.inputs[1]), 0.0, 0.0, c))
+        qh, 0.0, 0.0, float(op.inputs[0]), float(op.inputs[1]), 0.0, 0.0,
+        plant_constants(plant_params)))
     if not success or not residual < 1e-9:
-        message = getattr(result, "message", "")
         raise OperatingPointError(
             f"no static equilibrium found at qh = {qh!r}, qa = {qa!r} rad "
             f"(find_operating_point success = {success}, residual acceleration "
-            f"{residual:.3g} rad/s^2; {message})")
+            f"{residual:.3g} rad/s^2; {getattr(op.result, 'message', '')})")
     return op
 
 

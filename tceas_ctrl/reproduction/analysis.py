@@ -591,10 +591,9 @@ def analyse_report(results, meta, scenario="road", rates=None):
                  for n in TABLE_RUNS for k in range(2)]
     road_runs = [r for k, r in results.items() if k[0] == scenario]
     switch = ServoReference().t_switch
-    calibration = {}
-    if meta.get("calibration"):
-        calibration = {"scale": meta["calibration"]["scale"],
-                       "tables": {n: table_rows(results, n, "calibrated") for n in TABLE_RUNS}}
+    calibration = {"scale": meta["calibration"]["scale"],
+                   "tables": {n: table_rows(results, n, "calibrated") for n in TABLE_RUNS}
+                   } if meta.get("calibration") else {}
     scenarios = [s for s in ("road", "ideal") if any(k[0] == s for k in results)]
     return ReportNumbers(
         command=meta["command"], version=meta["version"], runs=meta["runs"], T=meta["T"],
