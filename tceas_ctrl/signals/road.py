@@ -39,7 +39,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from .._validation import check_range
+from .._validation import check_choice, check_range
 
 __all__ = ["ISO8608_CLASSES", "RoadProfile", "iso8608_psd", "iso8608_variance"]
 
@@ -49,10 +49,7 @@ _N0 = 0.1
 
 
 def _class_value(road_class):
-    if isinstance(road_class, str) and road_class.upper() in ISO8608_CLASSES:
-        return ISO8608_CLASSES[road_class.upper()]
-    raise ValueError(f"road_class = {road_class!r} is not allowed: must be one of "
-                     f"{', '.join(ISO8608_CLASSES)}")
+    return ISO8608_CLASSES[check_choice("road_class", road_class, tuple(ISO8608_CLASSES))]
 
 
 def iso8608_psd(n, road_class="E"):
