@@ -57,10 +57,8 @@ def _verdict(pairs):
 def _order(values):
     """Controllers in increasing order, '=' between ties: 'ARSTC = ARSC < ARC'."""
     names = sorted(values, key=values.get)
-    text = names[0]
-    for prev, name in zip(names, names[1:]):
-        text += (" = " if _compare(values[prev], values[name]) == 0 else " < ") + name
-    return text
+    return names[0] + "".join((" = " if _compare(values[a], values[b]) == 0 else " < ") + b
+                              for a, b in zip(names, names[1:]))
 
 
 def table_rows(results, number, scenario="road"):
