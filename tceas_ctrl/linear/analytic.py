@@ -19,8 +19,10 @@ from ..params import ControllerGains
 __all__ = ["analytic_loop", "analytic_loop_system"]
 
 
-def _kz(gains, i, controller):
-    return gains.k2[i] + (0.0 if controller == "ARC" else gains.k2s[i])
+def _k1_kz(gains, i, controller):
+    """``(k1, kz)`` of axis `i`; the paper's gains if `gains` is None."""
+    gains = gains or ControllerGains()
+    return gains.k1[i], gains.k2[i] + (0.0 if controller == "ARC" else gains.k2s[i])
 
 
 def analytic_loop(gains=None, controller="ARSTC"):
@@ -44,10 +46,9 @@ def analytic_loop(gains=None, controller="ARSTC"):
     >>> round(loop["h"]["crossover"]), round(1e6 * loop["h"]["delay_margin"])
     (7354, 186)
     """
-    gains = gains or ControllerGains()
     out = {}
     for i, axis in enumerate("ha"):
-        k1, kz = gains.k1[i], _kz(gains, i, controller)
+        k1, kz = _k1_kz(gains, i, controller)
         a, b = k1 * kz, k1 + kz
         wc = math.sqrt((b * b + math.sqrt(b**4 + 4 * a * a)) / 2)
         pm = math.atan2(b * wc, a)
@@ -58,7 +59,5 @@ def analytic_loop(gains=None, controller="ARSTC"):
 
 def analytic_loop_system(axis="h", gains=None, controller="ARSTC"):
     """``L(s)`` of one axis as a state-space system (input ``u``, output ``y``)."""
-    gains = gains or ControllerGains()
-    i = "ha".index(axis)
-    k1, kz = gains.k1[i], _kz(gains, i, controller)
+    k1, kz = _k1_kz(gains, "ha".index(axis), controller)
     return ct.ss(ct.tf([k1 + kz, k1 * kz], [1.0, 0.0, 0.0]), name=f"analytic_L{axis}")
