@@ -206,11 +206,10 @@ def _sweep_row(name, value, result):
     row = {"sweep": name, "value": value, "controller": spec.controller,
            "status": extra["status"], "rate_hz": spec.digital.rate,
            "gain_scale": spec.gain_scale, "cause": extra["cause"]}
-    for axis in ("h", "a"):
-        for metric in ("Me", "Ae", "Se"):
-            row[f"{metric}_{axis}"] = m[axis][metric] if m else math.nan
-    for key in ("uh_max", "ua_max", "uh_cmd_max", "ua_cmd_max", "saturated_fraction"):
-        row[key] = extra.get(key, math.nan)
+    row.update({f"{metric}_{axis}": m[axis][metric] if m else math.nan
+                for axis in ("h", "a") for metric in ("Me", "Ae", "Se")})
+    row.update({key: extra.get(key, math.nan)
+                for key in ("uh_max", "ua_max", "uh_cmd_max", "ua_cmd_max", "saturated_fraction")})
     return row
 
 
