@@ -148,21 +148,22 @@ class Distribution:
 
 
 def _check_quantity(name, dist):
+    """`dist`, if `name` is a known quantity it may describe."""
     parts = name.split(".")
     if parts[0] in ("plant", "model") and len(parts) == 2 and parts[1] in _PLANT_FIELDS:
-        return
+        return dist
     if parts[0] == "friction" and len(parts) == 3 and parts[1] in ("h", "a") and (
             parts[2] in _FRICTION_FIELDS):
-        return
+        return dist
     if name == "road.class":
         bad = [v for v in (dist.args if dist.dist == "choice" else dist.args[:1])
                if v not in tuple("ABCDEFGH")]
         if dist.dist not in ("choice", "fixed") or bad:
             raise SpecError(f"uncertain.{name}: must be a choice (or fixed) of ISO 8608 "
                             f"classes 'A' ... 'H'; got {dist.to_dict()}")
-        return
+        return dist
     if name in ("road.speed", "road.seed"):
-        return
+        return dist
     raise SpecError(f"uncertain.{name} is not a known quantity: use plant.<field>, "
                     "model.<field> (fields of PlantParams), friction.h.<field> or "
                     f"friction.a.<field> (one of {list(_FRICTION_FIELDS)}), road.class, "
@@ -205,8 +206,7 @@ class CampaignSpec:
         if merged["reference"] not in ("positioning", "servo"):
             raise SpecError(f"reference = {merged['reference']!r} is not allowed: must be "
                             "'positioning' or 'servo'")
-        T = _number("T", merged["T"])
-        dt = _number("dt", merged["dt"])
+        T, dt = _number("T", merged["T"]), _number("dt", merged["dt"])
         if not T > 0 or not dt > 0 or abs(T / dt - round(T / dt)) > 1e-9 * T / dt:
             raise SpecError(f"T = {T!r}, dt = {dt!r} are not allowed: both > 0 and T a whole "
                             "multiple of dt")
@@ -240,11 +240,9 @@ class CampaignSpec:
         if not isinstance(uncertain, dict):
             raise SpecError(f"uncertain = {uncertain!r} is not allowed: must be a table of "
                             "quantity -> distribution")
-        parsed = {}
-        for name in sorted(uncertain):
-            dist = Distribution.parse(f"uncertain.{name}", uncertain[name])
-            _check_quantity(name, dist)
-            parsed[name] = dist
+        parsed = {name: _check_quantity(name, Distribution.parse(f"uncertain.{name}",
+                                                                 uncertain[name]))
+                  for name in sorted(uncertain)}
         return cls(draws, seed, tuple(controllers), merged["reference"], T, dt,
                    merged["implementation"], dict(digital), scale, parsed)
 
