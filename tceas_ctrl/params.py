@@ -162,18 +162,14 @@ class PlantParams(_Params):
 
     def __post_init__(self):
         strictly_positive = ("mh", "Lh", "ma", "Jc", "Kc", "Nc", "Lc", "Ra", "Rd", "Ns", "Ks")
+        # (high, low open, high open) of each field, all >= 0: g, La, Jcd, Bc, Bcd, R0, Js,
+        # Bs, Kse may be zero
+        bounds = {"eta": (1.0, True, False), "alpha0": (math.pi, True, True)}
         for f in dataclasses.fields(self):
-            name = f"PlantParams.{f.name}"
-            unit = self._UNITS[f.name]
-            if f.name in strictly_positive:
-                value = check_range(name, getattr(self, f.name), 0.0, low_open=True, unit=unit)
-            elif f.name == "eta":
-                value = check_range(name, self.eta, 0.0, 1.0, low_open=True, unit=unit)
-            elif f.name == "alpha0":
-                value = check_range(name, self.alpha0, 0.0, math.pi, True, True, unit=unit)
-            else:  # g, La, Jcd, Bc, Bcd, R0, Js, Bs, Kse may be zero
-                value = check_range(name, getattr(self, f.name), 0.0, unit=unit)
-            _set(self, f.name, value)
+            high, low_open, high_open = bounds.get(f.name, (None, f.name in strictly_positive,
+                                                            False))
+            _set(self, f.name, check_range(f"PlantParams.{f.name}", getattr(self, f.name), 0.0,
+                                           high, low_open, high_open, unit=self._UNITS[f.name]))
 
 
 @dataclass(frozen=True)
