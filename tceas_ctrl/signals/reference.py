@@ -162,9 +162,8 @@ class PositioningReference(ReferenceSignal):
         return positioning_command(t, self._k, xp)
 
     def compiled_form(self):
-        if not self._vectorized_for(PositioningReference):
-            return None
-        return positioning_outputs, self._k
+        vectorized = self._vectorized_for(PositioningReference)
+        return (positioning_outputs, self._k) if vectorized else None
 
     def evaluate_many(self, t):
         if not self._vectorized_for(PositioningReference):
@@ -206,9 +205,7 @@ class ServoReference(PositioningReference):
         return servo_command(t, self._k, SCALAR)
 
     def compiled_form(self):
-        if not self._vectorized_for(ServoReference):
-            return None
-        return servo_outputs, self._k
+        return (servo_outputs, self._k) if self._vectorized_for(ServoReference) else None
 
     def evaluate_many(self, t):
         if not self._vectorized_for(ServoReference):
