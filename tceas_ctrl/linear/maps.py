@@ -106,14 +106,12 @@ def friction_slope(speeds, params=None):
     ndarray, shape (2, len(speeds))
     """
     p = params or FrictionParams()
-    speeds = np.asarray(speeds, dtype=float)
-    h = 1e-7
-    out = np.empty((2, speeds.size))
-    for k, v in enumerate(speeds):
-        for i, axis in enumerate((p.h, p.a)):
-            plus, minus = tanh_regressor(v + h, axis), tanh_regressor(v - h, axis)
-            theta = axis.amplitudes
-            out[i, k] = sum(t * (a - b) for t, a, b in zip(theta, plus, minus)) / (2 * h)
-    return out
+    speeds, h = np.asarray(speeds, dtype=float), 1e-7
+
+    def slope(v, axis):
+        plus, minus = tanh_regressor(v + h, axis), tanh_regressor(v - h, axis)
+        return sum(t * (a - b) for t, a, b in zip(axis.amplitudes, plus, minus)) / (2 * h)
+
+    return np.array([[slope(v, axis) for v in speeds] for axis in (p.h, p.a)])
 
 
