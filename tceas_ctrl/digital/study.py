@@ -118,19 +118,17 @@ class DigitalStudy:
             over our largest realistic Ae) and ``in_band``: the completed
             sweep runs whose Ae on both axes lies within the paper's Ae range.
         """
-        paper = [v for table in PAPER_TABLES.values() for v in table.values()]
-        ours = [v for table in self.tables().values() for v in table.values()]
-        low, high = min(v[1] for v in paper), max(v[1] for v in paper)
-        in_band = [r for r in self.sweeps if r["status"] == "ok"
-                   and all(low <= r[f"Ae_{axis}"] <= high for axis in ("h", "a"))]
-        return {
-            "paper_me": (min(v[0] for v in paper), max(v[0] for v in paper)),
-            "paper_ae": (low, high),
-            "ours_me": (min(v[0] for v in ours), max(v[0] for v in ours)),
-            "ours_ae": (min(v[1] for v in ours), max(v[1] for v in ours)),
-            "ratio_ae": low / max(v[1] for v in ours),
-            "in_band": in_band,
-        }
+        def span(tables, k):       # smallest and largest Me (k = 0) or Ae (k = 1)
+            values = [v[k] for table in tables.values() for v in table.values()]
+            return min(values), max(values)
+
+        low, high = span(PAPER_TABLES, 1)
+        ours = self.tables()
+        return {"paper_me": span(PAPER_TABLES, 0), "paper_ae": (low, high),
+                "ours_me": span(ours, 0), "ours_ae": span(ours, 1),
+                "ratio_ae": low / span(ours, 1)[1],
+                "in_band": [r for r in self.sweeps if r["status"] == "ok"
+                            and all(low <= r[f"Ae_{axis}"] <= high for axis in ("h", "a"))]}
 
 
 def _design_scale(digital):
