@@ -10,6 +10,7 @@ interruptions. ``spec.json`` records the spec; a directory holding another
 campaign is refused.
 """
 
+import contextlib
 import csv
 import json
 import os
@@ -68,54 +69,34 @@ def _write_sorted(path, spec, rows):
     os.replace(temporary, path)
 
 
-class _Local:
-    """concurrent.futures in worker processes (or in this process for one job)."""
-
-    def __init__(self, jobs):
-        self.jobs, self.pool, self._context = jobs, None, worker_pool(jobs)
-
-    def __enter__(self):
-        self.pool = self._context.__enter__()
-        return self
-
-    def __exit__(self, *exc):
-        return self._context.__exit__(*exc)
-
-    def map_unordered(self, function, tasks):
-        return (result for _, result in imap_unordered(function, tasks, self.pool, self.jobs))
+@contextlib.contextmanager
+def _local(jobs):
+    """Worker processes (this process for one job); yields ``map(function, tasks)``, unordered."""
+    with worker_pool(jobs) as pool:
+        yield lambda function, tasks: (result for _, result in
+                                       imap_unordered(function, tasks, pool, jobs))
 
 
-class _Dask:
-    """The same tasks on a Dask distributed cluster (``--scheduler``)."""
+def _dask(address, jobs):
+    """The same tasks on a Dask distributed cluster (``--scheduler``), as :func:`_local`."""
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise SpecError("--scheduler needs Dask: pip install 'tceas-ctrl[dask]'") from None
 
-    def __init__(self, address, jobs):
+    @contextlib.contextmanager
+    def cluster():
+        local = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                             dashboard_address=None) if address == "local" else None
+        client = Client(local if local is not None else address)
         try:
-            from dask.distributed import Client, LocalCluster
-        except ImportError:
-            raise SpecError("--scheduler needs Dask: pip install 'tceas-ctrl[dask]'") from None
-        self._Client, self._LocalCluster = Client, LocalCluster
-        self.address, self.jobs = address, jobs
-        self.cluster = self.client = None
-
-    def __enter__(self):
-        if self.address == "local":
-            self.cluster = self._LocalCluster(n_workers=self.jobs, threads_per_worker=1,
-                                              processes=True, dashboard_address=None)
-            self.client = self._Client(self.cluster)
-        else:
-            self.client = self._Client(self.address)
-        return self
-
-    def __exit__(self, *exc):
-        self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
-
-    def map_unordered(self, function, tasks):
-        from dask.distributed import as_completed
-        futures = [self.client.submit(function, task, pure=False) for task in tasks]
-        for future in as_completed(futures):
-            yield future.result()
+            yield lambda function, tasks: (future.result() for future in as_completed(
+                [client.submit(function, task, pure=False) for task in tasks]))
+        finally:
+            client.close()
+            if local is not None:
+                local.close()
+    return cluster()
 
 
 def run_campaign(spec, out, jobs=None, scheduler=None, progress=True,
@@ -164,17 +145,17 @@ def run_campaign(spec, out, jobs=None, scheduler=None, progress=True,
     tasks = [(spec, i, draws[i], c) for i in range(spec.draws) for c in spec.controllers
              if (i, c) not in rows]
     jobs = max(1, min(jobs or available_cores(), len(tasks) or 1))
-    executor = _Local(jobs) if scheduler is None else _Dask(scheduler, jobs)
+    executor = _local(jobs) if scheduler is None else _dask(scheduler, jobs)
     columns = row_columns(spec)
     if rows:        # drop a line an interruption may have cut, before appending
         _write_sorted(path, spec, rows)
     new_file = not path.is_file()
     bar = Progress(len(tasks), enabled=progress and bool(tasks))
-    with open(path, "a", newline="") as f, executor:
+    with open(path, "a", newline="") as f, executor as map_unordered:
         writer = csv.DictWriter(f, fieldnames=columns)
         if new_file:
             writer.writeheader()
-        for row in executor.map_unordered(execute_task, tasks):
+        for row in map_unordered(execute_task, tasks):
             writer.writerow({c: _cell(row[c]) for c in columns})
             f.flush()
             rows[(row["draw"], row["controller"])] = row
