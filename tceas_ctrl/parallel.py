@@ -54,9 +54,8 @@ class Progress:
         filled = int(width * self.done / self.total)
         bar = "#" * filled + "-" * (width - filled)
         elapsed = time.perf_counter() - self.start
-        left = ""
-        if 0 < self.done < self.total:
-            left = f" ~{elapsed / self.done * (self.total - self.done):5.0f} s left"
+        left = (f" ~{elapsed / self.done * (self.total - self.done):5.0f} s left"
+                if 0 < self.done < self.total else "")
         end = "\n" if self.done == self.total else ""
         self.stream.write(f"\r[{bar}] {self.done}/{self.total} {self.unit} {elapsed:6.1f} s"
                           f"{left}  {label:<32s}{end}")

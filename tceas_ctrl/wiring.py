@@ -293,13 +293,12 @@ def _common_parts(controller, disturbance, friction, name, plant_params, frictio
     if name is not None and not isinstance(name, str):
         raise TypeError(f"name = {name!r} is not allowed: must be a string")
     plant_params = instance_or_default("plant_params", plant_params, PlantParams)
-    instance_or_default("friction_params", friction_params, FrictionParams)
+    friction_params = instance_or_default("friction_params", friction_params, FrictionParams)
     # checked here so that an error names the user's argument, not the law's
     instance_or_default("controller_model", controller_model, PlantParams)
     instance_or_default("controller_friction", controller_friction, FrictionParams)
     model = controller_model if controller_model is not None else plant_params
-    shape = controller_friction if controller_friction is not None else (
-        friction_params if friction_params is not None else FrictionParams())
+    shape = controller_friction if controller_friction is not None else friction_params
     if disturbance is None:
         disturbance = disturbance_block()
     disturbances = list(disturbance) if isinstance(disturbance, (list, tuple)) else [disturbance]

@@ -150,7 +150,6 @@ def encoder_block(digital=None, name="encoder"):
     digital = _digital(digital)
     Ts, bits = digital.Ts, digital.encoder_bits
     noise = SampleNoise(digital.encoder_noise, digital.seed) if digital.encoder_noise else None
-
     step = encoder_step(bits) if bits is not None else 0.0
 
     def output(t, x, u):
@@ -347,9 +346,8 @@ def voltage_limit_block(digital=None, name="voltage_limit"):
         def output(t, x, u):
             return limit_outputs(t, x, u, k, SCALAR)
         return make_block(Kernel(output=output, jit=JitForm(output=limit_outputs, constants=k)),
-                          DELAYED_VOLTAGES,
-                          CONTROL_INPUTS + SATURATION_FLAGS, (), name, "voltage_limit",
-                          feedthrough=True, params=digital, dt=Ts)
+                          DELAYED_VOLTAGES, CONTROL_INPUTS + SATURATION_FLAGS, (), name,
+                          "voltage_limit", feedthrough=True, params=digital, dt=Ts)
 
     k = (vh, va, slew[0] * Ts, slew[1] * Ts)
 

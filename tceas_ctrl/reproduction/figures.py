@@ -153,11 +153,9 @@ def _errors(results, scenario, reference, axis, caption, fig):
 
 def _estimates(results, scenario, reference, axis, caption, fig):
     run = results[(scenario, reference, "ARSTC")]
-    offset = 0 if axis == "h" else 3
     truth = FrictionParams().theta
     axes = fig.subplots(3, 1, sharex=True)
-    for k, ax in enumerate(axes):
-        i = offset + k
+    for i, ax in enumerate(axes, start=0 if axis == "h" else 3):
         name = THETA_NAMES[i]
         unit = THETA_UNITS[name[:3]]
         values = run.signal(f"thetahat[{i}]")
