@@ -108,20 +108,16 @@ class Distribution:
         if unknown or missing:
             raise SpecError(f"{where}: {kind} takes {sorted(allowed - {'dist'})}; unknown "
                             f"{unknown}, missing {missing}")
-        if kind == "uniform":
-            low, high = (_number(f"{where}.{k}", data[k]) for k in ("low", "high"))
-            if high < low:
-                raise SpecError(f"{where}: high = {high!r} is not allowed: must be >= low")
+        if kind in ("uniform", "integers"):      # integers: high excluded
+            whole = kind == "integers"
+            low, high = (_number(f"{where}.{k}", data[k], integer=whole) for k in ("low", "high"))
+            if high < low or (whole and high == low):
+                raise SpecError(f"{where}: high = {high!r} is not allowed: must be "
+                                f"{'>' if whole else '>='} low")
             return cls(kind, (low, high))
         if kind == "normal":
             return cls(kind, (_number(f"{where}.mean", data.get("mean", 0.0)),
                               _number(f"{where}.std", data["std"], low=0.0)))
-        if kind == "integers":
-            low, high = (_number(f"{where}.{k}", data[k], integer=True)
-                         for k in ("low", "high"))
-            if high <= low:
-                raise SpecError(f"{where}: high = {high!r} is not allowed: must be > low")
-            return cls(kind, (low, high))
         if kind == "choice":
             values = data["values"]
             if not isinstance(values, list) or not values:

@@ -66,12 +66,9 @@ def scaled_unit(values, unit):
     (1.0, 'V')
     """
     peak = float(np.max(np.abs(values))) if np.size(values) else 0.0
-    for factor, prefix in _PREFIXES:
-        if peak >= 0.1 * factor:
-            return 1.0 / factor, prefix + unit
-    if peak == 0.0:
-        return 1.0, unit
-    return 1.0 / _PREFIXES[-1][0], _PREFIXES[-1][1] + unit
+    fallback = (1.0, "") if peak == 0.0 else _PREFIXES[-1]     # zero: the bare unit
+    factor, prefix = next(((f, p) for f, p in _PREFIXES if peak >= 0.1 * f), fallback)
+    return 1.0 / factor, prefix + unit
 
 
 def _largest_estimate_change(run):
