@@ -46,16 +46,12 @@ class MarginMap:
         in the grid, has NaN margins and its reason in ``note`` (an unstable
         loop's negative delay margin is not a margin).
         """
-        out = []
-        for at in self.margins:
-            for i, w in enumerate(self.speeds):
-                for j, q in enumerate(self.qh):
-                    m = self.margins[at][i][j]
-                    out.append({"controller": self.controller, "break_at": at,
-                                "other_loop": self.other, "qh": q, "qa": self.qa, "speed": w,
-                                **{k: np.nan if m.note else getattr(m, k) for k in _MARGINS},
-                                "stable": m.stable, "note": m.note})
-        return out
+        return [{"controller": self.controller, "break_at": at, "other_loop": self.other,
+                 "qh": q, "qa": self.qa, "speed": w,
+                 **{k: np.nan if m.note else getattr(m, k) for k in _MARGINS},
+                 "stable": m.stable, "note": m.note}
+                for at, by_speed in self.margins.items() for w, row in zip(self.speeds, by_speed)
+                for q, m in zip(self.qh, row)]
 
 
 def margin_map(controller="ARSTC", qh=None, speeds=(0.0, 0.01, 0.1, 0.5), qa=0.6,

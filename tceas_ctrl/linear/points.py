@@ -115,7 +115,7 @@ def static_equilibrium(qh, qa=0.0, plant_params=None, friction_params=None):
 
 
 def _ramp(qh, qa, wh, wa):
-    """``(q, w, reference)``: angles and speeds checked, the ramp ``x1d = q + w t`` through them."""
+    """``(q, w, reference)``: the checked angles and speeds, and the ramp ``x1d = q + w t``."""
     q = (as_real("qh", qh), as_real("qa", qa))
     w = (as_real("wh", wh), as_real("wa", wa))
     return q, w, CallableReference(lambda t: ((q[0] + w[0] * t, q[1] + w[1] * t), w, (0.0, 0.0)))

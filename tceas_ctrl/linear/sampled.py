@@ -101,10 +101,9 @@ def sampled_point(controller="ARSTC", digital=None, qh=0.1, qa=0.6, wh=0.0, wa=0
     if blocks_by_role(loop.digital, "adaptation"):
         theta = (loop_kwargs.get("friction_params") or FrictionParams()).theta
     xc, xd = sampled_initial_state(loop, 0.0, theta_hat0=theta)
-    u_in = [xc[PLANT_STATES.index(s)] for s in loop.digital.input_labels]
-    y = loop.digital.output(0.0, xd, u_in)
-    labels = loop.digital.output_labels
-    u = np.array([y[labels.index("uh")], y[labels.index("ua")]], dtype=float)
+    digital_in = [xc[PLANT_STATES.index(s)] for s in loop.digital.input_labels]
+    y = loop.digital.output(0.0, xd, digital_in)
+    u = np.array([y[loop.digital.output_labels.index(s)] for s in ("uh", "ua")], dtype=float)
     label = label or (f"{loop.name} at {loop.params.rate:g} Hz, qh={q[0]:g} qa={q[1]:g} "
                       f"wh={w[0]:g} wa={w[1]:g}")
     return SampledPoint(loop, 0.0, xc, xd, u, label)
@@ -254,7 +253,7 @@ def critical_sample_rate(controller="ARSTC", delay_samples=0, *, qh=0.1, qa=0.6,
         point = sampled_point(controller, DigitalParams(rate=rate, delay_samples=delay_samples),
                               qh=qh, qa=qa, **loop_kwargs)
         adaptation = blocks_by_role(point.loop.digital, "adaptation")
-        return is_stable(sampled_poles(point), integrators=sum(b.nstates for b, _, _ in adaptation))
+        return is_stable(sampled_poles(point), integrators=sum(b.nstates for b, *_ in adaptation))
 
     return _bisect(stable, low, high, rtol)
 

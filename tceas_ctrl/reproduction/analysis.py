@@ -428,8 +428,8 @@ def _estimate_rows(results, scenario, loop, operating_point):
         return []
     M = matrices(list(operating_point), [0.0, 0.0])[0]
     truth = FrictionParams().theta
-    return [EstimateRow(name, THETA_UNITS[name[:3]], float(box.gamma[i]), float(x[i, -1] - x[i, 0]),
-                        float(truth[i]),
+    return [EstimateRow(name, THETA_UNITS[name[:3]], float(box.gamma[i]),
+                        float(x[i, -1] - x[i, 0]), float(truth[i]),
                         float(M[i // 3, i // 3]**2 * loop["ha"[i // 3]]["kz"] / box.gamma[i]))
             for i, name in enumerate(THETA_NAMES)]
 

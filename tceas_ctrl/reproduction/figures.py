@@ -191,7 +191,8 @@ def _inputs(results, scenario, reference, axis, caption, fig):
 
 #: Kind of figure -> (its drawing, its size in inches, the controllers whose runs it draws).
 _KINDS = {"tracking": (_tracking, (7, 5), ("ARSTC",)), "errors": (_errors, (7, 5), CONTROLLERS),
-          "estimates": (_estimates, (7, 6.5), ("ARSTC",)), "inputs": (_inputs, (7, 8), CONTROLLERS)}
+          "estimates": (_estimates, (7, 6.5), ("ARSTC",)),
+          "inputs": (_inputs, (7, 8), CONTROLLERS)}
 # SVG ids are salted with a random uuid and stamped with the date unless told
 # otherwise: a fixed salt and no date make the files reproducible byte for byte
 _SVG_SALT = "tceas-ctrl"
