@@ -185,33 +185,29 @@ def check_claims(results, scenario="road"):
         ``ours`` ('yes', 'no', or 'tie' when the deciding difference is below
         the 1 % numerical uncertainty :data:`TIE`), ``detail``.
     """
-    claims = []
     tables = {n: table_rows(results, n, scenario) for n in TABLE_RUNS}
-    # 1. ordering of the controllers in every table, per metric
+    best, friction, worst = [], [], []        # claims 1-3, each over the four tables
     for number, ours in tables.items():
         paper = PAPER_TABLES[number]
+        # 1. ordering of the controllers in every table, per metric
         for k, metric in enumerate(_METRICS):
             o = {c: ours[c][k] for c in CONTROLLERS}
             p = {c: paper[c][k] for c in CONTROLLERS}
-            claims.append({
+            best.append({
                 "claim": f"Table {number} {metric}: ARSTC is the best of the three",
                 "paper": min(p, key=p.get) == "ARSTC",
                 "ours": _verdict([(o["ARSTC"], o[c]) for c in ("ARSC", "ARC")]),
                 "detail": f"ours {_order(o)}; paper {_order(p)}"})
-    # 2. friction compensation lowers the error: ARSTC below ARSC everywhere
-    for number, ours in tables.items():
-        paper = PAPER_TABLES[number]
-        claims.append({
+        # 2. friction compensation lowers the error: ARSTC below ARSC everywhere
+        friction.append({
             "claim": f"Table {number}: friction compensation lowers Me, Ae and Se "
                      "(ARSTC < ARSC)",
             "paper": all(paper["ARSTC"][k] < paper["ARSC"][k] for k in range(3)),
             "ours": _verdict(zip(ours["ARSTC"], ours["ARSC"])),
             "detail": "ours ARSTC/ARSC = " + ", ".join(
                 f"{m} {a / b:.6f}" for m, a, b in zip(_METRICS, ours["ARSTC"], ours["ARSC"]))})
-    # 3. ARC worst in Me and Ae
-    for number, ours in tables.items():
-        paper = PAPER_TABLES[number]
-        claims.append({
+        # 3. ARC worst in Me and Ae
+        worst.append({
             "claim": f"Table {number}: ARC has the largest Me and Ae",
             "paper": all(max(CONTROLLERS, key=lambda c: paper[c][k]) == "ARC"
                          for k in range(2)),
@@ -219,6 +215,7 @@ def check_claims(results, scenario="road"):
                               for c in ("ARSTC", "ARSC")]),
             "detail": f"ours ARC/ARSTC Me {ours['ARC'][0] / ours['ARSTC'][0]:.3f}; paper "
                       f"{paper['ARC'][0] / paper['ARSTC'][0]:.3f}"})
+    claims = best + friction + worst
     # 4. chattering: ARSTC's inputs vary less than ARSC's
     for reference in REFERENCES:
         arstc, arsc = (results[(scenario, reference, c)].extra for c in ("ARSTC", "ARSC"))
