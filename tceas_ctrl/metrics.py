@@ -64,10 +64,9 @@ class TrackingMetrics:
 
     def __str__(self):
         lines = [f"tracking metrics (mrad), t in [{self.window[0]:g}, {self.window[1]:g}] s, "
-                 f"dt = {self.dt:g} s",
-                 f"{'axis':<6}{'Me':>13}{'Ae':>13}{'Se':>13}"]
-        for axis, m in (("h", self.h), ("a", self.a)):
-            lines.append(f"{axis:<6}{m.Me:13.6g}{m.Ae:13.6g}{m.Se:13.6g}")
+                 f"dt = {self.dt:g} s", f"{'axis':<6}{'Me':>13}{'Ae':>13}{'Se':>13}"]
+        lines += [f"{axis:<6}{m.Me:13.6g}{m.Ae:13.6g}{m.Se:13.6g}"
+                  for axis, m in (("h", self.h), ("a", self.a))]
         return "\n".join(lines)
 
 

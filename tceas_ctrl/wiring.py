@@ -516,11 +516,10 @@ def sampled_initial_state(loop, t0=0.0, theta_hat0=None):
     plant = dict(zip(PLANT_STATES, xc[:4]))
     encoder = blocks_by_role(loop.digital, "encoder")[0][1]
     context["measured"] = list(encoder.kernel.output(t0, (), (plant["qh"], plant["qa"])))
-    u = [plant[s] for s in loop.digital.input_labels]
-    xd = _initial_of(loop.digital, t0, context)
-    y = loop.digital.output(t0, xd, u)
-    labels = loop.digital.output_labels
-    context["command"] = [float(y[labels.index(s)]) for s in COMMANDED_VOLTAGES]
+    y = loop.digital.output(t0, _initial_of(loop.digital, t0, context),
+                            [plant[s] for s in loop.digital.input_labels])
+    context["command"] = [float(y[loop.digital.output_labels.index(s)])
+                          for s in COMMANDED_VOLTAGES]
     return xc, _initial_of(loop.digital, t0, context)
 
 

@@ -82,22 +82,20 @@ def time_history(study, reference="servo"):
     """Errors and voltages of the three controllers, realistic configuration, road."""
     fig = Figure(figsize=(9, 6.5), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True)
-    for controller in CONTROLLERS:
-        run = study.realistic[("digital", reference, controller)]
-        for j, axis in enumerate(("h", "a")):
+    p, limit = study.base, study.base.voltage_limit
+    for j, axis in enumerate(("h", "a")):
+        for controller in CONTROLLERS:
+            run = study.realistic[("digital", reference, controller)]
             axes[0, j].plot(run.time, 1e3 * run.signal(f"z1{axis}"), lw=0.6,
                             color=_COLORS[controller], label=controller)
             axes[1, j].plot(run.time, run.signal(f"u{axis}"), lw=0.6,
                             color=_COLORS[controller], label=controller)
-    limit = study.base.voltage_limit
-    for j, axis in enumerate(("h", "a")):
         axes[0, j].set(title=_AXES[axis], ylabel="tracking error (mrad)")
         axes[1, j].set(xlabel="time (s)", ylabel="applied voltage (V)")
         if limit is not None:
             for sign in (-1, 1):
                 axes[1, j].axhline(sign * limit[j], color="k", lw=0.8, ls=":")
     axes[0, 1].legend(fontsize=8)
-    p = study.base
     fig.suptitle(f"{reference} command on the road: {p.rate:g} Hz, {p.encoder_bits}-bit "
                  f"encoders, {p.speed_estimator} speed, delay {p.delay_samples}, limit "
                  f"{limit} V, gains x{study.base_scale:.3g}", fontsize=10)
