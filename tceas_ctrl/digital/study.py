@@ -291,13 +291,13 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
     return study
 
 
-def _write_csv(path, columns, rows):
+def _write_csv(path, rows, columns=None):
+    """`rows` (dicts) as a CSV file, the columns the first row's keys unless given; its name."""
     with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(columns), extrasaction="ignore")
+        writer = csv.DictWriter(f, fieldnames=list(columns or rows[0]), extrasaction="ignore")
         writer.writeheader()
-        for row in rows:
-            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v)
-                             for k, v in row.items()})
+        writer.writerows({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()}
+                         for row in rows)
     return path.name
 
 
@@ -322,20 +322,15 @@ def digital_study(out, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=
     out = prepare(out, command)
     study = run_study(T_sweep=T_sweep, T_claims=T_claims, seed=seed, road_class=road_class,
                       jobs=jobs, progress=progress)
-    files = [_write_csv(out / "stability.csv", ("controller", "delay_samples",
-                                                "critical_rate_linear_hz",
-                                                "critical_rate_simulated_hz"),
-                        study.stability),
-             _write_csv(out / "sweeps.csv", SWEEP_COLUMNS, study.sweeps)]
+    files = [_write_csv(out / "stability.csv", study.stability),
+             _write_csv(out / "sweeps.csv", study.sweeps, SWEEP_COLUMNS)]
     rows = [{"table": number, "controller": controller, **dict(zip(("Me", "Ae", "Se"), values)),
              **dict(zip(("paper_Me", "paper_Ae", "paper_Se"), PAPER_TABLES[number][controller]))}
             for number, table in study.tables().items() for controller, values in table.items()]
-    files.append(_write_csv(out / "tables_realistic.csv", ("table", "controller", "Me", "Ae",
-                                                           "Se", "paper_Me", "paper_Ae",
-                                                           "paper_Se"), rows))
-    files.append(_write_csv(out / "claims_realistic.csv", ("claim", "paper", "ours", "detail"),
-                            [{**c, "paper": {True: "yes", False: "no", None: "figures"}[
-                                c["paper"]]} for c in study.claims]))
+    files.append(_write_csv(out / "tables_realistic.csv", rows))
+    files.append(_write_csv(out / "claims_realistic.csv", [
+        {**c, "paper": {True: "yes", False: "no", None: "figures"}[c["paper"]]}
+        for c in study.claims]))
     files += write_figures(study, out)
     study.meta["command"] = command
     study.meta["wall_before_report"] = time.perf_counter() - start
@@ -368,6 +363,6 @@ def digital_configuration(out, digital, controllers=CONTROLLERS, references=REFE
         results = run_many(execute_digital, specs, pool, jobs, bar,
                            label=lambda spec: f"{spec.controller} {spec.reference}")
     rows = [row for result in results for row in metrics_rows(result)]
-    files = [_write_csv(out / "metrics.csv", METRICS_COLUMNS, rows)]
+    files = [_write_csv(out / "metrics.csv", rows, METRICS_COLUMNS)]
     finish(out, files)
     return {"results": results, "files": files, "wall": time.perf_counter() - start}
