@@ -51,15 +51,10 @@ class _Params:
 
     def to_dict(self):
         """Return the parameters as a plain, JSON-friendly dictionary."""
-        out = {}
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, _Params):
-                value = value.to_dict()
-            elif isinstance(value, tuple):
-                value = list(value)
-            out[f.name] = value
-        return out
+        def plain(value):
+            return (value.to_dict() if isinstance(value, _Params) else
+                    list(value) if isinstance(value, tuple) else value)
+        return {f.name: plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
     @classmethod
     def from_dict(cls, data):
@@ -382,14 +377,14 @@ class AdaptationParams(_Params):
     theta_hat0: Optional[tuple] = None
 
     def __post_init__(self):
-        full = not isinstance(self.gamma, (str, bytes)) and np.shape(self.gamma) == (6, 6)
-        gamma = as_array("AdaptationParams.gamma", self.gamma, (6, 6)) if full else None
-        if gamma is not None:
+        gamma = self.gamma
+        if not isinstance(gamma, (str, bytes)) and np.shape(gamma) == (6, 6):
+            gamma = as_array("AdaptationParams.gamma", gamma, (6, 6))
             if np.any(gamma - np.diag(np.diag(gamma))):
                 raise ValueError("AdaptationParams.gamma is not diagonal: the element-wise "
                                  "projection needs a diagonal positive-definite Gamma")
             gamma = np.diag(gamma)
-        diag = as_vector("AdaptationParams.gamma", gamma if gamma is not None else self.gamma, 6)
+        diag = as_vector("AdaptationParams.gamma", gamma, 6)
         for i, g in enumerate(diag):
             if g <= 0.0:
                 raise ValueError(f"AdaptationParams.gamma[{i}] ({THETA_NAMES[i]}) = {g!r} is "
