@@ -34,11 +34,9 @@ import linecache
 import threading
 import weakref
 
-import control as ct
 import numpy as np
 
-from .program import (AlgebraicLoopError, OutputCall, StateOutputs, TableRead, UpdateCall,
-                      loop_program, render_sum)
+from .program import AlgebraicLoopError, StateOutputs, TableRead, UpdateCall, loop_program
 
 __all__ = ["compile_loop", "CompiledLoop", "AlgebraicLoopError", "finite_difference_jacobian",
            "python_source"]

@@ -57,20 +57,16 @@ class TrackingMetrics:
 
     def relative_change(self, other):
         """Largest ``|self - other| / |other|`` over the six numbers."""
-        worst = 0.0
-        for axis in ("h", "a"):
-            for key in ("Me", "Ae", "Se"):
-                ref = getattr(getattr(other, axis), key)
-                new = getattr(getattr(self, axis), key)
-                worst = max(worst, abs(new - ref) / abs(ref) if ref else abs(new - ref))
-        return worst
+        pairs = [(getattr(getattr(self, axis), key), getattr(getattr(other, axis), key))
+                 for axis in ("h", "a") for key in ("Me", "Ae", "Se")]
+        return max([0.0] + [abs(new - ref) / abs(ref) if ref else abs(new - ref)
+                            for new, ref in pairs])
 
     def __str__(self):
         lines = [f"tracking metrics (mrad), t in [{self.window[0]:g}, {self.window[1]:g}] s, "
-                 f"dt = {self.dt:g} s",
-                 f"{'axis':<6}{'Me':>13}{'Ae':>13}{'Se':>13}"]
-        for axis, m in (("h", self.h), ("a", self.a)):
-            lines.append(f"{axis:<6}{m.Me:13.6g}{m.Ae:13.6g}{m.Se:13.6g}")
+                 f"dt = {self.dt:g} s", f"{'axis':<6}{'Me':>13}{'Ae':>13}{'Se':>13}"]
+        lines += [f"{axis:<6}{m.Me:13.6g}{m.Ae:13.6g}{m.Se:13.6g}"
+                  for axis, m in (("h", self.h), ("a", self.a))]
         return "\n".join(lines)
 
 

@@ -24,6 +24,9 @@ from .spec import SpecError
 
 __all__ = ["run_campaign", "read_runs"]
 
+#: The columns of ``runs.csv`` that hold text, and those that hold whole numbers.
+_TEXT, _WHOLE = ("controller", "status", "cause", "road.class"), ("draw", "road.seed")
+
 
 def _cell(value):
     if isinstance(value, float):
@@ -44,15 +47,9 @@ def read_runs(path, spec):
             raise SpecError(f"{path} has columns {reader.fieldnames}, not those of this spec: "
                             "use another --out")
         for raw in reader:
-            row = {}
             try:
-                for key, text in raw.items():
-                    if key in ("controller", "status", "cause", "road.class"):
-                        row[key] = text
-                    elif key in ("draw", "road.seed"):
-                        row[key] = int(text)
-                    else:
-                        row[key] = float(text)
+                row = {key: text if key in _TEXT else int(text) if key in _WHOLE else float(text)
+                       for key, text in raw.items()}
             except (TypeError, ValueError):
                 continue        # a line cut by an interruption: that task runs again
             if row["controller"] in spec.controllers and 0 <= row["draw"] < spec.draws:

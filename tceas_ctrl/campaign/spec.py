@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._validation import MAX_GRID_POINTS
-from ..params import DigitalParams, FrictionParams, PlantParams
+from ..params import DigitalParams, PlantParams
 
 __all__ = ["CampaignSpec", "Distribution", "DEFAULT_SPEC", "load_spec", "SpecError"]
 
@@ -67,6 +67,9 @@ DEFAULT_SPEC = {
 _CONTROLLERS = ("ARSTC", "ARSC", "ARC")
 _PLANT_FIELDS = tuple(f.name for f in dataclasses.fields(PlantParams))
 _FRICTION_FIELDS = ("fs1", "fs2", "fs3", "fc1", "fc2", "fb1")
+#: The arguments of each distribution (``mean`` of ``normal`` is optional).
+_ARGS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "choice": ("values",),
+         "integers": ("low", "high"), "fixed": ("value",)}
 
 
 class SpecError(ValueError):
@@ -96,31 +99,25 @@ class Distribution:
             raise SpecError(f"{where} = {data!r} is not allowed: must be a table with 'dist' "
                             "('uniform', 'normal', 'choice', 'integers' or 'fixed')")
         kind = data["dist"]
-        keys = {"uniform": ("low", "high"), "normal": ("std",), "choice": ("values",),
-                "integers": ("low", "high"), "fixed": ("value",)}
-        if kind not in keys:
+        if kind not in _ARGS:
             raise SpecError(f"{where}.dist = {kind!r} is not allowed: must be one of "
-                            + ", ".join(map(repr, keys)))
-        allowed = set(keys[kind]) | {"dist"} | ({"mean"} if kind == "normal" else set())
+                            + ", ".join(map(repr, _ARGS)))
+        allowed = set(_ARGS[kind]) | {"dist"}
         unknown = sorted(set(data) - allowed)
-        missing = [k for k in keys[kind] if k not in data]
+        missing = [k for k in _ARGS[kind] if k not in data and k != "mean"]
         if unknown or missing:
             raise SpecError(f"{where}: {kind} takes {sorted(allowed - {'dist'})}; unknown "
                             f"{unknown}, missing {missing}")
-        if kind == "uniform":
-            low, high = (_number(f"{where}.{k}", data[k]) for k in ("low", "high"))
-            if high < low:
-                raise SpecError(f"{where}: high = {high!r} is not allowed: must be >= low")
+        if kind in ("uniform", "integers"):      # integers: high excluded
+            whole = kind == "integers"
+            low, high = (_number(f"{where}.{k}", data[k], integer=whole) for k in ("low", "high"))
+            if high < low or (whole and high == low):
+                raise SpecError(f"{where}: high = {high!r} is not allowed: must be "
+                                f"{'>' if whole else '>='} low")
             return cls(kind, (low, high))
         if kind == "normal":
             return cls(kind, (_number(f"{where}.mean", data.get("mean", 0.0)),
                               _number(f"{where}.std", data["std"], low=0.0)))
-        if kind == "integers":
-            low, high = (_number(f"{where}.{k}", data[k], integer=True)
-                         for k in ("low", "high"))
-            if high <= low:
-                raise SpecError(f"{where}: high = {high!r} is not allowed: must be > low")
-            return cls(kind, (low, high))
         if kind == "choice":
             values = data["values"]
             if not isinstance(values, list) or not values:
@@ -142,28 +139,27 @@ class Distribution:
         return self.args[0]
 
     def to_dict(self):
-        names = {"uniform": ("low", "high"), "normal": ("mean", "std"), "choice": ("values",),
-                 "integers": ("low", "high"), "fixed": ("value",)}[self.dist]
         values = (list(self.args),) if self.dist == "choice" else self.args
-        return {"dist": self.dist, **dict(zip(names, values))}
+        return {"dist": self.dist, **dict(zip(_ARGS[self.dist], values))}
 
 
 def _check_quantity(name, dist):
+    """`dist`, if `name` is a known quantity it may describe."""
     parts = name.split(".")
     if parts[0] in ("plant", "model") and len(parts) == 2 and parts[1] in _PLANT_FIELDS:
-        return
+        return dist
     if parts[0] == "friction" and len(parts) == 3 and parts[1] in ("h", "a") and (
             parts[2] in _FRICTION_FIELDS):
-        return
+        return dist
     if name == "road.class":
         bad = [v for v in (dist.args if dist.dist == "choice" else dist.args[:1])
                if v not in tuple("ABCDEFGH")]
         if dist.dist not in ("choice", "fixed") or bad:
             raise SpecError(f"uncertain.{name}: must be a choice (or fixed) of ISO 8608 "
                             f"classes 'A' ... 'H'; got {dist.to_dict()}")
-        return
+        return dist
     if name in ("road.speed", "road.seed"):
-        return
+        return dist
     raise SpecError(f"uncertain.{name} is not a known quantity: use plant.<field>, "
                     "model.<field> (fields of PlantParams), friction.h.<field> or "
                     f"friction.a.<field> (one of {list(_FRICTION_FIELDS)}), road.class, "
@@ -206,8 +202,7 @@ class CampaignSpec:
         if merged["reference"] not in ("positioning", "servo"):
             raise SpecError(f"reference = {merged['reference']!r} is not allowed: must be "
                             "'positioning' or 'servo'")
-        T = _number("T", merged["T"])
-        dt = _number("dt", merged["dt"])
+        T, dt = _number("T", merged["T"]), _number("dt", merged["dt"])
         if not T > 0 or not dt > 0 or abs(T / dt - round(T / dt)) > 1e-9 * T / dt:
             raise SpecError(f"T = {T!r}, dt = {dt!r} are not allowed: both > 0 and T a whole "
                             "multiple of dt")
@@ -241,11 +236,9 @@ class CampaignSpec:
         if not isinstance(uncertain, dict):
             raise SpecError(f"uncertain = {uncertain!r} is not allowed: must be a table of "
                             "quantity -> distribution")
-        parsed = {}
-        for name in sorted(uncertain):
-            dist = Distribution.parse(f"uncertain.{name}", uncertain[name])
-            _check_quantity(name, dist)
-            parsed[name] = dist
+        parsed = {name: _check_quantity(name, Distribution.parse(f"uncertain.{name}",
+                                                                 uncertain[name]))
+                  for name in sorted(uncertain)}
         return cls(draws, seed, tuple(controllers), merged["reference"], T, dt,
                    merged["implementation"], dict(digital), scale, parsed)
 
@@ -286,8 +279,3 @@ def load_spec(path=None, **overrides):
     except (ValueError, ImportError) as exc:
         raise SpecError(f"spec file {str(path)!r} cannot be read: {exc}") from None
     return CampaignSpec.from_dict(data, **overrides)
-
-
-# the friction fields a spec may vary, for the runner
-FRICTION_FIELDS = _FRICTION_FIELDS
-del FrictionParams

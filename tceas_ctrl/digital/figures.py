@@ -6,30 +6,23 @@ Built without pyplot (the user's backend is left alone); written with
 
 from matplotlib.figure import Figure
 
-from ..reproduction.figures import write_figure
+from ..reproduction.figures import _COLORS, write_figure
 from ..reproduction.paper import CONTROLLERS, PAPER_TABLES
 
 __all__ = ["error_vs_bits", "error_vs_rate", "stability_boundary", "time_history",
            "write_figures"]
 
-_COLORS = {"ARSTC": "tab:red", "ARSC": "tab:blue", "ARC": "tab:green"}
 _MARKERS = {"ARSTC": "o", "ARSC": "s", "ARC": "^"}
 _AXES = {"h": "vertical (elevation)", "a": "horizontal (azimuth)"}
-
-
-def _paper_band(ax, metric):
-    """The paper's range of `metric` over its tables, as a grey band."""
-    k = ("Me", "Ae", "Se").index(metric)
-    values = [v[k] for table in PAPER_TABLES.values() for v in table.values()]
-    ax.axhspan(min(values), max(values), color="0.85", zorder=0,
-               label=f"paper's {metric} (tables 1-4)")
 
 
 def _sweep(study, name, xlabel, xscale, title):
     fig = Figure(figsize=(9, 3.8), layout="constrained")
     axes = fig.subplots(1, 2, sharey=True)
+    paper = [v[1] for table in PAPER_TABLES.values() for v in table.values()]    # Ae
     for ax, axis in zip(axes, ("h", "a")):
-        _paper_band(ax, "Ae")
+        ax.axhspan(min(paper), max(paper), color="0.85", zorder=0,
+                   label="paper's Ae (tables 1-4)")
         for controller in CONTROLLERS:
             rows = [r for r in study.sweeps if r["sweep"] == name
                     and r["controller"] == controller and r["status"] == "ok"]
@@ -89,22 +82,20 @@ def time_history(study, reference="servo"):
     """Errors and voltages of the three controllers, realistic configuration, road."""
     fig = Figure(figsize=(9, 6.5), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True)
-    for controller in CONTROLLERS:
-        run = study.realistic[("digital", reference, controller)]
-        for j, axis in enumerate(("h", "a")):
+    p, limit = study.base, study.base.voltage_limit
+    for j, axis in enumerate(("h", "a")):
+        for controller in CONTROLLERS:
+            run = study.realistic[("digital", reference, controller)]
             axes[0, j].plot(run.time, 1e3 * run.signal(f"z1{axis}"), lw=0.6,
                             color=_COLORS[controller], label=controller)
             axes[1, j].plot(run.time, run.signal(f"u{axis}"), lw=0.6,
                             color=_COLORS[controller], label=controller)
-    limit = study.base.voltage_limit
-    for j, axis in enumerate(("h", "a")):
         axes[0, j].set(title=_AXES[axis], ylabel="tracking error (mrad)")
         axes[1, j].set(xlabel="time (s)", ylabel="applied voltage (V)")
         if limit is not None:
             for sign in (-1, 1):
                 axes[1, j].axhline(sign * limit[j], color="k", lw=0.8, ls=":")
     axes[0, 1].legend(fontsize=8)
-    p = study.base
     fig.suptitle(f"{reference} command on the road: {p.rate:g} Hz, {p.encoder_bits}-bit "
                  f"encoders, {p.speed_estimator} speed, delay {p.delay_samples}, limit "
                  f"{limit} V, gains x{study.base_scale:.3g}", fontsize=10)
@@ -113,11 +104,9 @@ def time_history(study, reference="servo"):
 
 def write_figures(study, out_dir):
     """Write the four figures (PNG and SVG); return the file names."""
-    files = []
-    for stem, draw in (("digital_error_vs_bits", error_vs_bits),
-                       ("digital_error_vs_rate", error_vs_rate),
-                       ("digital_stability_boundary", stability_boundary),
-                       ("digital_time_history", time_history)):
-        files += write_figure(draw(study), out_dir, stem)
-    return files
+    return [name for stem, draw in (("digital_error_vs_bits", error_vs_bits),
+                                    ("digital_error_vs_rate", error_vs_rate),
+                                    ("digital_stability_boundary", stability_boundary),
+                                    ("digital_time_history", time_history))
+            for name in write_figure(draw(study), out_dir, stem)]
 

@@ -118,24 +118,17 @@ class DigitalStudy:
             over our largest realistic Ae) and ``in_band``: the completed
             sweep runs whose Ae on both axes lies within the paper's Ae range.
         """
-        paper = [v for table in PAPER_TABLES.values() for v in table.values()]
-        ours = [v for table in self.tables().values() for v in table.values()]
-        low, high = min(v[1] for v in paper), max(v[1] for v in paper)
-        in_band = [r for r in self.sweeps if r["status"] == "ok"
-                   and all(low <= r[f"Ae_{axis}"] <= high for axis in ("h", "a"))]
-        return {
-            "paper_me": (min(v[0] for v in paper), max(v[0] for v in paper)),
-            "paper_ae": (low, high),
-            "ours_me": (min(v[0] for v in ours), max(v[0] for v in ours)),
-            "ours_ae": (min(v[1] for v in ours), max(v[1] for v in ours)),
-            "ratio_ae": low / max(v[1] for v in ours),
-            "in_band": in_band,
-        }
+        def span(tables, k):       # smallest and largest Me (k = 0) or Ae (k = 1)
+            values = [v[k] for table in tables.values() for v in table.values()]
+            return min(values), max(values)
 
-
-def _designs(base):
-    """The configurations whose gains the design rule sets: the base and the swept rates."""
-    return [base] + [replace(base, rate=rate) for rate in SWEEPS["rate"] if rate != base.rate]
+        low, high = span(PAPER_TABLES, 1)
+        ours = self.tables()
+        return {"paper_me": span(PAPER_TABLES, 0), "paper_ae": (low, high),
+                "ours_me": span(ours, 0), "ours_ae": span(ours, 1),
+                "ratio_ae": low / span(ours, 1)[1],
+                "in_band": [r for r in self.sweeps if r["status"] == "ok"
+                            and all(low <= r[f"Ae_{axis}"] <= high for axis in ("h", "a"))]}
 
 
 def _design_scale(digital):
@@ -170,19 +163,13 @@ def study_plan(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E
     sweeps = []
     for name, values in SWEEPS.items():
         for value in values:
-            digital, gain = base, scale
-            if name == "encoder_bits":
-                digital = replace(base, encoder_bits=value)
-            elif name == "speed_estimator":
-                digital = replace(base, speed_estimator=value)
-            elif name == "rate":
-                digital = replace(base, rate=value)
-                gain = design(digital)
-            elif name == "voltage_limit":
-                digital = replace(base, voltage_limit=None if math.isinf(value)
-                                  else (value, value))
+            if name == "gain_scale":
+                digital, gain = base, value
             else:
-                gain = value
+                setting = value if name != "voltage_limit" else (
+                    None if math.isinf(value) else (value, value))
+                digital = replace(base, **{name: setting})
+                gain = design(digital) if name == "rate" else scale
             for controller in CONTROLLERS:
                 sweeps.append((name, value, DigitalRunSpec(
                     controller, digital=digital, gain_scale=gain, study=name, value=value,
@@ -250,7 +237,8 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
     """
     start = time.perf_counter()
     stability_items = [(c, d, stability_rtol) for d in (0, 1) for c in CONTROLLERS]
-    designs = _designs(base)
+    # the configurations whose gains the design rule sets: the base and the swept rates
+    designs = [base] + [replace(base, rate=rate) for rate in SWEEPS["rate"] if rate != base.rate]
     n_runs = len(REFERENCES) * len(CONTROLLERS) + len(CONTROLLERS) * sum(
         len(v) for v in SWEEPS.values())
     jobs = min(jobs or available_cores(), n_runs)
@@ -301,13 +289,13 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
     return study
 
 
-def _write_csv(path, columns, rows):
+def _write_csv(path, rows, columns=None):
+    """`rows` (dicts) as a CSV file, the columns the first row's keys unless given; its name."""
     with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(columns), extrasaction="ignore")
+        writer = csv.DictWriter(f, fieldnames=list(columns or rows[0]), extrasaction="ignore")
         writer.writeheader()
-        for row in rows:
-            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v)
-                             for k, v in row.items()})
+        writer.writerows({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()}
+                         for row in rows)
     return path.name
 
 
@@ -332,24 +320,15 @@ def digital_study(out, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=
     out = prepare(out, command)
     study = run_study(T_sweep=T_sweep, T_claims=T_claims, seed=seed, road_class=road_class,
                       jobs=jobs, progress=progress)
-    files = [_write_csv(out / "stability.csv", ("controller", "delay_samples",
-                                                "critical_rate_linear_hz",
-                                                "critical_rate_simulated_hz"),
-                        study.stability),
-             _write_csv(out / "sweeps.csv", SWEEP_COLUMNS, study.sweeps)]
-    rows = []
-    for number, table in study.tables().items():
-        for controller, values in table.items():
-            rows.append({"table": number, "controller": controller,
-                         **dict(zip(("Me", "Ae", "Se"), values)),
-                         **dict(zip(("paper_Me", "paper_Ae", "paper_Se"),
-                                    PAPER_TABLES[number][controller]))})
-    files.append(_write_csv(out / "tables_realistic.csv", ("table", "controller", "Me", "Ae",
-                                                           "Se", "paper_Me", "paper_Ae",
-                                                           "paper_Se"), rows))
-    files.append(_write_csv(out / "claims_realistic.csv", ("claim", "paper", "ours", "detail"),
-                            [{**c, "paper": {True: "yes", False: "no", None: "figures"}[
-                                c["paper"]]} for c in study.claims]))
+    files = [_write_csv(out / "stability.csv", study.stability),
+             _write_csv(out / "sweeps.csv", study.sweeps, SWEEP_COLUMNS)]
+    rows = [{"table": number, "controller": controller, **dict(zip(("Me", "Ae", "Se"), values)),
+             **dict(zip(("paper_Me", "paper_Ae", "paper_Se"), PAPER_TABLES[number][controller]))}
+            for number, table in study.tables().items() for controller, values in table.items()]
+    files.append(_write_csv(out / "tables_realistic.csv", rows))
+    files.append(_write_csv(out / "claims_realistic.csv", [
+        {**c, "paper": {True: "yes", False: "no", None: "figures"}[c["paper"]]}
+        for c in study.claims]))
     files += write_figures(study, out)
     study.meta["command"] = command
     study.meta["wall_before_report"] = time.perf_counter() - start
@@ -382,6 +361,6 @@ def digital_configuration(out, digital, controllers=CONTROLLERS, references=REFE
         results = run_many(execute_digital, specs, pool, jobs, bar,
                            label=lambda spec: f"{spec.controller} {spec.reference}")
     rows = [row for result in results for row in metrics_rows(result)]
-    files = [_write_csv(out / "metrics.csv", METRICS_COLUMNS, rows)]
+    files = [_write_csv(out / "metrics.csv", rows, METRICS_COLUMNS)]
     finish(out, files)
     return {"results": results, "files": files, "wall": time.perf_counter() - start}

@@ -12,6 +12,9 @@ from .points import frozen_point
 
 __all__ = ["MarginMap", "margin_map", "friction_slope"]
 
+#: The margins of a row of :meth:`MarginMap.rows` (NaN where the loop has none).
+_MARGINS = ("gain_crossover", "phase_margin", "delay_margin", "gain_margin", "lower_gain_margin")
+
 
 @dataclass
 class MarginMap:
@@ -43,22 +46,12 @@ class MarginMap:
         in the grid, has NaN margins and its reason in ``note`` (an unstable
         loop's negative delay margin is not a margin).
         """
-        out = []
-        for at in self.margins:
-            for i, w in enumerate(self.speeds):
-                for j, q in enumerate(self.qh):
-                    m = self.margins[at][i][j]
-                    valid = not m.note
-                    out.append({"controller": self.controller, "break_at": at,
-                                "other_loop": self.other, "qh": q, "qa": self.qa,
-                                "speed": w,
-                                "gain_crossover": m.gain_crossover if valid else np.nan,
-                                "phase_margin": m.phase_margin if valid else np.nan,
-                                "delay_margin": m.delay_margin if valid else np.nan,
-                                "gain_margin": m.gain_margin if valid else np.nan,
-                                "lower_gain_margin": m.lower_gain_margin if valid else np.nan,
-                                "stable": m.stable, "note": m.note})
-        return out
+        return [{"controller": self.controller, "break_at": at, "other_loop": self.other,
+                 "qh": q, "qa": self.qa, "speed": w,
+                 **{k: np.nan if m.note else getattr(m, k) for k in _MARGINS},
+                 "stable": m.stable, "note": m.note}
+                for at, by_speed in self.margins.items() for w, row in zip(self.speeds, by_speed)
+                for q, m in zip(self.qh, row)]
 
 
 def margin_map(controller="ARSTC", qh=None, speeds=(0.0, 0.01, 0.1, 0.5), qa=0.6,
@@ -85,17 +78,15 @@ def margin_map(controller="ARSTC", qh=None, speeds=(0.0, 0.01, 0.1, 0.5), qa=0.6
     """
     qh = np.linspace(-0.1, 0.6, 8) if qh is None else np.asarray(qh, dtype=float)
     speeds = np.asarray(speeds, dtype=float)
-    result = MarginMap(controller, qh, speeds, float(qa), other,
-                       {"uh": [], "ua": []})
+    result = MarginMap(controller, qh, speeds, float(qa), other, {"uh": [], "ua": []})
     for w in speeds:
-        rows = {"uh": [], "ua": []}
+        for rows in result.margins.values():
+            rows.append([])
         for q in qh:
             point = frozen_point(controller, q, qa, w, w, **loop_kwargs)
             blocks = linear_blocks(point)
-            for at in ("uh", "ua"):
-                rows[at].append(loop_margins(loop_transfer(point, at, other, blocks)))
-        for at in rows:
-            result.margins[at].append(rows[at])
+            for at, rows in result.margins.items():
+                rows[-1].append(loop_margins(loop_transfer(point, at, other, blocks)))
     return result
 
 
@@ -111,14 +102,12 @@ def friction_slope(speeds, params=None):
     ndarray, shape (2, len(speeds))
     """
     p = params or FrictionParams()
-    speeds = np.asarray(speeds, dtype=float)
-    h = 1e-7
-    out = np.empty((2, speeds.size))
-    for k, v in enumerate(speeds):
-        for i, axis in enumerate((p.h, p.a)):
-            plus, minus = tanh_regressor(v + h, axis), tanh_regressor(v - h, axis)
-            theta = axis.amplitudes
-            out[i, k] = sum(t * (a - b) for t, a, b in zip(theta, plus, minus)) / (2 * h)
-    return out
+    speeds, h = np.asarray(speeds, dtype=float), 1e-7
+
+    def slope(v, axis):
+        plus, minus = tanh_regressor(v + h, axis), tanh_regressor(v - h, axis)
+        return sum(t * (a - b) for t, a, b in zip(axis.amplitudes, plus, minus)) / (2 * h)
+
+    return np.array([[slope(v, axis) for v in speeds] for axis in (p.h, p.a)])
 
 

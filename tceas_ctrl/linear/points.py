@@ -102,18 +102,23 @@ def static_equilibrium(qh, qa=0.0, plant_params=None, friction_params=None):
     # as outputs, all four state derivatives zero)
     op = ct.find_operating_point(system, x0, [0.0, 0.0], outputs=[qh, qa],
                                  return_result=True)
-    result = op.result
-    success = bool(result.success) and op.inputs is not None
-    c = plant_constants(plant_params)
+    success = bool(op.result.success) and op.inputs is not None
     residual = float("inf") if op.inputs is None else max(abs(a) for a in accelerations(
-        qh, 0.0, 0.0, float(op.inputs[0]), float(op.inputs[1]), 0.0, 0.0, c))
+        qh, 0.0, 0.0, float(op.inputs[0]), float(op.inputs[1]), 0.0, 0.0,
+        plant_constants(plant_params)))
     if not success or not residual < 1e-9:
-        message = getattr(result, "message", "")
         raise OperatingPointError(
             f"no static equilibrium found at qh = {qh!r}, qa = {qa!r} rad "
             f"(find_operating_point success = {success}, residual acceleration "
-            f"{residual:.3g} rad/s^2; {message})")
+            f"{residual:.3g} rad/s^2; {getattr(op.result, 'message', '')})")
     return op
+
+
+def _ramp(qh, qa, wh, wa):
+    """``(q, w, reference)``: the checked angles and speeds, and the ramp ``x1d = q + w t``."""
+    q = (as_real("qh", qh), as_real("qa", qa))
+    w = (as_real("wh", wh), as_real("wa", wa))
+    return q, w, CallableReference(lambda t: ((q[0] + w[0] * t, q[1] + w[1] * t), w, (0.0, 0.0)))
 
 
 def frozen_point(controller="ARSTC", qh=0.1, qa=0.6, wh=0.0, wa=0.0, label=None,
@@ -138,13 +143,8 @@ def frozen_point(controller="ARSTC", qh=0.1, qa=0.6, wh=0.0, wa=0.0, label=None,
     -------
     LoopPoint
     """
-    q = (as_real("qh", qh), as_real("qa", qa))
-    w = (as_real("wh", wh), as_real("wa", wa))
-
-    def ramp(t):
-        return ((q[0] + w[0] * t, q[1] + w[1] * t), w, (0.0, 0.0))
-
-    loop = closed_loop(controller, CallableReference(ramp), **loop_kwargs)
+    q, w, ramp = _ramp(qh, qa, wh, wa)
+    loop = closed_loop(controller, ramp, **loop_kwargs)
     label = label or f"{controller} qh={q[0]:g} qa={q[1]:g} wh={w[0]:g} wa={w[1]:g}"
     return LoopPoint(loop, 0.0, initial_state(loop), label)
 

@@ -21,7 +21,7 @@ from ..params import THETA_NAMES, FrictionParams
 from ..plotting import error_unit
 from ..signals.reference import PositioningReference, ServoReference
 from ..reporting import FIGURE_METADATA
-from .analysis import TIE, THETA_UNITS, _check_figure, figure_stem, largest_difference
+from .analysis import TIE, THETA_UNITS, _check_figure, _twin, figure_stem, largest_difference
 from .paper import CONTROLLERS, FIGURES
 
 __all__ = ["figure", "figure_size", "figure_runs", "save_figure", "save_figures",
@@ -66,12 +66,9 @@ def scaled_unit(values, unit):
     (1.0, 'V')
     """
     peak = float(np.max(np.abs(values))) if np.size(values) else 0.0
-    for factor, prefix in _PREFIXES:
-        if peak >= 0.1 * factor:
-            return 1.0 / factor, prefix + unit
-    if peak == 0.0:
-        return 1.0, unit
-    return 1.0 / _PREFIXES[-1][0], _PREFIXES[-1][1] + unit
+    fallback = (1.0, "") if peak == 0.0 else _PREFIXES[-1]     # zero: the bare unit
+    factor, prefix = next(((f, p) for f, p in _PREFIXES if peak >= 0.1 * f), fallback)
+    return 1.0 / factor, prefix + unit
 
 
 def _largest_estimate_change(run):
@@ -153,11 +150,9 @@ def _errors(results, scenario, reference, axis, caption, fig):
 
 def _estimates(results, scenario, reference, axis, caption, fig):
     run = results[(scenario, reference, "ARSTC")]
-    offset = 0 if axis == "h" else 3
     truth = FrictionParams().theta
     axes = fig.subplots(3, 1, sharex=True)
-    for k, ax in enumerate(axes):
-        i = offset + k
+    for i, ax in enumerate(axes, start=0 if axis == "h" else 3):
         name = THETA_NAMES[i]
         unit = THETA_UNITS[name[:3]]
         values = run.signal(f"thetahat[{i}]")
@@ -194,14 +189,10 @@ def _inputs(results, scenario, reference, axis, caption, fig):
     return fig
 
 
-_DRAW = {"tracking": _tracking, "errors": _errors, "estimates": _estimates,
-         "inputs": _inputs}
-
-
-_SIZES = {"tracking": (7, 5), "errors": (7, 5), "estimates": (7, 6.5), "inputs": (7, 8)}
-#: The controllers whose runs each kind of figure draws.
-_CONTROLLERS = {"tracking": ("ARSTC",), "errors": CONTROLLERS, "estimates": ("ARSTC",),
-                "inputs": CONTROLLERS}
+#: Kind of figure -> (its drawing, its size in inches, the controllers whose runs it draws).
+_KINDS = {"tracking": (_tracking, (7, 5), ("ARSTC",)), "errors": (_errors, (7, 5), CONTROLLERS),
+          "estimates": (_estimates, (7, 6.5), ("ARSTC",)),
+          "inputs": (_inputs, (7, 8), CONTROLLERS)}
 # SVG ids are salted with a random uuid and stamped with the date unless told
 # otherwise: a fixed salt and no date make the files reproducible byte for byte
 _SVG_SALT = "tceas-ctrl"
@@ -216,9 +207,7 @@ def _servo_note(results, scenario, number):
     positioning = np.asarray(PositioningReference().evaluate_many(run.time), dtype=float)
     added = max(float(np.max(np.abs(run.signal(f"xd{a}") - positioning[i])))   # rows xdh, xda
                 for i, a in enumerate("ha"))
-    kind, _, axis, _ = FIGURES[number]
-    twin = next(n for n, (k, r, a, _) in FIGURES.items()
-                if (k, r, a) == (kind, "positioning", axis))
+    twin = _twin(number)
     if run.time[-1] <= servo.t_switch:
         return (f". The servo command is the positioning one over this run (its sine starts "
                 f"at t = {servo.t_switch:g} s), so this figure repeats figure {twin}.")
@@ -246,9 +235,9 @@ def figure(number, results, scenario="road", fig=None):
     _check_figure(number)
     kind, reference, axis, caption = FIGURES[number]
     caption = f"Fig. {number} ({scenario} scenario): {caption}"
-    if fig is None:
-        fig = Figure(figsize=_SIZES[kind], layout="constrained")
-    fig = _DRAW[kind](results, scenario, reference, axis, caption, fig)
+    draw, size, _ = _KINDS[kind]
+    fig = draw(results, scenario, reference, axis, caption,
+               Figure(figsize=size, layout="constrained") if fig is None else fig)
     if reference == "servo" and kind in ("errors", "inputs"):
         _caption(fig, fig.get_suptitle().replace("\n", " ")
                  + _servo_note(results, scenario, number))
@@ -276,7 +265,7 @@ def figure_size(number):
     (7, 8)
     """
     _check_figure(number)
-    return _SIZES[FIGURES[number][0]]
+    return _KINDS[FIGURES[number][0]][1]
 
 
 def figure_runs(number, scenario="road"):
@@ -301,7 +290,7 @@ def figure_runs(number, scenario="road"):
     """
     _check_figure(number)
     kind, reference, _, _ = FIGURES[number]
-    return tuple((scenario, reference, c) for c in _CONTROLLERS[kind])
+    return tuple((scenario, reference, c) for c in _KINDS[kind][2])
 
 
 def save_figure(number, results, out_dir, scenario="road", formats=("png", "svg")):
@@ -365,7 +354,5 @@ def write_figure(fig, out_dir, stem, formats=("png", "svg")):
 
 def save_figures(results, out_dir, scenario="road", formats=("png", "svg")):
     """Write figures 4-15 of `scenario` to `out_dir`; return the list of file names written."""
-    written = []
-    for number in FIGURES:
-        written += save_figure(number, results, out_dir, scenario, formats)
-    return written
+    return [name for number in FIGURES
+            for name in save_figure(number, results, out_dir, scenario, formats)]

@@ -39,7 +39,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from .._validation import check_range
+from .._validation import check_choice, check_range
 
 __all__ = ["ISO8608_CLASSES", "RoadProfile", "iso8608_psd", "iso8608_variance"]
 
@@ -49,10 +49,7 @@ _N0 = 0.1
 
 
 def _class_value(road_class):
-    if isinstance(road_class, str) and road_class.upper() in ISO8608_CLASSES:
-        return ISO8608_CLASSES[road_class.upper()]
-    raise ValueError(f"road_class = {road_class!r} is not allowed: must be one of "
-                     f"{', '.join(ISO8608_CLASSES)}")
+    return ISO8608_CLASSES[check_choice("road_class", road_class, tuple(ISO8608_CLASSES))]
 
 
 def iso8608_psd(n, road_class="E"):
@@ -131,7 +128,7 @@ class RoadProfile:
 
     def __init__(self, road_class="E", seed=0, n_low=0.011, n_high=2.83, n_bins=200,
                  coherence=0.5, scale=1.0):
-        _class_value(road_class)
+        gd0 = _class_value(road_class)
         self.road_class = road_class.upper()
         self.variance = iso8608_variance(n_low, n_high, road_class)
         if isinstance(n_bins, bool) or not isinstance(n_bins, (int, np.integer)) or n_bins < 1:
@@ -145,7 +142,6 @@ class RoadProfile:
         rng = np.random.default_rng(seed)
         edges = np.geomspace(n_low, n_high, n_bins + 1)
         self.frequencies = rng.uniform(edges[:-1], edges[1:])
-        gd0 = _class_value(road_class)
         bin_variance = gd0 * _N0**2 * (1.0 / edges[:-1] - 1.0 / edges[1:])
         self.amplitudes = self.scale * np.sqrt(2.0 * bin_variance)
         left = rng.uniform(0.0, 2.0 * np.pi, n_bins)
