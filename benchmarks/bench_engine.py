@@ -6,7 +6,6 @@ asserts nothing. Targets of the engine issue on a quiet 2-core machine: a
 """
 
 import itertools
-import time
 import timeit
 
 import numpy as np
