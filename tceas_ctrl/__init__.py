@@ -17,9 +17,13 @@ Layout, following the block diagram:
 * :mod:`tceas_ctrl.blocks`: the python-control blocks, one module each;
 * :mod:`tceas_ctrl.wiring`: :func:`closed_loop`, the one place they are wired,
   and what a loop's blocks are (initial state, kinds of state);
-* :mod:`tceas_ctrl.engine`: :func:`compile_loop`, the diagram as one function;
-  :mod:`tceas_ctrl.jit_loop`, the same compiled by numba (optional);
-* :mod:`tceas_ctrl.simulation` and :mod:`tceas_ctrl.metrics`;
+* :mod:`tceas_ctrl.program`: a diagram as the ordered, typed steps of one
+  evaluation; :mod:`tceas_ctrl.engine` (:func:`compile_loop`) emits it as one
+  Python function, :mod:`tceas_ctrl.jit_loop` as machine code (numba, optional);
+* :mod:`tceas_ctrl.simulation`: options resolved into a
+  :mod:`~tceas_ctrl.solver_plan`, the engine into an
+  :mod:`~tceas_ctrl.evaluators` evaluator, the attempts run by
+  :mod:`~tceas_ctrl.integrators`; :mod:`tceas_ctrl.metrics`;
 * :mod:`tceas_ctrl.hybrid`: :func:`simulate_sampled`, the digital controller
   (:func:`sampled_loop`) at its samples with the plant in between.
 * :mod:`tceas_ctrl.execution`: one run of a built loop and its statistics,
