@@ -36,7 +36,8 @@ import weakref
 
 import numpy as np
 
-from .program import AlgebraicLoopError, StateOutputs, TableRead, UpdateCall, loop_program
+from .errors import AlgebraicLoopError
+from .program import StateOutputs, TableRead, UpdateCall, loop_program
 
 __all__ = ["compile_loop", "CompiledLoop", "AlgebraicLoopError", "finite_difference_jacobian",
            "python_source"]

@@ -19,7 +19,7 @@ The program is data, and the back ends are emitters that read it: the
 Python function of :class:`tceas_ctrl.engine.CompiledLoop` and the numba
 module of :mod:`tceas_ctrl.jit_loop` walk the same steps. Blocks whose
 outputs do not depend on their inputs come first; a cycle of feedthrough
-blocks is an algebraic loop (:class:`AlgebraicLoopError`).
+blocks is an algebraic loop (:class:`~tceas_ctrl.errors.AlgebraicLoopError`).
 """
 
 from dataclasses import dataclass, replace
@@ -29,34 +29,10 @@ import numpy as np
 
 from ._compat import block_functions, interconnect_layout
 from .blocks._base import Kernel, block_info, state_space_form
+from .errors import AlgebraicLoopError
 
 __all__ = ["loop_program", "LoopProgram", "ProgramBlock", "TableRead", "StateOutputs",
-           "OutputCall", "UpdateCall", "render_sum"]   # AlgebraicLoopError: see engine
-
-
-class AlgebraicLoopError(ValueError):
-    """The diagram has a cycle of blocks whose outputs depend on their inputs.
-
-    Attributes
-    ----------
-    cycle : list of str
-        Names of the blocks on the cycle, the first repeated at the end.
-    """
-
-    def __init__(self, cycle, assumed=()):
-        self.cycle = list(cycle)
-        message = ("algebraic loop: the outputs of " + " -> ".join(
-            repr(name) for name in self.cycle) + " depend on each other at the same instant "
-            "(every block on the cycle has direct feedthrough)")
-        assumed = [name for name in dict.fromkeys(self.cycle) if name in assumed]
-        if assumed:
-            message += (f"; {assumed} are not tceas-ctrl blocks and were assumed to have "
-                        "feedthrough: if their outputs depend only on their states, say so with "
-                        f"feedthrough={{{assumed[0]!r}: False}} (compile_loop or simulate), or "
-                        "use simulate(..., engine='interconnect')")
-        else:
-            message += "; break it with a block that has states"
-        super().__init__(message)
+           "OutputCall", "UpdateCall", "render_sum"]
 
 
 @dataclass(frozen=True)
