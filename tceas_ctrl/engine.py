@@ -36,11 +36,10 @@ import weakref
 
 import numpy as np
 
-from .errors import AlgebraicLoopError
+from .errors import AlgebraicLoopError  # noqa: F401  (raised by the program; kept importable here)
 from .program import StateOutputs, TableRead, UpdateCall, loop_program
 
-__all__ = ["compile_loop", "CompiledLoop", "AlgebraicLoopError", "finite_difference_jacobian",
-           "python_source"]
+__all__ = ["compile_loop", "CompiledLoop", "finite_difference_jacobian", "python_source"]
 
 
 def python_source(program, *, tabulated=False, with_outputs=False):
