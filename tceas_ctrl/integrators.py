@@ -1,4 +1,7 @@
-"""The integrations an :class:`~tceas_ctrl.solver_plan.Attempt` runs: odeint, solve_ivp, interconnect.
+"""The integrations a solver plan's :class:`~tceas_ctrl.solver_plan.Attempt` runs.
+
+Three kinds: LSODA through odeint, solve_ivp, and python-control's
+input_output_response (the interconnect engine).
 
 :func:`integrate` does one attempt's work on an
 :class:`~tceas_ctrl.evaluators.Evaluator` and returns an :class:`Outcome`
