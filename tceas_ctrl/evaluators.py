@@ -11,7 +11,6 @@ explained in one place (:func:`python_explains`): the Python form is called
 at the same point, so the error says which block raised and why.
 """
 
-import functools
 import types
 from dataclasses import dataclass
 from typing import Any, Optional
@@ -196,7 +195,6 @@ class SampledTrace:
     angle: int
 
 
-@functools.lru_cache(maxsize=64)
 def python_step(tableau, f, h):
     """One step of `tableau` on lists of floats: ``step(t, x, u, s0, ..., s_points)``."""
     args = ", ".join(f"s{i}" for i in range(tableau.points + 1))

@@ -212,12 +212,13 @@ def _on_grid(cont, tableau, schedule, trace, grid):
     lag = grid - (t0 + k_of * Ts)
     lag[np.abs(lag) < 1e-9 * Ts] = 0.0
     X_grid, evaluations = np.empty((cont.nstates, grid.size)), 0
-    f = cont.generated(tabulated=True)
+    f, steps = cont.generated(tabulated=True), {}      # one stepper per partial step length
     for g, (k, tau) in enumerate(zip(k_of, lag)):
         x = trace.X[k].tolist()
         if tau != 0.0:
             t, n = t0 + k * Ts, max(1, math.ceil(tau / h - 1e-9))
-            step, step_h = python_step(tableau, f, tau / n), tau / n
+            step_h = tau / n
+            step = steps.get(step_h) or steps.setdefault(step_h, python_step(tableau, f, step_h))
             table = [tuple(c) for c in cont.source_table(
                 t + (step_h / tableau.points) * np.arange(n * tableau.points + 1)).T]
             u = tuple(trace.R[k, i] for i in schedule.iu)
