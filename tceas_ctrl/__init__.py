@@ -60,8 +60,9 @@ _ORIGIN = {
 }
 # the submodules an eager import of the names above used to leave as attributes
 _SUBMODULES = ("_validation", "backend", "blocks", "engine", "hybrid", "jit", "jit_loop", "laws",
-               "metrics", "model",
-               "params", "plotting", "signals", "simulation", "wiring")
+               "metrics", "model", "params", "plotting", "signals", "simulation", "wiring",
+               # the studies, reachable as tc.linear and so on, as the README says
+               "campaign", "digital", "linear", "reproduction")
 
 
 def _version():

@@ -138,3 +138,10 @@ def test_the_reproduction_numbers_import_no_matplotlib():
          "if m in sys.modules]))"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout) == []
+
+
+def test_the_studies_are_attributes_of_the_package():
+    import tceas_ctrl as tc
+    assert tc.linear.frozen_point and tc.digital.run_study and tc.campaign.run_campaign
+    assert tc.reproduction.reproduce
+    assert {"linear", "digital", "campaign", "reproduction"} <= set(dir(tc))
