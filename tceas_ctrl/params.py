@@ -46,7 +46,25 @@ class _Params:
     """Shared conversions of the parameter dataclasses."""
 
     def replace(self, **changes):
-        """Return a copy with the given fields changed (checked again)."""
+        """Return a copy with the given fields changed (checked again).
+
+        A field that holds parameters of its own takes a dict of changes:
+        ``FrictionParams().replace(h={"fc1": 40.0})``.
+
+        Raises
+        ------
+        TypeError
+            For a name that is not a field (the message lists the fields).
+        """
+        names = [f.name for f in dataclasses.fields(self)]
+        unknown = sorted(set(changes) - set(names))
+        if unknown:
+            raise TypeError(f"{type(self).__name__}.replace: {unknown} are not fields; the "
+                            f"fields are {names}")
+        for name, value in changes.items():
+            current = getattr(self, name)
+            if isinstance(current, _Params) and isinstance(value, dict):
+                changes[name] = current.replace(**value)
         return dataclasses.replace(self, **changes)
 
     def to_dict(self):

@@ -142,3 +142,13 @@ def test_from_dict_rejects_unknown_keys():
         PlantParams.from_dict({"mass": 1.0})
     with pytest.raises(TypeError, match="needs a dict"):
         PlantParams.from_dict([1, 2])
+
+
+def test_nested_parameters_are_replaced_in_one_call():
+    friction = FrictionParams().replace(h={"fc1": 40.0})
+    assert friction.h.fc1 == 40.0 and friction.a == FrictionParams().a
+    with pytest.raises(TypeError, match=r"FrictionParams.replace: \['fc1'\] are not fields; "
+                                        r"the fields are \['h', 'a'"):
+        FrictionParams().replace(fc1=40.0)
+    with pytest.raises(TypeError, match=r"AxisFriction.replace: \['fc9'\] are not fields"):
+        FrictionParams().replace(h={"fc9": 1.0})
