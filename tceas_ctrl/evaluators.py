@@ -211,7 +211,7 @@ class _PythonSampledRun:
     engine = "compiled"
 
     def __init__(self, cont, dig, tableau):
-        self.cont, self.dig, self.tableau = cont, dig, tableau
+        self.tableau = tableau
         self.f = cont.generated(tabulated=True)
         self.d_step = dig.generated(tabulated=True, outputs=True)
 

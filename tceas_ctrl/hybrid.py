@@ -131,7 +131,9 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     runner = sampled_runner(cont, dig, engine, tableau)
     trace = runner.run(schedule, xc0, xd0)
     _check_trace(loop, cont, schedule, trace)
-    X_grid, partial_evaluations = _on_grid(cont, tableau, schedule, trace, grid)
+    k_of = np.minimum(np.floor((grid - t0) / schedule.Ts + 1e-9).astype(int),
+                      schedule.n_samples)         # the sample at or before each grid point
+    X_grid, partial_evaluations = _on_grid(cont, tableau, schedule, trace, grid, k_of)
     for label, values, times in (("digital signal", trace.R.T, schedule.t0 + schedule.Ts
                                   * np.arange(schedule.n_samples)), ("state", X_grid, grid)):
         bad = ~np.all(np.isfinite(values), axis=0)
@@ -139,7 +141,8 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
             i = int(np.argmax(bad))
             raise SimulationError(f"sampled simulation of {loop.name!r} gave a non-finite "
                                   f"{label} at t = {times[i]:.6g} s", float(times[i]))
-    resp = _response(loop, cont, dig, grid, X_grid, schedule, trace.R.T)
+    resp = _response(loop, cont, dig, grid, X_grid, schedule, trace.R.T,
+                     np.minimum(k_of, schedule.n_samples - 1))
     resp.solver.update(method=tableau.name, substeps=schedule.substeps, engine=runner.engine,
                        nfev=schedule.n_samples * schedule.substeps * tableau.stages
                        + partial_evaluations)
@@ -200,7 +203,7 @@ def _check_trace(loop, cont, schedule, trace):
                           f"{trace.X[trace.k + 1, i]:.3g} rad at t = {t_fail:.6g} s", t_fail)
 
 
-def _on_grid(cont, tableau, schedule, trace, grid):
+def _on_grid(cont, tableau, schedule, trace, grid, k_of):
     """The continuous states on the output grid, and the evaluations of the partial steps.
 
     A grid point between samples is reached by a partial step from the last
@@ -208,7 +211,6 @@ def _on_grid(cont, tableau, schedule, trace, grid):
     the sources tabulated for its stage times.
     """
     t0, Ts, h = schedule.t0, schedule.Ts, schedule.h
-    k_of = np.minimum(np.floor((grid - t0) / Ts + 1e-9).astype(int), schedule.n_samples)
     lag = grid - (t0 + k_of * Ts)
     lag[np.abs(lag) < 1e-9 * Ts] = 0.0
     X_grid, evaluations = np.empty((cont.nstates, grid.size)), 0
@@ -218,7 +220,9 @@ def _on_grid(cont, tableau, schedule, trace, grid):
         if tau != 0.0:
             t, n = t0 + k * Ts, max(1, math.ceil(tau / h - 1e-9))
             step_h = tau / n
-            step = steps.get(step_h) or steps.setdefault(step_h, python_step(tableau, f, step_h))
+            if step_h not in steps:
+                steps[step_h] = python_step(tableau, f, step_h)
+            step = steps[step_h]
             table = [tuple(c) for c in cont.source_table(
                 t + (step_h / tableau.points) * np.arange(n * tableau.points + 1)).T]
             u = tuple(trace.R[k, i] for i in schedule.iu)
@@ -234,9 +238,7 @@ def _on_grid(cont, tableau, schedule, trace, grid):
     return X_grid, evaluations
 
 
-def _response(loop, cont, dig, grid, X_grid, schedule, sampled):
-    k_of = np.minimum(np.floor((grid - schedule.t0) / schedule.Ts + 1e-9).astype(int),
-                      schedule.n_samples - 1)
+def _response(loop, cont, dig, grid, X_grid, schedule, sampled, k_of):
     held = sampled[:, k_of]
     labels = dig.output_labels
     U_grid = held[[labels.index("uh"), labels.index("ua")]]
