@@ -153,6 +153,7 @@ class CompiledLoop:
         self._generated = {}
         self.source, self._rhs = self._generate(False, False)
         self._jitted, self._jit_lock = None, threading.Lock()
+        self._cvode = {}
 
     def jitted(self):
         """This loop compiled by numba: a :class:`~tceas_ctrl.jit_loop.JitLoop` (made once).
@@ -169,6 +170,18 @@ class CompiledLoop:
                 from .jit_loop import JitLoop      # numba is optional: imported on demand
                 self._jitted = JitLoop(self.program)
             return self._jitted
+
+    def cvode(self, exact=True):
+        """This loop under SUNDIALS' CVODE in machine code (made once per `exact`).
+
+        A :class:`~tceas_ctrl.jit_cvode.CvodeLoop`; `exact` traces the exact
+        Jacobian from the kernels (:mod:`tceas_ctrl.symbolic`).
+        """
+        with self._jit_lock:
+            if exact not in self._cvode:
+                from .jit_cvode import CvodeLoop   # numba and SUNDIALS are optional
+                self._cvode[exact] = CvodeLoop(self.program, exact)
+            return self._cvode[exact]
 
     def _generate(self, tabulated, with_outputs):
         source, namespace = python_source(self.program, tabulated=tabulated,

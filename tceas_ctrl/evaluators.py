@@ -88,6 +88,27 @@ class Evaluator:
     rhs: Any
     system: Any
     compiled: Optional[Any]
+    inputs: Optional[np.ndarray] = None
+
+    def cvode_unavailable(self):
+        """Why the compiled CVODE solver cannot integrate this loop (None if it can)."""
+        if self.engine != "numba":
+            return f"the loop runs on the {self.engine!r} engine, and CVODE on the numba one"
+        from . import sundials
+        try:
+            sundials.library()
+        except sundials.SundialsUnavailableError as exc:
+            return str(exc)
+        from .jit_loop import _time_alone_in_python
+        in_python = _time_alone_in_python(self.compiled.program)
+        if in_python:
+            names = [self.compiled.program.blocks[b].name for b in in_python]
+            return f"blocks {names} are evaluated in Python"
+        return None
+
+    def cvode(self, exact=True):
+        """The loop under CVODE in machine code (:class:`~tceas_ctrl.jit_cvode.CvodeLoop`)."""
+        return self.compiled.cvode(exact)
 
     def first_nonfinite(self, t, x, u):
         """Where a non-finite value is made at ``(t, x, u)`` (a string), or None."""
@@ -130,7 +151,8 @@ def continuous_evaluator(sys, engine, u0, u=None, feedthrough=None):
     fast = choose(engine, compiled.jitted) if sys.nstates else None
     if fast is None:
         return Evaluator("compiled", python, sys, compiled)
-    return Evaluator("numba", python_explains(fast.function(u0), python), sys, compiled)
+    return Evaluator("numba", python_explains(fast.function(u0), python), sys, compiled,
+                     np.array(u0, dtype=float))
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """The integrations a solver plan's :class:`~tceas_ctrl.solver_plan.Attempt` runs.
 
-Three kinds: LSODA through odeint, solve_ivp, and python-control's
+Four kinds: SUNDIALS' CVODE in machine code (:mod:`tceas_ctrl.jit_cvode`),
+LSODA through odeint, solve_ivp, and python-control's
 input_output_response (the interconnect engine).
 
 :func:`integrate` does one attempt's work on an
@@ -23,10 +24,12 @@ import scipy.integrate
 
 from .engine import finite_difference_jacobian
 
-__all__ = ["integrate", "Outcome", "Watch", "ODEINT_MAX_STEPS"]
+__all__ = ["integrate", "Outcome", "Watch", "ODEINT_MAX_STEPS", "CVODE_MAX_STEPS"]
 
 #: Steps odeint may take between two output points before it reports "excess work".
 ODEINT_MAX_STEPS = 20_000
+#: The same bound for CVODE (it then returns CV_TOO_MUCH_WORK).
+CVODE_MAX_STEPS = 20_000
 _ODEINT_LOCK = threading.Lock()
 
 
@@ -47,6 +50,10 @@ class Watch:
             state[2] = x          # a reference only: read when a run fails
             return rhs(t, x)
         self.function = function
+
+    def settle(self, t, nfev, x=None):
+        """Record where a solver that does not call :attr:`function` got (CVODE)."""
+        self._state[:] = [t, nfev, x]
 
     @property
     def t(self):
@@ -77,6 +84,9 @@ class Outcome:
     watch : Watch
     response : control.TimeResponseData or None
         The interconnect engine's own response (its outputs are python-control's).
+    details : dict or None
+        What the attempt adds to ``resp.solver`` (CVODE: ``njev``, ``nsteps``,
+        the Jacobian it used).
     """
 
     t: np.ndarray
@@ -85,6 +95,7 @@ class Outcome:
     message: Optional[str]
     watch: Watch
     response: Any = None
+    details: Any = None
 
 
 class _Stalled(Exception):
@@ -132,6 +143,27 @@ def _odeint(attempt, watch, timepts, X0, jac, budget_per_point):
     keep = int(np.searchsorted(timepts, watch.t, side="left"))
     return Outcome(timepts[:keep], Y[:keep].T, False, "odeint (LSODA) failed: " + message,
                    watch)
+
+
+def _cvode(attempt, evaluator, watch, timepts, X0, budget_per_point):
+    """CVODE (BDF, dense Newton) on the loop compiled by numba, from output point to point."""
+    try:
+        loop = evaluator.cvode(exact=attempt.jacobian == "exact")
+    except Exception as exc:          # cannot be built for this loop: the next attempt runs
+        return Outcome(timepts[:1], X0.reshape(-1, 1), False,
+                       f"CVODE could not be built: {type(exc).__name__}: {exc}", watch)
+    run = loop.integrate(timepts, X0, evaluator.inputs, rtol=attempt.rtol, atol=attempt.atol,
+                         max_step=attempt.max_step, max_steps=CVODE_MAX_STEPS,
+                         budget=budget_per_point * max(timepts.size, 100))
+    x = run.Y[:, -1] if run.nonfinite is None else run.nonfinite[1]
+    details = {"njev": run.njev, "nsteps": run.nsteps, "jacobian": loop.jacobian}
+    if loop.jacobian_note:
+        details["jacobian_note"] = loop.jacobian_note
+    message = run.message
+    if not run.success and run.nonfinite is not None and "raised" not in message:
+        message += f" (a non-finite state derivative at t = {run.nonfinite[0]:.6g} s)"
+    watch.settle(run.t_reached, run.nfev, x)
+    return Outcome(run.t, run.Y, run.success, message, watch, details=details)
 
 
 def _solve_ivp_kwargs(attempt, jac):
@@ -191,10 +223,12 @@ def integrate(attempt, evaluator, watch, timepts, X0, inputs, *, budget_per_poin
     Outcome
     """
     jac = attempt.jacobian if isinstance(attempt.jacobian, np.ndarray) else None
-    if attempt.constant_jacobian:
+    if attempt.constant_jacobian and attempt.method != "cvode":
         jac = finite_difference_jacobian(evaluator.rhs, timepts[0], X0)   # not in nfev
     if not attempt.implicit:
         jac = None
+    if attempt.method == "cvode":
+        return _cvode(attempt, evaluator, watch, timepts, X0, budget_per_point)
     if attempt.method == "odeint":
         return _odeint(attempt, watch, timepts, X0, jac, budget_per_point)
     if evaluator.engine == "interconnect":

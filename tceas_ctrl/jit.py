@@ -187,5 +187,7 @@ if numba is not None:
     _unary("any", lambda self, x: bool(x))
     _binary("maximum", lambda self, a, b: max(a, b))
     _binary("minimum", lambda self, a, b: min(a, b))
+    _binary("logical_and", lambda self, a, b: a and b)
+    _binary("logical_or", lambda self, a, b: a or b)
     _ternary("clip", lambda self, a, b, c: b if a < b else c if a > c else a)
     _ternary("where", lambda self, a, b, c: b if a else c)

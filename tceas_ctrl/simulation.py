@@ -23,7 +23,20 @@ figures; the user guide gives them):
   -8500 rad/s while the reference moves on a time scale of a second: the
   loop is stiff. Explicit methods are held to steps of a few tenths of a
   millisecond by stability alone.
-* The default is LSODA driven by :func:`scipy.integrate.odeint`: the
+* The default, wherever numba and SUNDIALS are installed (the ``fast``
+  extra) and every block has a compiled form, is SUNDIALS' CVODE (BDF,
+  variable order, dense Newton) running in machine code
+  (:mod:`tceas_ctrl.jit_cvode`): the right-hand side and its exact
+  Jacobian, traced from the kernels by CasADi (:mod:`tceas_ctrl.symbolic`),
+  are numba callbacks, and the driver calls ``CVode`` from one output point
+  to the next without Python. Measured (``benchmarks/bench_peers.py``): the
+  paper's 10 s loop takes about 560 steps, 630 evaluations and 10
+  Jacobians, 2 ms of integration, against 13 000 evaluations and 0.19 s for
+  LSODA through odeint; CVODE also finishes the calibrated road on which
+  LSODA stalls. A run it cannot finish falls back to the next method
+  (odeint, then BDF), and ``resp.solver['fallback_from']`` says why; where
+  it cannot run at all, ``resp.solver['cvode_unavailable']`` says why.
+* Without it, the default is LSODA driven by :func:`scipy.integrate.odeint`: the
   ODEPACK code of ``solve_ivp(method='LSODA')``, but with its step loop in
   Fortran, so a step costs a few microseconds instead of SciPy's tens of
   microseconds of Python step logic, which dominated every run once the
@@ -172,20 +185,25 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         Initial friction estimate, if `X0` is omitted.
     method, rtol, atol, max_step : optional
         Solver settings; the defaults are :data:`DEFAULT_SOLVER`. `method` is
-        ``'odeint'`` (LSODA through :func:`scipy.integrate.odeint`, its step
-        loop in Fortran: the default) or a :func:`scipy.integrate.solve_ivp`
+        ``'cvode'`` (SUNDIALS' CVODE in machine code, the default where the
+        ``fast`` extra is installed and the loop compiles), ``'odeint'``
+        (LSODA through :func:`scipy.integrate.odeint`, its step loop in
+        Fortran: the default otherwise) or a :func:`scipy.integrate.solve_ivp`
         method (``'BDF'``, ``'Radau'``, ``'LSODA'``, ``'RK45'``, ... or an
-        ``OdeSolver`` subclass). With the default method, a run on which
-        LSODA reports excess work (its stiffness switch can stall on large
-        disturbances) is integrated again with the default's ``fallback``
-        (BDF); ``resp.solver['fallback_from']`` then says why. A method given
-        here has no fallback. `atol` may be a dict per kind of state
+        ``OdeSolver`` subclass). With the default method, a run that CVODE
+        cannot finish is integrated again with the default's ``fallback``
+        methods in turn (odeint, then BDF, on which LSODA's stiffness switch
+        stalls); ``resp.solver['fallback_from']`` then says why. A method
+        given here has no fallback. `atol` may be a dict per kind of state
         (:func:`tceas_ctrl.absolute_tolerances`).
-    jacobian : {'auto', 'constant', 'solver'} or array_like, optional
-        Newton matrix for the implicit methods (odeint, Radau, BDF, LSODA):
-        ``'constant'`` uses a finite-difference Jacobian at the start,
-        ``'solver'`` lets the solver estimate and refresh it, an array is used
-        as given, ``'auto'`` (the default) is ``'solver'`` for odeint and
+    jacobian : {'auto', 'exact', 'constant', 'solver'} or array_like, optional
+        Newton matrix for the implicit methods (cvode, odeint, Radau, BDF,
+        LSODA): ``'exact'`` is traced from the kernels (cvode only; where a
+        kernel cannot be traced, CVODE's difference quotients, and
+        ``resp.solver['jacobian_note']`` says why), ``'constant'`` uses a
+        finite-difference Jacobian at the start, ``'solver'`` lets the solver
+        estimate and refresh it, an array is used as given, ``'auto'`` (the
+        default) is ``'exact'`` for cvode, ``'solver'`` for odeint and
         ``'constant'`` for the others (chosen by measurement). Ignored by
         explicit methods.
     U : float or array_like, optional
@@ -215,7 +233,7 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     control.TimeResponseData
         With states. ``resp.solver`` records the settings, the engine, the
         number of right-hand-side evaluations (``nfev``) and the time
-        reached. Nothing is set on `sys` (the counters live in the call),
+        reached; after CVODE also ``njev`` and ``nsteps``. Nothing is set on `sys` (the counters live in the call),
         so several threads may simulate one loop at once. (The interconnect
         engine goes through python-control, which refreshes each block's
         current parameters on every call, as it always does.)
@@ -250,10 +268,11 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     inputs = _input_grid(sys, U, timepts)
     u = _interpolated(timepts, inputs)
     X0 = _initial(sys, t0, X0, theta_hat0)
-    plan = solver_plan(sys, engine, method=method, rtol=rtol, atol=atol, max_step=max_step,
-                       jacobian=jacobian)
     evaluator = continuous_evaluator(sys, engine, inputs[:, 0], u, feedthrough)
-    fallback_from = None
+    plan = solver_plan(sys, evaluator.engine, method=method, rtol=rtol, atol=atol,
+                       max_step=max_step, jacobian=jacobian,
+                       cvode=evaluator.cvode_unavailable())
+    fallback_from = []
     for attempt in plan.attempts:
         watch = Watch(evaluator.rhs, t0)
         try:
@@ -268,11 +287,12 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
             raise _failure(sys, evaluator, watch, inputs, u, f"failed at t = {watch.t:.6g} s "
                            f"(of {T:g} s): {outcome.message}", _stiffness_hint(sys, outcome))
         # LSODA's stiffness switch can stall on large disturbances (measured: the calibrated
-        # road, "excess work"); the default then integrates again with its fallback, BDF
-        fallback_from = (f"odeint at t = {watch.t:.6g} s: {outcome.message} "
-                         f"({watch.nfev} evaluations)")
+        # road, "excess work"); the default then integrates again with its next fallback
+        fallback_from.append(f"{attempt.method} at t = {watch.t:.6g} s: {outcome.message} "
+                             f"({watch.nfev} evaluations)")
     resp = _response(sys, evaluator, outcome, inputs, timepts)
-    resp.solver = plan.record(attempt, evaluator.engine, watch.nfev, watch.t, fallback_from)
+    resp.solver = plan.record(attempt, evaluator.engine, watch.nfev, watch.t,
+                              "; then ".join(fallback_from) or None, **(outcome.details or {}))
     return resp
 
 

@@ -25,18 +25,26 @@ from ._compat import SOLVE_IVP_METHODS
 from ._validation import check_range
 from .wiring import absolute_tolerances
 
-__all__ = ["solver_plan", "SolverPlan", "Attempt", "DEFAULT_SOLVER"]
+__all__ = ["solver_plan", "SolverPlan", "Attempt", "DEFAULT_SOLVER", "CVODE_TOLERANCE_FACTOR"]
 
 #: Default solver settings of :func:`tceas_ctrl.simulate` (chosen by measurement).
 #: Read-only (a mapping proxy): pass ``method``, ``rtol``, ``atol`` or ``jacobian`` to
 #: :func:`tceas_ctrl.simulate` to change them for a run.
 DEFAULT_SOLVER = MappingProxyType({
-    "method": "odeint", "fallback": "BDF", "rtol": 1e-12,
+    "method": "cvode", "fallback": ("odeint", "BDF"), "rtol": 1e-12,
     "atol": MappingProxyType({"angle": 1e-13, "speed": 1e-10, "estimate": 1e-14,
                               "vehicle": 1e-7, "other": 1e-9}),
     "jacobian": "auto"})
 
-_IMPLICIT_NAMES = ("Radau", "BDF", "LSODA", "odeint")
+#: CVODE's default tolerances are these times :data:`DEFAULT_SOLVER`'s (where the caller
+#: gives none). Measured on 1 s and 10 s paper runs: at the defaults themselves a metric
+#: moves by up to 2.4 % when every tolerance is tightened tenfold (LSODA: 0.26 %); at a tenth
+#: of them by at most 0.22 %, for about 1.4 times the evaluations.
+CVODE_TOLERANCE_FACTOR = 0.1
+
+_IMPLICIT_NAMES = ("Radau", "BDF", "LSODA", "odeint", "cvode")
+#: Methods that are not solve_ivp's.
+OWN_METHODS = ("cvode", "odeint", "LSODA")
 _IMPLICIT_CLASSES = (scipy.integrate.BDF, scipy.integrate.Radau, scipy.integrate.LSODA)
 
 
@@ -47,15 +55,16 @@ class Attempt:
     Attributes
     ----------
     method : str or type
-        ``'odeint'``, a :func:`scipy.integrate.solve_ivp` method name, or an
-        ``OdeSolver`` subclass, as asked.
+        ``'cvode'``, ``'odeint'``, a :func:`scipy.integrate.solve_ivp` method
+        name, or an ``OdeSolver`` subclass, as asked.
     solver : type or None
-        The ``OdeSolver`` class that solve_ivp runs (None for odeint).
+        The ``OdeSolver`` class that solve_ivp runs (None for cvode and odeint).
     implicit : bool
         Whether it solves Newton iterations (and so uses a Jacobian).
     jacobian : str or ndarray
-        ``'constant'`` (finite differences at the start), ``'solver'`` (the
-        solver's own) or the array to use.
+        ``'exact'`` (cvode: traced from the kernels), ``'constant'`` (finite
+        differences at the start), ``'solver'`` (the solver's own) or the
+        array to use.
     rtol : float
     atol : ndarray
         Per state.
@@ -93,16 +102,18 @@ class SolverPlan:
     attempts: tuple
     settings: Any
 
-    def record(self, attempt, engine, nfev, t_reached, fallback_from=None):
+    def record(self, attempt, engine, nfev, t_reached, fallback_from=None, **details):
         """``resp.solver`` of a run that `attempt` finished.
 
         Keys: ``method fallback rtol atol jacobian`` (``max_step`` if set),
-        ``engine nfev t_reached``, and ``fallback_from`` (why the attempt
-        before failed) after a fallback.
+        ``engine nfev t_reached``, ``fallback_from`` (why each attempt
+        before failed, joined by ``'; then '``) after a fallback, and the
+        attempt's `details` (CVODE's ``njev``, ``nsteps``, and the Jacobian
+        it used).
         """
-        first = attempt is self.attempts[0]
+        later = self.attempts[self.attempts.index(attempt) + 1:]
         record = {**self.settings, "method": attempt.method,
-                  "fallback": self.settings["fallback"] if first else None,
+                  "fallback": tuple(a.method for a in later) or None,
                   "rtol": attempt.rtol, "atol": attempt.atol}
         if attempt.max_step is not None:
             record["max_step"] = attempt.max_step
@@ -110,26 +121,39 @@ class SolverPlan:
                       else "array", engine=engine, nfev=nfev, t_reached=t_reached)
         if fallback_from is not None:
             record["fallback_from"] = fallback_from
+        record.update(details)
         return record
 
 
-def _check_method(method, engine):
-    if not (method in SOLVE_IVP_METHODS or method in ("LSODA", "odeint") or (
+def _check_method(method, engine, cvode):
+    if not (method in SOLVE_IVP_METHODS or method in OWN_METHODS or (
             isinstance(method, type) and issubclass(method, scipy.integrate.OdeSolver))):
         raise ValueError(f"method = {method!r} is not allowed: must be one of "
-                         f"{sorted(SOLVE_IVP_METHODS) + ['LSODA', 'odeint']} or a scipy "
+                         f"{sorted(SOLVE_IVP_METHODS) + list(OWN_METHODS)} or a scipy "
                          "OdeSolver subclass")
-    if method == "odeint" and engine == "interconnect":
-        raise ValueError("method = 'odeint' is not allowed with engine='interconnect' "
+    if method in ("odeint", "cvode") and engine == "interconnect":
+        raise ValueError(f"method = {method!r} is not allowed with engine='interconnect' "
                          "(python-control integrates with solve_ivp): use another method")
+    if method == "cvode" and cvode is not None:
+        raise ValueError(f"method = 'cvode' is not allowed here: {cvode}")
 
 
-def _check_jacobian(jacobian, nstates):
+def _check_jacobian(jacobian, nstates, methods):
     if isinstance(jacobian, str):
-        if jacobian not in ("auto", "constant", "solver"):
+        if jacobian not in ("auto", "exact", "constant", "solver"):
             raise ValueError(f"jacobian = {jacobian!r} is not allowed: must be 'auto', "
-                             "'constant', 'solver' or an array")
+                             "'exact', 'constant', 'solver' or an array")
+        if jacobian == "exact" and methods[0] != "cvode":
+            raise ValueError(f"jacobian = 'exact' is not allowed with method = "
+                             f"{methods[0]!r}: only 'cvode' traces the exact Jacobian")
+        if jacobian == "constant" and methods[0] == "cvode":
+            raise ValueError("jacobian = 'constant' is not allowed with method = 'cvode': "
+                             "use 'exact' (the default) or 'solver' (CVODE's difference "
+                             "quotients)")
         return jacobian
+    if methods[0] == "cvode":
+        raise ValueError("jacobian = <array> is not allowed with method = 'cvode': use "
+                         "'exact' (the default) or 'solver'")
     jac = np.asarray(jacobian, dtype=float)
     if jac.shape != (nstates, nstates) or not np.all(np.isfinite(jac)):
         raise ValueError(f"jacobian has shape {jac.shape}: must be a finite "
@@ -140,17 +164,18 @@ def _check_jacobian(jacobian, nstates):
 def _attempt(method, jacobian, rtol, atol, max_step, nstates):
     implicit = bool(nstates) and (method in _IMPLICIT_NAMES or (
         isinstance(method, type) and issubclass(method, _IMPLICIT_CLASSES)))
-    if isinstance(jacobian, str) and jacobian == "auto":
+    if isinstance(jacobian, str) and (jacobian == "auto" or (
+            jacobian == "exact" and method != "cvode")):
         # measured: LSODA with its own finite-difference Jacobian, updated as it needs,
         # takes 10 000 steps on every road run; with the constant one it can need 400 000.
-        # solve_ivp's BDF does best with the constant one.
-        jacobian = "solver" if method == "odeint" else "constant"
-    solver = None if method == "odeint" else SOLVE_IVP_METHODS.get(method, method)
+        # solve_ivp's BDF does best with the constant one. CVODE gets the exact one.
+        jacobian = {"cvode": "exact", "odeint": "solver"}.get(method, "constant")
+    solver = None if method in ("odeint", "cvode") else SOLVE_IVP_METHODS.get(method, method)
     return Attempt(method, solver, implicit, jacobian, rtol, atol, max_step)
 
 
 def solver_plan(sys, engine, *, method=None, rtol=None, atol=None, max_step=None,
-                jacobian=None):
+                jacobian=None, cvode=None):
     """Check the solver options of a simulation of `sys` and resolve them into a plan.
 
     Parameters
@@ -158,17 +183,22 @@ def solver_plan(sys, engine, *, method=None, rtol=None, atol=None, max_step=None
     sys : control.NonlinearIOSystem
         The loop (its states set the shapes of `atol` and `jacobian`).
     engine : str
-        The engine asked for: the interconnect engine integrates with
-        solve_ivp, so its default method is the default's fallback.
+        The engine that evaluates the loop: the interconnect engine
+        integrates with solve_ivp, so its default method is the default's
+        last fallback.
     method, rtol, atol, max_step, jacobian : optional
         As :func:`tceas_ctrl.simulate` takes them; None means the default of
         :data:`DEFAULT_SOLVER`.
+    cvode : str, optional
+        Why the compiled CVODE solver cannot run this loop (None: it can).
+        The default plan then starts at its first fallback.
 
     Returns
     -------
     SolverPlan
-        With the default method, two attempts (LSODA through odeint, then
-        BDF); with a method asked for, or on the interconnect engine, one.
+        With the default method, three attempts (CVODE, then LSODA through
+        odeint, then BDF), or the last two where CVODE cannot run; with a
+        method asked for, or on the interconnect engine, one.
 
     Raises
     ------
@@ -181,14 +211,22 @@ def solver_plan(sys, engine, *, method=None, rtol=None, atol=None, max_step=None
     if method is not None:
         settings["fallback"] = None          # the method asked for, and no other
     elif engine == "interconnect":
-        # python-control integrates with solve_ivp: the default's fallback method
-        settings["method"], settings["fallback"] = settings["fallback"], None
-    _check_method(settings["method"], engine)
+        # python-control integrates with solve_ivp: the default's last fallback method
+        settings["method"], settings["fallback"] = settings["fallback"][-1], None
+    elif settings["method"] == "cvode" and cvode is not None:
+        settings["method"], *rest = settings["fallback"]
+        settings["fallback"] = tuple(rest) or None
+        settings["cvode_unavailable"] = cvode
+    _check_method(settings["method"], engine, cvode)
     rtol = check_range("rtol", settings["rtol"], 0.0, 0.1, low_open=True)
     atol = absolute_tolerances(sys, settings["atol"])
     if max_step is not None:
         max_step = check_range("max_step", max_step, 0.0, low_open=True, unit="s")
-    jac = _check_jacobian(settings["jacobian"], sys.nstates)
-    methods = [settings["method"]] + ([settings["fallback"]] if settings["fallback"] else [])
-    attempts = tuple(_attempt(m, jac, rtol, atol, max_step, sys.nstates) for m in methods)
+    methods = [settings["method"]] + list(settings["fallback"] or ())
+    jac = _check_jacobian(settings["jacobian"], sys.nstates, methods)
+    attempts = tuple(
+        _attempt(m, jac, rtol * (CVODE_TOLERANCE_FACTOR if m == "cvode" and given["rtol"] is None
+                                 else 1.0),
+                 atol * (CVODE_TOLERANCE_FACTOR if m == "cvode" and given["atol"] is None
+                         else 1.0), max_step, sys.nstates) for m in methods)
     return SolverPlan(attempts, MappingProxyType(settings))

@@ -106,7 +106,7 @@ def test_default_solver_is_the_documented_one():
     """README, the simulation module and the benchmark figures describe these values;
     change them together."""
     assert tc.DEFAULT_SOLVER == {
-        "method": "odeint", "fallback": "BDF", "rtol": 1e-12, "jacobian": "auto",
+        "method": "cvode", "fallback": ("odeint", "BDF"), "rtol": 1e-12, "jacobian": "auto",
         "atol": {"angle": 1e-13, "speed": 1e-10, "estimate": 1e-14, "vehicle": 1e-7,
                  "other": 1e-9}}
 
@@ -269,8 +269,9 @@ def test_first_nonfinite_names_a_state_derivative():
     ({"X0": np.zeros(3)}, ValueError, r"X0 has shape \(3,\): must be 10 finite values"),
     ({"X0": np.zeros(10), "theta_hat0": np.zeros(6)}, ValueError, "either X0 or theta_hat0"),
     ({"theta_hat0": [600, 0, 0, 0, 0, 0]}, ValueError, r"theta_hat0\[0\] \(fs1h\) = 600\.0"),
-    ({"jacobian": "exact"}, ValueError, r"jacobian = 'exact' is not allowed"),
-    ({"jacobian": np.zeros((2, 2))}, ValueError, r"jacobian has shape \(2, 2\)"),
+    ({"jacobian": "exact", "method": "BDF"}, ValueError, r"jacobian = 'exact' is not allowed"),
+    ({"jacobian": np.zeros((2, 2)), "method": "BDF"}, ValueError,
+     r"jacobian has shape \(2, 2\)"),
     ({"rtol": -1.0}, ValueError, r"rtol = -1\.0 is not allowed"),
     ({"method": "Euler"}, ValueError, r"method = 'Euler' is not allowed: must be one of"),
     ({"atol": {"angle": 1e-12}}, ValueError, r"atol has no entry 'speed'"),
@@ -349,8 +350,11 @@ def test_a_failed_odeint_run_keeps_only_solved_points():
         tc.simulate(loop, T=0.6, method="odeint")
     assert 0.0 < info.value.t_reached < 0.6
     fallback = tc.simulate(loop, T=0.6)
-    assert fallback.solver["method"] == "BDF" and "odeint at t = " in fallback.solver[
-        "fallback_from"]
+    if "cvode_unavailable" in fallback.solver:
+        assert fallback.solver["method"] == "BDF" and "odeint at t = " in fallback.solver[
+            "fallback_from"]
+    else:                     # CVODE finishes the calibrated road
+        assert fallback.solver["method"] == "cvode" and "fallback_from" not in fallback.solver
 
 
 def test_an_odeint_run_over_its_budget_falls_back(monkeypatch):
@@ -359,4 +363,7 @@ def test_an_odeint_run_over_its_budget_falls_back(monkeypatch):
     with pytest.raises(tc.SimulationError, match=r"stalled: 100 right-hand-side evaluations"):
         tc.simulate(loop, T=0.05, method="odeint")
     resp = tc.simulate(loop, T=0.05)
-    assert resp.solver["method"] == "BDF" and "stalled" in resp.solver["fallback_from"]
+    if "cvode_unavailable" in resp.solver:
+        assert resp.solver["method"] == "BDF" and "stalled" in resp.solver["fallback_from"]
+    else:                     # CVODE needs fewer than one evaluation per output point here
+        assert resp.solver["method"] == "cvode"

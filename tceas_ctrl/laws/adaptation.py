@@ -58,9 +58,12 @@ class AdaptationConstants(NamedTuple):
     hi: tuple
 
 
-def _projected(update, th, lo, hi):
+def _projected(update, th, lo, hi, xp):
     """The projection of one entry: no update pushing an estimate at a bound outward."""
-    return 0.0 if (th >= hi and update > 0.0) or (th <= lo and update < 0.0) else update
+    # through xp (not an ``if``), so that the symbolic backend traces both branches
+    outward = xp.logical_or(xp.logical_and(th >= hi, update > 0.0),
+                            xp.logical_and(th <= lo, update < 0.0))
+    return xp.where(outward, 0.0, update)
 
 
 def scaled_tau(qh, wh, wa, z2h, z2a, k, xp):
@@ -82,9 +85,12 @@ def adaptation_rate(qh, wh, wa, z2h, z2a, theta, k, xp):
     """
     up = scaled_tau(qh, wh, wa, z2h, z2a, k, xp)
     lo, hi = k.lo, k.hi
-    return (_projected(up[0], theta[0], lo[0], hi[0]), _projected(up[1], theta[1], lo[1], hi[1]),
-            _projected(up[2], theta[2], lo[2], hi[2]), _projected(up[3], theta[3], lo[3], hi[3]),
-            _projected(up[4], theta[4], lo[4], hi[4]), _projected(up[5], theta[5], lo[5], hi[5]))
+    return (_projected(up[0], theta[0], lo[0], hi[0], xp),
+            _projected(up[1], theta[1], lo[1], hi[1], xp),
+            _projected(up[2], theta[2], lo[2], hi[2], xp),
+            _projected(up[3], theta[3], lo[3], hi[3], xp),
+            _projected(up[4], theta[4], lo[4], hi[4], xp),
+            _projected(up[5], theta[5], lo[5], hi[5], xp))
 
 
 def adaptation_step(qh, wh, wa, z2h, z2a, theta, Ts, k, xp):

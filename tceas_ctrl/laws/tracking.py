@@ -93,8 +93,9 @@ class LawOutput:
 class LawConstants(NamedTuple):
     """Everything :func:`tracking_law` needs of a bound law, as floats (see :class:`ControlLaw`).
 
-    ``smooth`` and ``feedforward`` are 1.0 or 0.0; the smooth-term fields
-    are zero when it is off.
+    ``smooth`` and ``feedforward`` are flags (booleans: they select code, so
+    the symbolic backend of :mod:`tceas_ctrl.symbolic` keeps them as such);
+    the smooth-term fields are zero when it is off.
     """
 
     model: PlantConstants
@@ -104,8 +105,8 @@ class LawConstants(NamedTuple):
     k1a: float
     kzh: float              # k2 + k2s (linear robust term) per axis
     kza: float
-    smooth: float
-    feedforward: float
+    smooth: bool
+    feedforward: bool
     box: float              # largest ||theta_hat - theta|| over the box
     inv4eps: float
     delta_d: float
@@ -203,8 +204,8 @@ class ControlLaw:
         self.constants = LawConstants(
             model=plant_constants(self.model), fh=TanhAxisConstants.of(self.friction.h),
             fa=TanhAxisConstants.of(self.friction.a), k1h=float(g.k1[0]), k1a=float(g.k1[1]),
-            kzh=float(g.k2[0] + k2s[0]), kza=float(g.k2[1] + k2s[1]), smooth=float(smooth),
-            feedforward=float(v.friction_feedforward), box=box, inv4eps=inv4eps,
+            kzh=float(g.k2[0] + k2s[0]), kza=float(g.k2[1] + k2s[1]), smooth=bool(smooth),
+            feedforward=bool(v.friction_feedforward), box=box, inv4eps=inv4eps,
             delta_d=float(delta_d))
 
     @property

@@ -1,0 +1,379 @@
+"""A symbolic math backend (CasADi's SX) and the exact Jacobian of a loop, from its kernels.
+
+The kernels of :mod:`tceas_ctrl.model` and :mod:`tceas_ctrl.laws` take the
+math backend as an argument ``xp`` (:mod:`tceas_ctrl.backend`). Called with
+:func:`symbolic_backend`, on CasADi symbols, the same code builds the
+expression graph of a block; :func:`loop_jacobian` walks a
+:class:`~tceas_ctrl.program.LoopProgram` with it and differentiates the
+whole right-hand side by CasADi's automatic differentiation. Nothing of the
+model is typed again for the Jacobian.
+
+The graph's inputs are the time ``t``, the states ``x``, the diagram's
+inputs ``u``, the outputs of the blocks of time alone (reference, road:
+their derivative with respect to the state is zero, so they enter as
+values) and the blocks' numbers ``P``, packed as the numba engine packs
+them (:mod:`tceas_ctrl.jit_loop`), so that one traced Jacobian serves every
+parameter value. :meth:`LoopJacobian.source` writes CasADi's evaluation
+algorithm as straight-line Python that numba compiles into the CVODE
+Jacobian callback (:mod:`tceas_ctrl.jit_cvode`).
+
+What cannot be traced: a kernel that branches in Python on a signal or on
+a number (``if x > 0``: a symbol has no truth value), or that writes
+symbols into a float array. Flags of a block's numbers (``bool`` fields)
+stay Python booleans, so ``if k.smooth`` traces. :class:`SymbolicTraceError`
+names the block; the solver then uses CVODE's own difference quotients.
+
+CasADi is optional (``pip install "tceas-ctrl[fast]"``); :func:`available`
+tells whether it is installed.
+"""
+
+import importlib.util
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .backend import MathBackend
+from .program import OutputCall, StateOutputs, TableRead, UpdateCall
+
+casadi = None                       # imported on first use: it costs about 0.2 s
+
+__all__ = ["available", "symbolic_backend", "loop_jacobian", "loop_rhs", "LoopJacobian",
+           "SymbolicTraceError", "symbolic_constants"]
+
+
+class SymbolicTraceError(ValueError):
+    """A block's kernel cannot be traced on symbols (the message names the block and why)."""
+
+
+def available():
+    """Whether CasADi is installed (without importing it)."""
+    return casadi is not None or importlib.util.find_spec("casadi") is not None
+
+
+def _require():
+    global casadi
+    if casadi is None:
+        try:
+            import casadi as module
+        except ImportError as exc:
+            raise ImportError("the symbolic backend needs CasADi: pip install "
+                              "'tceas-ctrl[fast]'") from exc
+        casadi = module
+
+
+_BACKEND = []
+
+
+def symbolic_backend():
+    """The math backend on CasADi ``SX`` symbols (made once).
+
+    ``any`` is False on symbols: a kernel's guard on values (a plant
+    without leverage, say) cannot be decided on a graph; the numeric
+    kernels keep it at every evaluation.
+    """
+    _require()
+    if not _BACKEND:
+        ca = casadi
+        _BACKEND.append(MathBackend(
+            "symbolic", sin=ca.sin, cos=ca.cos, tanh=ca.tanh, exp=ca.exp, sqrt=ca.sqrt,
+            floor=ca.floor, abs=ca.fabs, maximum=ca.fmax, minimum=ca.fmin,
+            clip=lambda v, lo, hi: ca.fmin(ca.fmax(v, lo), hi),
+            any=lambda c: False, where=ca.if_else, logical_and=ca.logic_and,
+            logical_or=ca.logic_or))
+    return _BACKEND[0]
+
+
+def symbolic_constants(value, P, start=0):
+    """`value` rebuilt with the symbols ``P[start:]`` in place of its floats.
+
+    Walks `value` in the order in which :mod:`tceas_ctrl.jit_loop` packs a
+    block's numbers, so that symbol ``P[i]`` is number ``i`` of the packed
+    array. Booleans stay booleans (they are flags that select code) but
+    keep their slot.
+
+    Returns
+    -------
+    (object, int)
+        The rebuilt value and the index after its last number.
+    """
+    if isinstance(value, tuple):
+        parts = []
+        for item in value:
+            part, start = symbolic_constants(item, P, start)
+            parts.append(part)
+        if hasattr(type(value), "_fields"):
+            return type(value)(*parts), start
+        return tuple(parts), start
+    if isinstance(value, np.ndarray):
+        size = value.size
+        items = np.empty(size, dtype=object)
+        for i in range(size):
+            items[i] = P[start + i]
+        return items, start + size
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value), start + 1
+    if isinstance(value, (int, float, np.floating, np.integer)):
+        return P[start], start + 1
+    raise SymbolicTraceError(f"constant {value!r} of type {type(value).__name__} cannot be "
+                             "traced")
+
+
+def packed_blocks(program):
+    """The blocks whose numbers the numba engine packs, in packing order (indices)."""
+    read = {s.block for s in program.steps if isinstance(s, TableRead)}
+    return [b for b, block in enumerate(program.blocks)
+            if block.kernel.jit is not None and b not in read]
+
+
+def packed_size(program):
+    """How many numbers the numba engine packs for `program` (the length of ``P``)."""
+    count = 0
+    for b in packed_blocks(program):
+        _, count = symbolic_constants(program.blocks[b].kernel.jit.constants, _Counter(), count)
+    return count
+
+
+class _Counter:
+    """Stands in for ``P`` when only the count of numbers is wanted."""
+
+    def __getitem__(self, i):
+        return 0.0
+
+
+def _time_alone(program):
+    return {s.block for s in program.steps if isinstance(s, TableRead)} | {
+        s.block for s in program.steps
+        if isinstance(s, OutputCall) and program.blocks[s.block].of_time_alone}
+
+
+def _to_tuple(values, block, what):
+    try:
+        return tuple(values[i] for i in range(len(values)))
+    except TypeError as exc:
+        raise SymbolicTraceError(f"the {what} of block {block.name!r} are not a sequence: "
+                                 f"{exc}") from exc
+
+
+#: Straight-line Python of CasADi's scalar operations (``{0}``, ``{1}``: the operands).
+_OPERATIONS = {}
+
+
+def _operations():
+    if _OPERATIONS:
+        return _OPERATIONS
+    _require()
+    ca = casadi
+    table = {
+        "ASSIGN": "{0}", "ADD": "{0} + {1}", "SUB": "{0} - {1}", "MUL": "{0} * {1}",
+        "DIV": "{0} / {1}", "NEG": "-{0}", "TWICE": "2.0 * {0}", "SQ": "{0} * {0}",
+        "INV": "1.0 / {0}", "POW": "{0} ** {1}", "CONSTPOW": "{0} ** {1}",
+        "EXP": "math.exp({0})", "LOG": "math.log({0})", "SQRT": "math.sqrt({0})",
+        "SIN": "math.sin({0})", "COS": "math.cos({0})", "TAN": "math.tan({0})",
+        "ASIN": "math.asin({0})", "ACOS": "math.acos({0})", "ATAN": "math.atan({0})",
+        "SINH": "math.sinh({0})", "COSH": "math.cosh({0})", "TANH": "math.tanh({0})",
+        "ATAN2": "math.atan2({0}, {1})", "FABS": "abs({0})", "FMIN": "min({0}, {1})",
+        "FMAX": "max({0}, {1})", "FLOOR": "float(math.floor({0}))",
+        "CEIL": "float(math.ceil({0}))", "COPYSIGN": "math.copysign({0}, {1})",
+        "ERF": "math.erf({0})", "FMOD": "math.fmod({0}, {1})",
+        "SIGN": "(1.0 if {0} > 0.0 else (-1.0 if {0} < 0.0 else 0.0))",
+        "LT": "(1.0 if {0} < {1} else 0.0)", "LE": "(1.0 if {0} <= {1} else 0.0)",
+        "EQ": "(1.0 if {0} == {1} else 0.0)", "NE": "(1.0 if {0} != {1} else 0.0)",
+        "NOT": "(1.0 if {0} == 0.0 else 0.0)",
+        "AND": "(1.0 if ({0} != 0.0 and {1} != 0.0) else 0.0)",
+        "OR": "(1.0 if ({0} != 0.0 or {1} != 0.0) else 0.0)",
+        "IF_ELSE_ZERO": "({1} if {0} != 0.0 else 0.0)",
+    }
+    _OPERATIONS.update({getattr(ca, "OP_" + name): text for name, text in table.items()})
+    return _OPERATIONS
+
+
+@dataclass(frozen=True)
+class LoopJacobian:
+    """The exact Jacobian ``df/dx`` of a loop's right-hand side, traced from its kernels.
+
+    Attributes
+    ----------
+    function : casadi.Function
+        ``(t, x, u, y_time, P) -> (f, J)``: the right-hand side and its
+        Jacobian (dense, ``nstates x nstates``).
+    time_outputs : tuple of int
+        The block outputs (``y`` indices of the program) that enter as
+        values, in the order of the input ``y_time``.
+    nstates : int
+    nonzeros : int
+        Entries of the Jacobian that are not structurally zero.
+    """
+
+    function: Any
+    time_outputs: tuple
+    nstates: int
+    nonzeros: int
+
+    def evaluate(self, t, x, u, y_time, P):
+        """``(f, J)`` as arrays, evaluated by CasADi (for tests and diagnosis)."""
+        f, J = self.function(t, np.asarray(x, float), np.asarray(u, float),
+                             np.asarray(y_time, float), np.asarray(P, float))
+        return np.asarray(f).reshape(-1), np.asarray(J)
+
+    def source(self, indent="    "):
+        """Straight-line Python that writes the Jacobian into ``J`` (column-major, zeroed).
+
+        Reads ``t``, ``x[i]``, ``u[i]``, ``y<k>`` (the outputs of the blocks
+        of time alone) and ``P[i]``; uses ``math``. Raises
+        :class:`SymbolicTraceError` for an operation it cannot write.
+        """
+        ca, ops = casadi, _operations()
+        jac = self.function.slice("jacobian", [0, 1, 2, 3, 4], [1])
+        rows, cols = jac.sparsity_out(0).get_triplet()
+        inputs = ("t", "x[{}]", "u[{}]", None, "P[{}]")
+        lines = []
+        for k in range(jac.n_instructions()):
+            op, out = jac.instruction_id(k), jac.instruction_output(k)
+            args = jac.instruction_input(k)
+            if op == ca.OP_CONST:
+                lines.append(f"{indent}w{out[0]} = {float(jac.instruction_constant(k))!r}")
+            elif op == ca.OP_INPUT:
+                which, nz = args
+                name = (f"y{self.time_outputs[nz]}" if which == 3
+                        else inputs[which].format(nz))
+                lines.append(f"{indent}w{out[0]} = {name}")
+            elif op == ca.OP_OUTPUT:
+                nz = out[1]
+                lines.append(f"{indent}J[{cols[nz] * self.nstates + rows[nz]}] = w{args[0]}")
+            elif op in ops:
+                lines.append(f"{indent}w{out[0]} = "
+                             + ops[op].format(*[f"w{a}" for a in args]))
+            else:
+                raise SymbolicTraceError(f"CasADi operation {op} has no Python form here")
+        return lines
+
+
+def _trace(program, trace_time):
+    """``(t, x, u, y_time, time_outputs, P, f)``: the right-hand side of `program` on symbols.
+
+    With `trace_time` the blocks of time alone are traced too (then
+    ``y_time`` is empty); else their outputs are the symbols ``y_time``.
+    """
+    _require()
+    ca, xp = casadi, symbolic_backend()
+    n = program.nstates
+    timed = set() if trace_time else _time_alone(program)
+    t, x = ca.SX.sym("t"), ca.SX.sym("x", n)
+    u = ca.SX.sym("u", len(program.input_labels))
+    time_outputs = tuple(k for b in sorted(timed) for k in program.blocks[b].outputs)
+    y_time = ca.SX.sym("y_time", len(time_outputs))
+    y = {k: y_time[i] for i, k in enumerate(time_outputs)}
+    P = ca.SX.sym("P", packed_size(program))
+    constants, start = {}, 0
+    for b in packed_blocks(program):
+        constants[b], start = symbolic_constants(program.blocks[b].kernel.jit.constants, P,
+                                                 start)
+    xs = [x[i] for i in range(n)]
+    us = [u[i] for i in range(u.shape[0])]
+
+    def inputs_of(block):
+        values = []
+        for i in block.inputs:
+            total = 0.0
+            for kind, k, gain in program.feeds[i]:
+                term = y[k] if kind == "y" else us[k]
+                total = total + (term if gain == 1.0 else gain * term)
+            values.append(total)
+        return tuple(values)
+
+    derivatives = [None] * n
+    for step in program.steps:
+        b = step.block
+        block = program.blocks[b]
+        if b in timed and not isinstance(step, UpdateCall):
+            continue
+        states = tuple(xs[i] for i in block.states)
+        if isinstance(step, StateOutputs):
+            for j, k in enumerate(block.outputs):
+                y[k] = states[j]
+            continue
+        form = block.kernel.jit
+        if form is None or isinstance(step, TableRead):
+            raise SymbolicTraceError(f"block {block.name!r} has no compiled form to trace")
+        kernel = form.update if isinstance(step, UpdateCall) else form.output
+        if isinstance(step, OutputCall) and not block.feedthrough:
+            args = (0.0,) * len(block.inputs)
+        else:
+            args = inputs_of(block)
+        try:
+            values = kernel(t, states, args, constants[b], xp)
+        except Exception as exc:
+            raise SymbolicTraceError(
+                f"the kernel {kernel.__qualname__} of block {block.name!r} cannot be traced "
+                f"on symbols: {type(exc).__name__}: {exc}") from exc
+        values = _to_tuple(values, block, "outputs" if isinstance(step, OutputCall)
+                           else "state derivatives")
+        if isinstance(step, OutputCall):
+            for j, k in enumerate(block.outputs):
+                y[k] = values[j]
+        else:
+            for j, i in enumerate(block.states):
+                derivatives[i] = values[j]
+    f = ca.vertcat(*[ca.SX(d) for d in derivatives]) if n else ca.SX(0, 1)
+    return t, x, u, y_time, time_outputs, P, f
+
+
+def loop_jacobian(program):
+    """Trace `program` on symbols and differentiate it: a :class:`LoopJacobian`.
+
+    Parameters
+    ----------
+    program : LoopProgram
+        Continuous-time, every block with states or with outputs that
+        depend on the state has a compiled form
+        (:class:`~tceas_ctrl.blocks.JitForm`).
+
+    Raises
+    ------
+    SymbolicTraceError
+        Naming the block whose kernel cannot be traced, and why.
+    ImportError
+        Without CasADi.
+    """
+    t, x, u, y_time, time_outputs, P, f = _trace(program, trace_time=False)
+    ca = casadi
+    J = ca.jacobian(f, x)
+    function = ca.Function("loop_jacobian", [t, x, u, y_time, P], [f, ca.densify(J)],
+                           ["t", "x", "u", "y_time", "P"], ["f", "jacobian"])
+    return LoopJacobian(function, time_outputs, program.nstates, int(J.nnz()))
+
+
+def loop_rhs(program):
+    """The whole right-hand side of `program` as a CasADi function ``f(t, x, u, P)``.
+
+    Every block is traced, those of time alone too, so that CasADi's own
+    integrators (or its C code generator) can take the loop whole; ``P`` is
+    the packed numbers of the numba engine
+    (``CompiledLoop.jitted().constants``).
+
+    Returns
+    -------
+    casadi.Function
+
+    Raises
+    ------
+    SymbolicTraceError
+        As :func:`loop_jacobian`.
+    """
+    t, x, u, _, _, P, f = _trace(program, trace_time=True)
+    return casadi.Function("loop_rhs", [t, x, u, P], [f], ["t", "x", "u", "P"], ["f"])
+
+
+def _fingerprint():
+    """A hash of this module's code and CasADi's version (a traced Jacobian's provenance)."""
+    import hashlib
+    import inspect
+    import sys
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        casadi_version = version("casadi")
+    except PackageNotFoundError:
+        casadi_version = "absent"
+    source = inspect.getsource(sys.modules[__name__])
+    return hashlib.sha256(f"{source}{casadi_version}".encode()).hexdigest()[:16]
