@@ -13,13 +13,22 @@ def loop():
     return tc.closed_loop("ARSTC", "servo")
 
 
-def test_the_default_is_odeint_then_bdf(loop):
-    plan = solver_plan(loop, "auto")
-    first, fallback = plan.attempts
+def test_the_default_is_cvode_then_odeint_then_bdf(loop):
+    plan = solver_plan(loop, "numba")
+    cvode, first, fallback = plan.attempts
+    assert cvode.method == "cvode" and cvode.jacobian == "exact" and cvode.solver is None
+    factor = tc.solver_plan.CVODE_TOLERANCE_FACTOR
+    assert np.allclose(cvode.atol, factor * tc.absolute_tolerances(loop, DEFAULT_SOLVER["atol"]))
     assert first.method == "odeint" and first.solver is None and first.jacobian == "solver"
     assert fallback.method == "BDF" and fallback.jacobian == "constant"
     assert np.array_equal(first.atol, tc.absolute_tolerances(loop, DEFAULT_SOLVER["atol"]))
-    assert plan.settings["fallback"] == "BDF"
+    assert plan.settings["fallback"] == ("odeint", "BDF")
+
+
+def test_without_cvode_the_default_is_odeint_then_bdf_and_says_why(loop):
+    plan = solver_plan(loop, "compiled", cvode="no SUNDIALS")
+    assert [a.method for a in plan.attempts] == ["odeint", "BDF"]
+    assert plan.settings["cvode_unavailable"] == "no SUNDIALS"
 
 
 def test_a_method_asked_for_has_no_fallback_and_interconnect_takes_bdf(loop):
@@ -30,10 +39,10 @@ def test_a_method_asked_for_has_no_fallback_and_interconnect_takes_bdf(loop):
 
 
 def test_the_record_keeps_the_keys_of_resp_solver(loop):
-    plan = solver_plan(loop, "auto", max_step=0.01)
+    plan = solver_plan(loop, "auto", max_step=0.01, cvode="no SUNDIALS")
     record = plan.record(plan.attempts[1], "numba", 10, 1.0, fallback_from="odeint at ...")
     assert set(record) == {"method", "fallback", "rtol", "atol", "jacobian", "max_step",
-                           "engine", "nfev", "t_reached", "fallback_from"}
+                           "engine", "nfev", "t_reached", "fallback_from", "cvode_unavailable"}
     assert record["method"] == "BDF" and record["fallback"] is None
 
 
@@ -42,8 +51,8 @@ def test_the_record_keeps_the_keys_of_resp_solver(loop):
     ({"rtol": 0.5}, r"rtol"),
     ({"atol": {"angle": 1e-9}}, r"atol has no entry 'speed'"),
     ({"max_step": -1.0}, r"max_step"),
-    ({"jacobian": "exact"}, r"jacobian = 'exact' is not allowed"),
-    ({"jacobian": np.eye(3)}, r"jacobian has shape \(3, 3\): must be a finite \(10, 10\) array"),
+    ({"jacobian": "exact", "method": "BDF"}, r"jacobian = 'exact' is not allowed"),
+    ({"jacobian": np.eye(3), "method": "BDF"}, r"jacobian has shape \(3, 3\): must be a finite \(10, 10\) array"),
 ])
 def test_bad_options_are_refused_by_name(loop, options, match):
     with pytest.raises(ValueError, match=match):
