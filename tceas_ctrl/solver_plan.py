@@ -213,7 +213,12 @@ def solver_plan(sys, engine, *, method=None, rtol=None, atol=None, max_step=None
     elif engine == "interconnect":
         # python-control integrates with solve_ivp: the default's last fallback method
         settings["method"], settings["fallback"] = settings["fallback"][-1], None
-    elif settings["method"] == "cvode" and cvode is not None:
+    elif not isinstance(settings["jacobian"], str) or settings["jacobian"] == "constant":
+        # a Newton matrix that CVODE does not take, with the default method: the methods
+        # that take it
+        cvode = cvode or ("jacobian = 'constant' or an array is for odeint and solve_ivp's "
+                          "methods (CVODE takes 'exact' or 'solver')")
+    if method is None and settings["method"] == "cvode" and cvode is not None:
         settings["method"], *rest = settings["fallback"]
         settings["fallback"] = tuple(rest) or None
         settings["cvode_unavailable"] = cvode
@@ -224,9 +229,11 @@ def solver_plan(sys, engine, *, method=None, rtol=None, atol=None, max_step=None
         max_step = check_range("max_step", max_step, 0.0, low_open=True, unit="s")
     methods = [settings["method"]] + list(settings["fallback"] or ())
     jac = _check_jacobian(settings["jacobian"], sys.nstates, methods)
-    attempts = tuple(
-        _attempt(m, jac, rtol * (CVODE_TOLERANCE_FACTOR if m == "cvode" and given["rtol"] is None
-                                 else 1.0),
-                 atol * (CVODE_TOLERANCE_FACTOR if m == "cvode" and given["atol"] is None
-                         else 1.0), max_step, sys.nstates) for m in methods)
+
+    def scale(m, option):
+        # CVODE's defaults are tighter (CVODE_TOLERANCE_FACTOR); a tolerance given is used as is
+        return CVODE_TOLERANCE_FACTOR if m == "cvode" and given[option] is None else 1.0
+
+    attempts = tuple(_attempt(m, jac, rtol * scale(m, "rtol"), atol * scale(m, "atol"),
+                              max_step, sys.nstates) for m in methods)
     return SolverPlan(attempts, MappingProxyType(settings))

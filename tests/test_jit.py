@@ -67,8 +67,9 @@ def test_harmonic_sum_kernel_equals_the_vectorized_sum():
 def test_simulation_equals_the_python_engine(scenario):
     disturbance = road_disturbance() if scenario == "road" else None
     loop = tc.closed_loop("ARSTC", "servo", disturbance)
-    fast = tc.simulate(loop, T=2.0, engine="numba")
-    slow = tc.simulate(loop, T=2.0, engine="compiled")
+    # one solver for both (by default numba gets CVODE, which the Python engine has not)
+    fast = tc.simulate(loop, T=2.0, engine="numba", method="odeint")
+    slow = tc.simulate(loop, T=2.0, engine="compiled", method="odeint")
     assert fast.solver["engine"] == "numba" and slow.solver["engine"] == "compiled"
     assert fast.output_labels == slow.output_labels
     # the road's harmonic sum adds in another order: rounding, which the stiff solver

@@ -68,3 +68,17 @@ def test_odeint_is_refused_on_the_interconnect_engine(loop):
     with pytest.raises(ValueError, match="method = 'odeint' is not allowed with "
                                          "engine='interconnect'"):
         solver_plan(loop, "interconnect", method="odeint")
+
+
+@pytest.mark.parametrize("jacobian", ["constant", np.eye(10)])
+def test_a_newton_matrix_cvode_does_not_take_skips_it_in_the_default_plan(loop, jacobian):
+    plan = solver_plan(loop, "numba", jacobian=jacobian)
+    assert [a.method for a in plan.attempts] == ["odeint", "BDF"]
+    assert "CVODE takes 'exact' or 'solver'" in plan.settings["cvode_unavailable"]
+
+
+def test_cvode_defaults_are_tighter_but_a_given_tolerance_is_used_as_is(loop):
+    given = solver_plan(loop, "numba", rtol=1e-9).attempts[0]
+    assert given.method == "cvode" and given.rtol == 1e-9
+    assert np.allclose(given.atol, tc.solver_plan.CVODE_TOLERANCE_FACTOR
+                       * tc.absolute_tolerances(loop, DEFAULT_SOLVER["atol"]))
