@@ -33,6 +33,7 @@ import numpy as np
 
 import tceas_ctrl as tc
 from tceas_ctrl.engine import compile_loop
+from tceas_ctrl.jit_loop import packed_constants
 from tceas_ctrl.solver_plan import DEFAULT_SOLVER
 from tceas_ctrl.symbolic import loop_rhs
 from tceas_ctrl.wiring import absolute_tolerances
@@ -81,7 +82,7 @@ class Casadi:
         self.ca = ca
         compiled = compile_loop(loop)
         f = loop_rhs(compiled.program)
-        self.P = compiled.jitted().constants
+        self.P = packed_constants(compiled.program)
         n = loop.nstates
         self.atol_ref = absolute_tolerances(loop, DEFAULT_SOLVER["atol"])
         scale = self.atol_ref / self.atol_ref.min()

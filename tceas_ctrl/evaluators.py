@@ -99,11 +99,9 @@ class Evaluator:
             sundials.library()
         except sundials.SundialsUnavailableError as exc:
             return str(exc)
-        from .jit_loop import _time_alone_in_python
-        in_python = _time_alone_in_python(self.compiled.program)
+        in_python = self.compiled.jitted().python_sources
         if in_python:
-            names = [self.compiled.program.blocks[b].name for b in in_python]
-            return f"blocks {names} are evaluated in Python"
+            return f"blocks {list(in_python)} are evaluated in Python"
         return None
 
     def cvode(self, exact=True):

@@ -85,14 +85,12 @@ STATUS_SLOTS = 4
 #: What the driver returns when the evaluation budget is spent.
 _STALLED = -1000
 
-_HEADER = ("array_pointer", "matrix_data", "P", "u", "cache", "status", "budget")
-
-
 def _callbacks(n, sizes, exact):
     """Source of the C callbacks and of the driver (``sizes``: P, u and cache lengths)."""
     nP, nu, nc = sizes
+    # user_data: addresses of N_VGetArrayPointer, SUNDenseMatrix_Data, P, u, cache, status
     unpack = [
-        "    H = carray(word_pointer(user_data), 7)",
+        "    H = carray(word_pointer(user_data), 6)",
         f"    P = carray(float_pointer(H[2]), {nP})",
         f"    u = carray(float_pointer(H[3]), {nu})",
         f"    cache = carray(float_pointer(H[4]), {nc})",
@@ -248,9 +246,9 @@ class CvodeLoop:
         if program.discrete:
             raise ValueError(f"{program.name!r} is discrete-time: CVODE integrates "
                              "continuous-time loops")
-        in_python = _time_alone_in_python(program)
-        missing = _uncompilable(program, ()) if not in_python else [
-            program.blocks[b].name for b in in_python]
+        # no table: a block of time alone that only Python evaluates cannot be called back
+        missing = [program.blocks[b].name for b in _time_alone_in_python(program)] or (
+            _uncompilable(program, ()))
         if missing:
             raise JitUnsupportedError(missing, program.name)
         self.program, self.nstates = program, program.nstates
@@ -312,7 +310,7 @@ class CvodeLoop:
         addresses = lib.addresses
         header = np.array([addresses["N_VGetArrayPointer_Serial"],
                            addresses["SUNDenseMatrix_Data"], P.ctypes.data, u.ctypes.data,
-                           cache.ctypes.data, status.ctypes.data, 0], dtype=np.uint64)
+                           cache.ctypes.data, status.ctypes.data], dtype=np.uint64)
         budget = np.iinfo(np.int64).max if budget is None else int(budget)
         with _Memory(lib, n) as memory:
             memory.values(memory.y)[:] = X0
@@ -349,8 +347,8 @@ class CvodeLoop:
             return CvodeRun(timepts, out.T, True, None, float(timepts[-1]), *stats, nonfinite)
         t_failed = t_now if flag != _STALLED else float(timepts[reached - 1])
         if raised:
-            what = (f"the right-hand side raised at t = {status[3]:.6g} s (the Python form "
-                    "says why)")
+            what = (f"the right-hand side raised at t = {status[3]:.6g} s (a C callback "
+                    "cannot pass the error on; the next method's evaluation shows it)")
         elif flag == _STALLED:
             what = (f"stalled: {int(status[0])} right-hand-side evaluations (the budget "
                     f"{budget}) by t = {t_failed:.6g} s")
@@ -422,11 +420,10 @@ class _Memory:
 
     def __enter__(self):
         lib, n = self.lib, self.n
-        box = np.zeros(1, dtype=np.uint64)
-        if lib.SUNContext_Create(0, box.ctypes.data) != 0:
+        self._box = np.zeros(1, dtype=np.uint64)
+        if lib.SUNContext_Create(0, self._box.ctypes.data) != 0:
             raise RuntimeError("SUNContext_Create failed")
-        self.context = int(box[0])
-        self._box = box
+        self.context = int(self._box[0])
         lib.SUNContext_ClearErrHandlers(self.context)     # failures are reported by flag
         self.y = lib.N_VNew_Serial(n, self.context)
         self.atol = lib.N_VNew_Serial(n, self.context)

@@ -27,6 +27,7 @@ CasADi is optional (``pip install "tceas-ctrl[fast]"``); :func:`available`
 tells whether it is installed.
 """
 
+import functools
 import importlib.util
 from dataclasses import dataclass
 from typing import Any
@@ -34,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from .backend import MathBackend
+from .jit_loop import packed_blocks, packed_constants
 from .program import OutputCall, StateOutputs, TableRead, UpdateCall
 
 casadi = None                       # imported on first use: it costs about 0.2 s
@@ -87,8 +89,8 @@ def symbolic_backend():
 def symbolic_constants(value, P, start=0):
     """`value` rebuilt with the symbols ``P[start:]`` in place of its floats.
 
-    Walks `value` in the order in which :mod:`tceas_ctrl.jit_loop` packs a
-    block's numbers, so that symbol ``P[i]`` is number ``i`` of the packed
+    Walks `value` in the order in which :func:`tceas_ctrl.jit_loop.packed_constants`
+    packs a block's numbers, so that symbol ``P[i]`` is number ``i`` of the packed
     array. Booleans stay booleans (they are flags that select code) but
     keep their slot.
 
@@ -117,28 +119,6 @@ def symbolic_constants(value, P, start=0):
         return P[start], start + 1
     raise SymbolicTraceError(f"constant {value!r} of type {type(value).__name__} cannot be "
                              "traced")
-
-
-def packed_blocks(program):
-    """The blocks whose numbers the numba engine packs, in packing order (indices)."""
-    read = {s.block for s in program.steps if isinstance(s, TableRead)}
-    return [b for b, block in enumerate(program.blocks)
-            if block.kernel.jit is not None and b not in read]
-
-
-def packed_size(program):
-    """How many numbers the numba engine packs for `program` (the length of ``P``)."""
-    count = 0
-    for b in packed_blocks(program):
-        _, count = symbolic_constants(program.blocks[b].kernel.jit.constants, _Counter(), count)
-    return count
-
-
-class _Counter:
-    """Stands in for ``P`` when only the count of numbers is wanted."""
-
-    def __getitem__(self, i):
-        return 0.0
 
 
 def _time_alone(program):
@@ -264,7 +244,7 @@ def _trace(program, trace_time):
     time_outputs = tuple(k for b in sorted(timed) for k in program.blocks[b].outputs)
     y_time = ca.SX.sym("y_time", len(time_outputs))
     y = {k: y_time[i] for i, k in enumerate(time_outputs)}
-    P = ca.SX.sym("P", packed_size(program))
+    P = ca.SX.sym("P", packed_constants(program).size)
     constants, start = {}, 0
     for b in packed_blocks(program):
         constants[b], start = symbolic_constants(program.blocks[b].kernel.jit.constants, P,
@@ -365,6 +345,7 @@ def loop_rhs(program):
     return casadi.Function("loop_rhs", [t, x, u, P], [f], ["t", "x", "u", "P"], ["f"])
 
 
+@functools.lru_cache(maxsize=1)
 def _fingerprint():
     """A hash of this module's code and CasADi's version (a traced Jacobian's provenance)."""
     import hashlib

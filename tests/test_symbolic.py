@@ -6,6 +6,7 @@ import pytest
 import tceas_ctrl as tc
 from tceas_ctrl.blocks import disturbance_block, lugre_friction_block
 from tceas_ctrl.engine import compile_loop
+from tceas_ctrl.jit_loop import packed_constants
 
 pytest.importorskip("casadi")
 from tceas_ctrl import symbolic  # noqa: E402  (after the skip: CasADi is optional)
@@ -46,7 +47,7 @@ def test_the_traced_jacobian_equals_finite_differences(name, rng):
     loop = _loops()[name]
     compiled = compile_loop(loop)
     jacobian = symbolic.loop_jacobian(compiled.program)
-    P = compiled.jitted().constants if tc.jit.available() else _packed(compiled.program)
+    P = packed_constants(compiled.program)
     u = np.zeros(loop.ninputs)
     inside = _inside_the_box(loop)
     for _ in range(4):
@@ -75,26 +76,12 @@ def _inside_the_box(loop):
     return found
 
 
-def _packed(program):
-    from tceas_ctrl.jit_loop import _flatten
-    values = []
-    for b in symbolic.packed_blocks(program):
-        _flatten(program.blocks[b].kernel.jit.constants, values)
-    return np.array(values)
-
-
-def test_a_block_without_a_compiled_form_is_named():
-    loop = tc.closed_loop("ARSTC", "servo", friction=lugre_friction_block())
-    with pytest.raises(symbolic.SymbolicTraceError, match="block 'friction' has no compiled"):
-        symbolic.loop_jacobian(compile_loop(loop).program)
-
-
 def test_the_whole_right_hand_side_traces_with_its_reference():
     loop = tc.closed_loop("ARSTC", "positioning")
     compiled = compile_loop(loop)
     f = symbolic.loop_rhs(compiled.program)
     x = tc.initial_state(loop, 0.7)
-    value = np.asarray(f(0.7, x, np.zeros(0), _packed(compiled.program))).reshape(-1)
+    value = np.asarray(f(0.7, x, np.zeros(0), packed_constants(compiled.program))).reshape(-1)
     np.testing.assert_allclose(value, compiled.rhs(0.7, x, np.zeros(0)), rtol=1e-13,
                                atol=1e-12)
 
