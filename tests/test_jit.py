@@ -10,7 +10,7 @@ import pytest
 
 import tceas_ctrl as tc
 from tceas_ctrl import jit
-from tceas_ctrl.blocks import lugre_friction_block, road_disturbance
+from tceas_ctrl.blocks import road_disturbance
 from tceas_ctrl.signals import Sinusoid
 
 needs_numba = pytest.mark.skipif(not jit.available(), reason="numba is not installed")
@@ -83,7 +83,11 @@ def test_simulation_equals_the_python_engine(scenario):
 
 @needs_numba
 def test_auto_falls_back_for_a_block_without_compiled_form():
-    loop = tc.closed_loop("ARSTC", "positioning", friction=lugre_friction_block())
+    import control as ct
+    # a user's friction block: python-control's functions, no compiled form (LuGre has one)
+    user = ct.nlsys(None, lambda t, x, u, params: [10.0 * u[0], 10.0 * u[1]],
+                    inputs=["wh", "wa"], outputs=["Tfh", "Tfa"], name="friction")
+    loop = tc.closed_loop("ARSTC", "positioning", friction=user)
     assert tc.simulate(loop, T=0.05).solver["engine"] == "compiled"
     with pytest.raises(ValueError, match=r"cannot compile \['friction'\]"):
         tc.simulate(loop, T=0.05, engine="numba")

@@ -1,4 +1,4 @@
-"""The compiled CVODE solver: the default wherever it runs, equal to a tight reference, and its fallbacks."""
+"""The compiled CVODE solver: the default where it runs, equal to a tight reference; fallbacks."""
 
 import re
 
@@ -7,7 +7,8 @@ import pytest
 
 import tceas_ctrl as tc
 from tceas_ctrl import integrators, jit, sundials
-from tceas_ctrl.blocks import disturbance_block, lugre_friction_block
+from tceas_ctrl.blocks import (coulomb_viscous_friction_block, disturbance_block,
+                               lugre_friction_block)
 
 if not (jit.available() and sundials.available()):
     pytest.skip("the CVODE solver needs numba and SUNDIALS (the fast extra)",
@@ -28,6 +29,9 @@ LOOPS = {
     **{f"{c} {r}": (lambda c=c, r=r: tc.closed_loop(c, r))
        for c in ("ARSTC", "ARSC", "ARC") for r in ("positioning", "servo")},
     "road": lambda: tc.closed_loop("ARSTC", "positioning", tc.blocks.road_disturbance(seed=1)),
+    "LuGre": lambda: tc.closed_loop("ARSTC", "servo", friction=lugre_friction_block()),
+    "Coulomb-viscous": lambda: tc.closed_loop("ARC", "positioning",
+                                              friction=coulomb_viscous_friction_block()),
     "disturbance": lambda: tc.closed_loop("ARSTC", "servo", disturbance_block(dh=40.0)),
 }
 
@@ -48,12 +52,11 @@ def test_cvode_equals_the_reference_within_the_convergence_rule(name):
 
 @pytest.mark.parametrize("make, why", [
     (lambda: tc.closed_loop("ARSTC", "positioning", _user_gain_block()), "numba"),
-    (lambda: tc.closed_loop("ARSTC", "servo", friction=lugre_friction_block()), "numba"),
     (lambda: tc.closed_loop("ARSTC", disturbance=disturbance_block(dh=lambda t: 5.0)),
      r"blocks \['disturbance'\] are evaluated in Python"),
 ])
 def test_a_loop_cvode_cannot_run_starts_at_odeint_and_says_why(make, why):
-    """A user's block, LuGre friction (no compiled form yet), a user's function of time."""
+    """A user's block without a kernel, a user's function of time."""
     loop = make()
     resp = tc.simulate(loop, T=0.5)
     assert resp.solver["method"] == "odeint"

@@ -7,13 +7,15 @@ controller keeps its tanh regressor whichever one drives the plant.
 
 from .._validation import instance_or_default
 from ..backend import ARRAY, SCALAR
-from ..model.friction import (CoulombViscousAxis, LuGreAxis, TanhAxisConstants, lugre_rate,
-                              lugre_output, tanh_torque)
+from ..model.friction import (CoulombViscousAxis, CoulombViscousConstants, LuGreAxis,
+                              LuGreConstants, TanhAxisConstants, coulomb_viscous_torque,
+                              lugre_output, lugre_rate, tanh_torque)
 from ..params import FrictionParams
 from ._base import FRICTION_TORQUES, JitForm, Kernel, make_block
 
 __all__ = ["tanh_friction_block", "coulomb_viscous_friction_block", "lugre_friction_block",
-           "tanh_friction_torques"]
+           "tanh_friction_torques", "coulomb_viscous_torques", "lugre_friction_rates",
+           "lugre_friction_torques"]
 
 
 def tanh_friction_torques(t, x, u, k, xp):
@@ -60,6 +62,21 @@ def tanh_friction_block(friction_params=None, name="friction"):
                       params=p)
 
 
+def coulomb_viscous_torques(t, x, u, k, xp):
+    """Kernel of the Coulomb-viscous friction block: ``(Tfh, Tfa)`` (CoulombViscousConstants)."""
+    return (coulomb_viscous_torque(u[0], k[0], xp), coulomb_viscous_torque(u[1], k[1], xp))
+
+
+def lugre_friction_rates(t, x, u, k, xp):
+    """Kernel of the LuGre block's bristle rates ``(zh', za')`` (LuGreConstants per axis)."""
+    return (lugre_rate(x[0], u[0], k[0], xp), lugre_rate(x[1], u[1], k[1], xp))
+
+
+def lugre_friction_torques(t, x, u, k, xp):
+    """Kernel of the LuGre block's torques ``(Tfh, Tfa)``."""
+    return (lugre_output(x[0], u[0], k[0], xp), lugre_output(x[1], u[1], k[1], xp))
+
+
 def coulomb_viscous_friction_block(h=None, a=None, name="friction"):
     """Coulomb plus viscous friction, ``Tc tanh(v / v_reg) + b v``, per axis.
 
@@ -85,8 +102,10 @@ def coulomb_viscous_friction_block(h=None, a=None, name="friction"):
     def output_many(t, x, u):
         return (h.torque(u[0], ARRAY), a.torque(u[1], ARRAY))
 
-    return make_block(Kernel(output=output, output_many=output_many), _SPEEDS, FRICTION_TORQUES,
-                      (), name, "friction", feedthrough=True, params=(h, a))
+    jit = JitForm(output=coulomb_viscous_torques,
+                  constants=(CoulombViscousConstants.of(h), CoulombViscousConstants.of(a)))
+    return make_block(Kernel(output=output, output_many=output_many, jit=jit), _SPEEDS,
+                      FRICTION_TORQUES, (), name, "friction", feedthrough=True, params=(h, a))
 
 
 def lugre_friction_block(h=None, a=None, name="friction"):
@@ -125,6 +144,8 @@ def lugre_friction_block(h=None, a=None, name="friction"):
         return (lugre_output(x[0], u[0], h, ARRAY), lugre_output(x[1], u[1], a, ARRAY))
 
     # the torque has the damping term sigma1 z', which depends on the speed: feedthrough
-    return make_block(Kernel(output=output, update=update, output_many=output_many), _SPEEDS,
-                      FRICTION_TORQUES, ("zh", "za"), name, "friction", feedthrough=True,
-                      params=(h, a))
+    jit = JitForm(output=lugre_friction_torques, update=lugre_friction_rates,
+                  constants=(LuGreConstants.of(h), LuGreConstants.of(a)))
+    return make_block(Kernel(output=output, update=update, output_many=output_many, jit=jit),
+                      _SPEEDS, FRICTION_TORQUES, ("zh", "za"), name, "friction",
+                      feedthrough=True, params=(h, a))

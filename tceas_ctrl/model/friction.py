@@ -36,6 +36,9 @@ __all__ = [
     "friction_torque",
     "friction_regressor",
     "CoulombViscousAxis",
+    "CoulombViscousConstants",
+    "coulomb_viscous_torque",
+    "LuGreConstants",
     "LuGreAxis",
     "lugre_bristle_rate",
     "lugre_torque",
@@ -196,7 +199,25 @@ class CoulombViscousAxis(_Params):
 
     def torque(self, v, xp=SCALAR):
         """Friction torque at speed `v`, N m (a kernel: floats, or arrays with ``xp=ARRAY``)."""
-        return self.Tc * xp.tanh(v / self.v_reg) + self.b * v
+        return coulomb_viscous_torque(v, self, xp)
+
+
+class CoulombViscousConstants(NamedTuple):
+    """The fields of a :class:`CoulombViscousAxis` as a named tuple, for compiled kernels."""
+
+    Tc: float
+    b: float
+    v_reg: float
+
+    @classmethod
+    def of(cls, axis):
+        """The fields of the :class:`CoulombViscousAxis` `axis`."""
+        return cls(axis.Tc, axis.b, axis.v_reg)
+
+
+def coulomb_viscous_torque(v, k, xp=SCALAR):
+    """Kernel: ``Tc tanh(v / v_reg) + b v`` for `k` a CoulombViscousAxis or its constants."""
+    return k.Tc * xp.tanh(v / k.v_reg) + k.b * v
 
 
 @dataclass(frozen=True)
@@ -242,6 +263,22 @@ class LuGreAxis(_Params):
         if self.Ts < self.Tc:
             raise ValueError(f"LuGreAxis.Ts = {self.Ts!r} is not allowed: must be >= Tc = "
                              f"{self.Tc!r}")
+
+
+class LuGreConstants(NamedTuple):
+    """The fields of a :class:`LuGreAxis` as a named tuple, for compiled kernels."""
+
+    sigma0: float
+    sigma1: float
+    sigma2: float
+    Tc: float
+    Ts: float
+    vs: float
+
+    @classmethod
+    def of(cls, axis):
+        """The fields of the :class:`LuGreAxis` `axis`."""
+        return cls(axis.sigma0, axis.sigma1, axis.sigma2, axis.Tc, axis.Ts, axis.vs)
 
 
 def lugre_rate(z, v, axis, xp=SCALAR):
