@@ -47,11 +47,11 @@ SCALAR = MathBackend(
     "scalar", sin=math.sin, cos=math.cos, tanh=math.tanh, exp=math.exp, sqrt=math.sqrt,
     floor=math.floor,
     abs=abs, maximum=max, minimum=min, clip=_clip, any=bool, where=lambda c, a, b: a if c else b,
-    logical_and=lambda a, b: a and b, logical_or=lambda a, b: a or b)
+    logical_and=lambda a, b: a and b, logical_or=lambda a, b: a or b, zeros=np.zeros)
 
 #: The same functions on numpy arrays, element-wise.
 ARRAY = MathBackend(
     "array", sin=np.sin, cos=np.cos, tanh=np.tanh, exp=np.exp, sqrt=np.sqrt, floor=np.floor,
     abs=np.abs, maximum=np.maximum, minimum=np.minimum, clip=np.clip,
     any=lambda c: bool(np.any(c)), where=np.where, logical_and=np.logical_and,
-    logical_or=np.logical_or)
+    logical_or=np.logical_or, zeros=np.zeros)

@@ -31,6 +31,8 @@ import tempfile
 import threading
 import types
 
+import numpy as np
+
 from .backend import SCALAR, MathBackend
 
 try:                                # optional: everything works without it
@@ -185,6 +187,7 @@ if numba is not None:
     _unary("floor", lambda self, x: math.floor(x))
     _unary("abs", lambda self, x: abs(x))
     _unary("any", lambda self, x: bool(x))
+    _unary("zeros", lambda self, x: np.zeros(x))
     _binary("maximum", lambda self, a, b: max(a, b))
     _binary("minimum", lambda self, a, b: min(a, b))
     _binary("logical_and", lambda self, a, b: a and b)

@@ -29,6 +29,7 @@ tells whether it is installed.
 
 import functools
 import importlib.util
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -48,9 +49,14 @@ class SymbolicTraceError(ValueError):
     """A block's kernel cannot be traced on symbols (the message names the block and why)."""
 
 
+@functools.lru_cache(maxsize=1)
+def _installed():
+    return importlib.util.find_spec("casadi") is not None
+
+
 def available():
     """Whether CasADi is installed (without importing it)."""
-    return casadi is not None or importlib.util.find_spec("casadi") is not None
+    return casadi is not None or _installed()
 
 
 def _require():
@@ -82,7 +88,7 @@ def symbolic_backend():
             floor=ca.floor, abs=ca.fabs, maximum=ca.fmax, minimum=ca.fmin,
             clip=lambda v, lo, hi: ca.fmin(ca.fmax(v, lo), hi),
             any=lambda c: False, where=ca.if_else, logical_and=ca.logic_and,
-            logical_or=ca.logic_or))
+            logical_or=ca.logic_or, zeros=lambda n: np.zeros(n, dtype=object)))
     return _BACKEND[0]
 
 
@@ -129,10 +135,15 @@ def _time_alone(program):
 
 def _to_tuple(values, block, what):
     try:
-        return tuple(values[i] for i in range(len(values)))
+        values = tuple(values[i] for i in range(len(values)))
     except TypeError as exc:
         raise SymbolicTraceError(f"the {what} of block {block.name!r} are not a sequence: "
                                  f"{exc}") from exc
+    if any(isinstance(v, (float, np.floating)) and v != v for v in values):
+        # numpy turns a symbol written into a float array into NaN, without an error
+        raise SymbolicTraceError(f"the {what} of block {block.name!r} are NaN on symbols: "
+                                 "its kernel writes them into a float array (use xp.zeros)")
+    return values
 
 
 #: Straight-line Python of CasADi's scalar operations (``{0}``, ``{1}``: the operands).
@@ -166,6 +177,16 @@ def _operations():
     }
     _OPERATIONS.update({getattr(ca, "OP_" + name): text for name, text in table.items()})
     return _OPERATIONS
+
+
+def _literal(value):
+    """Python source of a float, ``math.nan`` and ``math.inf`` included."""
+    value = float(value)
+    if value != value:
+        return "math.nan"
+    if value in (math.inf, -math.inf):
+        return "math.inf" if value > 0 else "-math.inf"
+    return repr(value)
 
 
 @dataclass(frozen=True)
@@ -212,7 +233,7 @@ class LoopJacobian:
             op, out = jac.instruction_id(k), jac.instruction_output(k)
             args = jac.instruction_input(k)
             if op == ca.OP_CONST:
-                lines.append(f"{indent}w{out[0]} = {float(jac.instruction_constant(k))!r}")
+                lines.append(f"{indent}w{out[0]} = {_literal(jac.instruction_constant(k))}")
             elif op == ca.OP_INPUT:
                 which, nz = args
                 name = (f"y{self.time_outputs[nz]}" if which == 3

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import tceas_ctrl as tc
-from tceas_ctrl.blocks import disturbance_block, lugre_friction_block
+from tceas_ctrl.blocks import (coulomb_viscous_friction_block, disturbance_block,
+                               lugre_friction_block)
 from tceas_ctrl.engine import compile_loop
 from tceas_ctrl.jit_loop import packed_constants
 
@@ -16,6 +17,11 @@ def _loops():
     loops = {f"{c} {r}": tc.closed_loop(c, r) for c in ("ARSTC", "ARSC", "ARC")
              for r in ("positioning", "servo")}
     loops["road"] = tc.closed_loop("ARSTC", "servo", tc.blocks.road_disturbance(seed=3))
+    loops["state-space vehicle"] = tc.closed_loop(
+        "ARSTC", "servo", tc.blocks.road_disturbance(seed=2, vehicle_model="state_space"))
+    loops["LuGre"] = tc.closed_loop("ARSTC", "servo", friction=lugre_friction_block())
+    loops["Coulomb-viscous"] = tc.closed_loop("ARC", "servo",
+                                              friction=coulomb_viscous_friction_block())
     loops["constant disturbance"] = tc.closed_loop(
         "ARC", "positioning", disturbance_block(dh=30.0, fs=-5.0))
     return loops

@@ -124,10 +124,10 @@ class Kernel:
     jit: Optional[JitForm] = None
 
 
-def _affine(M, N, x, u, rows):
+def _affine(M, N, x, u, rows, xp):
     """``M x + N u`` for flattened ``M`` (rows x len(x)) and ``N`` (rows x len(u))."""
     nx, nu = len(x), len(u)
-    out = np.zeros(rows)
+    out = xp.zeros(rows)        # through xp: symbols need an array that holds them
     for i in range(rows):
         acc = 0.0
         for j in range(nx):
@@ -140,13 +140,13 @@ def _affine(M, N, x, u, rows):
 
 def state_space_rates(t, x, u, k, xp):
     """Compiled kernel of a linear block: ``A x + B u`` as an array (``k = (A, B, C, D)``, flat)."""
-    return _affine(k[0], k[1], x, u, len(x))
+    return _affine(k[0], k[1], x, u, len(x), xp)
 
 
 def state_space_outputs(t, x, u, k, xp):
     """Compiled kernel of a linear block: ``C x + D u`` as an array."""
     nx, nu = len(x), len(u)
-    return _affine(k[2], k[3], x, u, k[2].size // nx if nx else k[3].size // nu)
+    return _affine(k[2], k[3], x, u, k[2].size // nx if nx else k[3].size // nu, xp)
 
 
 def state_space_form(A, B, C, D):
