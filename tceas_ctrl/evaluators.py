@@ -11,7 +11,9 @@ explained in one place (:func:`python_explains`): the Python form is called
 at the same point, so the error says which block raised and why.
 """
 
+import threading
 import types
+import weakref
 from dataclasses import dataclass
 from typing import Any, Optional
 
@@ -23,7 +25,7 @@ from .errors import SimulationError
 
 __all__ = ["ENGINES", "SAMPLED_ENGINES", "choose", "python_explains", "Evaluator",
            "continuous_evaluator", "SampleSchedule", "SampledTrace", "sampled_runner",
-           "python_step"]
+           "python_step", "compiled_loop"]
 
 #: Engines of :func:`tceas_ctrl.simulate`.
 ENGINES = ("auto", "numba", "compiled", "interconnect")
@@ -104,6 +106,14 @@ class Evaluator:
             return f"blocks {list(in_python)} are evaluated in Python"
         return None
 
+    def outputs(self, t, Y, inputs):
+        """The diagram's outputs on the grid from the states `Y` (inputs on the grid)."""
+        if self.engine == "numba" and np.all(inputs == inputs[:, :1]):
+            found = self.compiled.jitted().outputs(t, Y, inputs[:, 0])
+            if found is not None:
+                return found
+        return self.compiled.outputs(t, Y, inputs)
+
     def cvode(self, exact=True):
         """The loop under CVODE in machine code (:class:`~tceas_ctrl.jit_cvode.CvodeLoop`)."""
         return self.compiled.cvode(exact)
@@ -115,6 +125,34 @@ class Evaluator:
             return compiled.first_nonfinite(t, np.array(x, dtype=float), u)
         except Exception:         # a diagram the engine cannot compile: no diagnosis
             return None
+
+
+_COMPILED = weakref.WeakKeyDictionary()
+_COMPILED_LOCK = threading.Lock()
+
+
+def _parameters(sys):
+    """What a compiled loop bound of `sys` that could still change: the params dicts."""
+    return repr([(block.name, sorted(block.params.items()))
+                 for block in getattr(sys, "syslist", [sys])] + sorted(sys.params.items()))
+
+
+def compiled_loop(sys, feedthrough=None):
+    """:func:`~tceas_ctrl.engine.compile_loop` of `sys`, kept while `sys` lives.
+
+    A second simulation of the same diagram reuses the program, the
+    generated functions and their machine code (about 8 ms of a 12 ms run of
+    the paper's loop); it is compiled again if `feedthrough` or a block's
+    python-control ``params`` changed (the only parts of a diagram that
+    python-control lets change after it is built).
+    """
+    key = (_parameters(sys), repr(sorted((feedthrough or {}).items())))
+    with _COMPILED_LOCK:
+        entry = _COMPILED.get(sys)
+        if entry is None or entry[0] != key:
+            entry = (key, compile_loop(sys, feedthrough))
+            _COMPILED[sys] = entry
+        return entry[1]
 
 
 def continuous_evaluator(sys, engine, u0, u=None, feedthrough=None):
@@ -139,7 +177,7 @@ def continuous_evaluator(sys, engine, u0, u=None, feedthrough=None):
             return Evaluator(engine, lambda t, x, _u=u0.copy(): sys.dynamics(t, x, _u), sys,
                              None)
         return Evaluator(engine, lambda t, x: sys.dynamics(t, x, u(t)), sys, None)
-    compiled = compile_loop(sys, feedthrough)
+    compiled = compiled_loop(sys, feedthrough)
     if u is not None:
         if engine == "numba":
             raise ValueError("engine='numba' takes constant inputs U; use "

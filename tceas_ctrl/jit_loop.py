@@ -348,8 +348,30 @@ class NumbaModule:
                            + unpack + body)
         return values
 
+    def add_outputs(self, program, name):
+        """Add ``name(T, X, u, S, P, Y)``: the diagram's outputs at the times `T`, into `Y`.
+
+        `X` has shape ``(len(T), nstates)``, `S` (the table of the
+        :class:`~tceas_ctrl.program.TableRead` steps) ``(len(T), columns)``
+        (a row per time, so that each is contiguous), `Y` ``(noutputs,
+        len(T))``; the inputs `u` are constant. The blocks' outputs are
+        evaluated as :meth:`add_function` evaluates them (their state
+        derivatives are not). Returns the numbers ``P`` it reads.
+        """
+        values, unpack = self._unpack(program)
+        body = ["    xp = SCALAR", "    for i in range(T.size):", "        t = T[i]",
+                "        x = X[i]", "        s = S[i]"]
+        for step in program.steps:
+            if not isinstance(step, UpdateCall):
+                body.append("    " + self._step(program, step))
+        body += [f"        Y[{j}, i] = {program.output_expression(j)}"
+                 for j in range(len(program.outputs))]
+        self.bodies.append(["", "", "@numba.njit(cache=True)",
+                            f"def {name}(T, X, u, S, P, Y):"] + unpack + body + ["    return Y"])
+        return values
+
     def add_jacobian(self, program, name, lines):
-        """Add ``name(t, x, u, s, P, cache, J)``: the outputs of the blocks of time alone, then `lines`.
+        """Add ``name(t, x, u, s, P, cache, J)``: the blocks of time alone, then `lines`.
 
         `lines` (from :meth:`tceas_ctrl.symbolic.LoopJacobian.source`) read
         ``t, x, u, P`` and those outputs ``y<k>``, and write ``J``. The
@@ -430,8 +452,19 @@ class JitLoop:
         self.constants = np.array(module.add_function(
             program.tabulated(set(in_python)), "rhs", cached=True), dtype=float)
         self._cache_size = module.cache_size
+        # the outputs on a grid: the blocks of time alone that have a vectorized form
+        # tabulated in one pass (a road's harmonic sum: 20 ms for 10 001 times, against
+        # 5 us per time in the loop), the rest in machine code
+        self._tabulated = tuple(b for b in program.of_time_alone
+                                if program.blocks[b].kernel.output_many is not None)
+        grid = program.tabulated(set(self._tabulated))
+        self._grid_constants = None if in_python else np.array(
+            module.add_outputs(grid, "outputs"), dtype=float)
+        self._grid_order = tuple(s.block for s in grid.steps if isinstance(s, TableRead))
         self.source = module.source()
-        self.dispatcher = module.load().rhs
+        generated = module.load()
+        self.dispatcher = generated.rhs
+        self._outputs_on_grid = None if in_python else generated.outputs
         self._outputs = [program.blocks[b].kernel.output for b in in_python]
 
     def _source_values(self, t):
@@ -439,6 +472,26 @@ class JitLoop:
         for output in self._outputs:
             values.extend(output(t, (), ()))
         return np.array(values, dtype=float)
+
+    def outputs(self, t, X, u=None):
+        """The diagram's outputs along a trajectory, shape (noutputs, len(t)), in machine code.
+
+        Constant inputs `u`. None if a block of time alone is evaluated in
+        Python (then :meth:`CompiledLoop.outputs
+        <tceas_ctrl.engine.CompiledLoop.outputs>` does it, vectorized).
+        """
+        if self._outputs_on_grid is None:
+            return None
+        n = len(self.program.input_labels)
+        inputs = np.zeros(n) if u is None else np.asarray(u, dtype=float).reshape(n)
+        t = np.ascontiguousarray(t, dtype=float)
+        rows = [np.asarray(row, dtype=float).reshape(t.size)
+                for b in self._grid_order
+                for row in self.program.blocks[b].kernel.output_many(t, (), ())]
+        S = np.array(rows).T.copy() if rows else np.zeros((t.size, 0))
+        Y = np.empty((len(self.program.outputs), t.size))
+        return self._outputs_on_grid(t, np.ascontiguousarray(np.asarray(X, dtype=float).T),
+                                     inputs, S, self._grid_constants, Y)
 
     def function(self, u=None):
         """``f(t, x)``: the compiled right-hand side with constant inputs `u`, for a solver."""

@@ -233,8 +233,9 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
     control.TimeResponseData
         With states. ``resp.solver`` records the settings, the engine, the
         number of right-hand-side evaluations (``nfev``) and the time
-        reached; after CVODE also ``njev`` and ``nsteps``. Nothing is set on `sys` (the counters live in the call),
-        so several threads may simulate one loop at once. (The interconnect
+        reached; after CVODE also ``njev`` and ``nsteps``. Nothing is set
+        on `sys` (the counters live in the call), so several threads may
+        simulate one loop at once. (The interconnect
         engine goes through python-control, which refreshes each block's
         current parameters on every call, as it always does.)
 
@@ -311,7 +312,7 @@ def _response(sys, evaluator, outcome, inputs, timepts):
         raise SimulationError(f"simulation of {sys.name!r} stopped at t = {t[-1]:.6g} s "
                               f"of {timepts[-1]:g} s", float(t[-1]))
     resp = outcome.response or ct.TimeResponseData(
-        t, evaluator.compiled.outputs(t, Y, inputs), Y, inputs, issiso=sys.issiso(),
+        t, evaluator.outputs(t, Y, inputs), Y, inputs, issiso=sys.issiso(),
         output_labels=sys.output_labels, input_labels=sys.input_labels,
         state_labels=sys.state_labels, sysname=sys.name,
         title="Input/output response for " + sys.name, return_x=True, success=True)
