@@ -67,6 +67,11 @@ def _init_worker():
     # parent's (possibly interactive) backend
     import matplotlib
     matplotlib.use("Agg")
+    # one BLAS thread per worker: the workers already fill the cores, and OpenBLAS's
+    # idle threads spin (measured: two workers, each with numpy's default pool, ran a
+    # campaign's road runs 2.7 times slower, 0.33 s against 0.12 s a run)
+    from threadpoolctl import threadpool_limits
+    threadpool_limits(limits=1)
     # Ctrl-C is the parent's to handle: it stops the workers itself; SIGTERM (from
     # the parent's stop_workers) ends a worker quietly, whatever handler it inherited
     signal.signal(signal.SIGINT, signal.SIG_IGN)
