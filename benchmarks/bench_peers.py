@@ -1,4 +1,4 @@
-"""tceas-ctrl beside its fastest peer, CasADi + CVODES, on the paper's loop; and the start-up targets.
+"""tceas-ctrl beside its fastest peer, CasADi + CVODES, on the paper's loop; the other targets.
 
 The loop: the paper's ARSTC positioning loop, 10 s, no disturbance, outputs
 on the 1 ms grid. Each runner is run at a ladder of tolerance settings

@@ -28,6 +28,7 @@ import scipy.integrate
 
 import tceas_ctrl as tc
 from tceas_ctrl._compat import SOLVE_IVP_METHODS
+from tceas_ctrl.solver_plan import CVODE_TOLERANCE_FACTOR
 
 #: A run that needs more evaluations than this has stalled (a normal 10 s road run needs
 #: about 15 000 to 40 000).
@@ -43,11 +44,14 @@ def scaled(tolerances, factor, method):
             "atol": {k: v * factor for k, v in tolerances["atol"].items()}}
 
 
-#: method None: the default, odeint (LSODA driven from Fortran) falling back to BDF when
-#: LSODA reports excess work
-CANDIDATES = {f"{method or 'odeint+BDF fallback'}, tolerances x{factor:g}":
-              scaled(RELEASE_0_1, factor, method)
-              for method in (None, "odeint", "BDF", "LSODA", "Radau") for factor in (1, 10)}
+#: CVODE at the default plan's tolerances (a tenth of the 0.1 release's, see
+#: tceas_ctrl.solver_plan.CVODE_TOLERANCE_FACTOR) and at the release's own; the other methods
+#: at the release's tolerances and tenfold looser. "odeint" is LSODA driven from Fortran.
+CANDIDATES = {
+    **{f"cvode, tolerances x{factor:g}": scaled(RELEASE_0_1, factor, "cvode")
+       for factor in (CVODE_TOLERANCE_FACTOR, 1)},
+    **{f"{method}, tolerances x{factor:g}": scaled(RELEASE_0_1, factor, method)
+       for method in ("odeint", "BDF", "LSODA", "Radau") for factor in (1, 10)}}
 
 
 def run(loop, settings):
@@ -67,13 +71,13 @@ def robustness(settings, T=2.0):
     that stalls can be stopped after STALL evaluations.
     """
     loop = tc.closed_loop("ARSTC", "servo", tc.blocks.road_disturbance(scale=2950.0))
-    if settings["method"] in (None, "odeint"):        # through simulate: its own step limit
+    if settings["method"] in ("cvode", "odeint"):     # through simulate: its own step limit
         start = time.perf_counter()
         try:
             resp = tc.simulate(loop, T=T, **settings)
         except tc.SimulationError as exc:
             return f"stalls ({str(exc).split(': ', 1)[-1][:60]})"
-        note = " after odeint stalled" if "fallback_from" in resp.solver else ""
+        note = " after a fallback" if "fallback_from" in resp.solver else ""
         return f"{time.perf_counter() - start:.2f} s for {T:g} s{note}"
     compiled = tc.compile_loop(loop)
     f = compiled.jitted().function() if tc.jit.available() else compiled.function()

@@ -99,3 +99,16 @@ def test_a_finished_directory_is_marked_complete(tmp_path):
                  "--no-progress"]) == 0
     manifest = json.loads((out / "MANIFEST.json").read_text())
     assert manifest["complete"] is True and manifest["files"] == ["metrics.csv"]
+
+
+def test_pool_workers_keep_one_blas_thread():
+    """Workers fill the cores; a BLAS pool per worker made road runs 2.7 times slower."""
+    from tceas_ctrl.parallel import run_many, worker_pool
+    with worker_pool(2) as pool:
+        counts = run_many(_blas_threads, [0, 1], pool, 2)
+    assert counts == [1, 1]
+
+
+def _blas_threads(_):
+    from threadpoolctl import threadpool_info
+    return max(info["num_threads"] for info in threadpool_info() if info["user_api"] == "blas")

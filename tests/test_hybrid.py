@@ -157,3 +157,11 @@ def test_too_many_samples_are_refused_before_allocating():
     with pytest.raises(ValueError, match=r"T - t0 = 300.0 s at 10000 Hz gives 3000000 samples, "
                                          r"above the 2000001 allowed"):
         tc.simulate_sampled(loop, T=300.0, dt=1.0)
+
+
+def test_sampled_metrics_are_converged_in_the_step():
+    """The convergence rule on a sampled loop: ten times smaller steps move no metric 1 %."""
+    loop = tc.sampled_loop("ARSTC", "positioning", road_disturbance(seed=0))
+    default = tc.tracking_metrics(tc.simulate_sampled(loop, T=0.3))
+    fine = tc.tracking_metrics(tc.simulate_sampled(loop, T=0.3, substeps=10))
+    assert default.relative_change(fine) < 0.01
