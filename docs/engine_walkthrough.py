@@ -27,12 +27,23 @@ def write_walkthrough(out):
     (out / "engine_program.txt").write_text("\n".join(blocks + [""] + steps) + "\n")
     compiled = tc.compile_loop(loop)
     (out / "engine_python.txt").write_text(compiled.source)
-    plan = solver_plan(loop, "auto")
+    evaluator = continuous_evaluator(loop, "auto", [])
+    plan = solver_plan(loop, evaluator.engine, cvode=evaluator.cvode_unavailable())
     lines = [f"attempt {i}: method {a.method!r}, implicit {a.implicit}, jacobian "
              f"{a.jacobian!r}, rtol {a.rtol:g}" for i, a in enumerate(plan.attempts)]
-    evaluator = continuous_evaluator(loop, "auto", [])
     lines.append(f"evaluator: engine {evaluator.engine!r}")
+    if "cvode_unavailable" in plan.settings:
+        lines.append(f"CVODE cannot run here: {plan.settings['cvode_unavailable']}")
     (out / "engine_plan.txt").write_text("\n".join(lines) + "\n")
+    from tceas_ctrl import symbolic
+    if symbolic.available():
+        jacobian = symbolic.loop_jacobian(program)
+        source = jacobian.source()
+        head = [f"# {len(source)} lines; {jacobian.nonzeros} of the {program.nstates ** 2} "
+                "entries of J are not structurally zero; the first lines:"]
+        (out / "engine_jacobian.txt").write_text("\n".join(head + source[:24]) + "\n")
+    else:
+        (out / "engine_jacobian.txt").write_text("(CasADi is not installed in this docs build)\n")
     (out / "engine_rk4.txt").write_text(
         "\n".join(RK4.stage_source("array", "crhs({t}, {x}, uc, tab_c[i + {s}], Pc)", t="tj"))
         + "\n")

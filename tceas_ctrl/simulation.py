@@ -29,11 +29,16 @@ figures; the user guide gives them):
   (:mod:`tceas_ctrl.jit_cvode`): the right-hand side and its exact
   Jacobian, traced from the kernels by CasADi (:mod:`tceas_ctrl.symbolic`),
   are numba callbacks, and the driver calls ``CVode`` from one output point
-  to the next without Python. Measured (``benchmarks/bench_peers.py``): the
-  paper's 10 s loop takes about 560 steps, 630 evaluations and 10
-  Jacobians, 2 ms of integration, against 13 000 evaluations and 0.19 s for
-  LSODA through odeint; CVODE also finishes the calibrated road on which
-  LSODA stalls. A run it cannot finish falls back to the next method
+  to the next without Python. Measured (``benchmarks/bench_solvers.py``,
+  2026-12-21): the paper's twelve 10 s runs take 0.91 s with CVODE at its
+  default tolerances, 1.88 s with LSODA through odeint, 4.4 s with BDF; a
+  disturbance-free run about 900 evaluations and 14 Jacobians against
+  13 000 evaluations for LSODA; CVODE finishes the calibrated road on which
+  both LSODA drivers stall. Its default tolerances are a tenth of
+  :data:`DEFAULT_SOLVER`'s (:data:`tceas_ctrl.solver_plan.CVODE_TOLERANCE_FACTOR`):
+  at the shared ones the twelve 10 s runs keep the convergence rule (0.82 %
+  at worst) but 1 s runs do not (2.4 %); at a tenth, tightening tenfold
+  moves no metric of the twelve runs by more than 0.093 %. A run it cannot finish falls back to the next method
   (odeint, then BDF), and ``resp.solver['fallback_from']`` says why; where
   it cannot run at all, ``resp.solver['cvode_unavailable']`` says why.
 * Without it, the default is LSODA driven by :func:`scipy.integrate.odeint`: the
@@ -61,12 +66,13 @@ figures; the user guide gives them):
   roundoff of their derivative (``eps |q| k1 (k2 + k2s)``, about 4e-9
   rad/s^2 for the speeds, ``Gamma`` times that over ``M`` for the
   estimates), where the implicit solvers stall.
-* With the defaults, tightening every tolerance tenfold changes ``Me``,
-  ``Ae``, ``Se`` of the paper's twelve runs (two commands, three
-  controllers, with and without the road) by at most 0.26 %, and they stay
-  within 0.27 % of the 0.1 release's tables (the test suite checks the
-  positioning and servo runs; the benchmark all of them). Tenfold looser
-  tolerances fail that rule (a disturbance-free metric moves by 3.1 %).
+* With LSODA at the defaults, tightening every tolerance tenfold changes
+  ``Me``, ``Ae``, ``Se`` of the paper's twelve runs (two commands, three
+  controllers, with and without the road) by at most 0.23 % (2026-12-21;
+  0.26 % on 2026-12-15), and they stay within 0.23 % of the 0.1 release's
+  tables (the test suite checks the positioning and servo runs; the
+  benchmark all of them). Tenfold looser tolerances fail that rule (a
+  disturbance-free metric moves by 3.2 %).
 """
 
 import numpy as np

@@ -25,6 +25,13 @@ def _user_gain_block():
                     inputs=["qh"], outputs=["dh", "da", "fc", "fs"], name="user")
 
 
+def _user_linear_block():
+    """A user's python-control state-space block: a lagged load on the elevation angle."""
+    import control as ct
+    return ct.ss([[-10.0]], [[10.0]], [[50.0], [0.0], [0.0], [0.0]], [[0.0]] * 4,
+                 inputs=["qh"], outputs=["dh", "da", "fc", "fs"], states=["lag"], name="user")
+
+
 LOOPS = {
     **{f"{c} {r}": (lambda c=c, r=r: tc.closed_loop(c, r))
        for c in ("ARSTC", "ARSC", "ARC") for r in ("positioning", "servo")},
@@ -33,19 +40,22 @@ LOOPS = {
     "Coulomb-viscous": lambda: tc.closed_loop("ARC", "positioning",
                                               friction=coulomb_viscous_friction_block()),
     "disturbance": lambda: tc.closed_loop("ARSTC", "servo", disturbance_block(dh=40.0)),
+    "user state-space block": lambda: tc.closed_loop("ARSTC", "servo", _user_linear_block()),
 }
 
 
 @pytest.mark.parametrize("name", list(LOOPS))
 def test_cvode_equals_the_reference_within_the_convergence_rule(name):
     loop = LOOPS[name]()
-    resp = tc.simulate(loop, T=3.0)
+    start = {} if name != "user state-space block" else {
+        "X0": np.append(tc.initial_state(tc.closed_loop("ARSTC", "servo")), 0.0)}
+    resp = tc.simulate(loop, T=3.0, **start)
     assert resp.solver["method"] == "cvode" and resp.solver["jacobian"] == "exact"
     assert resp.solver["njev"] > 0 and resp.solver["nsteps"] > 0
-    reference = tc.simulate(loop, T=3.0, **REFERENCE)
+    reference = tc.simulate(loop, T=3.0, **REFERENCE, **start)
     ours, theirs = tc.tracking_metrics(resp), tc.tracking_metrics(reference)
     assert ours.relative_change(theirs) < 0.01, name
-    tight = tc.simulate(loop, T=3.0, rtol=tc.DEFAULT_SOLVER["rtol"] / 10,
+    tight = tc.simulate(loop, T=3.0, **start, rtol=tc.DEFAULT_SOLVER["rtol"] / 10,
                         atol={k: v / 10 for k, v in tc.DEFAULT_SOLVER["atol"].items()})
     assert tc.tracking_metrics(tight).relative_change(ours) < 0.01, name
 

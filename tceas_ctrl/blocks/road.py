@@ -73,8 +73,9 @@ def mount_load_outputs(t, x, u, k, xp):
 _HULL_INPUTS = ("hull_z_acc", "hull_pitch", "hull_pitch_acc", "hull_roll", "hull_roll_acc")
 _CHUNK = 2048      # time points per chunk of a vectorized harmonic sum (bounds its memory)
 # ... and of the sum on equally spaced times: its tables stay in the cache (measured, 200
-# harmonics: 0.62 s for 200 001 times with 512, 3.4 s with 2048)
-_UNIFORM_CHUNK = 512
+# harmonics: 0.62 s for 200 001 times with 512, 3.4 s with 2048; on 2026-12-21, 200 001
+# times 0.19 s with 256 or 512, 10 001 times 16 ms with 256 against 19 to 24 ms with 512)
+_UNIFORM_CHUNK = 256
 
 
 class _HarmonicSum:
