@@ -263,6 +263,7 @@ class CvodeLoop:
         self.jacobian = "exact" if lines is not None else "difference quotients"
         self._cache_size = module.cache_size
         if lines is not None:
+            module.add_helpers(symbolic.HELPERS)
             module.add_jacobian(program, "jac", lines)
         sizes = (self.constants.size, len(program.input_labels), self._cache_size)
         module.add_source(_callbacks(self.nstates, sizes, lines is not None))

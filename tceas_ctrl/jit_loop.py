@@ -251,6 +251,7 @@ class NumbaModule:
     def __init__(self, what):
         self.what = what
         self.imports, self.classes, self.functions, self.bodies = {}, {}, [], []
+        self.helpers = {}
         self.cache_size = 1
 
     def _kernel(self, func):
@@ -389,6 +390,13 @@ class NumbaModule:
                             f"def {name}(t, x, u, s, P, cache, J):"] + unpack + body
                            + list(lines) + ["    return 0"])
 
+    def add_helpers(self, helpers):
+        """Compile the tceas-ctrl functions `helpers` (``{name: function}``) under their names."""
+        for name, func in helpers.items():
+            if name not in self.helpers:
+                self.helpers[name] = func
+                self.functions.append(func)
+
     def add_source(self, lines):
         """Add source lines (a function using the generated ones)."""
         self.bodies.append(["", ""] + list(lines))
@@ -403,6 +411,9 @@ class NumbaModule:
             head.append(f"{alias} = jit_function(_py{alias})")
         for cls, alias in self.classes.items():
             head.append(f"from {cls.__module__} import {cls.__qualname__} as {alias}")
+        for name, func in self.helpers.items():
+            head.append(f"from {func.__module__} import {func.__qualname__} as _py_{name}")
+            head.append(f"{name} = jit_function(_py_{name})")
         return "\n".join(head + [line for body in self.bodies for line in body]) + "\n"
 
     def load(self):

@@ -41,7 +41,7 @@ from .program import OutputCall, StateOutputs, TableRead, UpdateCall
 
 casadi = None                       # imported on first use: it costs about 0.2 s
 
-__all__ = ["available", "symbolic_backend", "loop_jacobian", "loop_rhs", "LoopJacobian",
+__all__ = ["available", "symbolic_backend", "loop_jacobian", "loop_rhs", "LoopJacobian", "HELPERS",
            "SymbolicTraceError", "symbolic_constants"]
 
 
@@ -167,16 +167,59 @@ def _operations():
         "FMAX": "max({0}, {1})", "FLOOR": "float(math.floor({0}))",
         "CEIL": "float(math.ceil({0}))", "COPYSIGN": "math.copysign({0}, {1})",
         "ERF": "math.erf({0})", "FMOD": "math.fmod({0}, {1})",
-        "SIGN": "(1.0 if {0} > 0.0 else (-1.0 if {0} < 0.0 else 0.0))",
-        "LT": "(1.0 if {0} < {1} else 0.0)", "LE": "(1.0 if {0} <= {1} else 0.0)",
-        "EQ": "(1.0 if {0} == {1} else 0.0)", "NE": "(1.0 if {0} != {1} else 0.0)",
-        "NOT": "(1.0 if {0} == 0.0 else 0.0)",
-        "AND": "(1.0 if ({0} != 0.0 and {1} != 0.0) else 0.0)",
-        "OR": "(1.0 if ({0} != 0.0 or {1} != 0.0) else 0.0)",
-        "IF_ELSE_ZERO": "({1} if {0} != 0.0 else 0.0)",
+        "SIGN": "sx_sign({0})", "LT": "sx_less({0}, {1})", "LE": "sx_less_equal({0}, {1})",
+        "EQ": "sx_equal({0}, {1})", "NE": "sx_not_equal({0}, {1})", "NOT": "sx_not({0})",
+        "AND": "sx_and({0}, {1})", "OR": "sx_or({0}, {1})",
+        "IF_ELSE_ZERO": "sx_if_else_zero({0}, {1})",
     }
     _OPERATIONS.update({getattr(ca, "OP_" + name): text for name, text in table.items()})
     return _OPERATIONS
+
+
+# CasADi's comparisons and selection, as functions: a conditional expression in the
+# straight-line code would split it into basic blocks, and numba's compile time grows
+# with blocks times variables (measured: 953 lines, 174 blocks, 5.3 s)
+def sx_sign(a):
+    """CasADi's ``sign``: 1, -1, or 0 at 0."""
+    return 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
+
+
+def sx_less(a, b):
+    return 1.0 if a < b else 0.0
+
+
+def sx_less_equal(a, b):
+    return 1.0 if a <= b else 0.0
+
+
+def sx_equal(a, b):
+    return 1.0 if a == b else 0.0
+
+
+def sx_not_equal(a, b):
+    return 1.0 if a != b else 0.0
+
+
+def sx_not(a):
+    return 1.0 if a == 0.0 else 0.0
+
+
+def sx_and(a, b):
+    return 1.0 if (a != 0.0 and b != 0.0) else 0.0
+
+
+def sx_or(a, b):
+    return 1.0 if (a != 0.0 or b != 0.0) else 0.0
+
+
+def sx_if_else_zero(condition, value):
+    """CasADi's ``if_else_zero``: `value` where `condition` holds, else 0 (even for NaN)."""
+    return value if condition != 0.0 else 0.0
+
+
+#: The functions the Jacobian's source calls, by the name it calls them.
+HELPERS = {f.__name__: f for f in (sx_sign, sx_less, sx_less_equal, sx_equal, sx_not_equal,
+                                    sx_not, sx_and, sx_or, sx_if_else_zero)}
 
 
 def _literal(value):
@@ -218,10 +261,11 @@ class LoopJacobian:
         return np.asarray(f).reshape(-1), np.asarray(J)
 
     def source(self, indent="    "):
-        """Straight-line Python that writes the Jacobian into ``J`` (column-major, zeroed).
+        """Straight-line Python that writes the Jacobian into ``J`` (column-major, every entry).
 
         Reads ``t``, ``x[i]``, ``u[i]``, ``y<k>`` (the outputs of the blocks
-        of time alone) and ``P[i]``; uses ``math``. Raises
+        of time alone) and ``P[i]``; uses ``math`` and the functions of
+        :data:`HELPERS`, by their names. Raises
         :class:`SymbolicTraceError` for an operation it cannot write.
         """
         ca, ops = casadi, _operations()
