@@ -33,7 +33,9 @@ print(loop.output_labels)
 # Simulate
 # --------
 # `simulate` starts the plant on the reference, uses the stiff solver chosen
-# by measurement (LSODA through odeint, BDF as its fallback, per-state tolerances) and
+# by measurement (CVODE in machine code with the exact Jacobian where the `fast`
+# extra is installed, else LSODA through odeint; BDF as the last fallback; per-state
+# tolerances) and
 # returns python-control's `TimeResponseData` on a 1 ms grid. `resp.solver`
 # says how it was obtained.
 
