@@ -227,10 +227,25 @@ def fresh_process():
           f"{'met' if imports + first <= 1.5 else 'NOT met'}")
 
 
+def speed_probe():
+    """Seconds for 5 000 000 additions in a Python loop: how fast the machine is right now.
+
+    Measured here: 0.35 s to 0.66 s within one hour (a shared machine); every
+    runner's time moves with it.
+    """
+    start = time.perf_counter()
+    total = 0
+    for i in range(5_000_000):
+        total += i
+    return time.perf_counter() - start
+
+
 if __name__ == "__main__":
     print(f"tceas-ctrl {tc.__version__}, {time.strftime('%Y-%m-%d %H:%M')}; "
-          f"load average {open('/proc/loadavg').read().split()[:3]}")
+          f"load average {open('/proc/loadavg').read().split()[:3]}; speed probe "
+          f"{speed_probe():.2f} s")
     peer_table()
     print()
     road_run()
     fresh_process()
+    print(f"speed probe at the end: {speed_probe():.2f} s")

@@ -1,8 +1,9 @@
 """Wall time of the full reproduction (12 runs of 10 s, figures, tables, report).
 
 Run: ``python benchmarks/bench_reproduce.py [--jobs N] [--T SECONDS]``. Prints
-the wall time of each phase and what overlaps. Target (issue 8): at most 10 s
-on this 2-core machine when it is quiet.
+the wall time of each phase and what overlaps, then times the whole command in
+fresh processes. Targets: at most 10 s on this 2-core machine when it is quiet
+(issue 8), the whole command at most 5 s with the machine code cached (issue 19).
 
 Every time printed is a wall time but the figures' CPU time (which other
 work on the machine disturbs less). The runs' own wall times are also
@@ -11,6 +12,7 @@ up to N times, it is not a CPU time.
 """
 
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -59,6 +61,22 @@ def main():
     for r in sorted(runs, key=lambda r: -r.wall_time)[:4]:
         print(f"    {' '.join(r.spec.key):28s} {r.wall_time:5.1f} s, {r.solver['nfev']} "
               "right-hand-side evaluations")
+    if T == 10.0 and jobs is None:
+        command()
+
+
+def command(rounds=3):
+    """The whole command, as a user runs it: ``python -m tceas_ctrl reproduce``, best of 3."""
+    walls = []
+    for _ in range(rounds):
+        with tempfile.TemporaryDirectory() as out:
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "tceas_ctrl", "reproduce", "--out", out,
+                            "--no-progress"], check=True, capture_output=True)
+            walls.append(time.perf_counter() - start)
+    print(f"target of issue 19: the whole `tceas-ctrl reproduce`, machine code cached, at most "
+          f"5 s: {min(walls):.1f} s (best of {rounds}; slowest {max(walls):.1f} s), "
+          f"{'met' if min(walls) <= 5.0 else 'NOT met'}")
 
 
 if __name__ == "__main__":
