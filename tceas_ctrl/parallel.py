@@ -63,6 +63,11 @@ class Progress:
 
 
 def _init_worker():
+    # first of all (a signal may come while the rest runs): Ctrl-C is the parent's to
+    # handle, it stops the workers itself; SIGTERM (from the parent's stop_workers) ends
+    # a worker quietly, whatever handler it inherited
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     # workers draw figures without pyplot, but must never reach for the
     # parent's (possibly interactive) backend
     import matplotlib
@@ -72,10 +77,6 @@ def _init_worker():
     # campaign's road runs 2.7 times slower, 0.33 s against 0.12 s a run)
     from threadpoolctl import threadpool_limits
     threadpool_limits(limits=1)
-    # Ctrl-C is the parent's to handle: it stops the workers itself; SIGTERM (from
-    # the parent's stop_workers) ends a worker quietly, whatever handler it inherited
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 #: Seconds the workers have, together, to end after SIGTERM before they are killed.
