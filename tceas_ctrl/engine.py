@@ -112,8 +112,9 @@ class CompiledLoop:
 
     Attributes
     ----------
-    system : control.NonlinearIOSystem
-        The diagram it was compiled from (not modified).
+    system : control.NonlinearIOSystem or None
+        The diagram it was compiled from (not modified; held weakly, so None
+        once the diagram is gone).
     program : LoopProgram
         What one evaluation does, step by step (:mod:`tceas_ctrl.program`):
         what every back end emits.
@@ -137,7 +138,9 @@ class CompiledLoop:
 
     def __init__(self, sys, feedthrough=None):
         self.program = program = loop_program(sys, feedthrough)
-        self.system = sys
+        # weakly: a compiled loop may be kept while its system lives
+        # (tceas_ctrl.evaluators.compiled_loop), and must not keep it alive
+        self._system = weakref.ref(sys)
         self.name = sys.name
         self.discrete, self.dt = program.discrete, program.dt
         self.nstates, self.ninputs, self.noutputs = sys.nstates, sys.ninputs, sys.noutputs
@@ -154,6 +157,11 @@ class CompiledLoop:
         self.source, self._rhs = self._generate(False, False)
         self._jitted, self._jit_lock = None, threading.Lock()
         self._cvode = {}
+
+    @property
+    def system(self):
+        """The python-control system compiled (None once it is gone)."""
+        return self._system()
 
     def jitted(self):
         """This loop compiled by numba: a :class:`~tceas_ctrl.jit_loop.JitLoop` (made once).

@@ -141,17 +141,6 @@ def test_the_library_reports_its_version_and_flags():
     assert lib.flag_name(-1) == "CV_TOO_MUCH_WORK"
 
 
-def test_a_second_run_of_one_diagram_reuses_its_compiled_loop():
-    from tceas_ctrl.evaluators import compiled_loop
-    loop = tc.closed_loop("ARSTC", "servo")
-    first = compiled_loop(loop)
-    assert compiled_loop(loop) is first
-    loop.params["note"] = 1.0            # python-control lets a diagram's params change
-    assert compiled_loop(loop) is not first
-    other = tc.closed_loop("ARSTC", "servo")
-    assert compiled_loop(other) is not compiled_loop(loop)
-
-
 @pytest.mark.parametrize("road", [False, True])
 def test_the_outputs_in_machine_code_equal_the_vectorized_ones(road):
     from tceas_ctrl.engine import compile_loop

@@ -367,3 +367,25 @@ def test_an_odeint_run_over_its_budget_falls_back(monkeypatch):
         assert resp.solver["method"] == "BDF" and "stalled" in resp.solver["fallback_from"]
     else:                     # CVODE needs fewer than one evaluation per output point here
         assert resp.solver["method"] == "cvode"
+
+
+def test_a_second_run_of_one_diagram_reuses_its_compiled_loop():
+    from tceas_ctrl.evaluators import compiled_loop
+    loop = tc.closed_loop("ARSTC", "servo")
+    first = compiled_loop(loop)
+    assert compiled_loop(loop) is first
+    loop.params["note"] = 1.0            # python-control lets a diagram's params change
+    assert compiled_loop(loop) is not first
+    other = tc.closed_loop("ARSTC", "servo")
+    assert compiled_loop(other) is not compiled_loop(loop)
+
+
+def test_a_finished_diagram_is_not_kept_alive_by_its_compiled_loop():
+    import gc
+    import weakref
+    loop = tc.closed_loop("ARC", "servo")
+    tc.simulate(loop, T=0.01)
+    gone = weakref.ref(loop)
+    del loop
+    gc.collect()
+    assert gone() is None
