@@ -17,6 +17,10 @@ tceas-ctrl compiles once; each timed call is one whole run. tceas-ctrl's
 time is one whole :func:`tceas_ctrl.simulate` call (checks, initial state,
 the integration, and the outputs reconstructed on the grid).
 
+scikit-sundae's own Python API is timed too (the same compiled right-hand
+side called back from its CVODE, which forms the Jacobian by difference
+quotients), as the measurement behind calling SUNDIALS' C API directly.
+
 Interleaved, best of 3. Then the other targets of issue 19: a 10 s class E
 road run, and a fresh Python process from ``import tceas_ctrl`` to the first
 10 s result (the numba cache warm).
@@ -117,6 +121,38 @@ class Casadi:
                 f"{s.get('nsteps', '?')} steps")
 
 
+class SkSundae:
+    name = "scikit-sundae CVODE, Python callback of the compiled right-hand side"
+
+    def __init__(self, loop, reference_outputs):
+        from sksundae.cvode import CVODE
+        from tceas_ctrl.evaluators import compiled_loop
+        self.CVODE, self.loop, self.xd = CVODE, loop, reference_outputs
+        self.f = compiled_loop(loop).jitted().function()
+        self.X0 = tc.initial_state(loop, 0.0)
+        self.grid = np.linspace(0.0, 10.0, 10_001)
+        self.solvers, self.count = {}, [0]
+
+    def run(self, factor):
+        if factor not in self.solvers:
+            f, count = self.f, self.count
+
+            def rhs(t, y, yp):
+                count[0] += 1
+                yp[:] = f(t, y)
+            settings = scaled(factor)
+            self.solvers[factor] = self.CVODE(
+                rhs, rtol=settings["rtol"], linsolver="dense", max_num_steps=100_000,
+                atol=absolute_tolerances(self.loop, settings["atol"]))
+        self.count[0] = 0
+        sol = self.solvers[factor].solve(self.grid, self.X0)
+        X = np.asarray(sol.y).T
+        return me_of(X[0], X[1], self.xd["xdh"], self.xd["xda"])
+
+    def cost(self):
+        return f"{self.count[0]} evaluations (its Jacobian by difference quotients)"
+
+
 def within(me, reference):
     return bool(np.all(np.abs(me / reference - 1.0) <= 0.01))
 
@@ -128,6 +164,10 @@ def peer_table():
     out = dict(zip(ref.output_labels, ref.outputs))
     me_ref = me_of(out["qh"], out["qa"], out["xdh"], out["xda"])
     runners = [Tceas(loop), Tceas(loop, "odeint")]
+    try:
+        runners.append(SkSundae(loop, out))
+    except ImportError:
+        print("scikit-sundae is not installed: its runner is skipped")
     try:
         runners.append(Casadi(loop, out))
         me_casadi = runners[-1].run(1, reltol=1e-14)
@@ -166,8 +206,9 @@ def peer_table():
           f"the integration {solve * 1e3:.2f} ms, {'met' if solve <= 5 * FLOOR_S else 'NOT met'}"
           f"; the whole call {ours * 1e3:.2f} ms, "
           f"{'within' if ours <= 5 * FLOOR_S else 'above'} {5 * FLOOR_S * 1e3:.0f} ms")
-    if len(runners) == 3 and chosen[runners[2]] is not None:
-        ratio = best[runners[2]] / ours
+    peer = next((r for r in runners if isinstance(r, Casadi)), None)
+    if peer is not None and chosen[peer] is not None:
+        ratio = best[peer] / ours
         print(f"target: at least as fast as CasADi + CVODES: {ratio:.1f}x faster, "
               f"{'met' if ratio >= 1 else 'NOT met'}")
     return loop

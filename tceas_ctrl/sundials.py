@@ -10,9 +10,11 @@ maintained SUNDIALS binding, in the ``fast`` extra) ships in its wheels;
 ``libsundials_sunlinsoldense`` and ``libsundials_core`` of SUNDIALS 7.
 
 Why not scikit-sundae's own Python API: it calls the right-hand side back
-in Python at every evaluation, which is what costs the odeint path most of
-its time (about 10 us of the 11 us of an evaluation, measured in
-``benchmarks/bench_peers.py``).
+in Python at every evaluation. Measured on the paper's 10 s loop
+(``benchmarks/bench_peers.py``, the same compiled right-hand side, the same
+tolerances): 17 ms through its Python callback (612 calls, 28 us each with
+its bookkeeping) against 0.8 ms with the callbacks compiled, on a loaded
+machine.
 
 Everything that depends on how the library was built lives here. Opaque
 pointers (the solver's memory, vectors, matrices) are passed as 64-bit
