@@ -1,6 +1,6 @@
 """The one place that relies on what python-control and SciPy do not promise.
 
-Two kinds of reliance live here and nowhere else:
+Three kinds of reliance live here and nowhere else:
 
 * SciPy's ``OdeSolver`` step protocol and BDF's ``lu``/``solve_lu``
   attributes, which :data:`SOLVE_IVP_METHODS` extends (the end-of-interval
@@ -19,6 +19,11 @@ is the meaning of those matrices' layout (subsystem inputs stacked in
 :func:`interconnect_layout` reads them and checks their shapes, and
 ``tests/test_compat.py`` checks their meaning against python-control's own
 evaluation, so a python-control release that changes them fails loudly.
+
+* The manager thread of :class:`concurrent.futures.ProcessPoolExecutor`
+  (``_executor_manager_thread``), which :func:`join_pool_manager` waits for,
+  a bounded time, after an interrupted pool: CPython 3.11's exit handler can
+  otherwise write to the wake-up pipe that thread is closing.
 """
 
 from dataclasses import dataclass
@@ -178,3 +183,18 @@ class DirectLU:
 SOLVE_IVP_METHODS = {name: type(name, (FinishAtBound, getattr(scipy.integrate, name)), {})
                      for name in ("RK23", "RK45", "DOP853", "Radau")}
 SOLVE_IVP_METHODS["BDF"] = type("BDF", (FinishAtBound, DirectLU, scipy.integrate.BDF), {})
+
+
+def join_pool_manager(pool, timeout):
+    """Wait at most `timeout` s for the manager thread of a shut-down process pool to end.
+
+    After :meth:`~concurrent.futures.Executor.shutdown` with ``wait=False``
+    and the workers killed, the thread notices and ends; if it is still
+    closing its wake-up pipe when the interpreter exits, CPython 3.11's
+    ``concurrent.futures.process._python_exit`` writes to the closed pipe and
+    prints "OSError: Bad file descriptor" (seen in CI, about one interrupted
+    run in ten under load). A pool without the attribute is left alone.
+    """
+    thread = getattr(pool, "_executor_manager_thread", None)
+    if thread is not None:
+        thread.join(timeout)

@@ -120,6 +120,10 @@ def worker_pool(jobs):
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
         stop_workers()
+        # then let the pool's manager thread see its workers gone and end (bounded: the
+        # caller is stopping): see tceas_ctrl._compat.join_pool_manager
+        from ._compat import join_pool_manager
+        join_pool_manager(pool, STOP_GRACE)
         raise
     else:
         pool.shutdown(wait=True)

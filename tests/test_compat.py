@@ -112,3 +112,12 @@ def test_scipy_ode_solvers_still_step_as_finish_at_bound_expects():
         while solver.status == "running":
             assert solver.step() is None
         assert solver.status == "finished" and solver.t == 0.1
+
+
+def test_the_process_pool_still_has_the_manager_thread_we_join():
+    """tceas_ctrl._compat.join_pool_manager waits for it after an interrupted pool."""
+    import threading
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(1) as pool:
+        pool.submit(int).result()
+        assert isinstance(pool._executor_manager_thread, threading.Thread)
