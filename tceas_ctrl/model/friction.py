@@ -67,7 +67,7 @@ class TanhAxisConstants(NamedTuple):
     @classmethod
     def of(cls, axis):
         """The fields of the :class:`AxisFriction` `axis`."""
-        return cls(axis.fs1, axis.fs2, axis.fs3, axis.fc1, axis.fc2, axis.fb1)
+        return cls(*(getattr(axis, name) for name in cls._fields))
 
 
 def tanh_torque(v, f, xp=SCALAR):
@@ -212,7 +212,7 @@ class CoulombViscousConstants(NamedTuple):
     @classmethod
     def of(cls, axis):
         """The fields of the :class:`CoulombViscousAxis` `axis`."""
-        return cls(axis.Tc, axis.b, axis.v_reg)
+        return cls(*(getattr(axis, name) for name in cls._fields))
 
 
 def coulomb_viscous_torque(v, k, xp=SCALAR):
@@ -278,7 +278,7 @@ class LuGreConstants(NamedTuple):
     @classmethod
     def of(cls, axis):
         """The fields of the :class:`LuGreAxis` `axis`."""
-        return cls(axis.sigma0, axis.sigma1, axis.sigma2, axis.Tc, axis.Ts, axis.vs)
+        return cls(*(getattr(axis, name) for name in cls._fields))
 
 
 def lugre_rate(z, v, axis, xp=SCALAR):
