@@ -257,10 +257,10 @@ def _response(loop, cont, dig, grid, X_grid, schedule, sampled, k_of):
     resp = ct.TimeResponseData(
         grid, np.array(rows), X_grid, None, issiso=False, output_labels=out_labels,
         state_labels=cont.state_labels, sysname=loop.name, return_x=True,
-        title="Sampled-data response for " + loop.name)
+        title="Sampled-data response for " + loop.name, plot_inputs=False)
     sample_times = schedule.t0 + schedule.Ts * np.arange(schedule.n_samples)
     resp.sampled = ct.TimeResponseData(
         sample_times, sampled, None, None, issiso=False, output_labels=list(labels),
-        sysname=loop.name, title="Digital signals of " + loop.name)
+        sysname=loop.name, title="Digital signals of " + loop.name, plot_inputs=False)
     resp.solver = {"step": schedule.h, "Ts": schedule.Ts, "samples": schedule.n_samples}
     return resp

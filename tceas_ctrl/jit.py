@@ -40,7 +40,7 @@ try:                                # optional: everything works without it
 except ImportError:                 # pragma: no cover - exercised by the no-numba CI job
     numba = None
 
-__all__ = ["available", "jit_function", "cache_dir", "JitUnavailableError"]
+__all__ = ["available", "jit_function", "compiled_callee", "cache_dir", "JitUnavailableError"]
 
 #: Environment variable that disables the numba backend when set to ``1``.
 DISABLE_VARIABLE = "TCEAS_CTRL_DISABLE_NUMBA"
@@ -87,6 +87,16 @@ _compiled = {}
 _lock = threading.RLock()
 
 
+def compiled_callee(value, caller):
+    """Whether `value`, a global that `caller` reads, is compiled with it.
+
+    Functions of tceas-ctrl, and (for a user's kernel) functions of the
+    caller's own module; anything else (numpy, math) numba knows itself.
+    """
+    return isinstance(value, types.FunctionType) and (
+        value.__module__.startswith("tceas_ctrl.") or value.__module__ == caller.__module__)
+
+
 def jit_function(func):
     """`func` compiled by numba, with every tceas-ctrl kernel it calls.
 
@@ -99,7 +109,9 @@ def jit_function(func):
     Parameters
     ----------
     func : function
-        A module-level kernel of tceas-ctrl.
+        A module-level kernel of tceas-ctrl, or a user's (see
+        :func:`tceas_ctrl.blocks.user_block`); the functions of its own
+        module that it calls are compiled with it.
 
     Returns
     -------
@@ -118,8 +130,7 @@ def jit_function(func):
         namespace = dict(func.__globals__)
         for name in func.__code__.co_names:
             value = namespace.get(name)
-            if (isinstance(value, types.FunctionType) and value is not func
-                    and value.__module__.startswith("tceas_ctrl.")):
+            if value is not func and compiled_callee(value, func):
                 namespace[name] = jit_function(value)
         rebuilt = types.FunctionType(func.__code__, namespace, func.__name__, None,
                                      func.__closure__)

@@ -29,7 +29,6 @@ import inspect
 import os
 import sys
 import threading
-import types
 
 import numpy as np
 
@@ -54,8 +53,9 @@ class JitUnsupportedError(ValueError):
         self.blocks = list(blocks)
         super().__init__(
             f"the numba engine cannot compile {self.blocks} of {loop_name!r}: these blocks have "
-            "no compiled form (tceas_ctrl.blocks.JitForm) and depend on states or inputs; use "
-            "engine='compiled' (the same loop in Python)")
+            "no compiled form and depend on states or inputs; write them with "
+            "tceas_ctrl.blocks.user_block (block.tceas.extra['jit_note'] says why one of its "
+            "blocks is not compiled), or use engine='compiled' (the same loop in Python)")
 
 
 def _flatten(value, out):
@@ -117,14 +117,14 @@ def packed_constants(program):
 
 
 def _dependencies(func, seen=None):
-    """`func` and every tceas-ctrl function it calls, transitively (what jit_function compiles)."""
+    """`func` and every function it calls that jit_function compiles with it, transitively."""
     seen = {} if seen is None else seen
     if func in seen:
         return seen
     seen[func] = None
     for name in func.__code__.co_names:
         value = func.__globals__.get(name)
-        if isinstance(value, types.FunctionType) and value.__module__.startswith("tceas_ctrl."):
+        if jit.compiled_callee(value, func):
             _dependencies(value, seen)
     return seen
 

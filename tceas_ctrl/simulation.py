@@ -322,6 +322,9 @@ def _response(sys, evaluator, outcome, inputs, timepts):
         output_labels=sys.output_labels, input_labels=sys.input_labels,
         state_labels=sys.state_labels, sysname=sys.name,
         title="Input/output response for " + sys.name, return_x=True, success=True)
+    if not sys.ninputs:
+        # python-control's resp.plot() asks for the inputs a closed loop has not
+        resp.plot_inputs = False
     for label, values in (("output", resp.outputs), ("state", resp.states)):
         values = np.atleast_2d(values)
         bad = ~np.all(np.isfinite(values), axis=0)
@@ -343,7 +346,8 @@ def _stiffness_hint(sys, outcome):
     """Why the step size collapsed, when the loop's adaptation gains explain it."""
     if "step size" not in str(outcome.message):
         return ""
-    largest = max((max(info.params.gamma) for _, info, _ in blocks_by_role(sys, "adaptation")),
+    largest = max((max(info.params.gamma) for _, info, _ in blocks_by_role(sys, "adaptation")
+                   if info is not None and isinstance(info.params, AdaptationParams)),
                   default=0.0)
     paper = max(AdaptationParams().gamma)
     if largest <= GAMMA_HINT_RATIO * paper:

@@ -43,8 +43,11 @@ from .blocks import (COMMANDED_VOLTAGES, CONTROL_INPUTS, DELAYED_VOLTAGES, DISTU
                      encoder_block, plant_block, reference_block, speed_estimator_block,
                      tanh_friction_block, voltage_limit_block)
 from .blocks._base import ROLES, STATE_KINDS
+from .blocks.contract import check_disturbances, check_role
+from .blocks.controller import tracking_error_block
 from .laws.tracking import VARIANTS, Variant
-from .params import DigitalParams, FrictionParams, PlantParams
+from .params import AdaptationParams, DigitalParams, FrictionParams, PlantParams
+from .signals.reference import ReferenceSignal
 
 __all__ = ["closed_loop", "sampled_loop", "SampledLoop", "sampled_initial_state",
            "check_initial_state", "LOOP_OUTPUTS", "DIGITAL_OUTPUTS",
@@ -64,26 +67,24 @@ DIGITAL_OUTPUTS = (CONTROL_INPUTS + MEASURED_ANGLES + ESTIMATED_SPEEDS + COMMAND
 CONTINUOUS_OUTPUTS = PLANT_STATES + FRICTION_TORQUES + DISTURBANCE_TORQUES
 
 
-def _check_block(name, block, outputs):
-    if not isinstance(block, ct.NonlinearIOSystem):
-        raise TypeError(f"{name} = {block!r} is not allowed: must be a "
-                        "control.NonlinearIOSystem block")
-    missing = [s for s in outputs if s not in block.output_labels]
-    if missing:
-        raise ValueError(f"{name} block {block.name!r} lacks the output(s) {missing}; its "
-                         f"outputs are {block.output_labels}")
-
-
 def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *,
-                friction=None, plant_params=None, friction_params=None, gains=None,
-                adaptation_params=None, controller_model=None, controller_friction=None,
-                sum_disturbances=False, name=None):
+                friction=None, plant=None, adaptation=None, plant_params=None,
+                friction_params=None, gains=None, adaptation_params=None, controller_model=None,
+                controller_friction=None, sum_disturbances=False, name=None):
     """Wire reference, controller, adaptation, plant, friction and disturbance.
+
+    Every role takes a block of your own as well as the package's: a block
+    that fits the role's contract (:mod:`tceas_ctrl.blocks.contract`, its
+    signals by name) is wired as the package's blocks are.
 
     Parameters
     ----------
-    controller : {'ARSTC', 'ARSC', 'ARC'} or Variant
-        The controller (spec section 7). ARSTC and ARC get an adaptation block.
+    controller : {'ARSTC', 'ARSC', 'ARC'}, Variant or block
+        The controller: one of the paper's (spec section 7; ARSTC and ARC get
+        an adaptation block), or a block that reads the reference ``xdh ...
+        ada``, the plant's ``qh qa wh wa`` and possibly estimates
+        ``thetahat[i]``, and provides ``uh, ua`` (and possibly the errors
+        ``z1h z1a z2h z2a``), e.g. made by :func:`tceas_ctrl.blocks.user_block`.
     reference : {'positioning', 'servo'}, ReferenceSignal, callable or block
         The command: the paper's signals, any ReferenceSignal, a callable
         ``t -> (xd, vd, ad)``, or a block with outputs ``xdh ... ada``.
@@ -94,20 +95,31 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     friction : control.NonlinearIOSystem, optional
         The plant's friction block (inputs ``wh, wa``, outputs ``Tfh, Tfa``);
         the tanh model with `friction_params` if omitted.
+    plant : control.NonlinearIOSystem, optional
+        The plant block (inputs ``uh ua Tfh Tfa dh da fc fs``, outputs ``qh
+        qa wh wa``); the paper's with `plant_params` if omitted.
+    adaptation : control.NonlinearIOSystem, optional
+        The block that provides the estimates ``thetahat[i]`` the controller
+        reads; the paper's adaptive law if omitted and the controller reads
+        estimates (ARSTC, ARC, or a block with ``thetahat[i]`` inputs). A
+        controller that reads none has no adaptation.
     plant_params : PlantParams, optional
-        The true plant; the paper's values if omitted.
+        The true plant (when `plant` is omitted) and the model of the
+        paper's controller and law (unless `controller_model` is given); the
+        paper's values if omitted.
     friction_params : FrictionParams, optional
         The true plant friction (tanh model); the paper's values if omitted.
     gains : ControllerGains, optional
-        Controller gains; the paper's if omitted.
+        Gains of the paper's controller; the paper's if omitted.
     adaptation_params : AdaptationParams, optional
-        ``Gamma``, box and ``theta_hat(0)``; the paper's if omitted.
+        ``Gamma``, box and ``theta_hat(0)`` of the paper's adaptive law; the
+        paper's if omitted.
     controller_model : PlantParams, optional
-        The model the controller and the adaptive law believe; the true
+        The model the paper's controller and adaptive law believe; the true
         plant if omitted (exact model knowledge, as in the paper).
     controller_friction : FrictionParams, optional
-        The friction shape rates the controller knows; the true ones if
-        omitted.
+        The friction shape rates the paper's controller and law know; the
+        true ones if omitted.
     sum_disturbances : bool, optional
         If True, disturbance blocks that provide the same torque are added
         (for example the road's loads and a constant ``disturbance_block``).
@@ -122,17 +134,21 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
         No inputs. States ``plant_qh, plant_qa, plant_wh, plant_wa``, then
         ``adaptation_thetahat[0..5]`` (ARSTC, ARC), then the states of any
         friction or disturbance block (a state-space vehicle: ``vehicle_z``
-        ...). Outputs :data:`LOOP_OUTPUTS`, then
-        ``thetahat[0..5]`` for ARSTC and ARC, then the hull signals
-        ``hull_*`` if a vehicle block is in the loop.
+        ...), then the controller's. Outputs :data:`LOOP_OUTPUTS` (of the
+        errors, ``z1h, z1a`` always, from a tracking-error block if the
+        controller does not provide them, and ``z2h, z2a`` if it does), then
+        the estimates ``thetahat[i]`` of the adaptation, then the hull
+        signals ``hull_*`` if a vehicle block is in the loop.
 
     Raises
     ------
     ValueError
-        For an unknown controller name, a block that lacks the signals it
-        must provide or needs a signal no block provides, or road loads
-        (:func:`~tceas_ctrl.blocks.mount_load_block`) built for other plant
-        parameters than `plant_params`.
+        For an unknown controller name, a block that does not fit its role
+        (:class:`~tceas_ctrl.blocks.contract.ContractError`, naming the role
+        and the signal), a signal no block provides, a parameter given for a
+        part of the paper's loop that a block of yours replaces, or road
+        loads (:func:`~tceas_ctrl.blocks.mount_load_block`) built for other
+        plant parameters than `plant_params`.
 
     Examples
     --------
@@ -141,22 +157,50 @@ def closed_loop(controller="ARSTC", reference="positioning", disturbance=None, *
     >>> loop.state_labels[:4]
     ['plant_qh', 'plant_qa', 'plant_wh', 'plant_wa']
     """
-    variant, plant_params, model, shape, disturbances, friction, hull, summed = _common_parts(
-        controller, disturbance, friction, name, plant_params, friction_params, controller_model,
-        controller_friction, gains, adaptation_params, sum_disturbances)
+    parts = _common_parts(controller, disturbance, friction, name, plant_params,
+                          friction_params, controller_model, controller_friction, gains,
+                          adaptation_params, sum_disturbances, adaptation, dt=0)
     ref = _reference(reference)
-    blocks = [plant_block(plant_params)]
-    outputs = list(LOOP_OUTPUTS) + hull
-    if variant.adaptive:
-        blocks.append(adaptation_block(adaptation_params, controller_model=model,
-                                       controller_friction=shape))
-        outputs += THETA_HAT
-    blocks += [friction, *disturbances, ref,
-               controller_block(variant, gains, controller_model=model,
-                                controller_friction=shape, adaptation_params=adaptation_params)]
-    _check_provided(blocks, summed=summed)
-    return ct.interconnect(blocks, inputs=[], outputs=outputs,
-                           name=name or f"{variant.name}_loop")
+    check_role("reference", ref)
+    blocks = [check_role("plant", plant) if plant is not None else plant_block(parts.plant_params)]
+    adapt = None
+    if parts.adapts:
+        adapt = adaptation if adaptation is not None else adaptation_block(
+            adaptation_params, controller_model=parts.model, controller_friction=parts.shape)
+        blocks.append(adapt)
+    if parts.variant is not None:
+        control = controller_block(parts.variant, gains, controller_model=parts.model,
+                                   controller_friction=parts.shape,
+                                   adaptation_params=adaptation_params)
+    else:
+        control = controller
+    blocks += [parts.friction, *parts.disturbances, ref, control]
+    errors = [s for s in ERRORS if s in control.output_labels]
+    if not {"z1h", "z1a"} <= set(errors):
+        if {"z1h", "z1a"} & set(errors):
+            raise ValueError(f"controller block {control.name!r} provides only one of z1h, z1a: "
+                             "provide both tracking errors, or neither (the loop adds them)")
+        blocks.append(tracking_error_block())
+        errors = ["z1h", "z1a"] + errors
+    outputs = [s for s in LOOP_OUTPUTS if s not in ERRORS or s in errors]
+    if adapt is not None:
+        outputs += [s for s in THETA_HAT if s in adapt.output_labels]
+    _check_provided(blocks, summed=parts.summed)
+    loop = ct.interconnect(blocks, inputs=[], outputs=outputs + parts.hull,
+                           name=name or f"{parts.label}_loop")
+    _record_roles(loop, {"plant": plant, "adaptation": adaptation if parts.adapts else None,
+                         "controller": None if parts.variant is not None else controller,
+                         "friction": parts.friction, "reference": ref},
+                  parts.disturbances)
+    return loop
+
+
+def _record_roles(loop, blocks, disturbances=()):
+    """Tell :func:`blocks_by_role` the roles of the loop's blocks that carry no BlockInfo."""
+    roles = {b.name: role for role, b in blocks.items()
+             if b is not None and block_info(b) is None}
+    roles.update({b.name: "disturbance" for b in disturbances if block_info(b) is None})
+    loop.tceas_roles = roles
 
 
 @dataclass(frozen=True)
@@ -208,9 +252,9 @@ class SampledLoop:
 
 
 def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, *, digital=None,
-                 friction=None, plant_params=None, friction_params=None, gains=None,
-                 adaptation_params=None, controller_model=None, controller_friction=None,
-                 sum_disturbances=False, name=None):
+                 friction=None, plant=None, adaptation=None, plant_params=None,
+                 friction_params=None, gains=None, adaptation_params=None, controller_model=None,
+                 controller_friction=None, sum_disturbances=False, name=None):
     """Wire the digital controller and the continuous plant of a sampled-data loop.
 
     The same controllers, plant, friction and disturbances as
@@ -221,7 +265,17 @@ def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, 
 
     Parameters
     ----------
-    controller, reference, disturbance, friction, plant_params, friction_params, gains,
+    controller : {'ARSTC', 'ARSC', 'ARC'}, Variant or block
+        One of the paper's, or a discrete-time block at ``dt = Ts`` that
+        reads the reference ``xdh ... ada``, the measured ``qh_meas,
+        qa_meas, wh_est, wa_est`` and possibly ``thetahat[i]``, and provides
+        ``uh_cmd, ua_cmd`` (and possibly ``z1h_meas ... z2a_meas``); see
+        :data:`~tceas_ctrl.blocks.contract.DIGITAL_CONTRACTS`.
+    adaptation : control.NonlinearIOSystem, optional
+        A discrete-time block at ``Ts`` providing the estimates the
+        controller reads; the paper's law, one projected step per sample,
+        if omitted and the controller reads estimates.
+    reference, disturbance, friction, plant, plant_params, friction_params, gains,
     adaptation_params, controller_model, controller_friction, sum_disturbances, name
         As for :func:`closed_loop`. A reference given as a block must be a
         tceas-ctrl reference block (it is re-made at ``dt = Ts``) or a
@@ -242,54 +296,124 @@ def sampled_loop(controller="ARSTC", reference="positioning", disturbance=None, 
     (0.0002, ['uh', 'ua'])
     """
     digital = instance_or_default("digital", digital, DigitalParams)
-    variant, plant_params, model, shape, disturbances, friction, hull, summed = _common_parts(
-        controller, disturbance, friction, name, plant_params, friction_params, controller_model,
-        controller_friction, gains, adaptation_params, sum_disturbances)
     Ts = digital.Ts
+    parts = _common_parts(controller, disturbance, friction, name, plant_params,
+                          friction_params, controller_model, controller_friction, gains,
+                          adaptation_params, sum_disturbances, adaptation, dt=Ts)
     ref = _reference(reference, dt=Ts)
     if ref.dt != Ts:
         raise ValueError(f"reference block {ref.name!r} has dt = {ref.dt!r}: the digital "
                          f"controller runs at Ts = {Ts!r}")
-    cont_blocks = [plant_block(plant_params), friction, *disturbances]
-    _check_provided(cont_blocks, external=CONTROL_INPUTS, summed=summed)
+    check_role("reference", ref, dt=Ts)
+    cont_blocks = [check_role("plant", plant) if plant is not None
+                   else plant_block(parts.plant_params), parts.friction, *parts.disturbances]
+    _check_provided(cont_blocks, external=CONTROL_INPUTS, summed=parts.summed)
     continuous = ct.interconnect(cont_blocks, inputs=list(CONTROL_INPUTS),
-                                 outputs=list(CONTINUOUS_OUTPUTS) + hull,
-                                 name=f"{name or variant.name}_continuous")
+                                 outputs=list(CONTINUOUS_OUTPUTS) + parts.hull,
+                                 name=f"{name or parts.label}_continuous")
+    _record_roles(continuous, {"plant": plant, "friction": parts.friction},
+                  parts.disturbances)
 
-    dig_blocks = [ref, encoder_block(digital), speed_estimator_block(digital),
-                  digital_controller_block(variant, gains, controller_model=model,
-                                           controller_friction=shape,
+    if parts.variant is not None:
+        control = digital_controller_block(parts.variant, gains, controller_model=parts.model,
+                                           controller_friction=parts.shape,
                                            adaptation_params=adaptation_params,
-                                           digital=digital)]
-    outputs = list(DIGITAL_OUTPUTS)
-    if variant.adaptive:
-        dig_blocks.append(digital_adaptation_block(adaptation_params, controller_model=model,
-                                                   controller_friction=shape, digital=digital))
-        outputs += THETA_HAT
+                                           digital=digital)
+    else:
+        control = controller
+    dig_blocks = [ref, encoder_block(digital), speed_estimator_block(digital), control]
+    outputs = [s for s in DIGITAL_OUTPUTS
+               if s not in MEASURED_ERRORS or s in control.output_labels]
+    adapt = None
+    if parts.adapts:
+        adapt = adaptation if adaptation is not None else digital_adaptation_block(
+            adaptation_params, controller_model=parts.model, controller_friction=parts.shape,
+            digital=digital)
+        dig_blocks.append(adapt)
+        outputs += [s for s in THETA_HAT if s in adapt.output_labels]
     dig_blocks += [delay_block(digital), voltage_limit_block(digital)]
     _check_provided(dig_blocks, external=PLANT_STATES)
     inputs = [s for s in PLANT_STATES if any(s in b.input_labels for b in dig_blocks)]
     digital_diagram = ct.interconnect(dig_blocks, inputs=inputs, outputs=outputs,
-                                      name=f"{name or variant.name}_digital", dt=Ts)
+                                      name=f"{name or parts.label}_digital", dt=Ts)
+    _record_roles(digital_diagram, {"controller": None if parts.variant is not None
+                                    else controller, "adaptation": adaptation,
+                                    "reference": ref})
     return SampledLoop(digital_diagram, continuous, digital,
-                       name or f"{variant.name}_sampled_loop")
+                       name or f"{parts.label}_sampled_loop")
+
+
+@dataclass(frozen=True)
+class _Parts:
+    """The checked parts of a loop that :func:`closed_loop` and :func:`sampled_loop` share.
+
+    ``variant`` is the paper's controller (None for a block of the user's),
+    ``label`` the controller's name, ``adapts`` whether the loop has an
+    adaptation block, ``hull`` the ``hull_*`` outputs, ``summed`` the
+    signals that may be summed.
+    """
+
+    variant: object
+    label: str
+    adapts: bool
+    plant_params: PlantParams
+    model: PlantParams
+    shape: FrictionParams
+    disturbances: list
+    friction: object
+    hull: list
+    summed: dict
+
+
+def _controller_choice(controller, dt):
+    """``(variant, None)`` for one of the paper's controllers, ``(None, block)`` for a block."""
+    if isinstance(controller, Variant):
+        return controller, None
+    if isinstance(controller, str):
+        return VARIANTS[check_choice("controller", controller, tuple(VARIANTS))], None
+    if isinstance(controller, ct.InputOutputSystem):
+        return None, check_role("controller", controller, dt=dt)
+    raise TypeError(f"controller = {controller!r} is not allowed: must be one of "
+                    + ", ".join(repr(v) for v in VARIANTS)
+                    + ", a Variant, or a control.NonlinearIOSystem block")
 
 
 def _common_parts(controller, disturbance, friction, name, plant_params, friction_params,
                   controller_model, controller_friction, gains, adaptation_params,
-                  sum_disturbances):
-    """Checked ``(variant, plant_params, model, shape, disturbances, friction, hull, summed)``:
-    the friction block (tanh by default), the ``hull_*`` outputs, the signals that may be summed.
-    """
-    variant = controller if isinstance(controller, Variant) else VARIANTS[
-        check_choice("controller", controller, tuple(VARIANTS))]
-    if gains is not None and not variant.nonlinear_robust and gains.robust != "linear":
-        raise ValueError(f"gains.robust = {gains.robust!r} is given but {variant.name} has no "
-                         "nonlinear robust term: use robust='linear' (k2s is ignored too)")
-    if (adaptation_params is not None and not variant.adaptive
-            and (gains is None or gains.robust == "linear")):
-        raise ValueError(f"adaptation_params is given but {variant.name} has no adaptive law "
-                         "(and the linear robust term uses no box): leave it out")
+                  sum_disturbances, adaptation=None, dt=0):
+    """The checked :class:`_Parts` of a loop (the friction block is the tanh one by default)."""
+    variant, block = _controller_choice(controller, dt)
+    if variant is not None:
+        label, reads_estimates = variant.name, variant.adaptive
+        if gains is not None and not variant.nonlinear_robust and gains.robust != "linear":
+            raise ValueError(f"gains.robust = {gains.robust!r} is given but {variant.name} has "
+                             "no nonlinear robust term: use robust='linear' (k2s is ignored "
+                             "too)")
+    else:
+        label = block.name
+        reads_estimates = any(s in THETA_HAT for s in block.input_labels)
+        if gains is not None:
+            raise ValueError("gains is given but the controller is the block "
+                             f"{block.name!r}: gains configure the paper's controllers; set "
+                             "your block's own parameters instead")
+    if adaptation is not None:
+        check_role("adaptation", adaptation, dt=dt)
+        if not reads_estimates:
+            raise ValueError(f"adaptation block {adaptation.name!r} is given but the "
+                             f"controller {label!r} reads no estimates thetahat[i]: leave it "
+                             "out, or give a controller that reads them")
+    paper_law = reads_estimates and adaptation is None
+    uses_box = variant is not None and gains is not None and gains.robust != "linear"
+    if adaptation_params is not None and not (paper_law or uses_box):
+        raise ValueError(f"adaptation_params is given but {label} has no adaptive "
+                         "law of the paper's (and no nonlinear robust term that uses its box): "
+                         "leave it out")
+    for argument, value in (("controller_model", controller_model),
+                            ("controller_friction", controller_friction)):
+        if value is not None and variant is None and not paper_law:
+            raise ValueError(f"{argument} is given but neither the controller {label!r} nor "
+                             "the adaptation is the paper's, which are what it configures: "
+                             "leave it out")
     if name is not None and not isinstance(name, str):
         raise TypeError(f"name = {name!r} is not allowed: must be a string")
     plant_params = instance_or_default("plant_params", plant_params, PlantParams)
@@ -302,35 +426,33 @@ def _common_parts(controller, disturbance, friction, name, plant_params, frictio
     if disturbance is None:
         disturbance = disturbance_block()
     disturbances = list(disturbance) if isinstance(disturbance, (list, tuple)) else [disturbance]
-    for block in disturbances:
-        _check_block("disturbance", block, ())
-        info = block_info(block)
+    check_disturbances(disturbances)
+    for block_ in disturbances:
+        info = block_info(block_)
         loads_plant = info.extra.get("plant_params") if info is not None else None
         if loads_plant is not None and loads_plant != plant_params:
             raise ValueError(
-                f"disturbance block {block.name!r} was built for other plant parameters than "
+                f"disturbance block {block_.name!r} was built for other plant parameters than "
                 "the loop's plant_params: build it with the same ones, e.g. "
                 "road_disturbance(..., plant_params=plant_params)")
-    provided = {s for b in disturbances for s in b.output_labels}
-    missing = [s for s in DISTURBANCE_TORQUES if s not in provided]
-    if missing:
-        names = ", ".join(repr(b.name) for b in disturbances)
-        raise ValueError(f"disturbance block {names} lacks the output(s) {missing}")
     if friction is None:
         friction = tanh_friction_block(friction_params)
-    _check_block("friction", friction, FRICTION_TORQUES)
+    check_role("friction", friction)
     if not isinstance(sum_disturbances, bool):
         raise TypeError(f"sum_disturbances = {sum_disturbances!r} is not allowed: must be True "
                         "or False")
     hull = [s for b in disturbances for s in b.output_labels if s.startswith("hull_")]
     summed = {"signals": DISTURBANCE_TORQUES if sum_disturbances else (),
               "blocks": {b.name for b in disturbances}}
-    return variant, plant_params, model, shape, disturbances, friction, hull, summed
+    return _Parts(variant, label, reads_estimates, plant_params, model, shape, disturbances,
+                  friction, hull, summed)
 
 
 def _reference(reference, dt=0):
     if isinstance(reference, ct.InputOutputSystem):
-        _check_block("reference", reference, REFERENCE_SIGNALS)
+        # the timebase is checked by the caller: ours is re-made at Ts below
+        check_role("reference", reference,
+                   dt=reference.dt if ct.isdtime(reference, strict=True) else 0)
         if dt and not ct.isdtime(reference, strict=True):
             info = block_info(reference)
             if info is None or info.role != "reference":
@@ -387,9 +509,12 @@ def blocks_by_role(sys, role):
 
     Returns
     -------
-    list of (block, BlockInfo, slice)
+    list of (block, BlockInfo or None, slice)
         In the diagram's order; the slice indexes the block's states in the
-        state vector of `sys`. A block that is not tceas-ctrl's has no role.
+        state vector of `sys`. A block that carries no BlockInfo (a user's
+        ``ct.nlsys``) has the role :func:`closed_loop` gave it when it wired
+        it (``sys.tceas_roles``), and None for its BlockInfo; in a diagram
+        wired by hand it has no role.
 
     Examples
     --------
@@ -399,10 +524,11 @@ def blocks_by_role(sys, role):
     [('adaptation', slice(4, 10, None))]
     """
     roles = {check_choice("role", r, ROLES) for r in ((role,) if isinstance(role, str) else role)}
+    given = getattr(sys, "tceas_roles", {})
     found, start = [], 0
     for block in blocks_of(sys):
         info = block_info(block)
-        if info is not None and info.role in roles:
+        if (info.role if info is not None else given.get(block.name)) in roles:
             found.append((block, info, slice(start, start + block.nstates)))
         start += block.nstates
     return found
@@ -422,9 +548,10 @@ class _BlockReference:
 
 def _reference_signal(sys):
     """The signal of the block that provides the reference, if any."""
-    ours = blocks_by_role(sys, "reference")
+    ours = [info for _, info, _ in blocks_by_role(sys, "reference")
+            if info is not None and isinstance(info.params, ReferenceSignal)]
     if ours:
-        return ours[0][1].params
+        return ours[0].params
     for b in blocks_of(sys):
         if {"xdh", "xda", "vdh", "vda"} <= set(b.output_labels):
             if b.nstates or b.ninputs:
@@ -536,6 +663,8 @@ def check_initial_state(sys, x0, name="X0"):
         Naming the entry of `x0`, its state and the box.
     """
     for _, info, states in blocks_by_role(sys, "adaptation"):
+        if info is None or not isinstance(info.params, AdaptationParams):
+            continue            # a user's law: its own box, if any
         lo, hi = info.params.theta_min, info.params.theta_max
         for i, k in enumerate(range(states.start, states.stop)):
             value = float(x0[k])

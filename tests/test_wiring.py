@@ -114,9 +114,14 @@ def test_controller_knows_its_own_model():
     ({"reference": "triangle"}, ValueError, r"reference = 'triangle' is not allowed"),
     ({"disturbance": 5.0}, TypeError, r"disturbance = 5\.0 is not allowed"),
     ({"disturbance": tanh_friction_block(name="d")}, ValueError,
-     r"disturbance block 'd' lacks the output\(s\) \['dh', 'da', 'fc', 'fs'\]"),
-    ({"friction": disturbance_block(name="f")}, ValueError, r"friction block 'f' lacks"),
-    ({"reference": plant_block(name="r")}, ValueError, r"reference block 'r' lacks"),
+     r"disturbance block 'd': output 'Tfh' is a signal of another role"),
+    ({"disturbance": ct.nlsys(None, lambda t, x, u, p: [0.0, 0.0], inputs=[],
+                              outputs=["dh", "da"], name="d")}, ValueError,
+     r"disturbance block 'd' lacks the output 'fc'"),
+    ({"friction": disturbance_block(name="f")}, ValueError,
+     r"friction block 'f': output 'dh' is not a signal a friction provides"),
+    ({"reference": plant_block(name="r")}, ValueError,
+     r"reference block 'r': input 'uh' is not a signal a reference may read"),
     ({"plant_params": tc.FrictionParams()}, TypeError, r"plant_params = .* PlantParams"),
 ])
 def test_bad_wiring_is_rejected(kwargs, error, pattern):
@@ -187,7 +192,8 @@ def test_disturbances_are_summed_when_asked():
     np.testing.assert_allclose(compiled.rhs(0.3, x), both.dynamics(0.3, x, []), rtol=1e-12,
                                atol=1e-9)
     # a non-disturbance signal with two sources stays refused
-    with pytest.raises(ValueError, match=r"signal 'xdh' is an output of the blocks"):
+    with pytest.raises(ValueError, match=r"disturbance block 'ref2': output 'xdh' is a signal "
+                                         "of another role"):
         tc.closed_loop("ARC", "positioning",
                        [disturbance_block(), tc.blocks.reference_block(name="ref2")],
                        sum_disturbances=True)

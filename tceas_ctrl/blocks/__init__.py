@@ -22,8 +22,14 @@ Every block carries one :class:`BlockInfo` (``block.tceas``, read with
 of state, and its :class:`Kernel` for the compiled loop of
 :mod:`tceas_ctrl.engine`.
 
+* ``user``: :func:`user_block`, your own block from plain functions
+  ``f(t, x, u, params, xp)``, which python-control, numba and CasADi run;
+* ``contract``: the signals each role reads and provides
+  (:data:`CONTRACTS`), checked by :func:`check_role`.
+
 Signals with the same name are connected by :func:`control.interconnect`;
-:func:`tceas_ctrl.closed_loop` does that wiring in one place.
+:func:`tceas_ctrl.closed_loop` does that wiring in one place, and takes a
+block of yours for any role.
 """
 
 from ._base import (COMMANDED_VOLTAGES, CONTROL_INPUTS, DELAYED_VOLTAGES, DISTURBANCE_TORQUES,
@@ -32,7 +38,8 @@ from ._base import (COMMANDED_VOLTAGES, CONTROL_INPUTS, DELAYED_VOLTAGES, DISTUR
                     SATURATION_FLAGS, STATE_KINDS, THETA_HAT, BlockInfo, IgnoredParamsWarning,
                     Kernel, block_info)
 from .adaptation import adaptation_block
-from .controller import controller_block
+from .contract import CONTRACTS, DIGITAL_CONTRACTS, SIGNAL_UNITS, ContractError, check_role
+from .controller import controller_block, tracking_error_block
 from .digital import (delay_block, digital_adaptation_block, digital_controller_block,
                       encoder_block, speed_estimator_block, voltage_limit_block)
 from .disturbance import disturbance_block
@@ -41,6 +48,7 @@ from .plant import plant_block
 from .reference import reference_block
 from .road import (mount_load_block, road_block, road_disturbance, road_vehicle_block,
                    vehicle_block)
+from .user import params_type, user_block
 
 __all__ = [
     "plant_block", "tanh_friction_block", "coulomb_viscous_friction_block",
@@ -52,5 +60,6 @@ __all__ = [
     "encoder_block", "speed_estimator_block", "digital_controller_block",
     "digital_adaptation_block", "delay_block", "voltage_limit_block", "MEASURED_ANGLES",
     "ESTIMATED_SPEEDS", "COMMANDED_VOLTAGES", "DELAYED_VOLTAGES", "SATURATION_FLAGS",
-    "MEASURED_ERRORS",
+    "MEASURED_ERRORS", "user_block", "params_type", "tracking_error_block", "CONTRACTS",
+    "DIGITAL_CONTRACTS", "SIGNAL_UNITS", "ContractError", "check_role",
 ]

@@ -46,7 +46,7 @@ THETA_HAT = tuple(f"thetahat[{i}]" for i in range(6))
 
 #: The roles a block can have (what it is in the block diagram).
 ROLES = ("plant", "friction", "disturbance", "reference", "controller", "adaptation", "road",
-         "vehicle", "encoder", "estimator", "delay", "voltage_limit", "other")
+         "vehicle", "encoder", "estimator", "delay", "voltage_limit", "tracking_error", "other")
 #: Kinds of state, for per-kind solver tolerances (see :func:`tceas_ctrl.absolute_tolerances`).
 STATE_KINDS = ("angle", "speed", "estimate", "vehicle", "other")
 #: Angles the digital controller measures (encoder outputs), rad.

@@ -5,7 +5,8 @@ from ..laws.tracking import ControlLaw, tracking_law
 from ._base import (CONTROL_INPUTS, ERRORS, PLANT_STATES, REFERENCE_SIGNALS, THETA_HAT, JitForm,
                     Kernel, make_block)
 
-__all__ = ["controller_block", "controller_outputs", "controller_outputs_without_estimates"]
+__all__ = ["controller_block", "controller_outputs", "controller_outputs_without_estimates",
+           "tracking_error_block", "tracking_errors"]
 
 _NO_ESTIMATE = (0.0,) * 6
 
@@ -86,3 +87,39 @@ def controller_block(controller="ARSTC", gains=None, controller_model=None,
     return make_block(Kernel(output=output, output_many=output_many, jit=jit), inputs,
                       CONTROL_INPUTS + ERRORS, (), name, "controller", feedthrough=True,
                       law=law)
+
+
+def tracking_errors(t, x, u, k, xp):
+    """Compiled kernel of the tracking-error block: ``z1 = q - x1d`` from ``xdh, xda, qh, qa``."""
+    return (u[2] - u[0], u[3] - u[1])
+
+
+def tracking_error_block(name="tracking_error"):
+    """The tracking errors ``z1h, z1a`` of a loop whose controller does not provide them.
+
+    :func:`tceas_ctrl.closed_loop` adds it beside a user's controller that
+    has no ``z1h, z1a`` outputs, so the loop's metrics
+    (:func:`tceas_ctrl.tracking_metrics`) read the same signals for every
+    controller.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Static. Inputs ``xdh, xda, qh, qa``; outputs ``z1h = qh - xdh``,
+        ``z1a = qa - xda`` (rad).
+
+    Examples
+    --------
+    >>> tracking_error_block().output(0.0, [], [0.1, 0.2, 0.15, 0.2]).round(12).tolist()
+    [0.05, 0.0]
+    """
+    def output(t, x, u, xp=SCALAR):
+        return tracking_errors(t, x, u, (), xp)
+
+    def output_many(t, x, u):
+        return tracking_errors(t, x, u, (), ARRAY)
+
+    return make_block(Kernel(output=output, output_many=output_many,
+                             jit=JitForm(output=tracking_errors)),
+                      ("xdh", "xda", "qh", "qa"), ERRORS[:2], (), name, "tracking_error",
+                      feedthrough=True)

@@ -8,10 +8,12 @@ vehicle) are constants whose perturbation is zero. The linear blocks are
 then wired by name again with :func:`control.interconnect`, which gives a
 linear system with the same signals as the nonlinear loop.
 
-Breaking the loop at a plant input ``uh`` renames that input of the linear
-plant to ``uh_in``; the transfer from ``uh_in`` to the controller's ``uh``,
+Breaking the loop at a signal (a plant input ``uh``, or any signal one
+block provides and others read) renames that input of every block that
+reads it to ``uh_in``; the transfer from ``uh_in`` to the source's ``uh``,
 negated, is the loop transfer ``L`` (negative feedback: the loop closes
-when ``1 + L = 0``).
+when ``1 + L = 0``). Blocks of your own are linearized as the package's
+are: the diagram is linearized as built.
 """
 
 import control as ct
@@ -117,40 +119,75 @@ def _interconnect(blocks, inputs, outputs, name, dt=0, sign=1.0):
 
 
 def _broken(point, blocks, renames, inputs, outputs, name):
-    """``L``: the loop broken where the plant's inputs are renamed, negative feedback."""
+    """``L``: the loop broken where its blocks' inputs are renamed, negative feedback."""
     blocks = linear_blocks(point) if blocks is None else blocks
-    plant = _by_role(point, blocks, "plant")
-    blocks = [_rebuild(plant, inputs=renames) if b is plant else b for b in blocks]
+    blocks = [_rebuild(b, inputs=renames) if set(renames) & set(b.input_labels) else b
+              for b in blocks]
     return _interconnect(blocks, inputs, outputs, name, sign=-1.0)
 
 
-def loop_transfer(point, at="uh", other="closed", blocks=None):
-    """The loop transfer ``L(s)`` broken at the plant input `at`.
+def _signal_check(blocks, name, signal, allowed=None):
+    """`signal` is an output of one linear block and an input of another; return it."""
+    if not isinstance(signal, str):
+        raise TypeError(f"{name} = {signal!r} is not allowed: must be a signal name")
+    sources = [b.name for b in blocks if signal in b.output_labels]
+    readers = [b.name for b in blocks if signal in b.input_labels]
+    if len(sources) != 1 or not readers:
+        offered = sorted({s for b in blocks for s in b.output_labels}
+                         & {s for b in blocks for s in b.input_labels})
+        raise ValueError(f"{name} = {signal!r} is not allowed: must be a signal that one block "
+                         f"of the loop provides and another reads ({', '.join(offered)})")
+    return signal
+
+
+def loop_transfer(point, at="uh", other="closed", blocks=None, hold=()):
+    """The loop transfer ``L(s)`` broken at the signal `at`.
+
+    Every block that reads `at` reads the new input ``{at}_in`` instead; ``L``
+    is the transfer from ``{at}_in`` to `at`, negated (negative feedback:
+    the loop closes when ``1 + L = 0``).
 
     Parameters
     ----------
     point : LoopPoint
-    at : {'uh', 'ua'}
-        Where to break the loop.
+    at : str, optional
+        Where to break the loop: a plant input ``'uh'`` or ``'ua'`` (the
+        classical loop at the actuator), or any signal that one block
+        provides and another reads (``'qh'``, ``'Tfh'``, ...).
     other : {'closed', 'open'}
-        Whether the other axis' loop stays closed, or is opened too (its
-        plant input held at its operating value).
+        With `at` a voltage: whether the other axis' loop stays closed, or
+        is opened too (its voltage held at its operating value). With any
+        other `at` only ``'closed'`` (use `hold`).
     blocks : list of control.StateSpace, optional
         :func:`linear_blocks` of `point`, if already computed.
+    hold : sequence of str, optional
+        Signals held at their operating values as well (their readers see
+        no perturbation): the other loops opened by name.
 
     Returns
     -------
     control.StateSpace
         SISO, input ``{at}_in``, output ``{at}``; ``1 + L = 0`` closes the
         loop.
+
+    Raises
+    ------
+    ValueError
+        For a signal that no single block provides or that no block reads.
     """
-    if at not in ("uh", "ua"):
-        raise ValueError(f"at = {at!r} is not allowed: must be 'uh' or 'ua'")
+    blocks = linear_blocks(point) if blocks is None else blocks
+    _signal_check(blocks, "at", at)
     if other not in ("closed", "open"):
         raise ValueError(f"other = {other!r} is not allowed: must be 'closed' or 'open'")
-    renames = {at: f"{at}_in"}
-    if other == "open":
-        renames["ua" if at == "uh" else "uh"] = "held"
+    if other == "open" and at not in ("uh", "ua"):
+        raise ValueError(f"other = 'open' is for a loop broken at 'uh' or 'ua' (at = {at!r}): "
+                         "hold the signals of the loops to open with hold=[...]")
+    held = list(hold) + ([{"uh": "ua", "ua": "uh"}[at]] if other == "open" else [])
+    for signal in held:
+        _signal_check(blocks, "hold", signal)
+        if signal == at:
+            raise ValueError(f"hold = {list(hold)!r} holds {at!r}, where the loop is broken")
+    renames = {at: f"{at}_in", **{s: f"{s}_held" for s in held}}
     return _broken(point, blocks, renames, [f"{at}_in"], [at], f"L_{at}_{other}")
 
 

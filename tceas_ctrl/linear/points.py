@@ -130,7 +130,9 @@ def frozen_point(controller="ARSTC", qh=0.1, qa=0.6, wh=0.0, wa=0.0, label=None,
 
     Parameters
     ----------
-    controller : {'ARSTC', 'ARSC', 'ARC'}
+    controller : {'ARSTC', 'ARSC', 'ARC'}, Variant or block
+        One of the paper's controllers, or a block of yours (as for
+        :func:`tceas_ctrl.closed_loop`); the loop is linearized as built.
     qh, qa : float
         Angles, rad.
     wh, wa : float
@@ -145,7 +147,9 @@ def frozen_point(controller="ARSTC", qh=0.1, qa=0.6, wh=0.0, wa=0.0, label=None,
     """
     q, w, ramp = _ramp(qh, qa, wh, wa)
     loop = closed_loop(controller, ramp, **loop_kwargs)
-    label = label or f"{controller} qh={q[0]:g} qa={q[1]:g} wh={w[0]:g} wa={w[1]:g}"
+    which = controller if isinstance(controller, str) else getattr(controller, "name",
+                                                                    loop.name)
+    label = label or f"{which} qh={q[0]:g} qa={q[1]:g} wh={w[0]:g} wa={w[1]:g}"
     return LoopPoint(loop, 0.0, initial_state(loop), label)
 
 
