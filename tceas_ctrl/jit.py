@@ -87,14 +87,21 @@ _compiled = {}
 _lock = threading.RLock()
 
 
+#: Packages whose Python functions numba compiles by its own rules (its overloads of
+#: ``np.clip`` and the like): their functions are left to it.
+NUMBA_KNOWS = frozenset({"numpy", "numba", "scipy", "math", "cmath", "operator"})
+
+
 def compiled_callee(value, caller):
     """Whether `value`, a global that `caller` reads, is compiled with it.
 
-    Functions of tceas-ctrl, and (for a user's kernel) functions of the
-    caller's own module; anything else (numpy, math) numba knows itself.
+    Every plain Python function: tceas-ctrl's kernels, and a user's (see
+    :func:`tceas_ctrl.blocks.user_block`) with the functions they call, in any
+    module; but those of :data:`NUMBA_KNOWS`, which numba has its own forms
+    of.
     """
-    return isinstance(value, types.FunctionType) and (
-        value.__module__.startswith("tceas_ctrl.") or value.__module__ == caller.__module__)
+    return (isinstance(value, types.FunctionType)
+            and (value.__module__ or "").partition(".")[0] not in NUMBA_KNOWS)
 
 
 def jit_function(func):
@@ -110,8 +117,8 @@ def jit_function(func):
     ----------
     func : function
         A module-level kernel of tceas-ctrl, or a user's (see
-        :func:`tceas_ctrl.blocks.user_block`); the functions of its own
-        module that it calls are compiled with it.
+        :func:`tceas_ctrl.blocks.user_block`); the Python functions it
+        calls are compiled with it (:func:`compiled_callee`).
 
     Returns
     -------

@@ -24,8 +24,8 @@ difference quotients); one that numba cannot compile keeps its loop on the
 Python engine under ``engine="auto"``.
 
 numba compiles functions defined at the top level of a module or script
-(not lambdas or functions made inside a function); other functions called
-from them must be in the same module. The parameters reach the functions as
+(not lambdas or functions made inside a function), with the Python
+functions they call (numpy's and math's it knows itself). The parameters reach the functions as
 a named tuple of floats and 1-D float arrays, passed at run time: changing a
 value needs no new compilation.
 """

@@ -57,6 +57,7 @@ def _friction(values):
 def build(spec, values, controller):
     """The loop of one run: a closed loop, or a sampled loop for the digital implementation."""
     from ..blocks.road import road_disturbance
+    from ..controllers import controller_block, is_user_controller
     from ..model.vehicle import VehicleParams
     from ..wiring import closed_loop, sampled_loop
 
@@ -67,13 +68,22 @@ def build(spec, values, controller):
         else VehicleParams()
     road = road_disturbance(values.get("road.class", "E"), seed=int(values.get("road.seed", 0)),
                             plant_params=plant, vehicle_params=vehicle)
+    digital = None if spec.implementation == "continuous" else DigitalParams.from_dict(
+        spec.digital)
+    if is_user_controller(controller):
+        # your controller gets the drawn model (if its function takes it), the true plant
+        # and friction; the gain scale is the paper's controllers' (yours has its own)
+        block = controller_block(controller, controller_model=model, digital=digital)
+        common = dict(plant_params=plant, friction_params=friction)
+        if digital is None:
+            return closed_loop(block, spec.reference, road, **common)
+        return sampled_loop(block, spec.reference, road, digital=digital, **common)
     common = dict(plant_params=plant, friction_params=friction, controller_model=model,
                   controller_friction=FrictionParams())
-    if spec.implementation == "continuous":
+    if digital is None:
         gains = ControllerGains().scaled(spec.gain_scale) if spec.gain_scale != "design" \
             else ControllerGains()
         return closed_loop(controller, spec.reference, road, gains=gains, **common)
-    digital = DigitalParams.from_dict(spec.digital)
     if spec.gain_scale == "design":
         from ..digital.design import design_gain_scale
         scale = design_gain_scale(digital)

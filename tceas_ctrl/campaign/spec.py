@@ -4,7 +4,8 @@ A spec is a JSON or TOML file (or a dict) with these keys, every one
 optional (the defaults are :data:`DEFAULT_SPEC`):
 
 ``draws`` (int >= 1), ``seed`` (int >= 0), ``controllers`` (a list of
-'ARSTC', 'ARSC', 'ARC'), ``reference`` ('positioning' or 'servo'), ``T`` and
+'ARSTC', 'ARSC', 'ARC' and your own as ``"module:function"``, a function
+that returns the controller block: see :mod:`tceas_ctrl.controllers`), ``reference`` ('positioning' or 'servo'), ``T`` and
 ``dt`` (s), ``implementation`` ('continuous' or 'digital'), ``digital`` (the
 fields of :class:`~tceas_ctrl.DigitalParams`, for the digital
 implementation), ``gain_scale`` (a number, or 'design' for the design rule
@@ -34,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._validation import MAX_GRID_POINTS
+from ..controllers import controller_factory, is_user_controller
 from ..params import DigitalParams, PlantParams
 
 __all__ = ["CampaignSpec", "Distribution", "DEFAULT_SPEC", "load_spec", "SpecError"]
@@ -195,10 +197,19 @@ class CampaignSpec:
         seed = _number("seed", merged["seed"], low=0, integer=True)
         controllers = merged["controllers"]
         if (not isinstance(controllers, list) or not controllers
-                or any(c not in _CONTROLLERS for c in controllers)
+                or any(not isinstance(c, str) or (c not in _CONTROLLERS
+                                                  and not is_user_controller(c))
+                       for c in controllers)
                 or len(set(controllers)) != len(controllers)):
             raise SpecError(f"controllers = {controllers!r} is not allowed: must be a list of "
-                            "distinct names among 'ARSTC', 'ARSC', 'ARC'")
+                            "distinct names among 'ARSTC', 'ARSC', 'ARC' and "
+                            "'module:function' (a function that returns a controller block)")
+        for name in controllers:
+            if is_user_controller(name):
+                try:                     # found now, not in every run
+                    controller_factory(name)
+                except ValueError as error:
+                    raise SpecError(str(error)) from None
         if merged["reference"] not in ("positioning", "servo"):
             raise SpecError(f"reference = {merged['reference']!r} is not allowed: must be "
                             "'positioning' or 'servo'")

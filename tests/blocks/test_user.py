@@ -1,7 +1,8 @@
 """Your own blocks: user_block, the role contracts, and every tool on a loop that has them.
 
-The kernels are at the top level of this module, as a reader's would be in
-theirs: numba compiles them with the rest of the loop.
+The PD and computed-torque controllers are in ``tests/user_controllers.py``
+and the other kernels at the top level of this module, as a reader's would
+be in theirs: numba compiles them with the rest of the loop.
 """
 
 import warnings
@@ -14,41 +15,11 @@ import tceas_ctrl as tc
 from tceas_ctrl import jit
 from tceas_ctrl.blocks import (PLANT_STATES, REFERENCE_SIGNALS, ContractError, check_role,
                                params_type, user_block)
-from tceas_ctrl.model.mechanics import dynamics_terms, plant_constants
 from tceas_ctrl.wiring import blocks_by_role
+from user_controllers import PD, make_computed_torque, make_pd, pd_output
 
 needs_numba = pytest.mark.skipif(not jit.available(), reason="numba is not installed")
 
-
-
-def _placed_pd(wn=60.0):
-    """PD gains that place both axes' poles at ``-wn`` (double), from the model at rest."""
-    M11, M22, K11, C11, _, _, C22, G1 = dynamics_terms(0.1, 0.0, 0.0, plant_constants(),
-                                                       tc.backend.SCALAR)
-    K22 = plant_constants().K22
-    return {"kp_h": M11 * wn ** 2 / K11, "kd_h": (2 * wn * M11 - C11) / K11,
-            "kp_a": M22 * wn ** 2 / K22, "kd_a": (2 * wn * M22 - C22) / K22,
-            "g_over_k": G1 / K11}
-
-
-#: A PD with gravity compensation, both axes' poles at -60 rad/s.
-PD = _placed_pd()
-
-
-def pd_output(t, x, u, p, xp):
-    xdh, xda, vdh, vda, adh, ada, qh, qa, wh, wa = u
-    return (p.kp_h * (xdh - qh) + p.kd_h * (vdh - wh) + p.g_over_k,
-            p.kp_a * (xda - qa) + p.kd_a * (vda - wa))
-
-
-def computed_torque_output(t, x, u, p, xp):
-    """Inverse dynamics on the package's own model kernel, with a PD outer loop."""
-    xdh, xda, vdh, vda, adh, ada, qh, qa, wh, wa = u
-    M11, M22, K11, C11, C12, C21, C22, G1 = dynamics_terms(qh, wh, wa, p.plant, xp)
-    vh = adh + p.wn ** 2 * (xdh - qh) + 2.0 * p.wn * (vdh - wh)
-    va = ada + p.wn ** 2 * (xda - qa) + 2.0 * p.wn * (vda - wa)
-    return ((M11 * vh + C11 * wh + C12 * wa + G1) / K11,
-            (M22 * va + C21 * wh + C22 * wa) / p.plant.K22, qh - xdh, qa - xda)
 
 
 def pi_rates(t, x, u, p, xp):
@@ -68,16 +39,7 @@ def branchy_output(t, x, u, p, xp):
     return (0.0, 0.0)
 
 
-def _pd():
-    return user_block(output=pd_output, inputs=REFERENCE_SIGNALS + PLANT_STATES,
-                      outputs=("uh", "ua"), params=PD, role="controller", name="pd")
-
-
-def _computed_torque():
-    return user_block(output=computed_torque_output, inputs=REFERENCE_SIGNALS + PLANT_STATES,
-                      outputs=("uh", "ua", "z1h", "z1a"),
-                      params={"plant": plant_constants(), "wn": 150.0}, role="controller",
-                      name="computed_torque")
+_pd, _computed_torque = make_pd, make_computed_torque
 
 
 def _pid():

@@ -83,6 +83,10 @@ def test_another_spec_in_the_same_directory_is_refused(one_job):
     ({"draws": 0}, r"draws = 0 is not allowed: must be >= 1"),
     ({"draws": 2.5}, r"draws = 2.5 is not allowed: must be a whole number"),
     ({"controllers": ["ARSTC", "PID"]}, r"controllers = \['ARSTC', 'PID'\] is not allowed"),
+    ({"controllers": ["no_such_module:make"]},
+     r"controller = 'no_such_module:make': module 'no_such_module' cannot be imported"),
+    ({"controllers": ["user_controllers:make_nothing"]},
+     r"module 'user_controllers' has no function 'make_nothing'"),
     ({"color": 1}, r"unknown key\(s\) \['color'\]"),
     ({"uncertain": {"plant.mass": {"dist": "fixed", "value": 0.1}}},
      r"uncertain.plant.mass is not a known quantity"),
@@ -135,3 +139,20 @@ def test_the_cli_runs_and_reports_spec_errors(tmp_path, capsys):
     spec.write_text(json.dumps({**SMALL, "draws": -1}))
     assert main(["campaign", str(spec), "--out", str(tmp_path / "d"), "--no-progress"]) == 2
     assert "tceas-ctrl: error: draws = -1" in capsys.readouterr().err
+
+
+def test_a_campaign_runs_your_controller_beside_the_papers(tmp_path):
+    # the tests' directory is on sys.path: "user_controllers:..." is found as a reader's
+    # module would be; the computed torque takes each draw's model error
+    user = "user_controllers:make_computed_torque"
+    spec = CampaignSpec.from_dict({**SMALL, "draws": 2, "controllers": ["ARSTC", user]})
+    run_campaign(spec, tmp_path, jobs=1, progress=False)
+    rows = _table(tmp_path)
+    assert [(r["draw"], r["controller"]) for r in rows] == [
+        (str(d), c) for d in range(2) for c in ("ARSTC", user)]
+    assert all(r["status"] == "ok" for r in rows), [r["cause"] for r in rows]
+    summary = (tmp_path / "summary.md").read_text()
+    assert user in summary
+    # the draw's model reached the controller: two draws, two models, two results
+    mine = [r for r in rows if r["controller"] == user]
+    assert mine[0]["model.ma"] != mine[1]["model.ma"] and mine[0]["Me_a"] != mine[1]["Me_a"]
