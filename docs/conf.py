@@ -109,4 +109,5 @@ def _parameter_tables():
 sys.path.insert(0, str(HERE))
 _reproduction()
 _parameter_tables()
+(HERE / "_generated" / "contracts.rst").write_text(__import__("contract_tables").contracts_rst())
 __import__("engine_walkthrough").write_walkthrough(HERE / "_generated")
