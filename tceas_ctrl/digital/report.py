@@ -82,7 +82,9 @@ def _render_stability(doc, study):
         lin, sim = r["critical_rate_linear_hz"], r["critical_rate_simulated_hz"]
         gap = sim / lin - 1 if math.isfinite(lin) and math.isfinite(sim) else math.nan
         gaps.append(abs(gap))
-        rows.append([r["controller"], r["delay_samples"], lin, sim, f"{100 * gap:+.2f} %"])
+        # an infinite rate (unstable at the bisection's top) has no relative difference
+        rows.append([r["controller"], r["delay_samples"], lin, sim,
+                     f"{100 * gap:+.2f} %" if math.isfinite(gap) else "-"])
     doc.table(["controller", "delay (samples)", "linear (Hz)", "simulated (Hz)",
                "difference"], rows)
     finite = [g for g in gaps if math.isfinite(g)]

@@ -321,17 +321,16 @@ def _valid_sentences(valid):
              f"{_f(1e6 * worst.margins.delay_margin)} us destabilises the "
              f"{'vertical' if worst.break_at == 'uh' else 'horizontal'} axis.")
     alphas = [r.robustness.disk_alpha for r in valid]
-    bandwidths = [r.robustness.bandwidth for r in valid]
-    if np.all(np.isnan(bandwidths)):
-        bandwidths = [math.nan]
+    bandwidths = [b for b in (r.robustness.bandwidth for r in valid) if np.isfinite(b)]
+    band = (f"{_f(min(bandwidths) / (2 * math.pi))} to {_f(max(bandwidths) / (2 * math.pi))} Hz"
+            if bandwidths else "not found on the frequency grid")
     weakest = min(valid, key=lambda r: r.robustness.disk_alpha).robustness
     return [delay, f"The balanced disk margins are alpha = {_f(min(alphas))} to "
             f"{_f(max(alphas))}: every loop tolerates a gain change alone in "
             f"[{_f(weakest.disk_gain[0])}, {_f(weakest.disk_gain[1])}], a phase change alone "
             f"of +-{_f(weakest.disk_phase)} deg, or a joint change inside that disk; Mt is at "
             f"most {_f(max(r.robustness.mt for r in valid))} and the closed-loop bandwidth is "
-            f"{_f(np.nanmin(bandwidths) / (2 * math.pi))} to "
-            f"{_f(np.nanmax(bandwidths) / (2 * math.pi))} Hz."]
+            f"{band}."]
 
 
 def _zoh_sentence(a):

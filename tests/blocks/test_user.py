@@ -323,3 +323,31 @@ def test_responses_plot_and_convert_to_pandas():
     plt.close("all")
     frame = resp.to_pandas()
     assert list(frame["qh"]) == list(resp.outputs[0]) and len(frame) == resp.time.size
+
+
+# --- the digital path ------------------------------------------------------------------
+
+def _digital_pd(digital):
+    return user_block(output=pd_output,
+                      inputs=REFERENCE_SIGNALS + ("qh_meas", "qa_meas", "wh_est", "wa_est"),
+                      outputs=("uh_cmd", "ua_cmd"), params=PD, role="controller", name="pd",
+                      dt=digital.Ts)
+
+
+def test_a_digital_controller_of_yours_runs_in_the_sampled_loop():
+    digital = tc.DigitalParams(rate=5000, encoder_bits=18, speed_estimator="filtered")
+    loop = tc.sampled_loop(_digital_pd(digital), "servo", digital=digital)
+    assert "thetahat[0]" not in loop.digital.output_labels      # no adaptation
+    assert "z1h_meas" not in loop.digital.output_labels         # the PD gives no errors
+    slow = tc.simulate_sampled(loop, T=0.2, dt=2.5e-4, engine="compiled")
+    # the sampled PD follows its continuous twin (5 kHz against poles at -60 rad/s)
+    twin = tc.simulate(tc.closed_loop(_pd(), "servo"), 0.2, dt=2.5e-4)
+    me_sampled, me_twin = tc.tracking_metrics(slow).h.Me, tc.tracking_metrics(twin).h.Me
+    assert me_sampled == pytest.approx(me_twin, rel=0.1)
+    if jit.available():
+        fast = tc.simulate_sampled(loop, T=0.2, dt=2.5e-4, engine="numba")
+        assert fast.solver["engine"] == "numba"
+        assert np.array_equal(fast.states, slow.states)
+    with pytest.raises(ValueError, match=r"^controller block 'pd' is at dt = 0\.0002: the "
+                                         r"digital diagram runs at Ts = 0\.0001 s"):
+        tc.sampled_loop(_digital_pd(digital))
