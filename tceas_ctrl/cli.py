@@ -69,6 +69,22 @@ def _reproduce_parser(sub):
                      help="also run the labelled calibrated scenario (road scaled to the "
                           "paper's table-1 ARSTC Me; needs --T 10)")
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rep.add_argument("--controller", action="append", default=[], metavar="MODULE:FUNCTION",
+                     help="a controller of yours, run beside the paper's three and drawn in "
+                          "the tables, figures and report: a function that returns a "
+                          "controller block (repeatable; MODULE is searched from the current "
+                          "directory first)")
+
+
+def _user_modules_from_here():
+    """Find MODULE of --controller MODULE:FUNCTION in the current directory, as ``python -m`` does.
+
+    The ``tceas-ctrl`` script's own directory is first on ``sys.path``, not
+    the directory it runs in.
+    """
+    import os
+    if os.getcwd() not in sys.path:
+        sys.path.insert(0, os.getcwd())
 
 
 def _reproduce(args, command):
@@ -91,9 +107,12 @@ def _reproduce(args, command):
     from pathlib import Path
 
     from .reproduction import reproduce
+    if args.controller:
+        _user_modules_from_here()
     summary = reproduce(args.out, T=args.T, seed=args.seed, road_class=args.road_class,
                         jobs=args.jobs, calibrated=args.calibrated,
-                        progress=not args.no_progress, command=command)
+                        progress=not args.no_progress, command=command,
+                        controllers=args.controller)
     print(f"wrote {len(summary['files'])} files to {args.out} in {summary['wall']:.1f} s")
     print((Path(args.out) / "table_1.md").read_text())
     return 0
@@ -233,6 +252,7 @@ def _campaign_parser(sub):
 
 def _campaign(args, command):
     from .campaign import load_spec, run_campaign
+    _user_modules_from_here()           # "module:function" controllers of the spec
     spec = load_spec(args.spec, draws=args.draws, T=args.T, seed=args.seed)
     summary = run_campaign(spec, args.out, jobs=args.jobs, scheduler=args.scheduler,
                            progress=not args.no_progress, command=command)

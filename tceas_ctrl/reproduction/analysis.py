@@ -22,7 +22,8 @@ from ..signals.road import RoadProfile
 from .paper import (AXES, CONTROLLERS, FIGURES, PAPER_HORIZON, PAPER_TABLES, REFERENCES,
                     TABLE_RUNS)
 
-__all__ = ["TIE", "BOUNDS_SLACK", "THETA_UNITS", "table_rows", "check_claims", "estimate_bounds",
+__all__ = ["TIE", "BOUNDS_SLACK", "THETA_UNITS", "table_rows", "study_controllers",
+           "user_comparison", "check_claims", "estimate_bounds",
            "PredictionRow", "EstimateRow", "Difference", "ReportNumbers", "analyse_report",
            "critical_rates", "largest_difference", "figure_stem"]
 
@@ -79,7 +80,27 @@ def table_rows(results, number, scenario="road"):
     """
     reference, axis = TABLE_RUNS[number]
     return {c: tuple(results[(scenario, reference, c)].metrics[axis][m] for m in _METRICS)
-            for c in CONTROLLERS}
+            for c in study_controllers(results, scenario)}
+
+
+def study_controllers(results, scenario="road"):
+    """The paper's three controllers, then those of yours in the runs of `scenario`.
+
+    Yours (``reproduce(..., controllers=["module:function"])``) in the order
+    they were run.
+    """
+    yours = [k[2] for k in results if k[0] == scenario and k[2] not in CONTROLLERS]
+    return CONTROLLERS + tuple(dict.fromkeys(yours))
+
+
+def user_comparison(tables):
+    """Your controllers against ARSTC in every table: ``{controller: [(table, Me ratio, ...)]}``.
+
+    Each entry holds ``(table, your Me / ARSTC's, your Ae / ARSTC's, your Se / ARSTC's)``.
+    """
+    yours = [c for c in next(iter(tables.values())) if c not in CONTROLLERS]
+    return {c: [(n, *(tables[n][c][k] / tables[n]["ARSTC"][k] for k in range(3)))
+                for n in tables] for c in yours}
 
 
 def _limit_note(results, scenario, reference):
@@ -401,6 +422,8 @@ class ReportNumbers:
     command_gap_before_switch: float
     figure_stems: dict
     calibration: dict = field(default_factory=dict)
+    #: Your controllers against ARSTC: :func:`user_comparison` of the tables.
+    yours: dict = field(default_factory=dict)
 
 
 def _road_settings(road_class, seed):
@@ -617,4 +640,4 @@ def analyse_report(results, meta, scenario="road", rates=None):
         command_gap_before_switch=_command_gap(results, scenario, switch),
         figure_stems={s: (figure_stem(min(FIGURES), s), figure_stem(max(FIGURES), s))
                       for s in scenarios},
-        calibration=calibration)
+        calibration=calibration, yours=user_comparison(tables))

@@ -31,6 +31,16 @@ _COLORS = {"ARSTC": "tab:red", "ARSC": "tab:blue", "ARC": "tab:green"}
 # ARSTC and ARSC can coincide: draw ARSC dashed on top so both stay visible
 _STYLE = {"ARSTC": dict(lw=1.6, ls="-"), "ARSC": dict(lw=0.9, ls="--"),
           "ARC": dict(lw=0.8, ls="-")}
+# controllers of yours, in the order they were run
+_USER_COLORS = ("tab:purple", "tab:orange", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+
+
+def _drawn(results, scenario, reference):
+    """``[(controller, color, style)]``: the paper's three, then yours present in `results`."""
+    yours = [k[2] for k in results if k[:2] == (scenario, reference) and k[2] not in CONTROLLERS]
+    return ([(c, _COLORS[c], _STYLE[c]) for c in CONTROLLERS]
+            + [(c, _USER_COLORS[i % len(_USER_COLORS)], dict(lw=0.9, ls="-."))
+               for i, c in enumerate(dict.fromkeys(yours))])
 _PREFIXES = ((1.0, ""), (1e-3, "m"), (1e-6, "u"), (1e-9, "n"), (1e-12, "p"), (1e-15, "f"))
 # caption characters per inch of figure width at the captions' 10 pt: wider
 # captions are wrapped, which constrained layout then makes room for
@@ -133,12 +143,12 @@ def _tracking(results, scenario, reference, axis, caption, fig):
 def _errors(results, scenario, reference, axis, caption, fig):
     top, bottom = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1.3]})
     name = f"z1{axis}"
+    drawn = _drawn(results, scenario, reference)
     scale, unit = error_unit(np.concatenate([results[(scenario, reference, c)].signal(name)
-                                             for c in CONTROLLERS]))
-    for controller in CONTROLLERS:
+                                             for c, _, _ in drawn]))
+    for controller, color, style in drawn:
         run = results[(scenario, reference, controller)]
-        top.plot(run.time, scale * run.signal(name), color=_COLORS[controller],
-                 label=controller, **_STYLE[controller])
+        top.plot(run.time, scale * run.signal(name), color=color, label=controller, **style)
     top.set(ylabel=f"tracking error ({unit})")
     _plain(top)
     top.legend()
@@ -176,10 +186,9 @@ def _inputs(results, scenario, reference, axis, caption, fig):
     axes = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1.3, 3, 1.3]})
     for ax, diff_ax, (name, label) in zip(axes[::2], axes[1::2],
                                            (("uh", "vertical"), ("ua", "horizontal"))):
-        for controller in CONTROLLERS:
+        for controller, color, style in _drawn(results, scenario, reference):
             run = results[(scenario, reference, controller)]
-            ax.plot(run.time, run.signal(name), color=_COLORS[controller], label=controller,
-                    **_STYLE[controller])
+            ax.plot(run.time, run.signal(name), color=color, label=controller, **style)
         ax.set_ylabel(f"{name} (V)\n{label}")
         _plain(ax)
         _difference_panel(diff_ax, results, scenario, reference, name, "V")
@@ -268,7 +277,7 @@ def figure_size(number):
     return _KINDS[FIGURES[number][0]][1]
 
 
-def figure_runs(number, scenario="road"):
+def figure_runs(number, scenario="road", controllers=()):
     """The keys ``(scenario, reference, controller)`` of the runs figure `number` draws.
 
     Parameters
@@ -276,6 +285,9 @@ def figure_runs(number, scenario="road"):
     number : int
         The paper's figure, 4-15.
     scenario : str, optional
+    controllers : sequence of str, optional
+        Controllers of yours in the study: the figures that draw every
+        controller draw them too.
 
     Returns
     -------
@@ -290,7 +302,9 @@ def figure_runs(number, scenario="road"):
     """
     _check_figure(number)
     kind, reference, _, _ = FIGURES[number]
-    return tuple((scenario, reference, c) for c in _KINDS[kind][2])
+    every = _KINDS[kind][2] == CONTROLLERS
+    return tuple((scenario, reference, c)
+                 for c in _KINDS[kind][2] + (tuple(controllers) if every else ()))
 
 
 def save_figure(number, results, out_dir, scenario="road", formats=("png", "svg")):

@@ -26,12 +26,12 @@ def write_tables(results, out_dir, scenario="road"):
         with open(out_dir / f"{stem}.csv", "w", newline="") as f:
             writer = csv.writer(f)
             writer.writerow(["Indexes (mrad)", *_METRICS])
-            for c in CONTROLLERS:
+            for c in rows:
                 writer.writerow([c, *(repr(v) for v in rows[c])])
         title = (f"Table {number}. Performance evaluation indicators of the {AXES[axis]} "
                  f"subsystem, {reference} tracking ({scenario}; mrad)")
         md = _md_table(["Indexes (mrad)", *_METRICS],
-                       [[c, *(_g(v) for v in rows[c])] for c in CONTROLLERS])
+                       [[c, *(_g(v) for v in rows[c])] for c in rows])
         (out_dir / f"{stem}.md").write_text(f"{title}\n\n{md}\n")
         written += [f"{stem}.csv", f"{stem}.md"]
     return written
@@ -45,8 +45,12 @@ def write_comparison(results, out_dir, scenario="road"):
                          "paper_mrad", "ratio"])
         for number, (reference, axis) in TABLE_RUNS.items():
             ours = table_rows(results, number, scenario)
-            for c in CONTROLLERS:
+            for c in ours:
                 for k, m in enumerate(_METRICS):
+                    if c not in PAPER_TABLES[number]:          # yours: the paper has none
+                        writer.writerow([number, AXES[axis], reference, c, m,
+                                         f"{ours[c][k]:.4g}", "", ""])
+                        continue
                     paper = PAPER_TABLES[number][c][k]
                     writer.writerow([number, AXES[axis], reference, c, m, f"{ours[c][k]:.4g}",
                                      paper, f"{ours[c][k] / paper:.3g}"])
@@ -137,6 +141,21 @@ def _render_tables(doc, n):
                  f"{n.ideal_share[1]:.2g} times those of the road runs; ARSTC and ARSC differ "
                  f"by at most {100 * n.ideal_gap:.2g} % because the estimates do not move "
                  "(below).")
+
+
+def _render_yours(doc, n):
+    if not n.yours:
+        return
+    doc.heading("Your controllers beside ARSTC")
+    doc.para("The same runs (commands, road, seed, solver) with the controllers given by "
+             "`--controller`; the paper has no values for them. Ratio = yours / ARSTC's, per "
+             "table (below 1: yours tracks better).")
+    for c, rows in n.yours.items():
+        ahead = sum(r[1] < 1.0 - TIE for r in rows)
+        doc.para(f"**{c}**: Me below ARSTC's in {ahead} of {len(rows)} tables.")
+        doc.table(["table", *(f"{m} ratio" for m in _METRICS), "Me (mrad)"],
+                  [[f"Table {number}", *(f"{v:.3g}" for v in r), _g(n.tables[number][c][0])]
+                   for number, *r in rows])
 
 
 def _render_claims(doc, n):
@@ -315,8 +334,8 @@ def render_reproduction_report(numbers):
         ``.markdown()`` is ``report.md``.
     """
     doc = Document()
-    for section in (_render_header, _render_setup, _render_tables, _render_claims,
-                    _render_loop, _render_estimates, _render_figures, _render_summary,
+    for section in (_render_header, _render_setup, _render_tables, _render_yours,
+                    _render_claims, _render_loop, _render_estimates, _render_figures, _render_summary,
                     _render_digital, _render_calibration, _render_files):
         section(doc, numbers)
     return doc

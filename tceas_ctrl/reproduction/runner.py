@@ -5,6 +5,7 @@ from collections import deque
 from concurrent.futures import FIRST_COMPLETED, wait
 
 from .. import __version__
+from ..controllers import controller_block, is_user_controller
 from ..outputs import finish, prepare
 from ..parallel import Progress, available_cores, worker_pool
 from ..simulation import DEFAULT_SOLVER
@@ -17,11 +18,28 @@ from .runs import RunSpec, execute
 __all__ = ["reproduce", "study_specs"]
 
 
-def study_specs(T=10.0, seed=0, road_class="E", scenarios=("road", "ideal"), scale=1.0):
-    """The runs of the study: every controller on every command, per scenario."""
+def study_specs(T=10.0, seed=0, road_class="E", scenarios=("road", "ideal"), scale=1.0,
+                controllers=()):
+    """The runs of the study: every controller (the paper's, then `controllers`) on every
+    command, per scenario."""
     return [RunSpec(c, r, scenario=s, seed=seed, T=T, road_class=road_class,
                     scale=scale if s == "calibrated" else 1.0)
-            for s in scenarios for r in REFERENCES for c in CONTROLLERS]
+            for s in scenarios for r in REFERENCES for c in CONTROLLERS + tuple(controllers)]
+
+
+def _check_controllers(controllers):
+    """Your controllers' names, checked: each found and giving a controller block, once."""
+    if isinstance(controllers, str):
+        controllers = (controllers,)
+    controllers = tuple(controllers)
+    for name in controllers:
+        if not is_user_controller(name):
+            raise ValueError(f"controllers: {name!r} is not allowed: the paper's three always "
+                             "run; add yours as 'module:function'")
+        controller_block(name)           # found, and fits the contract, before any run
+    if len(set(controllers)) != len(controllers):
+        raise ValueError(f"controllers = {list(controllers)!r} name one twice")
+    return controllers
 
 
 def _timed_save_figure(number, results, out_dir, scenario):
@@ -53,6 +71,8 @@ def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
     results, drawn = {}, {}
     scenarios = list(dict.fromkeys(spec.scenario for spec in specs))
     figures = [] if figures_to is None else [(s, n) for s in scenarios for n in FIGURES]
+    extra = tuple(dict.fromkeys(spec.controller for spec in specs
+                                if spec.controller not in CONTROLLERS))
     if pool is None:
         for spec in specs:
             results[spec.key] = execute(spec)
@@ -63,7 +83,7 @@ def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
                 drawn[scenario, number] = _timed_save_figure(number, results, figures_to,
                                                              scenario)
     else:
-        waiting = {f: set(figure_runs(f[1], f[0])) for f in figures}
+        waiting = {f: set(figure_runs(f[1], f[0], extra)) for f in figures}
         queue, running = deque(specs), {}
         while queue or running:
             # keep every worker busy with a run; ready figures were submitted
@@ -85,7 +105,8 @@ def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
                     needed.discard(item.key)
                     if not needed:
                         del waiting[scenario, number]
-                        subset = {k: results[k] for k in figure_runs(number, scenario)}
+                        subset = {k: results[k]
+                                  for k in figure_runs(number, scenario, extra)}
                         running[pool.submit(_timed_save_figure, number, subset, figures_to,
                                             scenario)] = ("figure", (scenario, number))
     timing.setdefault("runs", time.perf_counter() - start)
@@ -100,7 +121,7 @@ def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
 
 
 def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
-              progress=True, command="tceas-ctrl reproduce"):
+              progress=True, command="tceas-ctrl reproduce", controllers=()):
     """Run the study and write figures 4-15 (road and ideal), tables 1-4 and ``report.md``.
 
     Parameters
@@ -123,6 +144,11 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
         Show a progress bar on stderr.
     command : str, optional
         Command line recorded in the report.
+    controllers : sequence of str, optional
+        Controllers of yours, as ``"module:function"`` (a function that
+        returns a controller block, see :mod:`tceas_ctrl.controllers`), run
+        beside the paper's three in every scenario and drawn in the tables,
+        the figures of every controller (6, 7, 10, 13-15) and the report.
 
     Returns
     -------
@@ -138,8 +164,9 @@ def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
         comparison and report) and ``wall``.
     """
     start = time.perf_counter()
+    controllers = _check_controllers(controllers)
     out = prepare(out, command)
-    specs = study_specs(T, seed, road_class)
+    specs = study_specs(T, seed, road_class, controllers=controllers)
     jobs = min(jobs or available_cores(), available_cores(), len(specs))
     specs.sort(key=lambda s: s.scenario != "road")        # the long runs first
     timings = {}

@@ -9,6 +9,7 @@ import time
 from dataclasses import dataclass
 
 from ..blocks.road import road_disturbance
+from ..controllers import controller_block
 from ..execution import RunResult, execute_loop
 from ..wiring import closed_loop
 
@@ -22,7 +23,8 @@ class RunSpec:
     Attributes
     ----------
     controller, reference : str
-        'ARSTC', 'ARSC' or 'ARC'; 'positioning' or 'servo'.
+        'ARSTC', 'ARSC', 'ARC' or yours as ``"module:function"`` (see
+        :mod:`tceas_ctrl.controllers`); 'positioning' or 'servo'.
     scenario : str
         'road' (the ISO 8608 road), 'ideal' (no disturbance) or 'calibrated'
         (the road with every amplitude scaled by `scale`).
@@ -58,7 +60,7 @@ def build_loop(spec):
     elif spec.scenario != "ideal":
         raise ValueError(f"scenario = {spec.scenario!r} is not allowed: must be 'road', "
                          "'ideal' or 'calibrated'")
-    return closed_loop(spec.controller, spec.reference, disturbance)
+    return closed_loop(controller_block(spec.controller), spec.reference, disturbance)
 
 
 def execute(spec):

@@ -168,3 +168,27 @@ def test_calibrated_scenario_is_labelled(tmp_path):
     assert "## Calibrated scenario (one documented scale)" in report
     cal = summary["results"][("calibrated", "positioning", "ARSTC")].metrics["h"]["Me"]
     assert cal == pytest.approx(0.4892, rel=0.02)    # the one fitted number
+
+
+def test_reproduce_runs_your_controller_beside_the_papers(tmp_path):
+    # "user_controllers" is in the tests' directory, on sys.path (as the CLI puts the
+    # current directory)
+    user = "user_controllers:make_pd"
+    summary = reproduce(tmp_path, T=0.2, jobs=1, progress=False, controllers=[user])
+    keys = list(summary["results"])
+    assert ("road", "servo", user) in keys and ("ideal", "positioning", user) in keys
+    table = (tmp_path / "table_1.md").read_text()
+    assert f"| {user} |" in table and "| ARSTC |" in table
+    report = (tmp_path / "report.md").read_text()
+    assert "## Your controllers beside ARSTC" in report and f"**{user}**: Me below" in report
+    with open(tmp_path / "comparison.csv") as f:
+        rows = [line for line in f if user in line]
+    assert len(rows) == 4 * 3                     # four tables, three metrics, no paper value
+    with pytest.raises(ValueError, match=r"controllers: 'ARC' is not allowed"):
+        reproduce(tmp_path / "again", T=0.2, jobs=1, progress=False, controllers=["ARC"])
+
+
+def test_figures_of_every_controller_draw_yours():
+    user = "user_controllers:make_pd"
+    assert figure_runs(6, "road", (user,))[-1] == ("road", "positioning", user)
+    assert figure_runs(4, "road", (user,)) == (("road", "positioning", "ARSTC"),)
