@@ -125,8 +125,10 @@ def _linear_parser(sub):
     lin.add_argument("--config", help="JSON file with any of: controller, gains {k1, k2, k2s}, "
                      "points [[qh, qa, wh, wa], ...], qh_grid, speeds, qa, "
                      "remaining_phase_margin")
-    lin.add_argument("--controller", choices=["ARSTC", "ARSC", "ARC"],
-                     help="controller whose loop is analysed (default ARSTC)")
+    lin.add_argument("--controller", metavar="{ARSTC,ARSC,ARC,MODULE:FUNCTION}",
+                     help="controller whose loop is analysed (default ARSTC), or yours: a "
+                          "function that returns a controller block (MODULE is searched from "
+                          "the current directory first)")
     for name in ("k1", "k2", "k2s"):
         lin.add_argument(f"--{name}", type=float, nargs=2, metavar=("H", "A"),
                          help=f"gain {name} of the vertical and horizontal axis")
@@ -143,6 +145,7 @@ def _linear(args, command):
     from .params import ControllerGains
     if args.config and not os.path.isfile(args.config):
         raise ValueError(f"--config {args.config!r} is not allowed: no such file")
+    _user_modules_from_here()           # a controller of yours, as MODULE:FUNCTION
     cfg = LinearReportConfig.from_file(args.config) if args.config else LinearReportConfig()
     gains = {n: getattr(args, n) for n in ("k1", "k2", "k2s") if getattr(args, n)}
     changes = {"controller": args.controller, "qh_grid": args.qh_grid, "speeds": args.speeds,

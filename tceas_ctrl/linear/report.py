@@ -259,10 +259,19 @@ def render_linear_report(analysis, out=None, command="tceas-ctrl linear-report")
     """
     doc, cfg = Document(out), analysis.config
     doc.heading(f"Linear analysis of the {cfg.controller} loop", 1)
-    doc.para(f"Command: {command}. tceas-ctrl {__version__}. Gains k1 = {cfg.gains.k1}, "
-             f"k2 = {cfg.gains.k2}, k2s = {cfg.gains.k2s}.")
-    for section in (_render_operating_points, _render_margins, _render_robustness,
-                    _render_sampled, _render_crosscheck, _render_friction, _render_figures):
+    if cfg.paper:
+        doc.para(f"Command: {command}. tceas-ctrl {__version__}. Gains k1 = {cfg.gains.k1}, "
+                 f"k2 = {cfg.gains.k2}, k2s = {cfg.gains.k2s}.")
+        sections = (_render_operating_points, _render_margins, _render_robustness,
+                    _render_sampled, _render_crosscheck, _render_friction, _render_figures)
+    else:
+        doc.para(f"Command: {command}. tceas-ctrl {__version__}. The controller is yours "
+                 f"({cfg.controller}), linearized as built with the rest of the loop. Not "
+                 "analysed for it: the exact-cancellation loop (spec section 12) and the "
+                 "sampled loop, which are the paper's law's and its digital form's.")
+        sections = (_render_operating_points, _render_margins, _render_robustness,
+                    _render_friction, _render_figures)
+    for section in sections:
         section(doc, analysis)
     doc.heading("Interpretation")
     doc.items(interpretation(analysis))
@@ -353,6 +362,19 @@ def _zoh_sentence(a):
             + f" the smaller analytic delay margin, {1e6 * dm:.0f} us.")
 
 
+def _table_zoh_sentence(a, valid):
+    """The zero-order-hold rate that the table's loops need (a controller of yours)."""
+    rates = [r.zoh_rate for r in valid if np.isfinite(r.zoh_rate)]
+    if not rates:
+        return ("The zero-order-hold rate is not computed: no loop of the table has the "
+                "margins it is computed from.")
+    worst = max((r for r in valid if np.isfinite(r.zoh_rate)), key=lambda r: r.zoh_rate)
+    return (f"Keeping {a.config.remaining_phase_margin:g} deg of phase margin with a "
+            f"zero-order hold (its delay approximated by half a period) needs at least "
+            f"{worst.zoh_rate / 1e3:.3g} kHz, "
+            f"for the loop broken at {worst.break_at} at point {_point_label(worst.point)}.")
+
+
 def _friction_sentence(a):
     s = a.friction_slopes
     k_min = int(np.argmin(s.min(axis=0)))
@@ -367,10 +389,12 @@ def _friction_sentence(a):
                  f"{a.friction_speeds[k_min]:g} rad/s "
                  f"({'vertical' if axis_min == 0 else 'horizontal'}, the Stribeck region)")
     text += (f". The open-loop plant with friction (qh = {qh0:g}, qa = {qa0:g} rad, both axes "
-             f"at the speed) is {poles}. Beside the damping the loop imposes ((k1 + k2 + k2s) "
-             f"M_ii = {a.loop_damping[0]:.2g} and {a.loop_damping[1]:.2g} N m s/rad) these "
-             "slopes are at most "
-             f"{max(np.abs(s[i]).max() / a.loop_damping[i] for i in (0, 1)):.1e} of it")
+             f"at the speed) is {poles}")
+    if a.loop_damping is not None:
+        text += (f". Beside the damping the loop imposes ((k1 + k2 + k2s) M_ii = "
+                 f"{a.loop_damping[0]:.2g} and {a.loop_damping[1]:.2g} N m s/rad) these slopes "
+                 f"are at most {max(np.abs(s[i]).max() / a.loop_damping[i] for i in (0, 1)):.1e}"
+                 " of it")
     pm = _map_phase_margins(a)[0]
     if pm:          # the speeds' whole effect on the margins, from the map's range
         text += (f"; over the margin map, speeds included, the phase margin spans "
@@ -391,9 +415,12 @@ def interpretation(analysis):
     list of str
     """
     valid = [r for r in analysis.printed_rows() if r.valid]
-    return ([_analytic_clause(analysis) + _range_clause(analysis) + "."]
+    lead = _analytic_clause(analysis) if analysis.config.paper else ""
+    return ([lead + _range_clause(analysis) + "."]
             + (_valid_sentences(valid) if valid else [])
-            + [_zoh_sentence(analysis), _friction_sentence(analysis)])
+            + [_zoh_sentence(analysis) if analysis.config.paper
+               else _table_zoh_sentence(analysis, valid),
+               _friction_sentence(analysis)])
 
 
 def linear_report(out, config=None, command="tceas-ctrl linear-report"):
@@ -430,6 +457,8 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
                                      for k, w in enumerate(analysis.friction_speeds)],
               "margin_map.csv": analysis.margin_map.rows(),
               "sampled_margins.csv": [r.csv_row() for r in analysis.sampled]}
+    # a controller of yours has no sampled rows: no empty table
+    tables = {name: rows for name, rows in tables.items() if rows}
     for name, rows in tables.items():
         _write_csv(out / name, rows)
     (out / "report.md").write_text(doc.markdown())

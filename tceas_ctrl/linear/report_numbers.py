@@ -15,6 +15,7 @@ import control as ct
 import numpy as np
 
 from .._validation import as_vector, check_choice, check_range
+from ..controllers import controller_block, controller_factory, is_user_controller
 from ..laws.tracking import VARIANTS
 from ..model.mechanics import matrices
 from ..params import ControllerGains, DigitalParams
@@ -53,8 +54,12 @@ class LinearReportConfig:
     Attributes
     ----------
     controller : str
-        'ARSTC', 'ARSC' or 'ARC'.
+        'ARSTC', 'ARSC' or 'ARC', or yours as ``"module:function"`` (a
+        function that returns a controller block, see
+        :mod:`tceas_ctrl.controllers`): then the report leaves out what only
+        the paper's law has (the analytic loop, the gains, the sampled loop).
     gains : ControllerGains
+        Of the paper's controller (the paper's for yours).
     points : list of 4-tuples
         ``(qh, qa, wh, wa)`` operating points for the detailed analysis.
     qh_grid : list of float
@@ -77,12 +82,19 @@ class LinearReportConfig:
     remaining_phase_margin: float = 45.0
 
     def __post_init__(self):
-        self.controller = check_choice("controller", self.controller, tuple(VARIANTS))
+        if not is_user_controller(self.controller):
+            self.controller = check_choice("controller", self.controller, tuple(VARIANTS))
+        else:
+            controller_factory(self.controller)         # found now, not after the first point
         if isinstance(self.gains, dict):
             self.gains = ControllerGains.from_dict(self.gains)
         if not isinstance(self.gains, ControllerGains):
             raise TypeError(f"gains = {self.gains!r} is not allowed: must be a "
                             "ControllerGains or a dict of its fields")
+        if not self.paper and self.gains != ControllerGains():
+            raise ValueError(f"gains are given but the controller is {self.controller!r}: "
+                             "gains configure the paper's controllers; set your block's own "
+                             "parameters instead")
         self.points = [as_vector(f"points[{i}]", p, 4) for i, p in enumerate(self.points)]
         if not self.points:
             raise ValueError("points is empty: give at least one (qh, qa, wh, wa)")
@@ -96,6 +108,17 @@ class LinearReportConfig:
         self.qa = check_range("qa", self.qa, unit="rad")
         self.remaining_phase_margin = check_range(
             "remaining_phase_margin", self.remaining_phase_margin, 0.0, 90.0, unit="deg")
+
+    @property
+    def paper(self):
+        """Whether the controller is one of the paper's."""
+        return not is_user_controller(self.controller)
+
+    def loop_arguments(self):
+        """``(controller, keyword arguments)`` for :func:`~tceas_ctrl.linear.frozen_point`."""
+        if self.paper:
+            return self.controller, {"gains": self.gains}
+        return controller_block(self.controller), {}
 
     @classmethod
     def from_file(cls, path):
@@ -200,8 +223,11 @@ class LoopRow:
                 "bandwidth_rad_s": keep(r.bandwidth, robust),
                 "same_as_closed": self.same_as_closed,
                 "difference_to_closed": self.difference, "identical_tolerance": self.tolerance,
-                "analytic_crossover_rad_s": analytic[axis]["crossover"],
-                "analytic_phase_margin_deg": analytic[axis]["phase_margin"]}
+                # NaN for a controller of yours, which has no analytic loop
+                "analytic_crossover_rad_s": analytic[axis]["crossover"] if analytic
+                else math.nan,
+                "analytic_phase_margin_deg": analytic[axis]["phase_margin"] if analytic
+                else math.nan}
 
 
 @dataclass
@@ -237,7 +263,9 @@ class LinearAnalysis:
     loops : list of LoopRow
         Every point, both loop-breaking points, other loop closed and open.
     analytic : dict
-        :func:`~tceas_ctrl.linear.analytic_loop`.
+        :func:`~tceas_ctrl.linear.analytic_loop`. This and the analytic,
+        sampled, critical-rate and damping attributes are computed for the
+        paper's controllers only (None or empty for a controller of yours).
     analytic_margins, analytic_robustness, analytic_zoh_rates : dict
         ``{'h': ..., 'a': ...}`` of the analytic loops (the rates in Hz, NaN
         with a note of the margins).
@@ -269,18 +297,19 @@ class LinearAnalysis:
     config: object
     operating_points: list
     loops: list
-    analytic: dict
-    analytic_margins: dict
-    analytic_robustness: dict
-    analytic_zoh_rates: dict
     friction_speeds: tuple
     friction_slopes: np.ndarray
     plant_poles: dict
     margin_map: object
-    sampled: list
-    continuous_at_rest: dict
-    critical_rates: dict
-    loop_damping: tuple
+    # the paper's controllers only (None, or empty, for yours)
+    analytic: dict = None
+    analytic_margins: dict = None
+    analytic_robustness: dict = None
+    analytic_zoh_rates: dict = None
+    sampled: list = field(default_factory=list)
+    continuous_at_rest: dict = None
+    critical_rates: dict = field(default_factory=dict)
+    loop_damping: tuple = None
     figures: dict = field(default_factory=dict)
 
     def rows(self, at=None, other=None, valid=None):
@@ -385,14 +414,14 @@ def _sampled_row(cfg, rate, delay):
                                             for at in ("uh", "ua")})
 
 
-def _continuous_at_rest(cfg, loops):
+def _continuous_at_rest(cfg, loops, controller, kwargs):
     """The continuous margins beside the sampled rows: the rows' own if that point was analysed."""
     rest = (float(cfg.points[0][0]), float(cfg.points[0][1]), 0.0, 0.0)
     continuous = {at: next((r.margins for r in loops if r.point == rest and r.break_at == at
                             and r.other == "closed"), None) for at in ("uh", "ua")}
     if all(m is not None for m in continuous.values()):
         return continuous
-    point = frozen_point(cfg.controller, *rest, gains=cfg.gains)
+    point = frozen_point(controller, *rest, **kwargs)
     blocks = linear_blocks(point)
     return {at: loop_margins(loop_transfer(point, at, "closed", blocks)) for at in ("uh", "ua")}
 
@@ -401,7 +430,7 @@ def _figures(point, blocks, analytic_systems, plants, angles):
     """What the figures are drawn from, at the first point."""
     loops = {f"L at {at} (other loop closed)": loop_transfer(point, at, "closed", blocks)
              for at in ("uh", "ua")}
-    loops.update({f"analytic L ({axis})": analytic_systems[axis] for axis in "ha"})
+    loops.update({f"analytic L ({axis})": L for axis, L in (analytic_systems or {}).items()})
     speeds = np.logspace(-4, 1, 300)
     return {"loops": loops, "point_label": point.label,
             "mimo": loop_transfer_matrix(point, blocks), "plants": plants,
@@ -430,14 +459,24 @@ def analyse_linear(config=None):
     if not isinstance(cfg, LinearReportConfig):
         raise TypeError(f"config = {cfg!r} is not allowed: must be a LinearReportConfig")
     qh0, qa0 = cfg.points[0][:2]
-    points = [frozen_point(cfg.controller, *p, gains=cfg.gains) for p in cfg.points]
+    controller, kwargs = cfg.loop_arguments()
+    points = [frozen_point(controller, *p, **kwargs) for p in cfg.points]
     blocks = [linear_blocks(point, eps=RESOLUTION_STEPS[0]) for point in points]
     loops = [row for p, point, b in zip(cfg.points, points, blocks)
              for row in _point_rows(cfg, p, point, b)]
+    plants = {w: linear_plant(frozen_point(controller, qh0, qa0, w, w, **kwargs))
+              for w in PLANT_SPEEDS}
+    common = dict(config=cfg, operating_points=[_operating_point(*p) for p in cfg.points],
+                  loops=loops, friction_speeds=tuple(FRICTION_SPEEDS),
+                  friction_slopes=friction_slope(FRICTION_SPEEDS),
+                  plant_poles={w: np.linalg.eigvals(P.A) for w, P in plants.items()},
+                  margin_map=margin_map(controller, cfg.qh_grid, cfg.speeds, cfg.qa, **kwargs))
+    if not cfg.paper:
+        # yours: no analytic loop, no gains, no digital form of the law to sample
+        return LinearAnalysis(**common, figures=_figures(points[0], blocks[0], None, plants,
+                                                         (qh0, qa0)))
     analytic = analytic_loop(cfg.gains, cfg.controller)
     systems, margins, robustness, rates = _analytic_loops(cfg)
-    plants = {w: linear_plant(frozen_point(cfg.controller, qh0, qa0, w, w, gains=cfg.gains))
-              for w in PLANT_SPEEDS}
     critical = {d: critical_sample_rate(cfg.controller, d, qh=qh0, qa=qa0, gains=cfg.gains,
                                         rtol=1e-3) for d in (0, 1)}
     M = matrices([qh0, qa0], [0.0, 0.0])[0]
@@ -445,10 +484,9 @@ def analyse_linear(config=None):
     damping = tuple(float((analytic[ax]["k1"] + analytic[ax]["kz"]) * M[i, i])
                     for i, ax in enumerate("ha"))
     return LinearAnalysis(
-        cfg, [_operating_point(*p) for p in cfg.points], loops, analytic, margins, robustness,
-        rates, tuple(FRICTION_SPEEDS), friction_slope(FRICTION_SPEEDS),
-        {w: np.linalg.eigvals(P.A) for w, P in plants.items()},
-        margin_map(cfg.controller, cfg.qh_grid, cfg.speeds, cfg.qa, gains=cfg.gains),
-        [_sampled_row(cfg, rate, delay) for rate in SAMPLED_RATES for delay in (0, 1)],
-        _continuous_at_rest(cfg, loops), critical, damping,
-        _figures(points[0], blocks[0], systems, plants, (qh0, qa0)))
+        **common, analytic=analytic, analytic_margins=margins, analytic_robustness=robustness,
+        analytic_zoh_rates=rates,
+        sampled=[_sampled_row(cfg, rate, delay) for rate in SAMPLED_RATES for delay in (0, 1)],
+        continuous_at_rest=_continuous_at_rest(cfg, loops, controller, kwargs),
+        critical_rates=critical, loop_damping=damping,
+        figures=_figures(points[0], blocks[0], systems, plants, (qh0, qa0)))

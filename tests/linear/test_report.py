@@ -206,3 +206,31 @@ def test_csv_rows_hold_no_margins_of_unstable_loops():
                      {"uh": [[m]]})
     (only,) = mmap.rows()
     assert math.isnan(only["delay_margin"]) and only["note"] == m.note
+
+
+def test_the_report_of_your_controller_leaves_out_only_the_papers_parts(tmp_path):
+    from tceas_ctrl.linear.report import linear_report
+    from tceas_ctrl.linear.report_numbers import LinearReportConfig
+    from tceas_ctrl.params import ControllerGains
+    cfg = LinearReportConfig(controller="user_controllers:make_pd",
+                             points=[(0.1, 0.6, 0.0, 0.0)], qh_grid=[0.1], speeds=[0.0])
+    summary = linear_report(tmp_path, cfg, command="test")
+    a = summary["analysis"]
+    assert a.analytic is None and a.sampled == [] and a.loop_damping is None
+    assert "sampled_margins.csv" not in summary["files"]
+    rows = summary["margins"]
+    assert len(rows) == 4 and all(math.isnan(r["analytic_crossover_rad_s"]) for r in rows)
+    # the PD's margins, computed as for the paper's loops
+    closed = [r for r in rows if r["other_loop"] == "closed"]
+    assert all(70.0 < r["phase_margin_deg"] < 85.0 for r in closed)
+    report = (tmp_path / "report.md").read_text()
+    assert "The controller is yours (user_controllers:make_pd)" in report
+    assert "Continuous and sampled loop" not in report and "exact-cancellation loop (spec" \
+        in report
+    assert "needs at least" in report and "Gains k1" not in report
+    with pytest.raises(ValueError, match=r"gains are given but the controller is "
+                                         r"'user_controllers:make_pd'"):
+        LinearReportConfig(controller="user_controllers:make_pd",
+                           gains=ControllerGains().scaled(0.5))
+    with pytest.raises(ValueError, match=r"module 'nowhere' cannot be imported"):
+        LinearReportConfig(controller="nowhere:make")
