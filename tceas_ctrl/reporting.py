@@ -157,6 +157,12 @@ class Document:
                          f'src="data:image/png;base64,{encoded}"><figcaption>'
                          f"{html.escape(caption)}</figcaption></figure>")
 
+    def image(self, name, caption):
+        """Show an image file already written beside the report (linked, not embedded)."""
+        self.md += [f"![{caption}]({name})", ""]
+        self.html.append(f'<figure><img alt="{html.escape(caption)}" src="{html.escape(name)}">'
+                         f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+
     def markdown(self):
         """The Markdown text."""
         return "\n".join(self.md).rstrip() + "\n"

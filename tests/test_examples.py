@@ -8,6 +8,8 @@ import sys
 import pytest
 
 EXAMPLES = sorted((pathlib.Path(__file__).parent.parent / "examples").glob("[0-9]*.py"))
+SOLUTIONS = sorted((pathlib.Path(__file__).parent.parent / "examples" / "solutions")
+                   .glob("solutions_*.py"))
 
 
 def test_there_are_eleven_examples():
@@ -66,3 +68,27 @@ def test_block_diagram_example_prints_the_same_at_every_run(tmp_path):
     # the plant feeds the adaptive law: that wire is drawn and tabulated
     assert "plant        -> adaptation   qh wh wa" in outputs[0]
     assert "| qh | plant | adaptation, controller, (loop output) |" in outputs[0]
+
+
+def _exercises(path):
+    """The numbers of the exercises at the end of an example."""
+    text = path.read_text().split("# Exercises\n# ---------\n")[-1]
+    return [int(line[2]) for line in text.splitlines() if line[:5] in ("# 1. ", "# 2. ", "# 3. ")]
+
+
+def test_every_exercise_of_examples_01_to_10_has_a_solution():
+    solved = {p.stem.split("_")[1] for p in SOLUTIONS}
+    assert solved == {f"{n:02d}" for n in range(1, 11)}
+    for path in SOLUTIONS:
+        example = next(p for p in EXAMPLES if p.stem == path.stem[len("solutions_"):])
+        text = path.read_text()
+        for n in _exercises(example):
+            assert f"# Exercise {n}\n# ----------\n" in text, (path.name, n)
+
+
+@pytest.mark.parametrize("path", SOLUTIONS, ids=[p.stem for p in SOLUTIONS])
+def test_solution_runs(path, tmp_path):
+    env = {**os.environ, "MPLBACKEND": "Agg", "TCEAS_CTRL_FAST": "1"}
+    done = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]

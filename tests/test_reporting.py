@@ -39,3 +39,13 @@ def test_document_figures_are_reproducible(tmp_path):
     assert pages[0] == pages[1]
     assert doc.files == ["line.png"]
     assert doc.markdown().startswith("## Title\n")
+
+
+def test_an_image_file_is_shown_in_markdown_and_html():
+    from tceas_ctrl.reporting import Document
+    doc = Document()
+    doc.image("figure_06.png", "Figure 6 <errors>")
+    assert "![Figure 6 <errors>](figure_06.png)" in doc.markdown()
+    page = doc.html_page("t")
+    assert '<img alt="Figure 6 &lt;errors&gt;" src="figure_06.png">' in page
+    assert "<figcaption>Figure 6 &lt;errors&gt;</figcaption>" in page

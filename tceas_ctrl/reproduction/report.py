@@ -316,8 +316,7 @@ def _render_files(doc, n):
     doc.para(f"Figures {figures}, each as PNG and SVG; tables `table_1.csv/.md` ... "
              "`table_4.csv/.md` (road) and `table_N_ideal.*`, `comparison.csv` (ours beside "
              "the paper's), `claims.csv`, `MANIFEST.json`, this report.")
-    stem = figure_stem(6)
-    doc.md += [f"![Figure 6]({stem}.png)", ""]
+    doc.image(f"{figure_stem(6)}.png", "Figure 6")
 
 
 def render_reproduction_report(numbers):
