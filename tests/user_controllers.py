@@ -39,10 +39,15 @@ def computed_torque_output(t, x, u, p, xp):
             (M22 * va + C21 * wh + C22 * wa) / p.plant.K22, qh - xdh, qa - xda)
 
 
-def make_pd():
-    """The PD block."""
-    return user_block(output=pd_output, inputs=REFERENCE_SIGNALS + PLANT_STATES,
-                      outputs=("uh", "ua"), params=PD, role="controller", name="pd")
+def make_pd(digital=None):
+    """The PD block; with `digital`, the same law at its samples (dt = digital.Ts)."""
+    if digital is None:
+        return user_block(output=pd_output, inputs=REFERENCE_SIGNALS + PLANT_STATES,
+                          outputs=("uh", "ua"), params=PD, role="controller", name="pd")
+    return user_block(output=pd_output,
+                      inputs=REFERENCE_SIGNALS + ("qh_meas", "qa_meas", "wh_est", "wa_est"),
+                      outputs=("uh_cmd", "ua_cmd"), params=PD, role="controller", name="pd",
+                      dt=digital.Ts)
 
 
 def make_computed_torque(controller_model=None, wn=150.0):

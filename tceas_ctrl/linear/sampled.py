@@ -35,6 +35,7 @@ import numpy as np
 
 from .._validation import check_range
 from ..blocks import PLANT_STATES
+from ..controllers import controller_block, is_user_controller
 from ..params import DigitalParams, FrictionParams
 from ..wiring import blocks_by_role, sampled_initial_state, sampled_loop
 from .linearize import _interconnect, _rebuild
@@ -78,7 +79,11 @@ def sampled_point(controller="ARSTC", digital=None, qh=0.1, qa=0.6, wh=0.0, wa=0
 
     Parameters
     ----------
-    controller : {'ARSTC', 'ARSC', 'ARC'}
+    controller : {'ARSTC', 'ARSC', 'ARC'}, str or block
+        One of the paper's; yours as ``"module:function"``, a function that
+        takes ``digital`` and returns a discrete-time controller block at
+        ``digital.Ts`` (see :mod:`tceas_ctrl.controllers`; then
+        :func:`critical_sample_rate` can vary the rate); or such a block.
     digital : DigitalParams, optional
         The encoder is taken as exact (no rounding, no noise) whatever it says.
     qh, qa : float
@@ -96,6 +101,8 @@ def sampled_point(controller="ARSTC", digital=None, qh=0.1, qa=0.6, wh=0.0, wa=0
     q, w, ramp = _ramp(qh, qa, wh, wa)
     # the linear analysis takes exact angles: the encoder's rounding has no derivative
     digital = replace(digital or DigitalParams(), encoder_bits=None, encoder_noise=0.0)
+    if is_user_controller(controller):
+        controller = controller_block(controller, digital=digital)
     loop = sampled_loop(controller, ramp, digital=digital, **loop_kwargs)
     theta = None                 # the adaptation, if any, at the true friction
     if blocks_by_role(loop.digital, "adaptation"):
@@ -229,7 +236,9 @@ def critical_sample_rate(controller="ARSTC", delay_samples=0, *, qh=0.1, qa=0.6,
 
     Parameters
     ----------
-    controller : {'ARSTC', 'ARSC', 'ARC'}
+    controller : {'ARSTC', 'ARSC', 'ARC'} or str
+        One of the paper's, or yours as ``"module:function"`` (see
+        :func:`sampled_point`: the function makes the block at each rate).
     delay_samples : int, optional
     qh, qa : float, optional
         Operating angles, rad (at rest).

@@ -351,3 +351,19 @@ def test_a_digital_controller_of_yours_runs_in_the_sampled_loop():
     with pytest.raises(ValueError, match=r"^controller block 'pd' is at dt = 0\.0002: the "
                                          r"digital diagram runs at Ts = 0\.0001 s"):
         tc.sampled_loop(_digital_pd(digital))
+
+
+def test_the_sampled_analysis_takes_your_controller_by_name():
+    user = "user_controllers:make_pd"
+    rate = 10_000.0
+    point = tc.linear.sampled_point(user, tc.DigitalParams(rate=rate), qh=0.1, qa=0.6)
+    sampled = tc.linear.sampled_margins(point, "uh")
+    continuous = tc.linear.loop_margins(tc.linear.loop_transfer(
+        tc.linear.frozen_point(make_pd(), qh=0.1, qa=0.6), "uh"))
+    # the hold and the sampling cost about w_c Ts / 2 of phase at a crossover far below
+    # Nyquist (the PD's is at 20 Hz)
+    lag = np.degrees(continuous.gain_crossover / rate / 2)
+    assert sampled.phase_margin == pytest.approx(continuous.phase_margin - lag, abs=0.1 * lag)
+    critical = tc.linear.critical_sample_rate(user, qh=0.1, qa=0.6, low=10.0, high=1e4,
+                                              rtol=1e-2)
+    assert 10.0 < critical < rate
