@@ -180,8 +180,10 @@ def _digital_parser(sub):
                         help="voltage limit per axis, V (omitted: none)")
     config.add_argument("--gain-scale", type=_positive_float,
                         help="k1, k2 and k2s all multiplied by S (default 1)")
-    config.add_argument("--controller", choices=["ARSTC", "ARSC", "ARC"],
-                        help="one controller (default: all three)")
+    config.add_argument("--controller", metavar="{ARSTC,ARSC,ARC,MODULE:FUNCTION}",
+                        help="one controller (default: all three), or yours: a function of "
+                             "digital that returns the discrete-time controller block (MODULE "
+                             "is searched from the current directory first)")
     config.add_argument("--reference", choices=["positioning", "servo"],
                         help="one command (default: both)")
     config.add_argument("--no-road", action="store_true", help="no road disturbance")
@@ -209,6 +211,8 @@ def _digital(args, command):
 
     from .digital import digital_configuration
     from .params import DigitalParams
+    if args.controller and ":" in args.controller:
+        _user_modules_from_here()
     T = args.T or 10.0
     _check_ms_grid(T, most=MAX_T)
     digital = DigitalParams(

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..blocks.road import road_disturbance
+from ..controllers import controller_block, is_user_controller
 from ..execution import RunResult, execute_loop
 from ..params import ControllerGains, DigitalParams
 from ..simulation import SimulationError
@@ -31,10 +32,12 @@ class DigitalRunSpec:
     Attributes
     ----------
     controller, reference : str
-        'ARSTC', 'ARSC' or 'ARC'; 'positioning' or 'servo'.
+        'ARSTC', 'ARSC', 'ARC', or yours as ``"module:function"`` (a function
+        of ``digital`` that returns the discrete-time block, see
+        :mod:`tceas_ctrl.controllers`); 'positioning' or 'servo'.
     digital : DigitalParams
     gain_scale : float
-        ``k1, k2, k2s`` multiplied by it.
+        ``k1, k2, k2s`` of the paper's controllers multiplied by it.
     road : bool
         The ISO 8608 road (class `road_class`, seed `seed`) or no disturbance.
     T, dt : float
@@ -81,8 +84,13 @@ def execute_digital(spec):
     """
     start = time.perf_counter()
     disturbance = road_disturbance(spec.road_class, seed=spec.seed) if spec.road else None
-    loop = sampled_loop(spec.controller, spec.reference, disturbance, digital=spec.digital,
-                        gains=ControllerGains().scaled(spec.gain_scale))
+    if is_user_controller(spec.controller):
+        # yours: its function makes the block at this rate; the gain scale is the paper's
+        loop = sampled_loop(controller_block(spec.controller, digital=spec.digital),
+                            spec.reference, disturbance, digital=spec.digital)
+    else:
+        loop = sampled_loop(spec.controller, spec.reference, disturbance, digital=spec.digital,
+                            gains=ControllerGains().scaled(spec.gain_scale))
     try:
         result = execute_loop(loop, spec.T, spec.dt, spec, started=start)
     except SimulationError as exc:

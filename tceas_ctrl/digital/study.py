@@ -33,6 +33,7 @@ from dataclasses import dataclass, field, replace
 from .. import __version__
 from ..linear.sampled import (critical_sample_rate, sampled_margins, sampled_point,
                               simulated_critical_rate)
+from ..controllers import controller_block, is_user_controller
 from ..outputs import finish, prepare
 from ..params import ControllerGains
 from ..parallel import Progress, available_cores, run_many, worker_pool
@@ -342,6 +343,10 @@ def digital_configuration(out, digital, controllers=CONTROLLERS, references=REFE
                           jobs=None, progress=True, command="tceas-ctrl digital"):
     """Run one digital configuration for the given controllers and commands.
 
+    `controllers` may name yours as ``"module:function"``: a function of
+    ``digital`` that returns the discrete-time controller block at
+    ``digital.Ts`` (see :mod:`tceas_ctrl.controllers`).
+
     Writes ``metrics.csv`` (:data:`~tceas_ctrl.digital.runs.METRICS_COLUMNS`;
     a failed run has status 'failed', empty metrics, and its cause printed).
 
@@ -351,6 +356,16 @@ def digital_configuration(out, digital, controllers=CONTROLLERS, references=REFE
         ``results`` (``[RunResult]``), ``files``, ``wall`` (s).
     """
     start = time.perf_counter()
+    for name in controllers:
+        if is_user_controller(name):
+            controller_block(name, digital=digital)     # found and fitting, before any run
+            if gain_scale != 1.0:
+                raise ValueError(f"gain_scale = {gain_scale!r} is given with the controller "
+                                 f"{name!r}: it scales the paper's controllers' gains; "
+                                 "set your block's own parameters instead")
+        elif name not in CONTROLLERS:
+            raise ValueError(f"controllers: {name!r} is not allowed: must be one of "
+                             f"{', '.join(CONTROLLERS)} or 'module:function'")
     out = prepare(out, command)
     specs = [DigitalRunSpec(c, r, digital=digital, gain_scale=gain_scale, T=T, seed=seed,
                             road=road, road_class=road_class, study="configuration",

@@ -26,3 +26,20 @@ def test_an_unstable_run_is_recorded_with_its_cause():
     assert "unstable" in result.extra["cause"] or "raised" in result.extra["cause"]
     rows = metrics_rows(result)
     assert all(r["status"] == "failed" and math.isnan(r["Me"]) for r in rows)
+
+
+def test_a_digital_configuration_runs_your_controller(tmp_path):
+    import tceas_ctrl as tc
+    from tceas_ctrl.digital import digital_configuration
+    digital = tc.DigitalParams(rate=10_000.0, encoder_bits=18)
+    summary = digital_configuration(tmp_path, digital, controllers=("ARSC",
+                                                                    "user_controllers:make_pd"),
+                                    references=("positioning",), T=0.2, road=False, jobs=1,
+                                    progress=False)
+    text = (tmp_path / "metrics.csv").read_text()
+    assert text.count("user_controllers:make_pd") == 2            # one row per axis
+    assert all(r.extra["status"] == "ok" for r in summary["results"])
+    import pytest
+    with pytest.raises(ValueError, match=r"gain_scale = 0\.5 is given with the controller"):
+        digital_configuration(tmp_path / "b", digital, controllers=("user_controllers:make_pd",),
+                              gain_scale=0.5, T=0.2, progress=False)
