@@ -141,8 +141,9 @@ def _why_not_compiled(functions):
         module = sys.modules.get(func.__module__)
         if "<locals>" in func.__qualname__ or func.__name__ == "<lambda>" or module is None \
                 or getattr(module, func.__qualname__, None) is not func:
-            return (f"{func.__qualname__} is not defined at the top level of a module (a lambda, "
-                    "or a function made inside another): numba's cached code imports it by name")
+            return (f"{func.__qualname__} cannot be imported by name from its module "
+                    f"{func.__module__!r} (a lambda, a function made inside another, or code "
+                    "run outside a module, e.g. by exec): numba's cached code imports it so")
     return None
 
 

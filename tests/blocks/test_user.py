@@ -114,7 +114,7 @@ def test_a_lambda_runs_in_python_and_says_why_it_is_not_compiled():
                        inputs=("wh", "wa"), outputs=("Tfh", "Tfa"), role="friction",
                        name="viscous")
     assert block.tceas.kernel.jit is None
-    assert "not defined at the top level of a module" in block.tceas.extra["jit_note"]
+    assert "cannot be imported by name from its module" in block.tceas.extra["jit_note"]
     loop = tc.closed_loop("ARSC", friction=block)
     assert tc.simulate(loop, 0.05).solver["engine"] == "compiled"
     if jit.available():
