@@ -6,7 +6,20 @@ from ..model.mechanics import accelerations, plant_constants
 from ..params import PlantParams
 from ._base import PLANT_INPUTS, PLANT_STATES, JitForm, Kernel, make_block
 
-__all__ = ["plant_block", "plant_rates"]
+__all__ = ["plant_block", "plant_rates", "on_reference"]
+
+
+def on_reference(t0, context):
+    """Initial plant state on the loop's reference: ``(x1d(t0), x1d'(t0))``; zeros without one.
+
+    The default initial state of :func:`plant_block`, and of a plant of yours
+    (:func:`~tceas_ctrl.blocks.user_block` with ``role='plant'`` and states
+    ``qh, qa, wh, wa``).
+    """
+    reference = context.get("reference")
+    if reference is None:
+        return [0.0] * 4
+    return list(reference.evaluate(t0)[:4])
 
 
 def plant_rates(t, x, u, c, xp):
@@ -53,14 +66,8 @@ def plant_block(plant_params=None, name="plant"):
     def update(t, x, u):
         return plant_rates(t, x, u, c, SCALAR)
 
-    def initial(t0, context):
-        reference = context.get("reference")
-        if reference is None:
-            return [0.0] * 4
-        return list(reference.evaluate(t0)[:4])
-
     # outputs are the states: no feedthrough
     return make_block(Kernel(update=update, jit=JitForm(update=plant_rates, constants=c)),
                       PLANT_INPUTS, PLANT_STATES, PLANT_STATES, name,
-                      "plant", feedthrough=False, initial_state=initial,
+                      "plant", feedthrough=False, initial_state=on_reference,
                       state_kinds=("angle", "angle", "speed", "speed"), params=params)

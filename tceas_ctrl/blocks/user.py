@@ -25,7 +25,9 @@ Python engine under ``engine="auto"``.
 
 numba compiles functions defined at the top level of a module or script
 (not lambdas or functions made inside a function), with the Python
-functions they call (numpy's and math's it knows itself). The parameters reach the functions as
+functions they call by name (numpy's and math's it knows itself): import a
+kernel you call (``from tceas_ctrl.model.mechanics import dynamics_terms``)
+rather than reaching it through a module (``tc.model.mechanics...``). The parameters reach the functions as
 a named tuple of floats and 1-D float arrays, passed at run time: changing a
 value needs no new compilation.
 """
@@ -38,7 +40,8 @@ from collections import namedtuple
 import numpy as np
 
 from ..backend import ARRAY, SCALAR
-from ._base import ROLES, STATE_KINDS, JitForm, Kernel, make_block
+from ._base import PLANT_STATES, ROLES, STATE_KINDS, JitForm, Kernel, make_block
+from .plant import on_reference
 
 __all__ = ["user_block", "params_type"]
 
@@ -212,11 +215,13 @@ def user_block(update=None, output=None, *, inputs=(), outputs=(), states=(), pa
         :func:`tceas_ctrl.sampled_loop`).
     initial_state : sequence of float or callable, optional
         The default initial state: values, or ``(t0, context) -> values``
-        (see :class:`~tceas_ctrl.blocks.BlockInfo`); zeros if omitted.
+        (see :class:`~tceas_ctrl.blocks.BlockInfo`); zeros if omitted, but
+        for a plant (``role='plant'``, states ``qh, qa, wh, wa``), which
+        starts on the loop's command (:func:`~tceas_ctrl.blocks.plant.on_reference`).
     state_kinds : sequence of str, optional
         The kind of each state for the solver's per-kind absolute
         tolerances (:data:`~tceas_ctrl.blocks.STATE_KINDS`); ``'other'``
-        if omitted.
+        if omitted (angles and speeds for such a plant).
     tolerance_scales : sequence of float, optional
         Factors on those tolerances, one per state (1 if omitted).
 
@@ -299,6 +304,11 @@ def user_block(update=None, output=None, *, inputs=(), outputs=(), states=(), pa
     if output is not None:
         _probe("output", output, len(states), len(inputs), k, len(outputs))
 
+    plant_like = role == "plant" and states == PLANT_STATES
+    if plant_like and initial_state is None:
+        initial_state = on_reference          # a plant starts on the loop's command
+    if plant_like and state_kinds is None:
+        state_kinds = ("angle", "angle", "speed", "speed")
     if initial_state is None or callable(initial_state):
         initial = initial_state
     else:

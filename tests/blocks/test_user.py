@@ -15,6 +15,8 @@ import tceas_ctrl as tc
 from tceas_ctrl import jit
 from tceas_ctrl.blocks import (PLANT_STATES, REFERENCE_SIGNALS, ContractError, check_role,
                                params_type, user_block)
+from tceas_ctrl.blocks.plant import plant_rates
+from tceas_ctrl.model.mechanics import plant_constants
 from tceas_ctrl.wiring import blocks_by_role
 from user_controllers import PD, make_computed_torque, make_pd, pd_output
 
@@ -367,3 +369,22 @@ def test_the_sampled_analysis_takes_your_controller_by_name():
     critical = tc.linear.critical_sample_rate(user, qh=0.1, qa=0.6, low=10.0, high=1e4,
                                               rtol=1e-2)
     assert 10.0 < critical < rate
+
+
+def plant_of_yours(t, x, u, p, xp):
+    """The package's plant kernel, on a mass 20 % above the paper's."""
+    return plant_rates(t, x, u, p.c, xp)
+
+
+def test_a_plant_of_yours_starts_on_the_command_and_compiles():
+    heavy = tc.PlantParams().replace(mh=1.2 * tc.PlantParams().mh)
+    plant = user_block(update=plant_of_yours, inputs=tc.blocks.PLANT_INPUTS,
+                       outputs=PLANT_STATES, states=PLANT_STATES,
+                       params={"c": plant_constants(heavy)}, role="plant",
+                       feedthrough=False)
+    mine = tc.closed_loop("ARSTC", plant=plant)
+    theirs = tc.closed_loop("ARSTC", plant_params=heavy, controller_model=tc.PlantParams())
+    np.testing.assert_allclose(tc.initial_state(mine), tc.initial_state(theirs), rtol=1e-15)
+    assert tc.blocks.block_info(plant).state_kinds == ("angle", "angle", "speed", "speed")
+    a, b = tc.simulate(mine, 0.5), tc.simulate(theirs, 0.5)
+    np.testing.assert_allclose(a.outputs, b.outputs, rtol=0, atol=1e-9)
