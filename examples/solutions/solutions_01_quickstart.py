@@ -29,8 +29,8 @@ T = 1.0 if os.environ.get("TCEAS_CTRL_FAST") else 10.0
 # ``z1' = -k1 z1 + z2`` and ``z2' = -kz z2 + M^-1 (phi theta_hat - Tf)``,
 # with ``kz = k2 + k2s`` for ARSTC and ``kz = k2`` for ARC. The forcing (the
 # friction not yet compensated) moves on the command's time scale of a
-# second, far slower than ``1/k1`` and ``1/kz`` (fractions of a
-# millisecond), so the errors sit on their quasi-static values
+# second, far slower than ``1/k1`` and ``1/kz`` (a millisecond or less
+# with these gains), so the errors sit on their quasi-static values
 # ``z2 = forcing / kz`` and ``z1 = z2 / k1``. If the forcing is the same in
 # both runs, ``Me`` scales as ``1 / kz`` and the ratio ARC / ARSTC is
 # ``(k2 + k2s) / k2``. The forcing is the same only if the estimates are:
@@ -51,7 +51,7 @@ me_arc = tc.tracking_metrics(runs["ARC"]).h.Me
 ratio = me_arc / me_arstc
 print(f"h axis: k2 = {gains.k2[0]:g}, k2s = {gains.k2s[0]:g}, (k2 + k2s) / k2 = {expected:.4f}")
 print(f"h axis: Me(ARC) / Me(ARSTC) = {ratio:.4f}, "
-      f"{100 * (ratio / expected - 1):+.2f} % from (k2 + k2s) / k2")
+      f"{100 * (ratio / expected - 1):+.3f} % from (k2 + k2s) / k2")
 print("within 10 %:", abs(ratio / expected - 1) < 0.10)
 
 expected_a = (gains.k2[1] + gains.k2s[1]) / gains.k2[1]
@@ -62,7 +62,8 @@ theta = tc.FrictionParams().theta
 for name, resp in runs.items():
     estimates = np.array([resp.outputs[f"thetahat[{i}]"] for i in range(6)])
     print(f"{name}: largest |theta_hat| / |theta| over the run: "
-          f"{np.max(np.abs(estimates).max(axis=1) / theta):.3g}")
+          f"{np.max(np.abs(estimates).max(axis=1) / theta):.3g}, "
+          f"largest |z2h| {np.abs(resp.outputs['z2h']).max():.3g} rad/s")
 
 # %% [markdown]
 # Read the printed ratio against ``(k2 + k2s) / k2``: the verdict line says
@@ -70,9 +71,9 @@ for name, resp in runs.items():
 # true amplitudes (the last two lines), both controllers face the same
 # uncompensated friction, and the only difference between the loops is
 # ``kz``, which is why the ratio lands where the quasi-static argument puts
-# it. The estimates move so little because the adaptation rate is
-# proportional to ``z2``, which these high gains keep at micro-radians per
-# second.
+# it. The estimates can move only as fast as the adaptation rate
+# ``Gamma phi^T M^-1 z2`` allows, and ``z2`` (printed) is kept small by the
+# same high gains.
 
 # %% [markdown]
 # Exercise 2
@@ -115,6 +116,8 @@ print(f"z1a at 3 s: {z[~before & ~after][0]:.3g} rad")
 print(f"largest |z1a| in [2.5, 3) s: {np.abs(z[before]).max():.3g} rad")
 print(f"largest |z1a| in (3, 3.5] s: {np.abs(z[after]).max():.3g} rad, at t = {tw[k_peak]:.3f} s")
 print(f"z1a at 3.5 s: {z[-1]:.3g} rad")
+print(f"largest |theta_hat| / |theta| up to 3.5 s: "
+      f"{np.max(np.abs(theta_hat[:, :window[-1] + 1]).max(axis=1) / theta):.3g}")
 print(f"friction torque Tfa at 3 s, at the error's peak, at 3.5 s: "
       f"{out['Tfa'][window][~before & ~after][0]:.3g}, {out['Tfa'][window][k_peak]:.3g}, "
       f"{out['Tfa'][window][-1]:.3g} N m")
@@ -135,20 +138,24 @@ bottom.set(xlabel="time (s)")
 bottom.legend()
 
 # %% [markdown]
-# How to read it. Before 3 s the positioning command has nearly arrived,
-# so the horizontal axis creeps ever more slowly and its friction torque
-# shrinks with its speed; the error shrinks with it. At 3 s the sine starts:
-# the commanded acceleration steps (first line), the speed rises from near
-# zero, and the friction torque is swept through the Stribeck hump and back
-# down towards the Coulomb level (lower panel). The error follows that
-# torque, with the sign of ``-Tfa``, since the estimates compensate almost
-# none of it (exercise 1).
+# How to read it. Before 3 s the positioning command has nearly arrived
+# (``A (1 - exp(-t^2))``), so the horizontal axis creeps ever more slowly,
+# and at low speed its friction torque falls with the speed; compare the
+# largest error in [2.5, 3) s with the error at 3 s. At 3 s the sine starts:
+# the commanded acceleration steps (printed), the speed rises from near
+# zero, and the friction torque is swept up the Stribeck hump and, once the
+# speed has passed the hump, back down towards the Coulomb level (the three
+# printed torques, the lower panel). The quasi-static formula makes the
+# error follow ``phi_a theta_hat - Tfa``; with estimates as small as the
+# printed fraction, that is ``-Tfa`` alone, so the error takes the sign
+# opposite to the motion and its size tracks the friction torque.
 #
-# The step in ``ada`` itself leaves no mark of its own: the controller
-# feeds the commanded acceleration forward through ``alpha1'``, so with the
-# exact model it is cancelled at once. The check is the dashed curve: it is
-# built from friction alone, so if it matches the simulated error (the
-# deviation line), friction explains the whole response to the switch.
+# The dashed curve is built from friction alone. If it matches the
+# simulated error (the deviation line), the step in ``ada`` leaves no mark
+# of its own, as expected: the controller feeds the commanded acceleration
+# forward through ``alpha1'``, so with the exact model the step is
+# cancelled as it happens, and friction explains the whole response to the
+# switch.
 
 # %% [markdown]
 # Exercise 3

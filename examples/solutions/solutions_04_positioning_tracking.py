@@ -120,6 +120,9 @@ e_part = road[0, "ARSTC"].signals["z1h"] - ideal["ARSTC"].signals["z1h"]
 misfit = np.max(np.abs(road_only.outputs["z1h"] - e_part)) / np.max(np.abs(e_part))
 print(f"road run without friction vs road part: largest difference {100 * misfit:.3g} % of "
       "the road part's Me")
+s = road[0, "ARSTC"].signals
+print(f"largest torques in the road run: friction |Tfh| {np.max(np.abs(s['Tfh'])):.3g} N m, "
+      f"road load |dh| {np.max(np.abs(s['dh'])):.3g} N m")
 
 fig, ax = plt.subplots(figsize=(8, 3.5), layout="constrained")
 ax.plot(road[0, "ARSTC"].time, 1e3 * e_part, label="road part")
