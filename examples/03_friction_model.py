@@ -77,10 +77,11 @@ ax.legend()
 # %% [markdown]
 # Exercises
 # ---------
-# 1. Find the speed at which each axis' friction torque peaks
-#    (``v_log[np.argmax(axis_friction_torque(v_log, friction.h))]``) and the
-#    peak's height above ``fc1``. How do they move when you double ``fs2``
-#    with ``friction.h.replace(fs2=220.0)``?
+# 1. Find the speed of each axis' Stribeck hump, the first local maximum of
+#    ``axis_friction_torque(v_log, friction.h)`` (the largest value on
+#    ``v_log`` is at its end, where the viscous term ``fb1 v`` has taken
+#    over), and the hump's height above ``fc1``. How do they move when you
+#    double ``fs2`` with ``friction.h.replace(fs2=220.0)``?
 # 2. Try ``friction.a.replace(fs3=400.0)``: what does ``AxisFriction`` answer,
 #    and why would such a curve contradict the Stribeck dip?
 # 3. Fit the LuGre steady-state parameters ``Tc, Ts, vs, sigma2`` to the tanh

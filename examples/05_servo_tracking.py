@@ -74,8 +74,9 @@ for number in (3, 4):
 # 1. The command's acceleration jumps at the switch (spec section 9: the
 #    command is C1 but not C2). Measure the jump of each axis with
 #    ``np.diff(ad, axis=1)`` around ``t = 3`` on a finer grid than ``t``.
-# 2. Run ``RunSpec(controller, "servo", scenario="ideal", T=T)``: which part of
-#    tables 3 and 4 does the command alone leave?
+# 2. Run ``RunSpec(controller, "servo", scenario="ideal", T=T)`` (no road; the
+#    friction stays): which part of tables 3 and 4 is the road's, which the
+#    friction's, and what does the command alone leave?
 # 3. How large a voltage does the azimuth need? Take
 #    ``np.abs(tc.simulate(tc.closed_loop("ARSTC", "servo"), T=T).outputs["ua"]).max()``
 #    and compare it with a 270 V or a 600 V supply.

@@ -82,5 +82,7 @@ print(f"phase margin at uh over the map: {pm.min():.4f} to {pm.max():.4f} deg")
 #    ``zoh_sample_rate`` asks for scale?
 # 2. Ask ``zoh_sample_rate(m, 30)`` instead of 45 degrees: how much slower may
 #    the controller be sampled if you accept 15 degrees less phase margin?
-# 3. Move the operating point towards the cylinder's end, ``qh=1.2``: does the
-#    margin at ``uh`` change, and why does exact cancellation make it so?
+# 3. Move the operating point up the cylinder's stroke, ``qh=1.2`` and nearer
+#    its end (the range is ``-alpha0 < qh < pi - alpha0``, with ``alpha0 =
+#    tc.PlantParams().alpha0``): does the margin at ``uh`` change, and why does
+#    exact cancellation make it so?

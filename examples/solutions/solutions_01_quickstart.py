@@ -131,11 +131,12 @@ top.plot(tw, predicted, "--", label="quasi-static, from Tfa and theta_hat")
 top.axvline(3.0, color="k", lw=0.8, ls=":")
 top.set(ylabel="z1a (rad)", title="horizontal tracking error around the switch at 3 s")
 top.legend()
-bottom.plot(tw, out["wa"][window], label="wa (rad/s)")
-bottom.plot(tw, out["Tfa"][window] / 1000.0, label="Tfa (kN m)")
+bottom.plot(tw, out["wa"][window])
 bottom.axvline(3.0, color="k", lw=0.8, ls=":")
-bottom.set(xlabel="time (s)")
-bottom.legend()
+bottom.set(xlabel="time (s)", ylabel="wa (rad/s)")
+torque_axis = bottom.twinx()
+torque_axis.plot(tw, out["Tfa"][window], color="C1")
+torque_axis.set_ylabel("Tfa (N m)", color="C1")
 
 # %% [markdown]
 # How to read it. Before 3 s the positioning command has nearly arrived

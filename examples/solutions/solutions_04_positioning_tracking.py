@@ -59,9 +59,11 @@ print(f"largest difference between the controllers' seed-1/seed-0 ratios: {100 *
 
 # %% [markdown]
 # How to read it: the three numbers of a row are statistics of one finite
-# stretch of one random road (``30 km/h * T``), so they move with the seed.
-# ``Me``, a single extreme, usually moves more than the averages ``Ae`` and
-# ``Se``; the shorter the run, the larger the changes. The last line compares
+# stretch of one random road (``30 km/h * T``), so they move with the seed:
+# ``Me`` is a single extreme of the run, ``Ae`` and ``Se`` averages over it,
+# and which of them moves most depends on the stretch. A short run
+# (``TCEAS_CTRL_FAST``) samples only a few metres of road, so expect larger
+# changes there than over the paper's 10 s. The last line compares
 # the controllers: every controller's error is, to first order, the same
 # disturbance divided by its own gains (exercise 3), so if that line is small
 # the road sample rescales all three controllers together and the ranking of
@@ -133,13 +135,16 @@ ax.legend()
 # %% [markdown]
 # How to read it: the printed "friction part / road run" ratio is the share
 # of table 1's worst error that the friction alone would produce; the rest is
-# the road's. The friction is small because its torques are tens of N m
-# against the road's loads, and the loop divides both by the same
-# ``M k1 (k2 + k2s)``; ARSTC cannot remove it, since its estimates hardly
-# move from zero (exercise 3). The command alone leaves an error at the
-# solver's noise level: with the exact model the feed-forward of ``x1d''``
-# cancels the command. If the superposition check is a small percentage, the
-# split of the road run into a road part and a friction part is meaningful.
+# the road's (maxima do not add exactly: the two parts need not peak at the
+# same time). The friction part is small when the friction torque is small
+# against the road's load (the largest of each is printed above): one
+# controller's loop divides both by the same ``M k1 kz`` (exercise 3), which
+# is also why the ratio should come out the same for the three controllers.
+# ARSTC does not remove the friction, since its estimates hardly move from
+# zero (exercise 3). The command alone should leave an error at the solver's
+# noise level: with the exact model the feed-forward of ``x1d''`` cancels the
+# command. If the superposition check is a small percentage, the split of
+# the road run into a road part and a friction part is meaningful.
 
 # %% [markdown]
 # Exercise 3
@@ -161,16 +166,23 @@ for i, axis in enumerate("ha"):
 # Why: with the model known exactly, the law leaves per axis
 # ``z2' = -kz z2 + D`` and ``z1' = -k1 z1 + z2`` with ``kz = k2 + k2s``
 # (ARSTC, ARSC) or ``kz = k2`` (ARC), and ``D = (fc - d - Tf - phi theta_hat)
-# / M`` the lumped disturbance. The road moves the hull at a few hertz, far
-# below ``k1`` and ``kz`` (hundreds of hertz), so the error is quasi-static,
-# ``z1 ~ D / (k1 kz)``, and the ratio of two controllers' errors is the ratio
-# of their ``kz``, for ``Me``, ``Ae`` and ``Se`` alike. It also needs the same
-# ``D`` in both runs: the angles (on which the loads depend) differ only by
-# the tiny errors, and the friction estimates hardly move, so ARC's
-# feed-forward is ARSTC's. The code below checks both premises: how far the
+# / M`` the lumped disturbance. When ``D`` varies far more slowly than the
+# corners ``k1`` and ``kz`` (the code below prints them in hertz, with the
+# highest frequency the road's harmonics reach at this speed), the error is
+# quasi-static, ``z1 ~ D / (k1 kz)``, and the ratio of two controllers'
+# errors is the ratio of their ``kz``, for ``Me``, ``Ae`` and ``Se`` alike.
+# It also needs the same ``D`` in both runs: the angles (on which the loads
+# depend) differ only by the tiny errors, and the friction estimates hardly
+# move, so ARC's feed-forward is ARSTC's. The code below checks both premises: how far the
 # estimates move, and how well ``D / (k1 kz)`` reproduces the error.
 
 # %%
+top = tc.model.VehicleParams().speed * tc.signals.RoadProfile().n_high
+print(f"highest road harmonic at 30 km/h: {top:.3g} Hz")
+for i, axis in enumerate("ha"):
+    print(f"axis {axis}: k1 {gains.k1[i] / (2 * np.pi):.4g} Hz, k2 {gains.k2[i] / (2 * np.pi):.4g} "
+          f"Hz, k2 + k2s {(gains.k2[i] + gains.k2s[i]) / (2 * np.pi):.4g} Hz")
+print("true friction amplitudes (fs1, fc1, fb1 per axis):", tc.FrictionParams().theta)
 c = plant_constants()
 for controller in ("ARSTC", "ARC"):
     run = road[0, controller]
@@ -188,11 +200,11 @@ for controller in ("ARSTC", "ARC"):
         print(f"  axis {axis}: error vs D / (k1 kz): relative RMS difference {100 * misfit:.2g} %")
 
 # %% [markdown]
-# If the estimates' moves are negligible against the friction amplitudes
-# (tens of N m) and the quasi-static prediction matches the error to a few
-# percent, both premises hold, and the ratio can only deviate by the small
-# dynamic part that the quasi-static formula leaves out (larger for ARC,
-# whose ``kz`` is lower, so its lag is longer).
+# If the estimates' moves are negligible against the true friction
+# amplitudes (printed) and the quasi-static prediction matches the error to a
+# few percent, both premises hold, and the ratio can only deviate by the small
+# dynamic part that the quasi-static formula leaves out (the lag of
+# ``1 / ((1 + s/k1) (1 + s/kz))``, longer for ARC, whose ``kz`` is lower).
 
 # %%
 plt.show()
