@@ -124,3 +124,35 @@ def test_digital_bad_values_exit_2(tmp_path, capsys, args, message):
         code = exc.code
     assert code == 2
     assert message in capsys.readouterr().err
+
+
+def test_your_controller_is_found_in_the_directory_the_command_runs_in(tmp_path):
+    # as the tceas-ctrl script runs: its own directory first on sys.path, not the cwd
+    (tmp_path / "bin").mkdir()
+    (tmp_path / "bin" / "tceas_script.py").write_text(
+        "import sys\nfrom tceas_ctrl.cli import main\nsys.exit(main(sys.argv[1:]))\n")
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "mine.py").write_text(
+        "from tceas_ctrl.blocks import REFERENCE_SIGNALS, user_block\n"
+        "def pd(t, x, u, p, xp):\n"
+        "    return (8e4 * (u[0] - u[6]) + 2.6e3 * (u[2] - u[8]) + 42.9,\n"
+        "            2.5e6 * (u[1] - u[7]) + 8.3e4 * (u[3] - u[9]))\n"
+        "def make(digital):\n"
+        "    return user_block(output=pd, inputs=REFERENCE_SIGNALS + ('qh_meas', 'qa_meas',\n"
+        "                      'wh_est', 'wa_est'), outputs=('uh_cmd', 'ua_cmd'),\n"
+        "                      role='controller', name='mine', dt=digital.Ts)\n")
+    done = subprocess.run([sys.executable, str(tmp_path / "bin" / "tceas_script.py"), "digital",
+                           "--out", str(tmp_path / "out"), "--T", "0.05", "--no-road",
+                           "--controller", "mine:make", "--reference", "positioning",
+                           "--no-progress"], cwd=work, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "out" / "metrics.csv").read_text().count("mine:make,positioning") == 2
+    missing = subprocess.run([sys.executable, str(tmp_path / "bin" / "tceas_script.py"),
+                              "digital", "--out", str(tmp_path / "out2"), "--T", "0.05",
+                              "--controller", "nowhere:make", "--no-progress"], cwd=work,
+                             capture_output=True, text=True, timeout=300)
+    assert missing.returncode == 2
+    assert "module 'nowhere' cannot be imported" in missing.stderr
+    assert len(missing.stderr.strip().splitlines()) == 1
