@@ -229,12 +229,12 @@ def _digital(args, command):
         ("positioning", "servo"), gain_scale=args.gain_scale or 1.0, T=T,
         seed=args.seed, road=not args.no_road, jobs=args.jobs,
         progress=not args.no_progress, command=command)
-    failed = [r for r in summary["results"] if r.extra["status"] != "ok"]
-    for r in failed:
-        print(f"{r.spec.controller} {r.spec.reference}: failed: {r.extra['cause']}",
-              file=sys.stderr)
-    print(f"wrote {args.out}/metrics.csv ({len(summary['results'])} runs, {len(failed)} "
-          f"failed) in {summary['wall']:.1f} s")
+    not_ok = [r for r in summary["results"] if r.extra["status"] != "ok"]
+    for r in not_ok:
+        print(f"{r.spec.controller} {r.spec.reference}: {r.extra['status']}: "
+              f"{r.extra['cause']}", file=sys.stderr)
+    print(f"wrote {args.out}/metrics.csv ({len(summary['results'])} runs, {len(not_ok)} not "
+          f"ok) in {summary['wall']:.1f} s")
     print((Path(args.out) / "metrics.csv").read_text())
     return 0
 
@@ -264,7 +264,7 @@ def _campaign(args, command):
     summary = run_campaign(spec, args.out, jobs=args.jobs, scheduler=args.scheduler,
                            progress=not args.no_progress, command=command)
     failed = sum(1 for r in summary["rows"].values() if r["status"] != "ok")
-    print(f"ran {summary['ran']} runs ({len(summary['rows'])} in runs.csv, {failed} failed) "
+    print(f"ran {summary['ran']} runs ({len(summary['rows'])} in runs.csv, {failed} not ok) "
           f"in {summary['wall']:.1f} s; read {args.out}/summary.md")
     return 0
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from .hybrid import simulate_sampled
 from .metrics import tracking_metrics
+from .outcomes import classify_samples, continuous_ok
 from .simulation import simulate
 from .wiring import SampledLoop
 
@@ -31,7 +32,12 @@ class RunResult:
     V), ``uh_variation``, ``ua_variation`` (its total variation per second:
     the chattering) and, for a sampled-data loop (from its samples),
     ``uh_cmd_max``, ``ua_cmd_max`` (commanded) and ``saturated_fraction``
-    (share of the samples with either axis limited); a study may add to it.
+    (share of the samples with either axis limited); and what happened
+    (:func:`tceas_ctrl.outcomes.classify_samples`): ``status`` ('ok',
+    'saturated', 'limit-cycle'), ``cause`` (why, one line) and the numbers
+    it was decided on (``limited_share``, ``tail_limited_share``,
+    ``samples_per_reversal``, ``peak_command_h``, ``peak_command_a``); a
+    study may add to it.
     """
 
     spec: object
@@ -94,8 +100,11 @@ def execute_loop(loop, T, dt, spec=None, started=None):
     # a sampled-data loop's voltages and estimates: at its samples, as held for the plant
     samples = _by_label(resp.sampled.outputs, resp.sampled.output_labels) if sampled else signals
     states = samples if sampled else _by_label(resp.states, resp.state_labels)
+    outcome = (classify_samples(samples) if sampled and "sat_h" in samples
+               else continuous_ok()).to_dict()
+    outcome["cause"] = outcome.pop("reason")
     return RunResult(spec=spec, time=np.asarray(resp.time), signals=signals,
                      states={name: v for name, v in states.items() if "thetahat" in name},
                      metrics=tracking_metrics(resp).to_dict(), solver=dict(resp.solver),
-                     extra=_voltage_statistics(samples, T),
+                     extra={**_voltage_statistics(samples, T), **outcome},
                      wall_time=time.perf_counter() - start)

@@ -86,12 +86,18 @@ def test_digital_one_configuration_writes_metrics(tmp_path, capsys):
                  "--reference", "servo", "--voltage-limit", "300", "900", "--delay-samples",
                  "1", "--T", "0.2", "--no-progress", "--no-road"])
     assert code == 0
-    lines = (tmp_path / "metrics.csv").read_text().splitlines()
-    assert lines[0] == "controller,reference,axis,Me,Ae,Se,umax,saturated_fraction,status"
-    rows = [line.split(",") for line in lines[1:]]
-    assert [(r[0], r[1], r[2], r[-1]) for r in rows] == [("ARC", "servo", "h", "ok"),
-                                                         ("ARC", "servo", "a", "ok")]
-    assert float(rows[0][6]) <= 300.0 and float(rows[1][6]) <= 900.0
+    import csv
+    with open(tmp_path / "metrics.csv", newline="") as f:
+        reader = csv.DictReader(f)
+        rows = list(reader)
+    assert reader.fieldnames == ["controller", "reference", "axis", "Me", "Ae", "Se", "umax",
+                                 "saturated_fraction", "status", "peak_command", "cause"]
+    # 5 kHz with a sample of delay and an observer at these gains: the azimuth's voltage
+    # bangs between its +-900 V limits (its command reaches tens of kV): not ok
+    assert [(r["controller"], r["reference"], r["axis"], r["status"]) for r in rows] == [
+        ("ARC", "servo", "h", "limit-cycle"), ("ARC", "servo", "a", "limit-cycle")]
+    assert float(rows[1]["peak_command"]) > 10 * 900.0
+    assert float(rows[0]["umax"]) <= 300.0 and float(rows[1]["umax"]) <= 900.0
     assert "metrics.csv" in capsys.readouterr().out
 
 
@@ -101,8 +107,8 @@ def test_digital_unstable_configuration_is_reported_not_raised(tmp_path, capsys)
                  "ARSTC", "--reference", "positioning", "--T", "0.5", "--no-progress"])
     assert code == 0
     err = capsys.readouterr().err
-    assert "ARSTC positioning: failed:" in err and "unstable" in err
-    assert ",failed" in (tmp_path / "metrics.csv").read_text()
+    assert "ARSTC positioning: unstable: sampled simulation" in err
+    assert ",unstable," in (tmp_path / "metrics.csv").read_text()
 
 
 @pytest.mark.parametrize("args, message", [

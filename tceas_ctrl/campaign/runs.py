@@ -15,16 +15,26 @@ import numpy as np
 
 from ..params import AxisFriction, ControllerGains, DigitalParams, FrictionParams, PlantParams
 
-__all__ = ["draw_values", "execute_task", "METRIC_COLUMNS", "row_columns"]
+__all__ = ["draw_values", "execute_task", "METRIC_COLUMNS", "OUTCOME_COLUMNS", "row_columns"]
 
 #: Result columns of ``runs.csv`` (mrad; V; s).
 METRIC_COLUMNS = ("Me_h", "Ae_h", "Se_h", "Me_a", "Ae_a", "Se_a", "umax_h", "umax_a")
 
 
+#: What happened in the run (:mod:`tceas_ctrl.outcomes`): the share of samples at the
+#: voltage limit and the peak commanded voltages (NaN for a continuous run).
+OUTCOME_COLUMNS = ("limited_share", "peak_command_h", "peak_command_a")
+
+
 def row_columns(spec):
-    """All columns of ``runs.csv`` for `spec`, in order."""
-    return ("draw", "controller", *spec.quantities, *METRIC_COLUMNS, "wall_s", "status",
-            "cause")
+    """All columns of ``runs.csv`` for `spec`, in order.
+
+    ``status`` is the run's outcome (:data:`tceas_ctrl.outcomes.OUTCOMES`):
+    'ok', 'saturated', 'limit-cycle', 'unstable' (the simulation diverged) or
+    'failed' (the run could not be made); ``cause`` says why.
+    """
+    return ("draw", "controller", *spec.quantities, *METRIC_COLUMNS, *OUTCOME_COLUMNS,
+            "wall_s", "status", "cause")
 
 
 def draw_values(spec):
@@ -97,17 +107,25 @@ def execute_task(task):
     """Run ``(spec, draw index, values, controller)``; return its ``runs.csv`` row (a dict)."""
     from ..execution import execute_loop
 
+    from ..outcomes import failed, unstable
+    from ..simulation import SimulationError
+
     spec, index, values, controller = task
     row = {"draw": index, "controller": controller, **values}
     start = time.perf_counter()
     try:
         result = execute_loop(build(spec, values, controller), spec.T, spec.dt)
     except Exception as exc:   # recorded with its cause; the campaign goes on
-        row.update({c: float("nan") for c in METRIC_COLUMNS})
-        row.update(wall_s=time.perf_counter() - start, status="failed",
-                   cause=f"{type(exc).__name__}: {exc}".replace("\n", " "))
+        outcome = unstable(exc) if isinstance(exc, SimulationError) else failed(exc)
+        row.update({c: float("nan") for c in METRIC_COLUMNS + OUTCOME_COLUMNS})
+        row.update(wall_s=time.perf_counter() - start, status=outcome.status,
+                   cause=(f"{type(exc).__name__}: {exc}".replace("\n", " ")
+                          if outcome.status == "unstable" else outcome.reason))
         return row
+    extra = result.extra
     row.update({f"{m}_{a}": result.metrics[a][m] for a in "ha" for m in ("Me", "Ae", "Se")})
-    row.update(umax_h=result.extra["uh_max"], umax_a=result.extra["ua_max"],
-               wall_s=time.perf_counter() - start, status="ok", cause="")
+    row.update(umax_h=extra["uh_max"], umax_a=extra["ua_max"],
+               **{c: extra.get(c, float("nan")) for c in OUTCOME_COLUMNS},
+               wall_s=time.perf_counter() - start, status=extra["status"],
+               cause=extra["cause"])
     return row

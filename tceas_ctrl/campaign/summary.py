@@ -18,6 +18,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from scipy.stats import rankdata
 
+from ..outcomes import OUTCOMES, SATURATED_SHARE, WITH_METRICS
 from ..reporting import format_number, markdown_table
 from ..reproduction.analysis import TIE
 
@@ -28,7 +29,16 @@ _BOOTSTRAP = 2000
 
 
 def _ok(rows, controller):
-    return {d: r for (d, c), r in rows.items() if c == controller and r["status"] == "ok"}
+    """The runs of `controller` that finished (ok, saturated or in a limit cycle), by draw."""
+    return {d: r for (d, c), r in rows.items()
+            if c == controller and r["status"] in WITH_METRICS}
+
+
+def _statuses(rows, controllers):
+    """``{controller: {status: runs}}`` for the statuses that occur."""
+    return {c: {s: n for s in OUTCOMES
+                if (n := sum(1 for (_, cc), r in rows.items() if cc == c and r["status"] == s))}
+            for c in controllers}
 
 
 def _spearman(x, y):
@@ -45,7 +55,8 @@ def summarize(spec, rows):
     dist = []
     for c in controllers:
         ok = _ok(rows, c)
-        failed = sum(1 for (d, cc), r in rows.items() if cc == c and r["status"] != "ok")
+        failed = sum(1 for (d, cc), r in rows.items()
+                     if cc == c and r["status"] not in WITH_METRICS)
         for m in _METRICS:
             v = np.array([r[m] for r in ok.values()])
             dist.append({"controller": c, "metric": m, "runs": len(v), "failed": failed,
@@ -88,7 +99,7 @@ def summarize(spec, rows):
                             "rho_Ae_h": _spearman(x, [ok[d]["Ae_h"] for d in draws]),
                             "rho_Ae_a": _spearman(x, [ok[d]["Ae_a"] for d in draws])})
     return {"distribution": dist, "paired": paired, "worst": worst,
-            "sensitivity": sensitivity, "lead": lead}
+            "sensitivity": sensitivity, "lead": lead, "statuses": _statuses(rows, controllers)}
 
 
 def _markdown(spec, numbers):
@@ -96,9 +107,20 @@ def _markdown(spec, numbers):
     failed = sum(r["failed"] for r in numbers["distribution"] if r["metric"] == "Me_h")
     lines = ["# Campaign summary", "",
              f"{spec.draws} draws x {len(spec.controllers)} controllers = {n_runs} runs "
-             f"({failed} failed, recorded in `runs.csv` with their cause); "
-             f"{spec.implementation} implementation, {spec.reference} command, "
-             f"T = {spec.T:g} s, seed {spec.seed}. Errors in mrad.", ""]
+             f"({failed} without metrics, unstable or failed, recorded in `runs.csv` with "
+             f"their cause); {spec.implementation} implementation, {spec.reference} command, "
+             f"T = {spec.T:g} s, seed {spec.seed}. Errors in mrad.", "",
+             "What happened in the runs (`tceas_ctrl.outcomes`: ok; saturated, more than "
+             f"{100 * SATURATED_SHARE:g} % of the samples at the voltage limit; limit-cycle, an "
+             "oscillation held by the limit; unstable; failed):", ""]
+    for c, counts in numbers["statuses"].items():
+        lines.append(f"* {c}: " + ", ".join(f"{n} {s}" for s, n in counts.items()))
+    limited = sum(n for counts in numbers["statuses"].values()
+                  for s, n in counts.items() if s in ("saturated", "limit-cycle"))
+    lines += ([""] if not limited else [
+        "", f"The distributions below include the {limited} runs at their limit: their "
+        "errors are those of a loop held by its voltage limit, not of a working "
+        "configuration.", ""])
     if numbers["paired"]:
         lines += ["## Does ARSTC's advantage survive?", ""]
         for p in numbers["paired"]:

@@ -6,6 +6,7 @@ Built without pyplot (the user's backend is left alone); written with
 
 from matplotlib.figure import Figure
 
+from ..outcomes import WITH_METRICS
 from ..reproduction.figures import _COLORS, write_figure
 from ..reproduction.paper import CONTROLLERS, PAPER_TABLES
 
@@ -25,10 +26,16 @@ def _sweep(study, name, xlabel, xscale, title):
                    label="paper's Ae (tables 1-4)")
         for controller in CONTROLLERS:
             rows = [r for r in study.sweeps if r["sweep"] == name
-                    and r["controller"] == controller and r["status"] == "ok"]
+                    and r["controller"] == controller and r["status"] in WITH_METRICS]
             ax.plot([r["value"] for r in rows], [r[f"Ae_{axis}"] for r in rows],
                     marker=_MARKERS[controller], color=_COLORS[controller], lw=1,
                     label=controller)
+        # runs that finished at their limit: errors of no working configuration
+        limited = [r for r in study.sweeps if r["sweep"] == name
+                   and r["status"] in WITH_METRICS and r["status"] != "ok"]
+        ax.plot([r["value"] for r in limited], [r[f"Ae_{axis}"] for r in limited], "x",
+                color="tab:red", ms=9, ls="none", label="at its limit (saturated or "
+                                                         "limit cycle)")
         ax.set(xlabel=xlabel, xscale=xscale, yscale="log", title=_AXES[axis])
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("mean |error| Ae (mrad)")
@@ -66,11 +73,13 @@ def stability_boundary(study):
     ax.plot([], [], "kx", label="critical rate, nonlinear bisection (ARSTC)")
     runs = [r for r in study.sweeps if r["sweep"] in ("rate", "gain_scale")
             and r["controller"] == "ARSTC"]
-    for ok, marker, label in ((True, "o", "run stable"), (False, "X", "run unstable")):
-        chosen = [r for r in runs if (r["status"] == "ok") == ok]
+    for statuses, marker, color, label in (
+            (("ok",), "o", "tab:green", "run ok"),
+            (("saturated", "limit-cycle"), "s", "tab:orange", "run at its limit"),
+            (("unstable",), "X", "tab:red", "run unstable")):
+        chosen = [r for r in runs if r["status"] in statuses]
         ax.plot([r["gain_scale"] for r in chosen], [r["rate_hz"] for r in chosen], marker,
-                color="tab:green" if ok else "tab:red", ls="none", label=f"{label} "
-                f"(delay {study.base.delay_samples})")
+                color=color, ls="none", label=f"{label} (delay {study.base.delay_samples})")
     ax.set(xscale="log", yscale="log", xlabel="gain scale S (k1, k2, k2s times S)",
            ylabel="sample rate (Hz)", title="Stability boundary of the sampled loop")
     ax.grid(True, which="both", alpha=0.3)

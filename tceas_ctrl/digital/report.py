@@ -9,6 +9,7 @@ study does not hold, except ratios and ranges of its values.
 import math
 from pathlib import Path
 
+from ..outcomes import SATURATED_SHARE, WITH_METRICS
 from ..reproduction.paper import AXES, CONTROLLERS, PAPER_TABLES, TABLE_RUNS
 from ..reporting import Document, format_number as _g
 from ..reproduction.analysis import TIE
@@ -41,13 +42,39 @@ def _render_header(doc, study):
              f"(their own wall times add up to {meta['sim_wall_summed']:.0f} s).")
 
 
+def _base_name(study):
+    """'the realistic implementation' only if its runs say so; else 'the base configuration'."""
+    return "the realistic implementation" if study.base_works() else "the base configuration"
+
+
+def _render_base_statuses(doc, study):
+    """What happened in the paper's runs under the base configuration, in numbers."""
+    rows = study.base_statuses()
+    doc.table(["controller", "command", "status", "samples at the limit", "peak command (V)"],
+              [[c, ref, status, f"{100 * share:.1f} %", peak]
+               for c, ref, status, share, peak, _ in rows])
+    limited = [r for r in rows if r[2] != "ok"]
+    if not limited:
+        doc.para("Every run is ok: no voltage at its limit on more than "
+                 f"{100 * SATURATED_SHARE:g} % of the samples, no limit cycle.")
+        return
+    worst = max(limited, key=lambda r: r[3])
+    doc.para(f"{len(limited)} of these {len(rows)} runs are not ok "
+             f"({', '.join(sorted({r[2] for r in limited}))}): this configuration is no working "
+             f"one, and its errors below are those of a loop held by its voltage limit. Worst: "
+             f"{worst[0]}, {worst[1]}: {worst[5]}; peak command {_g(worst[4])} V.")
+
+
 def _render_answer(doc, study):
     answer = study.magnitude_answer()
     pme, pae, ome, oae = (answer[k] for k in ("paper_me", "paper_ae", "ours_me", "ours_ae"))
     doc.heading("Answer")
-    doc.para(f"Under the realistic implementation ({_configuration(study.base, study.base_scale)}"
-             f") our errors in the paper's runs are Me {_g(ome[0])} to {_g(ome[1])} mrad and Ae "
-             f"{_g(oae[0])} to {_g(oae[1])} mrad; the paper prints Me {_g(pme[0])} to "
+    doc.para(f"The paper's runs under {_base_name(study)} "
+             f"({_configuration(study.base, study.base_scale)}; statuses as defined in "
+             "`tceas_ctrl.outcomes`):")
+    _render_base_statuses(doc, study)
+    doc.para(f"Under it our errors in the paper's runs are Me {_g(ome[0])} to {_g(ome[1])} mrad "
+             f"and Ae {_g(oae[0])} to {_g(oae[1])} mrad; the paper prints Me {_g(pme[0])} to "
              f"{_g(pme[1])} mrad and Ae {_g(pae[0])} to {_g(pae[1])} mrad.")
     if oae[1] >= pae[0] and oae[0] <= pae[1]:
         doc.para("Our Ae range overlaps the paper's: this implementation gives errors of the "
@@ -60,10 +87,12 @@ def _render_answer(doc, study):
                  "times the paper's largest.")
     band = answer["in_band"]
     if not band:
-        doc.para("No sweep run has an Ae within the paper's range on both axes.")
+        doc.para("No sweep run is ok (none at its limit) with an Ae within the paper's range "
+                 "on both axes.")
         return
-    doc.para(f"{len(band)} of the {len(study.sweeps)} sweep runs have an Ae within the "
-             f"paper's range ({_g(pae[0])} to {_g(pae[1])} mrad) on both axes:")
+    doc.para(f"{len(band)} of the {len(study.sweeps)} sweep runs are ok (none at its limit) "
+             f"and have an Ae within the paper's range ({_g(pae[0])} to {_g(pae[1])} mrad) on "
+             "both axes:")
     doc.table(["sweep", "value", "controller", "Ae h", "Ae a", "at limit"],
               [[r["sweep"], r["value"], r["controller"], r["Ae_h"], r["Ae_a"],
                 f"{100 * r['saturated_fraction']:.1f} %"] for r in band])
@@ -93,6 +122,17 @@ def _render_stability(doc, study):
                  f"tolerance is {100 * study.meta['stability_rtol']:g} %).")
 
 
+def _fixed_ratio_clause(margins):
+    """What the fs / 10 rule leaves: its phase margins, or that the loop is unstable."""
+    if all(math.isfinite(pm) for pm in margins):
+        return (f"would leave phase margins of {_g(margins[0], 3)} and {_g(margins[1], 3)} "
+                "deg")
+    axes = [name for name, pm in zip(("vertical", "horizontal"), margins)
+            if not math.isfinite(pm)]
+    return ("would leave the sampled loop unstable (no phase margin on the "
+            + " and ".join(axes) + " axis)")
+
+
 def _render_design_rule(doc, study):
     meta, m = study.meta, study.margins
     ratio = study.base.rate / (study.base_scale * study.crossover_hz)
@@ -102,16 +142,15 @@ def _render_design_rule(doc, study):
              f"rule: the largest `S <= 1` at which the linearized sampled loop keeps a phase "
              f"margin of at least {_g(meta['design_phase_margin'])} deg on both axes "
              "(exact in discrete time, bisection on `S`). At the paper's gains the faster "
-             f"axis crosses over at {_g(study.crossover_hz)} Hz. For the realistic "
-             f"configuration the rule gives S = {_g(study.base_scale, 3)}, a crossover of "
+             f"axis crosses over at {_g(study.crossover_hz)} Hz. For the base "
+             f"configuration (`REALISTIC`) the rule gives S = {_g(study.base_scale, 3)}, a crossover of "
              f"`fs / {_g(ratio, 3)}`; its phase margins are "
              f"{_g(m['h']['phase_margin'], 3)} deg (vertical) and "
              f"{_g(m['a']['phase_margin'], 3)} deg (horizontal), its delay margins "
              f"{_g(1e6 * m['h']['delay_margin'], 3)} and "
              f"{_g(1e6 * m['a']['delay_margin'], 3)} us. (The textbook `fs / 10`, gains x"
-             f"{_g(meta['fixed_ratio_scale'], 3)}, would leave phase margins of "
-             f"{_g(meta['fixed_ratio_margins'][0], 3)} and "
-             f"{_g(meta['fixed_ratio_margins'][1], 3)} deg.)")
+             f"{_g(meta['fixed_ratio_scale'], 3)}, "
+             + _fixed_ratio_clause(meta['fixed_ratio_margins']) + ".)")
     rate_rows = sorted({(r["value"], r["gain_scale"]) for r in study.sweeps
                         if r["sweep"] == "rate"})
     doc.para("Gains the rule allows per rate (the rate sweep):")
@@ -127,26 +166,31 @@ def _render_design_rule(doc, study):
 
 
 def _sweep_row(r):
-    if r["status"] != "ok":
-        return [r["value"], r["controller"], "failed", "-", "-", "-", "-"]
-    return [r["value"], r["controller"], r["Ae_h"], r["Ae_a"], max(r["Me_h"], r["Me_a"]),
-            max(r["uh_cmd_max"], r["ua_cmd_max"]), f"{100 * r['saturated_fraction']:.1f} %"]
+    if r["status"] not in WITH_METRICS:
+        return [r["value"], r["controller"], r["status"], "-", "-", "-", "-", "-"]
+    return [r["value"], r["controller"], r["status"], r["Ae_h"], r["Ae_a"],
+            max(r["Me_h"], r["Me_a"]), max(r["uh_cmd_max"], r["ua_cmd_max"]),
+            f"{100 * r['saturated_fraction']:.1f} %"]
 
 
 def _render_sweeps(doc, study):
     doc.heading("Sweeps")
-    doc.para(f"From the realistic configuration, one thing changed at a time; positioning "
+    doc.para(f"From the base configuration (`REALISTIC`), one thing changed at a time; "
+             "positioning "
              f"command on the road, {study.meta['T_sweep']:g} s. Ae per axis (mrad), the "
              "largest commanded voltage (the voltage the controller needs), the share of "
-             "samples at the limit. Failed: the loop went unstable (cause in `sweeps.csv`).")
+             "samples at the limit, and the run's status (`tceas_ctrl.outcomes`: ok, "
+             f"saturated above {100 * SATURATED_SHARE:g} % of the samples at the limit, "
+             "limit-cycle for an oscillation held by the limit, unstable; the cause in "
+             "`sweeps.csv`).")
     for name, title in _SWEEP_TITLES.items():
         doc.heading(title, 3)
-        doc.table(["value", "controller", "Ae h", "Ae a", "max Me", "max |u_cmd| (V)",
+        doc.table(["value", "controller", "status", "Ae h", "Ae a", "max Me", "max |u_cmd| (V)",
                    "at limit"], [_sweep_row(r) for r in study.sweeps if r["sweep"] == name])
 
 
 def _render_tables(doc, study):
-    doc.heading("The paper's tables under the realistic implementation")
+    doc.heading(f"The paper's tables under {_base_name(study)}")
     doc.para(f"Both commands on the road, {study.meta['T_claims']:g} s, "
              f"{_configuration(study.base, study.base_scale)}. Ours beside the paper's (mrad).")
     for number, table in study.tables().items():
@@ -166,7 +210,7 @@ def _render_claims(doc, study):
 
 def _render_not_modelled(doc, study):
     doc.heading("Not modelled")
-    doc.para("The quantities here come from the realistic configuration's choices, which "
+    doc.para("The quantities here come from the base configuration's choices, which "
              "are stated in `tceas_ctrl.digital.design`. Current loops and the amplifier's "
              "bandwidth, encoder interpolation errors, structural modes, backlash and the "
              "co-simulation's multibody effects; the linear analysis takes exact angles and "

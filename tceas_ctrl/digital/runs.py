@@ -14,6 +14,7 @@ import numpy as np
 from ..blocks.road import road_disturbance
 from ..controllers import controller_block, is_user_controller
 from ..execution import RunResult, execute_loop
+from ..outcomes import unstable
 from ..params import ControllerGains, DigitalParams
 from ..simulation import SimulationError
 from ..wiring import sampled_loop
@@ -22,7 +23,7 @@ __all__ = ["DigitalRunSpec", "execute_digital", "metrics_rows", "METRICS_COLUMNS
 
 #: Columns of ``metrics.csv``.
 METRICS_COLUMNS = ("controller", "reference", "axis", "Me", "Ae", "Se", "umax",
-                   "saturated_fraction", "status")
+                   "saturated_fraction", "status", "peak_command", "cause")
 
 
 @dataclass(frozen=True)
@@ -72,15 +73,16 @@ class DigitalRunSpec:
 
 
 def execute_digital(spec):
-    """Simulate one run; a failed (unstable) run is returned with its cause, not raised.
+    """Simulate one run; an unstable run is returned with its cause, not raised.
 
     Returns
     -------
     RunResult
-        ``extra`` holds the voltage statistics of
-        :func:`~tceas_ctrl.execution.execute_loop`, ``status`` ('ok' or
-        'failed') and ``cause``; a failed run has only those two and
-        ``t_failed``.
+        ``extra`` holds the voltage statistics and the outcome of
+        :func:`~tceas_ctrl.execution.execute_loop` (``status`` 'ok',
+        'saturated' or 'limit-cycle', see :mod:`tceas_ctrl.outcomes`, and
+        ``cause``); a run whose simulation diverged has ``status``
+        'unstable', its ``cause`` and ``t_failed``, and no metrics.
     """
     start = time.perf_counter()
     disturbance = road_disturbance(spec.road_class, seed=spec.seed) if spec.road else None
@@ -92,24 +94,26 @@ def execute_digital(spec):
         loop = sampled_loop(spec.controller, spec.reference, disturbance, digital=spec.digital,
                             gains=ControllerGains().scaled(spec.gain_scale))
     try:
-        result = execute_loop(loop, spec.T, spec.dt, spec, started=start)
+        return execute_loop(loop, spec.T, spec.dt, spec, started=start)
     except SimulationError as exc:
+        outcome = unstable(exc).to_dict()
+        outcome["cause"] = outcome.pop("reason")
         return RunResult(spec=spec, time=np.zeros(0), signals={}, states={}, metrics={},
                          solver={}, wall_time=time.perf_counter() - start,
-                         extra={"status": "failed", "cause": str(exc),
-                                "t_failed": exc.t_reached})
-    result.extra.update(status="ok", cause="")
-    return result
+                         extra={**outcome, "t_failed": exc.t_reached})
 
 
 def metrics_rows(result):
     """Rows of ``metrics.csv`` for one result: one per axis.
 
-    A failed run has status 'failed' and empty (NaN) metrics, never numbers.
+    ``status`` is the run's outcome (:mod:`tceas_ctrl.outcomes`), ``cause``
+    why; ``peak_command`` the axis' largest commanded voltage (before the
+    limit). An unstable run has empty (NaN) metrics, never numbers.
     """
     spec, extra, nan = result.spec, result.extra, float("nan")
     return [{"controller": spec.controller, "reference": spec.reference, "axis": axis,
              **{k: result.metrics.get(axis, {}).get(k, nan) for k in ("Me", "Ae", "Se")},
              "umax": extra.get(f"u{axis}_max", nan),
              "saturated_fraction": extra.get("saturated_fraction", nan),
-             "status": extra["status"]} for axis in ("h", "a")]
+             "status": extra["status"], "peak_command": extra.get(f"peak_command_{axis}", nan),
+             "cause": extra.get("cause", "")} for axis in ("h", "a")]

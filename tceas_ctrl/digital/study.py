@@ -103,6 +103,18 @@ class DigitalStudy:
     crossover_hz: float
     meta: dict = field(default_factory=dict)
 
+    def base_statuses(self):
+        """``[(controller, reference, status, limited share, peak command V, cause)]`` of the
+        paper's runs under the base configuration (:mod:`tceas_ctrl.outcomes`)."""
+        return [(key[2], key[1], r.extra["status"], r.extra.get("limited_share", math.nan),
+                 max(r.extra.get("peak_command_h", math.nan),
+                     r.extra.get("peak_command_a", math.nan)), r.extra.get("cause", ""))
+                for key, r in self.realistic.items()]
+
+    def base_works(self):
+        """Whether every paper run under the base configuration is 'ok' (none at its limit)."""
+        return all(s[2] == "ok" for s in self.base_statuses())
+
     def tables(self):
         """Our tables 1-4 under the realistic configuration: ``{n: {controller: (Me, Ae, Se)}}``."""
         return {n: table_rows(self.realistic, n, "digital") for n in PAPER_TABLES}
@@ -261,7 +273,7 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
                                             for scale in SWEEPS["gain_scale"]], pool, jobs)
     by_spec = dict(zip(runs, results))
     realistic = {spec.key: by_spec[spec] for spec in claims}
-    failed = [r for r in realistic.values() if r.extra["status"] != "ok"]
+    failed = [r for r in realistic.values() if r.extra["status"] == "unstable"]
     if failed:
         raise RuntimeError("the realistic configuration is unstable in the paper's runs: "
                            + "; ".join(r.extra["cause"] for r in failed))

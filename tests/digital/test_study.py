@@ -7,6 +7,7 @@ import pytest
 
 from tceas_ctrl.digital import digital_study
 from tceas_ctrl.digital.study import SWEEPS
+from tceas_ctrl.outcomes import OUTCOMES, WITH_METRICS
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +49,8 @@ def test_sweeps_cover_the_plan(study_dir):
     rows = _rows(out / "sweeps.csv")
     assert len(rows) == 3 * sum(len(v) for v in SWEEPS.values())
     for r in rows:
-        if r["status"] == "ok":
+        assert r["status"] in OUTCOMES
+        if r["status"] in WITH_METRICS:
             assert math.isfinite(float(r["Ae_h"])) and float(r["uh_cmd_max"]) > 0
         else:
             assert r["cause"] and r["Ae_h"] in ("", "nan")
