@@ -23,6 +23,7 @@ import tceas_ctrl as tc
 from tceas_ctrl.blocks import road_disturbance
 from tceas_ctrl.digital import REALISTIC, design_gain_scale
 from tceas_ctrl.linear import critical_sample_rate, sampled_margins, sampled_point
+from tceas_ctrl.outcomes import classify_samples
 
 fast = bool(os.environ.get("TCEAS_CTRL_FAST"))
 T = 0.3 if fast else 2.0
@@ -92,7 +93,11 @@ for label, digital in cases.items():
     responses[label] = resp
     m = tc.tracking_metrics(resp)
     u = np.abs(resp.sampled.outputs["ua_cmd"]).max()
-    print(f"{label:34s} Ae h {m.h.Ae:.2e} a {m.a.Ae:.2e} mrad, max |ua_cmd| {u:.3g} V")
+    # what happened: ok, saturated, limit-cycle (tceas_ctrl.outcomes), from the samples
+    outcome = classify_samples({name: resp.sampled.outputs[name]
+                                for name in ("sat_h", "sat_a", "uh", "ua", "uh_cmd", "ua_cmd")})
+    print(f"{label:34s} Ae h {m.h.Ae:.2e} a {m.a.Ae:.2e} mrad, max |ua_cmd| {u:.3g} V, "
+          f"{outcome.status} {outcome.reason}")
 
 # %%
 fig, (ax_e, ax_u) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
@@ -105,9 +110,17 @@ ax_e.legend(fontsize=7)
 fig.tight_layout()
 
 # %% [markdown]
+# Read the status at the end of each line: a run whose commanded voltage is
+# many times its limit and whose applied voltage bangs between the limits is
+# a ``limit-cycle``, however small its error looks; its error is that of a
+# loop held by the limit, not of a working drive. Without a limit there is
+# nothing to be at, so those runs are ``ok`` whatever they command: compare
+# their ``max |ua_cmd|`` with the bus voltage of a drive (hundreds of volts)
+# before you believe their errors.
+#
 # The whole study (every bit count, estimator, rate, gain scale and voltage
-# limit, and the paper's claims under a realistic implementation) is one
-# command: ``tceas-ctrl digital --out results/digital``.
+# limit, and the paper's claims under the base configuration, with every
+# run's status) is one command: ``tceas-ctrl digital --out results/digital``.
 #
 # Exercises
 # ---------
