@@ -138,6 +138,7 @@ def _linear_parser(sub):
                      "rad/s")
     lin.add_argument("--remaining-pm", type=float, help="phase margin a sampled "
                      "implementation must keep, deg (default 45)")
+    lin.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def _linear(args, command):
@@ -154,7 +155,8 @@ def _linear(args, command):
     data.update({k: v for k, v in changes.items() if v is not None})
     data["gains"] = ControllerGains.from_dict({**data["gains"], **gains})
     from .linear.report import linear_report
-    summary = linear_report(args.out, LinearReportConfig(**data), command=command)
+    summary = linear_report(args.out, LinearReportConfig(**data), command=command,
+                            progress=not args.no_progress)
     print(f"wrote {len(summary['files'])} files to {args.out}; open {args.out}/report.html")
     return 0
 

@@ -11,10 +11,13 @@ the paper's magnitudes? (``tceas-ctrl digital``)
   rendering of those results.
 """
 
-from .design import DESIGN_PHASE_MARGIN, REALISTIC, crossover_hz, design_gain_scale, phase_margins
+from .design import (DESIGN_PHASE_MARGIN, REALISTIC, ActuatorDesign, DesignError,
+                     actuator_gain_scale, crossover_hz, design_gain_scale, phase_margins)
 from .runs import DigitalRunSpec, execute_digital, metrics_rows
 from .study import DigitalStudy, digital_configuration, digital_study, run_study
 
-__all__ = ["DESIGN_PHASE_MARGIN", "REALISTIC", "crossover_hz", "design_gain_scale", "phase_margins", "DigitalRunSpec",
+__all__ = ["DESIGN_PHASE_MARGIN", "REALISTIC", "ActuatorDesign", "DesignError",
+           "actuator_gain_scale", "crossover_hz", "design_gain_scale", "phase_margins",
+           "DigitalRunSpec",
            "execute_digital", "metrics_rows", "DigitalStudy", "run_study", "digital_study",
            "digital_configuration"]

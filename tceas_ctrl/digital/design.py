@@ -34,6 +34,7 @@ voltage sweep shows what those buses give.
 """
 
 import math
+from dataclasses import dataclass
 from functools import lru_cache
 
 from .._validation import check_range
@@ -41,7 +42,12 @@ from ..linear.analytic import analytic_loop
 from ..params import ControllerGains, DigitalParams
 
 __all__ = ["DESIGN_PHASE_MARGIN", "REALISTIC", "crossover_hz", "design_gain_scale",
-           "phase_margins"]
+           "phase_margins", "ActuatorDesign", "DesignError", "actuator_gain_scale",
+           "DESIGN_HORIZON"]
+
+#: Horizon of the runs that check a design against the actuator, s: past the servo
+#: command's switch at 3 s, so both of the paper's commands are seen whole in shape.
+DESIGN_HORIZON = 4.0
 
 #: Phase margin the design rule keeps, deg.
 DESIGN_PHASE_MARGIN = 45.0
@@ -119,3 +125,130 @@ def design_gain_scale(digital=None, phase_margin=DESIGN_PHASE_MARGIN, controller
     return _design(digital.rate, digital.delay_samples, digital.speed_estimator,
                    digital.estimator_bandwidth, margin, controller, rtol)
 
+
+
+class DesignError(ValueError):
+    """No gain scale in the searched range gives a working configuration."""
+
+
+@dataclass(frozen=True)
+class ActuatorDesign:
+    """The gains a digital configuration allows, with the voltage limit and the noise in.
+
+    Attributes
+    ----------
+    scale : float
+        The gain scale chosen: the largest that keeps the phase margin and
+        every check run ``ok``.
+    phase_scale : float
+        The phase-margin rule's (:func:`design_gain_scale`), an upper bound.
+    limited_by : str
+        ``'phase margin'`` (the runs are ok at `phase_scale`) or
+        ``'voltage limit'`` (they are not: the scale was lowered).
+    margins : tuple of float
+        Discrete phase margins ``(h, a)`` at `scale`, deg.
+    runs : tuple of dict
+        The check runs at `scale`: ``reference``, ``status``,
+        ``limited_share``, ``peak_command_h``, ``peak_command_a``, ``Me_h``,
+        ``Me_a`` (mrad).
+    T : float
+        Their horizon, s.
+    """
+
+    scale: float
+    phase_scale: float
+    limited_by: str
+    margins: tuple
+    runs: tuple
+    T: float
+
+
+def _check_runs(digital, scale, controller, T, seed, road_class, run_many):
+    from .runs import DigitalRunSpec, execute_digital
+    specs = [DigitalRunSpec(controller, reference, digital=digital, gain_scale=scale, T=T,
+                            seed=seed, road_class=road_class, study="design", value=scale)
+             for reference in ("positioning", "servo")]
+    results = run_many(execute_digital, specs) if run_many else [execute_digital(s)
+                                                                  for s in specs]
+    return tuple({"reference": spec.reference, "status": r.extra["status"],
+                  "limited_share": r.extra.get("limited_share", math.nan),
+                  "peak_command_h": r.extra.get("peak_command_h", math.nan),
+                  "peak_command_a": r.extra.get("peak_command_a", math.nan),
+                  **{f"Me_{a}": r.metrics[a]["Me"] if r.metrics else math.nan for a in "ha"}}
+                 for spec, r in zip(specs, results))
+
+
+def actuator_gain_scale(digital=None, phase_margin=DESIGN_PHASE_MARGIN, controller="ARSTC",
+                        T=DESIGN_HORIZON, seed=0, road_class="E", rtol=0.02, low=1e-3,
+                        run_many=None):
+    """The largest gain scale that keeps the phase margin and the voltage inside its limit.
+
+    The phase-margin rule (:func:`design_gain_scale`) bounds the scale from
+    above; then both of the paper's commands run on the road (horizon `T`)
+    with the encoder, the speed estimator, its noise and the voltage limit
+    of `digital`, and the scale is lowered (bisection, geometric, to `rtol`)
+    until both runs are ``ok`` (:mod:`tceas_ctrl.outcomes`: at the limit on
+    at most 1 % of the samples, no limit cycle). A lower scale keeps more
+    phase margin, so the margin holds on the way down.
+
+    Parameters
+    ----------
+    digital : DigitalParams, optional
+        :data:`REALISTIC` if omitted.
+    phase_margin : float, optional
+        deg.
+    controller : str, optional
+    T : float, optional
+        Horizon of the check runs, s.
+    seed : int, optional
+        Road seed.
+    road_class : str, optional
+    rtol : float, optional
+        Relative tolerance of the bisection.
+    low : float, optional
+        The lowest scale tried.
+    run_many : callable, optional
+        ``run_many(function, specs) -> results``, to run the two check runs
+        of a step in parallel (a study's pool); in turn if omitted.
+
+    Returns
+    -------
+    ActuatorDesign
+
+    Raises
+    ------
+    DesignError
+        If the runs are not ok even at `low`: no gains of this form make the
+        configuration work (the estimator's noise, or the command, needs more
+        voltage than the limit).
+    """
+    digital = REALISTIC if digital is None else digital
+    T = check_range("T", T, 0.0, low_open=True, unit="s")
+    top = design_gain_scale(digital, phase_margin, controller)
+
+    def check(scale):
+        runs = _check_runs(digital, scale, controller, T, seed, road_class, run_many)
+        return all(r["status"] == "ok" for r in runs), runs
+
+    ok, runs = check(top)
+    if ok:
+        return ActuatorDesign(top, top, "phase margin", phase_margins(digital, top, controller),
+                              runs, T)
+    ok_low, runs_low = check(low)
+    if not ok_low:
+        worst = max(runs_low, key=lambda r: r["limited_share"])
+        raise DesignError(
+            f"no gain scale down to {low:g} keeps the {worst['reference']} run ok at "
+            f"{digital.rate:g} Hz with {digital.speed_estimator} speeds and a "
+            f"{digital.voltage_limit} V limit: it is {worst['status']}, "
+            f"{100 * worst['limited_share']:.3g} % of the samples at the limit")
+    lo, hi, best = low, top, runs_low
+    while hi / lo > 1.0 + rtol:
+        mid = math.sqrt(lo * hi)
+        ok, runs = check(mid)
+        if ok:
+            lo, best = mid, runs
+        else:
+            hi = mid
+    return ActuatorDesign(lo, top, "voltage limit", phase_margins(digital, lo, controller),
+                          best, T)

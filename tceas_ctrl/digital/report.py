@@ -133,24 +133,55 @@ def _fixed_ratio_clause(margins):
             + " and ".join(axes) + " axis)")
 
 
+def _render_actuator_design(doc, study):
+    """The phase rule's gains checked against the voltage limit, and the design that keeps it."""
+    design, meta = study.design, study.meta
+    if design is None:
+        doc.para("The actuator: no gain scale makes the base configuration's check runs ok "
+                 f"({meta['design_error']}); the study keeps the phase rule's scale, and its "
+                 "runs below are not those of a working drive.")
+        return
+    runs = design.runs
+    text = (f"The actuator: the gains are then checked on both of the paper's commands on the "
+            f"road ({_g(design.T)} s) with the base's encoder, speed estimator and voltage "
+            f"limit, and lowered until both runs are ok (at the limit on at most "
+            f"{100 * SATURATED_SHARE:g} % of the samples, no limit cycle; "
+            "`tceas_ctrl.digital.actuator_gain_scale`). ")
+    if design.limited_by == "phase margin":
+        text += f"At the phase rule's S = {_g(design.phase_scale, 3)} they are ok already."
+    else:
+        text += (f"At the phase rule's S = {_g(design.phase_scale, 3)} they are not; the "
+                 f"largest S that keeps them ok is {_g(design.scale, 3)}, "
+                 f"{_g(design.phase_scale / design.scale, 3)} times lower: the voltage limit "
+                 "and the noise the speed estimate passes to the voltage set the gains, not "
+                 "the phase margin.")
+    doc.para(text)
+    doc.table(["command", "status", "samples at the limit", "peak command h (V)",
+               "peak command a (V)", "Me h (mrad)", "Me a (mrad)"],
+              [[r["reference"], r["status"], f"{100 * r['limited_share']:.2f} %",
+                r["peak_command_h"], r["peak_command_a"], r["Me_h"], r["Me_a"]] for r in runs])
+
+
 def _render_design_rule(doc, study):
     meta, m = study.meta, study.margins
-    ratio = study.base.rate / (study.base_scale * study.crossover_hz)
+    rule = meta["phase_rule_scale"]
     doc.heading("Design rule")
     doc.para("Scaling `k1, k2, k2s` by `S` scales the loop's crossover by `S`; the "
              "implementation's lag (hold, delay, speed estimate) grows with `w_c Ts`. The "
-             f"rule: the largest `S <= 1` at which the linearized sampled loop keeps a phase "
-             f"margin of at least {_g(meta['design_phase_margin'])} deg on both axes "
+             f"phase rule: the largest `S <= 1` at which the linearized sampled loop keeps a "
+             f"phase margin of at least {_g(meta['design_phase_margin'])} deg on both axes "
              "(exact in discrete time, bisection on `S`). At the paper's gains the faster "
              f"axis crosses over at {_g(study.crossover_hz)} Hz. For the base "
-             f"configuration (`REALISTIC`) the rule gives S = {_g(study.base_scale, 3)}, a crossover of "
-             f"`fs / {_g(ratio, 3)}`; its phase margins are "
+             f"configuration (`REALISTIC`) the phase rule gives S = {_g(rule, 3)}, a crossover "
+             f"of `fs / {_g(study.base.rate / (rule * study.crossover_hz), 3)}`. (The textbook "
+             f"`fs / 10`, gains x{_g(meta['fixed_ratio_scale'], 3)}, "
+             + _fixed_ratio_clause(meta['fixed_ratio_margins']) + ".)")
+    _render_actuator_design(doc, study)
+    doc.para(f"At the base's S = {_g(study.base_scale, 3)} the linear loop's phase margins are "
              f"{_g(m['h']['phase_margin'], 3)} deg (vertical) and "
              f"{_g(m['a']['phase_margin'], 3)} deg (horizontal), its delay margins "
              f"{_g(1e6 * m['h']['delay_margin'], 3)} and "
-             f"{_g(1e6 * m['a']['delay_margin'], 3)} us. (The textbook `fs / 10`, gains x"
-             f"{_g(meta['fixed_ratio_scale'], 3)}, "
-             + _fixed_ratio_clause(meta['fixed_ratio_margins']) + ".)")
+             f"{_g(1e6 * m['a']['delay_margin'], 3)} us.")
     rate_rows = sorted({(r["value"], r["gain_scale"]) for r in study.sweeps
                         if r["sweep"] == "rate"})
     doc.para("Gains the rule allows per rate (the rate sweep):")

@@ -39,8 +39,8 @@ from ..params import ControllerGains
 from ..parallel import Progress, available_cores, run_many, worker_pool
 from ..reproduction.paper import CONTROLLERS, PAPER_TABLES, REFERENCES
 from ..reproduction.analysis import check_claims, table_rows
-from .design import (DESIGN_PHASE_MARGIN, REALISTIC, crossover_hz, design_gain_scale,
-                     phase_margins)
+from .design import (DESIGN_HORIZON, DESIGN_PHASE_MARGIN, REALISTIC, DesignError,
+                     actuator_gain_scale, crossover_hz, design_gain_scale, phase_margins)
 from .runs import METRICS_COLUMNS, DigitalRunSpec, execute_digital, metrics_rows
 
 __all__ = ["DigitalStudy", "study_plan", "run_study", "digital_study", "digital_configuration",
@@ -70,7 +70,11 @@ class DigitalStudy:
     base : DigitalParams
         The realistic configuration.
     base_scale : float
-        Its gain scale (the design rule at its rate).
+        Its gain scale: the actuator-aware design's
+        (:func:`~tceas_ctrl.digital.actuator_gain_scale`), or the phase
+        rule's when no scale makes the configuration work.
+    design : ActuatorDesign or None
+        That design (None when none works; ``meta['design_error']`` says why).
     stability : list of dict
         Rows of ``stability.csv``.
     sweeps : list of dict
@@ -101,6 +105,7 @@ class DigitalStudy:
     margins: dict
     boundary: list
     crossover_hz: float
+    design: object = None
     meta: dict = field(default_factory=dict)
 
     def base_statuses(self):
@@ -149,15 +154,18 @@ def _design_scale(digital):
 
 
 def study_plan(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E",
-               scales=None):
+               scales=None, base_scale=None):
     """The runs of the sweeps and of the claims.
 
     Parameters
     ----------
     scales : dict, optional
-        ``{rate: gain scale}`` of the design rule for the base and the swept
-        rates, if already computed (:func:`run_study` computes them in its
-        worker pool).
+        ``{rate: gain scale}`` of the phase-margin design rule for the base
+        and the swept rates, if already computed (:func:`run_study` computes
+        them in its worker pool). The rate sweep takes them.
+    base_scale : float, optional
+        The base configuration's gain scale (the paper's runs and the other
+        sweeps); the phase rule's at its rate if omitted.
 
     Returns
     -------
@@ -171,7 +179,7 @@ def study_plan(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E
             scales[digital.rate] = design_gain_scale(digital)
         return scales[digital.rate]
 
-    scale = design(base)
+    scale = design(base) if base_scale is None else base_scale
     common = {"reference": "positioning", "T": T_sweep, "seed": seed, "road_class": road_class}
     sweeps = []
     for name, values in SWEEPS.items():
@@ -223,7 +231,7 @@ def _sweep_row(name, value, result):
 
 
 def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=None,
-              progress=True, stability_rtol=0.01):
+              progress=True, stability_rtol=0.01, T_design=None):
     """Run the whole study and return its numbers.
 
     Parameters
@@ -243,6 +251,12 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
         Progress bar on stderr.
     stability_rtol : float, optional
         Relative tolerance of the simulated critical rate's bisection.
+    T_design : float, optional
+        Horizon of the runs that check the base's gains against its voltage
+        limit (:func:`~tceas_ctrl.digital.actuator_gain_scale`), s; the
+        sweeps' if omitted, so that the base configuration's sweep runs are
+        judged on the horizon its gains were checked on (the share of samples
+        at the limit of a start-up transient falls with the run's length).
 
     Returns
     -------
@@ -260,7 +274,17 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
     with worker_pool(jobs) as pool:
         scales = dict(run_many(_design_scale, designs, pool, jobs, bar,
                                label=lambda d: f"design rule {d.rate:g} Hz"))
-        sweeps, claims = study_plan(base, T_sweep, T_claims, seed, road_class, scales)
+        # the base's gains: the phase rule's, lowered until its voltage stays inside the limit
+        try:
+            design = actuator_gain_scale(
+                base, seed=seed, road_class=road_class,
+                T=T_sweep if T_design is None else T_design,
+                run_many=lambda f, specs: run_many(f, specs, pool, jobs))
+            base_scale, design_error = design.scale, ""
+        except DesignError as error:
+            design, base_scale, design_error = None, scales[base.rate], str(error)
+        sweeps, claims = study_plan(base, T_sweep, T_claims, seed, road_class, scales,
+                                    base_scale)
         unique = dict.fromkeys(spec for _, _, spec in sweeps)   # equal configurations run once
         # the paper's long runs first, then the rest by length
         runs = list(claims) + sorted(unique, key=lambda s: -s.T * s.digital.rate)
@@ -277,7 +301,7 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
     if failed:
         raise RuntimeError("the realistic configuration is unstable in the paper's runs: "
                            + "; ".join(r.extra["cause"] for r in failed))
-    scale = scales[base.rate]
+    scale = base_scale
     gains = ControllerGains().scaled(scale)
     point = sampled_point("ARSTC", base, gains=gains)
     margins = {}
@@ -289,7 +313,7 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
         base=base, base_scale=scale, stability=stability,
         sweeps=[_sweep_row(name, value, by_spec[spec]) for name, value, spec in sweeps],
         realistic=realistic, claims=check_claims(realistic, "digital"), margins=margins,
-        boundary=boundary, crossover_hz=crossover_hz())
+        boundary=boundary, crossover_hz=crossover_hz(), design=design)
     ratio_scale = min(1.0, base.rate / (10.0 * crossover_hz()))
     study.meta = {"stability_kick": STABILITY_KICK, "stability_rtol": stability_rtol,
                   "fixed_ratio_scale": ratio_scale,
@@ -297,6 +321,7 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
                   "version": __version__, "T_sweep": T_sweep, "T_claims": T_claims,
                   "seed": seed, "road_class": road_class, "jobs": jobs,
                   "design_phase_margin": DESIGN_PHASE_MARGIN, "runs": len(runs),
+                  "phase_rule_scale": scales[base.rate], "design_error": design_error,
                   "sim_wall_summed": sum(r.wall_time for r in results),
                   "wall": time.perf_counter() - start}
     return study
@@ -313,7 +338,7 @@ def _write_csv(path, rows, columns=None):
 
 
 def digital_study(out, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=None,
-                  progress=True, command="tceas-ctrl digital"):
+                  progress=True, command="tceas-ctrl digital", T_design=None):
     """Run the full study and write its files to `out`.
 
     Writes ``stability.csv``, ``sweeps.csv``, ``tables_realistic.csv``,
@@ -332,7 +357,7 @@ def digital_study(out, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=
     start = time.perf_counter()
     out = prepare(out, command)
     study = run_study(T_sweep=T_sweep, T_claims=T_claims, seed=seed, road_class=road_class,
-                      jobs=jobs, progress=progress)
+                      jobs=jobs, progress=progress, T_design=T_design)
     files = [_write_csv(out / "stability.csv", study.stability),
              _write_csv(out / "sweeps.csv", study.sweeps, SWEEP_COLUMNS)]
     rows = [{"table": number, "controller": controller, **dict(zip(("Me", "Ae", "Se"), values)),

@@ -55,7 +55,7 @@ class MarginMap:
 
 
 def margin_map(controller="ARSTC", qh=None, speeds=(0.0, 0.01, 0.1, 0.5), qa=0.6,
-               other="closed", **loop_kwargs):
+               other="closed", step=None, **loop_kwargs):
     """Margins over a grid of elevation angles and axis speeds.
 
     Parameters
@@ -69,6 +69,8 @@ def margin_map(controller="ARSTC", qh=None, speeds=(0.0, 0.01, 0.1, 0.5), qa=0.6
         Azimuth angle, rad.
     other : {'closed', 'open'}
         The other loop while one is broken.
+    step : callable, optional
+        Called after each grid point (a progress bar's step).
     **loop_kwargs
         Passed to :func:`tceas_ctrl.closed_loop`.
 
@@ -87,6 +89,8 @@ def margin_map(controller="ARSTC", qh=None, speeds=(0.0, 0.01, 0.1, 0.5), qa=0.6
             blocks = linear_blocks(point)
             for at, rows in result.margins.items():
                 rows[-1].append(loop_margins(loop_transfer(point, at, other, blocks)))
+            if step is not None:
+                step()
     return result
 
 

@@ -124,13 +124,33 @@ def singular_values_figure(L, omega=None, title="MIMO singular values", fig=None
     return fig
 
 
-def margin_map_figure(mmap, fig=None):
+def _floor_span(ax, values, resolution):
+    """Show `values` on at least +-`resolution` about their middle: no noise blown up."""
+    finite = values[np.isfinite(values)]
+    if resolution is None or not finite.size or np.ptp(finite) >= 2 * resolution:
+        return False
+    middle = 0.5 * (finite.min() + finite.max())
+    ax.set_ylim(middle - resolution, middle + resolution)
+    return True
+
+
+def margin_map_figure(mmap, fig=None, resolution=None):
     """Phase margin and delay margin against ``qh`` for each speed and loop.
 
-    Plain tick labels (no offset such as ``1e-5 + ...``: the spread is
-    small and the reader wants the values) and the legend below the axes,
-    where it hides no point. Loops that are unstable or have no crossover
-    in the grid are gaps.
+    Plain tick labels (no offset such as ``1e-5 + ...``: the reader wants
+    the values) and the legend below the axes, where it hides no point.
+    Loops that are unstable or have no crossover in the grid are gaps.
+
+    Parameters
+    ----------
+    mmap : MarginMap
+    fig : matplotlib.figure.Figure, optional
+    resolution : float, optional
+        The phase margins' numerical resolution, deg (e.g.
+        :attr:`~tceas_ctrl.linear.report_numbers.LinearAnalysis.phase_resolution`).
+        A panel whose values spread less than twice that is drawn on
+        +-`resolution` about their middle (the delay margins on the same
+        relative span), and says so, so that noise does not look like structure.
     """
     fig = fig if fig is not None else Figure(figsize=(9, 6.5), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True)
@@ -141,8 +161,13 @@ def margin_map_figure(mmap, fig=None):
         for i, w in enumerate(mmap.speeds):
             axes[0, col].plot(mmap.qh, pm[i], "o-", label=f"speed {w:g} rad/s")
             axes[1, col].plot(mmap.qh, 1e6 * dm[i], "o-")
-        axes[0, col].set(title=f"loop broken at {at} ({mmap.other} other loop)",
-                         ylabel="phase margin (deg)")
+        title = f"loop broken at {at} ({mmap.other} other loop)"
+        if _floor_span(axes[0, col], pm, resolution):
+            title += f"\nspread below the resolution, +-{resolution:.2g} deg shown"
+            mean_pm = np.nanmean(pm)
+            _floor_span(axes[1, col], 1e6 * dm,
+                        1e6 * np.nanmean(dm) * resolution / mean_pm if mean_pm else None)
+        axes[0, col].set(title=title, ylabel="phase margin (deg)")
         axes[1, col].set(xlabel="qh (rad)", ylabel="delay margin (us)")
     for ax in axes.ravel():
         ax.ticklabel_format(axis="y", useOffset=False, style="plain")

@@ -47,16 +47,21 @@ def _labels(row, a):
     return [_point_label(row.point), row.break_at, "closed = open" if merged else row.other]
 
 
+def _db(factor):
+    return 20.0 * math.log10(factor)
+
+
 def _margin_cells(row):
     """The margin table's cells of `row` after its labels: numbers, then a note."""
     m = row.margins
     if m.note:
         return ["-"] * 7 + [row.note]
     noise = m.lower_gain_margin_note if m.noise_gains else ""
-    lower = (_f(m.lower_gain_margin) if m.lower_gain_margin > 0 else
+    lower = (_f(_db(m.lower_gain_margin), 4) if m.lower_gain_margin > 0 else
              "none (noise)" if m.noise_gains else "none")
+    upper = _f(_db(m.gain_margin), 4) if math.isfinite(m.gain_margin) else "none"
     return [_f(m.gain_crossover / (2 * math.pi), 6), _f(m.gain_crossover, 6),
-            _f(m.phase_margin, 6), _f(1e6 * m.delay_margin), _f(m.gain_margin), lower,
+            _f(m.phase_margin, 6), _f(1e6 * m.delay_margin), upper, lower,
             _f(row.zoh_rate / 1e3), f"lower GM {noise}" if noise else ""]
 
 
@@ -66,8 +71,8 @@ def _robustness_cells(row):
         return ["-"] * 6 + ["unstable: no margins (see the margin table)"]
     peaks = [_f(v) + (" (end)" if name in r.at_edge else "")     # a supremum at the grid's end
              for name, v in (("ms", r.ms), ("mt", r.mt), ("disk", r.disk_alpha))]
-    return [*peaks, f"[{_f(r.disk_gain[0])}, {_f(r.disk_gain[1])}]", _f(r.disk_phase),
-            _f(r.bandwidth / (2 * math.pi)), ""]
+    return [*peaks, f"[{_f(_db(r.disk_gain[0]), 4)}, {_f(_db(r.disk_gain[1]), 4)}]",
+            _f(r.disk_phase), _f(r.bandwidth / (2 * math.pi)), ""]
 
 
 def _poles_sentence(speed, poles):
@@ -121,7 +126,8 @@ def _merged_note(a):
 def _render_margins(doc, a):
     doc.heading("Margins per axis and loop-breaking point")
     doc.table(["point (qh, qa, wh, wa)", "break at", "other loop", "crossover (Hz)",
-               "crossover (rad/s)", "PM (deg)", "delay margin (us)", "GM", "lower GM",
+               "crossover (rad/s)", "PM (deg)", "delay margin (us)", "GM (dB)",
+               "lower GM (dB)",
                f"ZOH rate for PM {a.config.remaining_phase_margin:g} deg (kHz)", "note"],
               [[*_labels(r, a), *_margin_cells(r)] for r in a.printed_rows()])
     doc.items([
@@ -133,25 +139,27 @@ def _render_margins(doc, a):
         "transfer-function conversion of the linearized loop is avoided). A loop whose "
         "closed loop is unstable has no margins (its pole is given); a loop with no gain "
         "crossover in the grid says so.",
-        "A lower gain margin below 1 marks a phase crossover where |L| > 1: the loop would go "
-        "unstable if its gain fell by that factor; 'none': no phase crossover with |L| > 1. "
-        f"Factors below {NOISE_GAIN:g} (the loop gain falling by more than "
-        f"{-20 * math.log10(NOISE_GAIN):g} dB) come from a phase grazing -180 deg where |L| "
-        "is huge and are beyond the linearization's accuracy: 'none (noise)', their value "
-        "in the note."])
+        "GM (dB): how far the loop gain may rise before the loop goes unstable, at a "
+        "phase crossover where |L| < 1; 'none': no such crossover (the gain may rise "
+        "without bound in the linear loop). Lower GM (dB, negative): how far it may fall, "
+        "at a phase crossover where |L| > 1; 'none': no phase crossover with |L| > 1. "
+        f"Falls of more than {-20 * math.log10(NOISE_GAIN):g} dB come from a phase grazing "
+        "-180 deg where |L| is huge and are beyond the linearization's accuracy: 'none "
+        "(noise)', their value in the note."])
 
 
 def _render_robustness(doc, a):
     doc.heading("Sensitivity peaks, disk margins and bandwidth", 3)
     doc.table(["point (qh, qa, wh, wa)", "break at", "other loop", "Ms (peak of S)",
-               "Mt (peak of T)", "disk margin alpha", "disk gain interval",
+               "Mt (peak of T)", "disk margin alpha", "disk gain interval (dB)",
                "disk phase (+- deg)", "bandwidth of T (Hz)", "note"],
               [[*_labels(r, a), *_robustness_cells(r)] for r in a.printed_rows()])
     doc.para("S = 1/(1 + L), T = L/(1 + L), peaks on the same grid, refined between "
              "neighbours. The balanced disk margin (skew 0) is alpha = 1/max|S - 1/2| "
              "(Seiler, Packard and Gahinet, 'An introduction to disk margins', IEEE Control "
              "Systems Magazine 40(5), 2020): the loop stays stable under any gain change "
-             "alone in [(2 - alpha)/(2 + alpha), (2 + alpha)/(2 - alpha)], any phase change "
+             "alone in [(2 - alpha)/(2 + alpha), (2 + alpha)/(2 - alpha)] (given in dB, "
+             "20 log10 of those factors), any phase change "
              "alone within +-2 atan(alpha/2), and any joint change inside the disk those "
              "bound. Bandwidth: the lowest frequency where |T| falls below -3 dB. '(end)': "
              "found at the grid's end, the supremum is approached there (|S| tends to 1 as "
@@ -235,9 +243,12 @@ def _render_figures(doc, a):
                "plant_bode", f"Open-loop plant with friction, at rest and moving "
                              f"(qh = {qh_p:g}, qa = {qa_p:g} rad)")
     doc.heading("Margin map over operating points")
-    doc.figure(margin_map_figure(a.margin_map), "margin_map",
+    resolution = a.phase_resolution
+    doc.figure(margin_map_figure(a.margin_map, resolution=resolution), "margin_map",
                "Phase and delay margins over qh and axis speed (gaps: unstable or no "
-               "crossover in the grid)")
+               "crossover in the grid); a panel whose spread is below the phase margins' "
+               f"numerical resolution ({resolution:.2g} deg: the two linearizations' largest "
+               "difference of L, as an angle) is drawn on that span")
 
 
 def render_linear_report(analysis, out=None, command="tceas-ctrl linear-report"):
@@ -336,7 +347,8 @@ def _valid_sentences(valid):
     weakest = min(valid, key=lambda r: r.robustness.disk_alpha).robustness
     return [delay, f"The balanced disk margins are alpha = {_f(min(alphas))} to "
             f"{_f(max(alphas))}: every loop tolerates a gain change alone in "
-            f"[{_f(weakest.disk_gain[0])}, {_f(weakest.disk_gain[1])}], a phase change alone "
+            f"[{_f(_db(weakest.disk_gain[0]), 4)}, {_f(_db(weakest.disk_gain[1]), 4)}] dB, a "
+            "phase change alone "
             f"of +-{_f(weakest.disk_phase)} deg, or a joint change inside that disk; Mt is at "
             f"most {_f(max(r.robustness.mt for r in valid))} and the closed-loop bandwidth is "
             f"{band}."]
@@ -423,7 +435,7 @@ def interpretation(analysis):
                _friction_sentence(analysis)])
 
 
-def linear_report(out, config=None, command="tceas-ctrl linear-report"):
+def linear_report(out, config=None, command="tceas-ctrl linear-report", progress=False):
     """Write the linear analysis report to `out`: analyse, then :func:`render_linear_report`.
 
     Parameters
@@ -433,6 +445,8 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
     config : LinearReportConfig, optional
     command : str, optional
         Recorded in the report.
+    progress : bool, optional
+        A progress bar on stderr (the analysis takes a minute or two).
 
     Returns
     -------
@@ -448,7 +462,7 @@ def linear_report(out, config=None, command="tceas-ctrl linear-report"):
     """
     cfg = config or LinearReportConfig()
     out = prepare(out, command)
-    analysis = analyse_linear(cfg)
+    analysis = analyse_linear(cfg, progress=progress)
     doc = render_linear_report(analysis, out, command)
     slopes = analysis.friction_slopes
     tables = {"operating_points.csv": analysis.operating_points,

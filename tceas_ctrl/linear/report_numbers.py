@@ -18,6 +18,7 @@ from .._validation import as_vector, check_choice, check_range
 from ..controllers import controller_block, controller_factory, is_user_controller
 from ..laws.tracking import VARIANTS
 from ..model.mechanics import matrices
+from ..parallel import Progress
 from ..params import ControllerGains, DigitalParams
 from .analytic import analytic_loop, analytic_loop_system
 from .linearize import linear_blocks, linear_plant, loop_transfer, loop_transfer_matrix
@@ -312,6 +313,12 @@ class LinearAnalysis:
     loop_damping: tuple = None
     figures: dict = field(default_factory=dict)
 
+    @property
+    def phase_resolution(self):
+        """The phase margins' numerical resolution, deg: the largest linearization resolution
+        of ``L`` over the points (relative, :data:`RESOLUTION_STEPS`) as a phase angle."""
+        return float(np.degrees(max(r.tolerance for r in self.loops)))
+
     def rows(self, at=None, other=None, valid=None):
         """The loop rows, optionally only those broken at `at`, with `other`, valid or not."""
         return [r for r in self.loops if (at is None or r.break_at == at)
@@ -437,12 +444,15 @@ def _figures(point, blocks, analytic_systems, plants, angles):
             "plant_angles": angles, "friction": (speeds, friction_slope(speeds))}
 
 
-def analyse_linear(config=None):
+def analyse_linear(config=None, progress=False):
     """Compute every number of the linear report.
 
     Parameters
     ----------
     config : LinearReportConfig, optional
+    progress : bool, optional
+        A progress bar on stderr, a step per operating point, margin-map
+        cell and sampled analysis.
 
     Returns
     -------
@@ -460,25 +470,39 @@ def analyse_linear(config=None):
         raise TypeError(f"config = {cfg!r} is not allowed: must be a LinearReportConfig")
     qh0, qa0 = cfg.points[0][:2]
     controller, kwargs = cfg.loop_arguments()
-    points = [frozen_point(controller, *p, **kwargs) for p in cfg.points]
-    blocks = [linear_blocks(point, eps=RESOLUTION_STEPS[0]) for point in points]
-    loops = [row for p, point, b in zip(cfg.points, points, blocks)
-             for row in _point_rows(cfg, p, point, b)]
+    cells = len(cfg.qh_grid) * len(cfg.speeds)
+    paper_steps = len(SAMPLED_RATES) * 2 + 2 if cfg.paper else 0
+    bar = Progress(len(cfg.points) + cells + paper_steps, enabled=progress, unit="steps")
+    points, blocks, loops = [], [], []
+    for p in cfg.points:
+        points.append(frozen_point(controller, *p, **kwargs))
+        blocks.append(linear_blocks(points[-1], eps=RESOLUTION_STEPS[0]))
+        loops += _point_rows(cfg, p, points[-1], blocks[-1])
+        bar.step(f"point {p}")
     plants = {w: linear_plant(frozen_point(controller, qh0, qa0, w, w, **kwargs))
               for w in PLANT_SPEEDS}
     common = dict(config=cfg, operating_points=[_operating_point(*p) for p in cfg.points],
                   loops=loops, friction_speeds=tuple(FRICTION_SPEEDS),
                   friction_slopes=friction_slope(FRICTION_SPEEDS),
                   plant_poles={w: np.linalg.eigvals(P.A) for w, P in plants.items()},
-                  margin_map=margin_map(controller, cfg.qh_grid, cfg.speeds, cfg.qa, **kwargs))
+                  margin_map=margin_map(controller, cfg.qh_grid, cfg.speeds, cfg.qa,
+                                        step=lambda: bar.step("margin map"), **kwargs))
     if not cfg.paper:
         # yours: no analytic loop, no gains, no digital form of the law to sample
         return LinearAnalysis(**common, figures=_figures(points[0], blocks[0], None, plants,
                                                          (qh0, qa0)))
     analytic = analytic_loop(cfg.gains, cfg.controller)
     systems, margins, robustness, rates = _analytic_loops(cfg)
-    critical = {d: critical_sample_rate(cfg.controller, d, qh=qh0, qa=qa0, gains=cfg.gains,
-                                        rtol=1e-3) for d in (0, 1)}
+    critical = {}
+    for d in (0, 1):
+        critical[d] = critical_sample_rate(cfg.controller, d, qh=qh0, qa=qa0, gains=cfg.gains,
+                                           rtol=1e-3)
+        bar.step(f"critical rate, delay {d}")
+    sampled = []
+    for rate in SAMPLED_RATES:
+        for delay in (0, 1):
+            sampled.append(_sampled_row(cfg, rate, delay))
+            bar.step(f"sampled loop {rate:g} Hz, delay {delay}")
     M = matrices([qh0, qa0], [0.0, 0.0])[0]
     # the damping the loop imposes, (k1 + k2 + k2s) M_ii, beside the friction's slope
     damping = tuple(float((analytic[ax]["k1"] + analytic[ax]["kz"]) * M[i, i])
@@ -486,7 +510,7 @@ def analyse_linear(config=None):
     return LinearAnalysis(
         **common, analytic=analytic, analytic_margins=margins, analytic_robustness=robustness,
         analytic_zoh_rates=rates,
-        sampled=[_sampled_row(cfg, rate, delay) for rate in SAMPLED_RATES for delay in (0, 1)],
+        sampled=sampled,
         continuous_at_rest=_continuous_at_rest(cfg, loops, controller, kwargs),
         critical_rates=critical, loop_damping=damping,
         figures=_figures(points[0], blocks[0], systems, plants, (qh0, qa0)))

@@ -13,7 +13,8 @@ from tceas_ctrl.outcomes import OUTCOMES, WITH_METRICS
 @pytest.fixture(scope="module")
 def study_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("digital")
-    summary = digital_study(out, T_sweep=0.05, T_claims=0.1, progress=False, jobs=2)
+    summary = digital_study(out, T_sweep=0.05, T_claims=0.1, progress=False, jobs=2,
+                            T_design=0.5)
     return out, summary
 
 

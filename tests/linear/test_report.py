@@ -81,12 +81,16 @@ def test_identical_open_and_closed_rows_are_one_row(analysis, markdown):
 
 def test_noise_is_no_lower_gain_margin_and_unstable_loops_print_no_margins(analysis, markdown):
     for r in _table(markdown, "PM (deg)"):
-        cell = r["lower GM"]
-        assert cell in ("-", "none", "none (noise)") or float(cell) >= NOISE_GAIN
+        cell = r["lower GM (dB)"]
+        # in dB: a fall of at most -20 log10(NOISE_GAIN), below 0 dB
+        assert cell in ("-", "none", "none (noise)") or (
+            20 * math.log10(NOISE_GAIN) <= float(cell) < 0.0)
+        assert r["GM (dB)"] in ("-", "none") or float(r["GM (dB)"]) > 0.0
+        assert "inf" not in r["GM (dB)"]
         if cell == "none (noise)":
             assert "is numerical noise" in r["note"] or "are numerical noise" in r["note"]
         if r["note"].startswith("the closed loop is unstable"):
-            assert all(r[k] == "-" for k in ("PM (deg)", "delay margin (us)", "GM"))
+            assert all(r[k] == "-" for k in ("PM (deg)", "delay margin (us)", "GM (dB)"))
     unstable = [row for row in analysis.loops if not row.margins.stable]
     for row in unstable:
         assert row.note.startswith("the closed loop is unstable (a pole at Re s = +")
@@ -234,3 +238,42 @@ def test_the_report_of_your_controller_leaves_out_only_the_papers_parts(tmp_path
                            gains=ControllerGains().scaled(0.5))
     with pytest.raises(ValueError, match=r"module 'nowhere' cannot be imported"):
         LinearReportConfig(controller="nowhere:make")
+
+
+def test_a_spread_below_the_resolution_is_not_blown_up(analysis):
+    resolution = analysis.phase_resolution
+    assert 0.0 < resolution < 0.1
+    fig = margin_map_figure(analysis.margin_map, resolution=resolution)
+    FigureCanvasAgg(fig).draw()
+    pm_axes = fig.axes[:2]
+    for ax in pm_axes:
+        values = np.concatenate([line.get_ydata() for line in ax.get_lines()])
+        values = values[np.isfinite(values)]
+        low, high = ax.get_ylim()
+        if np.ptp(values) < 2 * resolution:            # drawn on +-resolution, and says so
+            assert high - low == pytest.approx(2 * resolution)
+            assert "spread below the resolution" in ax.get_title()
+        else:
+            assert "spread below" not in ax.get_title()
+
+
+def test_the_analysis_shows_its_progress(capsys):
+    from tceas_ctrl.linear.report_numbers import LinearReportConfig
+    cfg = LinearReportConfig(controller="user_controllers:make_pd",
+                             points=[(0.1, 0.6, 0.0, 0.0)], qh_grid=[0.1, 0.2], speeds=[0.0])
+    analyse_linear(cfg, progress=True)
+    err = capsys.readouterr().err
+    assert "3/3 steps" in err and "margin map" in err
+    analyse_linear(cfg)
+    assert capsys.readouterr().err == ""
+
+
+def test_the_span_floor_of_a_flat_panel():
+    from matplotlib.figure import Figure
+    from tceas_ctrl.linear.plots import _floor_span
+    ax = Figure().subplots()
+    ax.plot([0, 1, 2], [78.001, 78.002, 78.0015])
+    assert _floor_span(ax, np.array([78.001, 78.002, 78.0015, np.nan]), 0.01)
+    assert ax.get_ylim() == pytest.approx((78.0015 - 0.01, 78.0015 + 0.01))
+    assert not _floor_span(ax, np.array([70.0, 78.0]), 0.01)
+    assert not _floor_span(ax, np.array([78.0, 78.001]), None)
