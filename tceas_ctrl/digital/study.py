@@ -39,7 +39,7 @@ from ..params import ControllerGains
 from ..parallel import Progress, available_cores, run_many, worker_pool
 from ..reproduction.paper import CONTROLLERS, PAPER_TABLES, REFERENCES
 from ..reproduction.analysis import check_claims, table_rows
-from .design import (DESIGN_HORIZON, DESIGN_PHASE_MARGIN, REALISTIC, DesignError,
+from .design import (DESIGN_PHASE_MARGIN, REALISTIC, DesignError,
                      actuator_gain_scale, crossover_hz, design_gain_scale, phase_margins)
 from .runs import METRICS_COLUMNS, DigitalRunSpec, execute_digital, metrics_rows
 
