@@ -13,6 +13,7 @@ import os
 import matplotlib.pyplot as plt
 
 import tceas_ctrl as tc
+from tceas_ctrl.plotting import show_figures
 
 T = 1.0 if os.environ.get("TCEAS_CTRL_FAST") else 10.0
 
@@ -77,4 +78,4 @@ print(tc.tracking_metrics(resp))
 #    work grow in proportion to the horizon?
 
 # %%
-plt.show()
+show_figures()      # on a display; PNG files without one

@@ -24,6 +24,7 @@ from tceas_ctrl.reporting import markdown_table
 from tceas_ctrl.blocks import (adaptation_block, controller_block, disturbance_block,
                                lugre_friction_block, plant_block, reference_block,
                                tanh_friction_block)
+from tceas_ctrl.plotting import show_figures
 
 T = 0.5 if os.environ.get("TCEAS_CTRL_FAST") else 3.0
 
@@ -193,3 +194,6 @@ for name, system in (("tanh friction", loop), ("LuGre friction", lugre_loop)):
 #    ``tc.blocks.road_disturbance(seed=0)`` (a list: pass its elements with the
 #    other blocks), then print ``wires(...)`` of the new list: which blocks
 #    now drive ``dh da fc fs``, and what feeds them?
+
+# %%
+show_figures()      # on a display; PNG files without one

@@ -15,6 +15,7 @@ import numpy as np
 
 import tceas_ctrl as tc
 from tceas_ctrl.model import axis_friction_torque, friction_regressor, friction_torque
+from tceas_ctrl.plotting import show_figures
 
 friction = tc.FrictionParams()
 print("true amplitudes theta =", dict(zip(tc.THETA_NAMES, friction.theta)))
@@ -87,3 +88,6 @@ ax.legend()
 # 3. Fit the LuGre steady-state parameters ``Tc, Ts, vs, sigma2`` to the tanh
 #    curve of the h axis with :func:`scipy.optimize.curve_fit` on ``v_log``.
 #    Where does the best fit still differ, and by how many N m?
+
+# %%
+show_figures()      # on a display; PNG files without one

@@ -16,6 +16,7 @@ import matplotlib.pyplot as plt
 from tceas_ctrl.reproduction import RunSpec, execute
 from tceas_ctrl.reproduction.figures import figure, figure_size
 from tceas_ctrl.reproduction.analysis import table_rows
+from tceas_ctrl.plotting import show_figures
 
 T = 1.0 if os.environ.get("TCEAS_CTRL_FAST") else 10.0
 
@@ -66,3 +67,6 @@ for number in (1, 2):
 # 3. Divide ARC's ``Me`` by ARSTC's, axis by axis, and compare with
 #    ``(k2 + k2s) / k2`` from ``tc.ControllerGains()``. Why does the ratio
 #    hold so well?
+
+# %%
+show_figures()      # on a display; PNG files without one

@@ -19,6 +19,7 @@ from tceas_ctrl.reproduction import RunSpec, execute
 from tceas_ctrl.reproduction.figures import figure, figure_size
 from tceas_ctrl.reproduction.analysis import table_rows
 from tceas_ctrl.signals import ServoReference
+from tceas_ctrl.plotting import show_figures
 
 T = 4.0 if os.environ.get("TCEAS_CTRL_FAST") else 10.0
 
@@ -80,3 +81,6 @@ for number in (3, 4):
 # 3. How large a voltage does the azimuth need? Take
 #    ``np.abs(tc.simulate(tc.closed_loop("ARSTC", "servo"), T=T).outputs["ua"]).max()``
 #    and compare it with a 270 V or a 600 V supply.
+
+# %%
+show_figures()      # on a display; PNG files without one

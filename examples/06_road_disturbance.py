@@ -19,6 +19,7 @@ from scipy.signal import welch
 import tceas_ctrl as tc
 from tceas_ctrl.blocks import road_block, road_vehicle_block, vehicle_block
 from tceas_ctrl.signals import RoadProfile, iso8608_psd, iso8608_variance
+from tceas_ctrl.plotting import show_figures
 
 T = 2.0 if os.environ.get("TCEAS_CTRL_FAST") else 10.0
 
@@ -116,3 +117,6 @@ print(tc.tracking_metrics(run))
 #    the vertical error follow?
 # 3. Use ``n_bins=50`` and ``n_bins=400`` in ``RoadProfile``: how closely does
 #    the Welch estimate follow the ISO line in each case?
+
+# %%
+show_figures()      # on a display; PNG files without one

@@ -20,6 +20,7 @@ from tceas_ctrl.linear import (analytic_loop, analytic_loop_system, frozen_point
                                margin_map, static_equilibrium, zoh_sample_rate)
 from tceas_ctrl.linear.plots import (bode_figure, margin_map_figure, nyquist_figure,
                                      singular_values_figure)
+from tceas_ctrl.plotting import show_figures
 
 fast = bool(os.environ.get("TCEAS_CTRL_FAST"))
 
@@ -86,3 +87,6 @@ print(f"phase margin at uh over the map: {pm.min():.4f} to {pm.max():.4f} deg")
 #    its end (the range is ``-alpha0 < qh < pi - alpha0``, with ``alpha0 =
 #    tc.PlantParams().alpha0``): does the margin at ``uh`` change, and why does
 #    exact cancellation make it so?
+
+# %%
+show_figures()      # on a display; PNG files without one

@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import tceas_ctrl as tc
+from tceas_ctrl.plotting import show_figures
 
 fast = bool(os.environ.get("TCEAS_CTRL_FAST"))
 T = 3.0 if fast else 10.0
@@ -108,3 +109,6 @@ ax.legend()
 # 3. Estimate the friction error of ARSC from ``F / (M k1 (k2 + k2s))`` with
 #    ``F = fs1 + fc1`` of the h axis and the inertia of the h axis, and set it
 #    beside the curve above at ``s = 1``.
+
+# %%
+show_figures()      # on a display; PNG files without one

@@ -24,6 +24,7 @@ from tceas_ctrl.blocks import road_disturbance
 from tceas_ctrl.digital import REALISTIC, design_gain_scale
 from tceas_ctrl.linear import critical_sample_rate, sampled_margins, sampled_point
 from tceas_ctrl.outcomes import classify_samples
+from tceas_ctrl.plotting import show_figures
 
 fast = bool(os.environ.get("TCEAS_CTRL_FAST"))
 T = 0.3 if fast else 2.0
@@ -131,4 +132,4 @@ fig.tight_layout()
 # 3. Find the critical rate with two samples of delay. How does it scale?
 
 # %%
-plt.show()
+show_figures()      # on a display; PNG files without one

@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from tceas_ctrl.campaign import CampaignSpec, run_campaign, summarize
+from tceas_ctrl.plotting import show_figures
 
 fast = bool(os.environ.get("TCEAS_CTRL_FAST"))
 
@@ -91,4 +92,4 @@ fig.tight_layout()
 # 2. Which quantity does ARSTC's error depend on most? (``numbers["sensitivity"]``)
 
 # %%
-plt.show()
+show_figures()      # on a display; PNG files without one

@@ -25,6 +25,7 @@ from tceas_ctrl.blocks import PLANT_STATES, REFERENCE_SIGNALS, user_block
 from tceas_ctrl.linear import frozen_point, loop_margins, loop_transfer
 from tceas_ctrl.linear.plots import bode_figure
 from tceas_ctrl.model.mechanics import dynamics_terms, plant_constants
+from tceas_ctrl.plotting import show_figures
 
 T = 1.0 if os.environ.get("TCEAS_CTRL_FAST") else 10.0
 
@@ -158,4 +159,4 @@ print(f"PD at {digital.rate:g} Hz, 18-bit encoder: Me h {m.h.Me:.3g} mrad, a {m.
 # 3. Add integral action: a state per axis, ``update`` returning the angle
 #    errors, and ``states=("ih", "ia")`` in ``user_block``.
 
-plt.show()
+show_figures()      # on a display; PNG files without one

@@ -76,6 +76,11 @@ def _reproduce_parser(sub):
                           "directory first)")
 
 
+def _written(files):
+    """'N files and MANIFEST.json': what a command's output directory now holds."""
+    return f"{len(set(files))} files and MANIFEST.json"
+
+
 def _user_modules_from_here():
     """Find MODULE of --controller MODULE:FUNCTION in the current directory, as ``python -m`` does.
 
@@ -113,7 +118,7 @@ def _reproduce(args, command):
                         jobs=args.jobs, calibrated=args.calibrated,
                         progress=not args.no_progress, command=command,
                         controllers=args.controller)
-    print(f"wrote {len(summary['files'])} files to {args.out} in {summary['wall']:.1f} s")
+    print(f"wrote {_written(summary['files'])} to {args.out} in {summary['wall']:.1f} s")
     print((Path(args.out) / "table_1.md").read_text())
     return 0
 
@@ -157,7 +162,7 @@ def _linear(args, command):
     from .linear.report import linear_report
     summary = linear_report(args.out, LinearReportConfig(**data), command=command,
                             progress=not args.no_progress)
-    print(f"wrote {len(summary['files'])} files to {args.out}; open {args.out}/report.html")
+    print(f"wrote {_written(summary['files'])} to {args.out}; open {args.out}/report.html")
     return 0
 
 
@@ -206,7 +211,7 @@ def _digital(args, command):
         from .digital import digital_study
         summary = digital_study(args.out, T_sweep=args.T or 1.5, seed=args.seed,
                                 jobs=args.jobs, progress=not args.no_progress, command=command)
-        print(f"wrote {len(summary['files'])} files to {args.out} in {summary['wall']:.1f} s; "
+        print(f"wrote {_written(summary['files'])} to {args.out} in {summary['wall']:.1f} s; "
               f"read {args.out}/digital_report.md")
         return 0
     from pathlib import Path

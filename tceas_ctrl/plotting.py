@@ -1,15 +1,68 @@
-"""One-call plot of a loop response.
+"""One-call plot of a loop response, and the examples' figures where no display shows them.
 
-python-control's ``resp.plot()`` plots inputs against outputs and refuses a
-closed loop's response, which has no inputs. :func:`plot_loop` plots what a
-reader of this toolbox looks at first, per axis: the angle against its
-command, the tracking error (in mrad, urad or nrad, scaled to the data), and
-the voltage. It returns python-control's :class:`control.ControlPlot`.
+python-control's ``resp.plot()`` plots every output of a response, one row
+each. :func:`plot_loop` plots what a reader of this toolbox looks at first,
+per axis: the angle against its command, the tracking error (in mrad, urad
+or nrad, scaled to the data), and the voltage. It returns python-control's
+:class:`control.ControlPlot`.
+
+:func:`show_figures` ends every example: it shows the figures on a display,
+and writes them as PNG files where there is none (a server, CI) or where
+``TCEAS_CTRL_FIGURES=DIR`` asks for them.
 """
+
+import os
+import sys
 
 import numpy as np
 
-__all__ = ["plot_loop", "error_unit"]
+__all__ = ["plot_loop", "error_unit", "show_figures", "FIGURES_VARIABLE"]
+
+#: Environment variable naming the directory the examples write their figures to.
+FIGURES_VARIABLE = "TCEAS_CTRL_FIGURES"
+#: matplotlib backends that draw to no display.
+_HEADLESS = ("agg", "pdf", "ps", "svg", "cairo", "pgf", "template")
+
+
+def _headless_script():
+    """A script run without a display (not a notebook, not sphinx-gallery's build)."""
+    import matplotlib
+    backend = matplotlib.get_backend().lower()
+    return backend in _HEADLESS and "sphinx_gallery" not in sys.modules
+
+
+def show_figures(directory=None, name=None):
+    """Show pyplot's figures; write them as PNG files if there is no display, or if asked.
+
+    Parameters
+    ----------
+    directory : str or path, optional
+        Where to write them; ``$TCEAS_CTRL_FIGURES`` if set, else
+        ``figures`` in the working directory when no display is attached
+        (a non-interactive backend), else nothing is written.
+    name : str, optional
+        The files' prefix, ``<name>_01.png`` ...; the running script's name
+        if omitted.
+
+    Returns
+    -------
+    list of str
+        The files written (empty when the figures went to a display).
+    """
+    import matplotlib.pyplot as plt
+    directory = directory or os.environ.get(FIGURES_VARIABLE) or (
+        "figures" if _headless_script() else None)
+    written = []
+    if directory:
+        os.makedirs(directory, exist_ok=True)
+        name = name or os.path.splitext(os.path.basename(sys.argv[0] or "figure"))[0]
+        for k, number in enumerate(plt.get_fignums(), start=1):
+            path = os.path.join(directory, f"{name}_{k:02d}.png")
+            plt.figure(number).savefig(path, dpi=100)
+            written.append(path)
+        print(f"wrote {len(written)} figure(s) to {directory}")
+    plt.show()
+    return written
 
 _UNITS = ((1e-3, "mrad", 1e3), (1e-6, "urad", 1e6), (0.0, "nrad", 1e9))
 

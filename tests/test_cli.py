@@ -162,3 +162,17 @@ def test_your_controller_is_found_in_the_directory_the_command_runs_in(tmp_path)
     assert missing.returncode == 2
     assert "module 'nowhere' cannot be imported" in missing.stderr
     assert len(missing.stderr.strip().splitlines()) == 1
+
+
+def test_the_printed_file_count_is_what_the_directory_holds(tmp_path, capsys):
+    from tceas_ctrl.cli import main
+    config = tmp_path / "config.json"
+    config.write_text(json.dumps({"points": [[0.1, 0.6, 0.0, 0.0]], "qh_grid": [0.1],
+                                  "speeds": [0.0]}))
+    out = tmp_path / "out"
+    assert main(["linear-report", "--out", str(out), "--config", str(config),
+                 "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    count = int(printed.split("wrote ")[1].split(" files")[0])
+    assert "files and MANIFEST.json" in printed
+    assert count + 1 == len(list(out.iterdir()))

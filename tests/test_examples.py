@@ -17,11 +17,27 @@ def test_there_are_eleven_examples():
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
-def test_example_runs(path, tmp_path):
-    env = {**os.environ, "MPLBACKEND": "Agg", "TCEAS_CTRL_FAST": "1"}
+def test_example_runs_and_writes_its_figures_without_a_display(path, tmp_path):
+    # headless (Agg) and without TCEAS_CTRL_FIGURES: the figures go to ./figures
+    env = {k: v for k, v in os.environ.items() if k != "TCEAS_CTRL_FIGURES"}
+    env.update(MPLBACKEND="Agg", TCEAS_CTRL_FAST="1")
     done = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env,
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
+    written = sorted((tmp_path / "figures").glob(f"{path.stem}_*.png"))
+    assert written, f"{path.name} drew no figure"
+    assert f"wrote {len(written)} figure(s) to figures" in done.stdout
+
+
+def test_figures_go_where_asked(tmp_path):
+    path = next(p for p in EXAMPLES if p.stem == "01_quickstart")
+    env = {**os.environ, "MPLBACKEND": "Agg", "TCEAS_CTRL_FAST": "1",
+           "TCEAS_CTRL_FIGURES": str(tmp_path / "here")}
+    done = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert list((tmp_path / "here").glob("01_quickstart_*.png"))
+    assert not (tmp_path / "figures").exists()
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
