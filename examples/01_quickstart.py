@@ -10,8 +10,6 @@ metrics of the paper's tables (Me, Ae, Se in mrad).
 # %%
 import os
 
-import matplotlib.pyplot as plt
-
 import tceas_ctrl as tc
 from tceas_ctrl.plotting import show_figures
 
