@@ -112,6 +112,9 @@ def plot_loop(resp, figure=None, title=None):
     if figure is None:
         import matplotlib.pyplot as plt
         figure = plt.figure(figsize=(9, 6.5))
+    if figure.get_layout_engine() is None:
+        # the right column's axis labels would lie on the left column's panels
+        figure.set_layout_engine("constrained")
     figure.clear()
     axes = figure.subplots(3, 2, sharex=True, squeeze=False)
     lines = np.empty((3, 2), dtype=object)

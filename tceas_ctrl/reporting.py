@@ -12,12 +12,34 @@ import io
 import math
 from numbers import Integral, Real
 
-__all__ = ["format_number", "markdown_table", "html_table", "Document", "FIGURE_METADATA"]
+import numpy as np
+
+__all__ = ["format_number", "markdown_table", "html_table", "Document", "FIGURE_METADATA",
+           "COINCIDE", "relative_gap"]
 
 #: Metadata that keeps saved figures byte-reproducible (no date, no version stamp).
 FIGURE_METADATA = {"png": {"Software": None},
                    "svg": {"Date": None, "Creator": None},
                    "pdf": {"CreationDate": None, "Creator": None, "Producer": None}}
+
+
+#: Curves whose values agree to this relative size cannot be told apart in a figure: its
+#: legend says they coincide, and by how much they differ (:func:`relative_gap`).
+COINCIDE = 1e-3
+
+
+def relative_gap(a, b):
+    """The largest ``|a - b|`` over the largest ``|a|``; inf for different shapes or none.
+
+    Examples
+    --------
+    >>> round(relative_gap([1.0, 2.0], [1.0, 2.000002]), 12)
+    1e-06
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape or not a.size:
+        return float("inf")
+    return float(np.max(np.abs(a - b))) / max(float(np.max(np.abs(a))), 1e-300)
 
 
 def format_number(x, digits=4):

@@ -19,10 +19,10 @@ from matplotlib.figure import Figure
 from scipy.stats import rankdata
 
 from ..outcomes import OUTCOMES, SATURATED_SHARE, WITH_METRICS
-from ..reporting import format_number, markdown_table
+from ..reporting import COINCIDE, format_number, markdown_table, relative_gap
 from ..reproduction.analysis import TIE
 
-__all__ = ["summarize", "write_summary", "TIE"]
+__all__ = ["summarize", "write_summary", "campaign_figures", "TIE"]
 
 _METRICS = ("Me_h", "Ae_h", "Se_h", "Me_a", "Ae_a", "Se_a")
 _BOOTSTRAP = 2000
@@ -102,6 +102,13 @@ def summarize(spec, rows):
             "sensitivity": sensitivity, "lead": lead, "statuses": _statuses(rows, controllers)}
 
 
+def _with_unit(quantity):
+    """A drawn quantity's column title with its unit: relative errors say so."""
+    if quantity.startswith(("plant.", "model.", "friction.")):
+        return f"{quantity} (relative error)"
+    return {"road.speed": "road.speed (km/h)"}.get(quantity, quantity)
+
+
 def _markdown(spec, numbers):
     n_runs = spec.draws * len(spec.controllers)
     failed = sum(r["failed"] for r in numbers["distribution"] if r["metric"] == "Me_h")
@@ -150,7 +157,7 @@ def _markdown(spec, numbers):
                              [[r["controller"], r["metric"], r["runs"], r["median"], r["p90"],
                                r["max"]] for r in numbers["distribution"]]),
               "", f"## Worst draws ({numbers['lead']}, by the larger Ae)", "",
-              markdown_table(["draw", "Ae_h", "Ae_a", *q],
+              markdown_table(["draw", "Ae_h (mrad)", "Ae_a (mrad)", *map(_with_unit, q)],
                              [[w["draw"], w["Ae_h"], w["Ae_a"], *[w[k] for k in q]]
                               for w in numbers["worst"]]),
               "", f"## Sensitivity ({numbers['lead']}): Spearman rank correlation with Ae", "",
@@ -162,33 +169,66 @@ def _markdown(spec, numbers):
     return lines
 
 
-def _figures(spec, rows, numbers, out):
-    from ..reproduction.figures import write_figure
-    files = []
-    fig = Figure(figsize=(9, 3.8), layout="constrained")
+def campaign_figures(spec, rows):
+    """``{'ecdf': Figure, 'paired': Figure}`` of a campaign's rows (paired with ARSTC only)."""
+    from matplotlib.ticker import MaxNLocator, NullFormatter
+
+    from ..reproduction.figures import scaled_unit
+    figures = {}
+    fig = Figure(figsize=(9, 4.0), layout="constrained")
     for ax, m in zip(fig.subplots(1, 2), ("Ae_h", "Ae_a")):
+        drawn = {}
         for c in spec.controllers:
             v = np.sort([r[m] for r in _ok(rows, c).values()])
-            ax.step(v, np.arange(1, v.size + 1) / max(v.size, 1), where="post", label=c)
-        ax.set(xscale="log", xlabel=f"{m} (mrad)", ylabel="share of draws", title=f"ECDF of {m}")
+            gaps = {d: relative_gap(v, w) for d, w in drawn.items()}
+            twin = min(gaps, key=gaps.get) if gaps and min(gaps.values()) <= COINCIDE else None
+            # a curve under another says so: dashed, and named in the legend with the gap
+            label = c if twin is None else f"{c} (= {twin} within {gaps[twin]:.1g} relative)"
+            ax.step(v, np.arange(1, v.size + 1) / max(v.size, 1), where="post", label=label,
+                    ls="-" if twin is None else "--")
+            drawn[c] = v
+        ax.set(xscale="log", xlabel=f"{m} (mrad)", ylabel="share of draws",
+               title=f"{m}, {'vertical' if m.endswith('h') else 'horizontal'} axis")
+        ax.xaxis.set_minor_formatter(NullFormatter())      # minor labels crowd a short decade
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    files += write_figure(fig, out, "ecdf", formats=("png",))
+    fig.suptitle(f"Campaign: empirical distribution of the mean error over {spec.draws} draws "
+                 f"({spec.reference}, {spec.implementation})", fontsize=10)
+    figures["ecdf"] = fig
     if "ARSTC" in spec.controllers and len(spec.controllers) > 1:
-        fig = Figure(figsize=(9, 3.8), layout="constrained")
+        fig = Figure(figsize=(9, 4.0), layout="constrained")
         base = _ok(rows, "ARSTC")
         for ax, m in zip(fig.subplots(1, 2), ("Ae_h", "Ae_a")):
+            diffs = {}
             for c in spec.controllers:
-                if c == "ARSTC":
-                    continue
-                them = _ok(rows, c)
-                diff = [base[d][m] - them[d][m] for d in sorted(set(base) & set(them))]
-                ax.hist(diff, bins=30, alpha=0.6, label=f"ARSTC - {c}")
-            ax.axvline(0.0, color="k", lw=0.8)
-            ax.set(xlabel=f"paired difference of {m} (mrad)", ylabel="draws")
+                if c != "ARSTC":
+                    them = _ok(rows, c)
+                    diffs[c] = np.array([base[d][m] - them[d][m]
+                                         for d in sorted(set(base) & set(them))])
+            every = np.concatenate(list(diffs.values())) if diffs else np.zeros(0)
+            scale, unit = scaled_unit(1e-3 * every, "rad")       # the differences are in mrad
+            scale *= 1e-3
+            for c, diff in diffs.items():
+                ax.hist(scale * diff, bins=30, alpha=0.6, histtype="stepfilled", lw=1.2,
+                        edgecolor="k", label=f"ARSTC - {c}: |difference| <= "
+                                             f"{format_number(scale * np.max(np.abs(diff)), 2)}"
+                                             f" {unit}" if diff.size else f"ARSTC - {c}")
+            ax.axvline(0.0, color="k", lw=0.8, ls=":")
+            ax.xaxis.set_major_locator(MaxNLocator(5))
+            ax.yaxis.set_major_locator(MaxNLocator(integer=True))      # draws are counted
+            ax.set(xlabel=f"paired difference of {m} ({unit})", ylabel="draws",
+                   title=f"{m}: ARSTC minus the others, draw by draw")
             ax.legend(fontsize=8)
-        files += write_figure(fig, out, "paired", formats=("png",))
-    return files
+        fig.suptitle("Campaign: paired differences (negative: ARSTC's error is smaller)",
+                     fontsize=10)
+        figures["paired"] = fig
+    return figures
+
+
+def _figures(spec, rows, out):
+    from ..reproduction.figures import write_figure
+    return [name for stem, fig in campaign_figures(spec, rows).items()
+            for name in write_figure(fig, out, stem, formats=("png",))]
 
 
 def write_summary(spec, rows, out):
@@ -210,4 +250,4 @@ def write_summary(spec, rows, out):
                 writer.writerow(["sensitivity", s["quantity"], stat.split("_", 1)[1],
                                  "spearman", s[stat]])
     (out / "summary.md").write_text("\n".join(_markdown(spec, numbers)) + "\n")
-    return ["summary.csv", "summary.md"] + _figures(spec, rows, numbers, out)
+    return ["summary.csv", "summary.md"] + _figures(spec, rows, out)

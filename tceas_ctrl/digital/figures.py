@@ -4,9 +4,11 @@ Built without pyplot (the user's backend is left alone); written with
 :func:`tceas_ctrl.reproduction.figures.write_figure` (byte-reproducible SVG).
 """
 
+import numpy as np
 from matplotlib.figure import Figure
 
 from ..outcomes import WITH_METRICS
+from ..reporting import COINCIDE, relative_gap
 from ..reproduction.figures import _COLORS, write_figure
 from ..reproduction.paper import CONTROLLERS, PAPER_TABLES
 
@@ -24,12 +26,20 @@ def _sweep(study, name, xlabel, xscale, title):
     for ax, axis in zip(axes, ("h", "a")):
         ax.axhspan(min(paper), max(paper), color="0.85", zorder=0,
                    label="paper's Ae (tables 1-4)")
+        drawn = {}
         for controller in CONTROLLERS:
             rows = [r for r in study.sweeps if r["sweep"] == name
                     and r["controller"] == controller and r["status"] in WITH_METRICS]
-            ax.plot([r["value"] for r in rows], [r[f"Ae_{axis}"] for r in rows],
-                    marker=_MARKERS[controller], color=_COLORS[controller], lw=1,
-                    label=controller)
+            values = np.array([r[f"Ae_{axis}"] for r in rows])
+            # a curve under another says so in the legend, with by how much they differ
+            gaps = {c: relative_gap(values, v) for c, v in drawn.items()}
+            twin = min(gaps, key=gaps.get) if gaps and min(gaps.values()) <= COINCIDE else None
+            label = controller if twin is None else (
+                f"{controller} (= {twin} within {gaps[twin]:.1g} relative)")
+            ax.plot([r["value"] for r in rows], values, marker=_MARKERS[controller],
+                    color=_COLORS[controller], lw=1, label=label,
+                    ls="-" if twin is None else "--")
+            drawn[controller] = values
         # runs that finished at their limit: errors of no working configuration
         limited = [r for r in study.sweeps if r["sweep"] == name
                    and r["status"] in WITH_METRICS and r["status"] != "ok"]
