@@ -276,11 +276,75 @@ def _campaign(args, command):
     return 0
 
 
+def _requirements_parser(sub):
+    req = sub.add_parser(
+        "requirements", help="the cheapest digital hardware (encoder, rate, bus voltage, speed "
+        "estimator, delay) that reaches a target error on the road",
+        description="Walks a grid of digital configurations from the cheapest up (fewest "
+        "encoder bits, then the lowest rate, then the lowest bus voltage, then the simplest "
+        "speed estimator, then the most delay; see --order), designs the gains that keep the "
+        "voltage inside its limit at each, and reports the cheapest whose runs are ok and "
+        "reach the target: requirements.md and requirements.csv.")
+    req.add_argument("--out", required=True, help="output directory")
+    req.add_argument("--target-me", type=_positive_float, required=True,
+                     help="the largest peak error Me allowed, mrad")
+    req.add_argument("--axis", choices=["h", "a", "both"], default="both",
+                     help="the axis the target is for (default both)")
+    req.add_argument("--road-class", default="E", choices=list("ABCDEFGH"),
+                     help="ISO 8608 road class (default E, the paper's)")
+    req.add_argument("--speed", type=_positive_float, default=30.0,
+                     help="vehicle speed, km/h (default 30, the paper's)")
+    req.add_argument("--rates", type=_positive_float, nargs="+",
+                     help="sample rates searched, Hz (default 5000 10000 20000)")
+    req.add_argument("--bits", type=_positive_int, nargs="+",
+                     help="encoder bits searched (default 16 18 20 22)")
+    req.add_argument("--estimators", nargs="+", choices=["difference", "filtered", "observer",
+                                                         "exact"],
+                     help="speed estimators searched (default difference filtered observer)")
+    req.add_argument("--delays", type=_natural_int, nargs="+",
+                     help="samples of computation delay searched (default 1)")
+    req.add_argument("--voltages", type=_positive_float, nargs="+",
+                     help="bus voltages searched, V (default 600 1200)")
+    req.add_argument("--order", help="cost order, comma-separated (default "
+                     "encoder_bits,rate,voltage,estimator,delay)")
+    req.add_argument("--count", type=_positive_int, default=3,
+                     help="how many feasible configurations to find (default 3)")
+    req.add_argument("--T", type=_positive_float, default=1.5,
+                     help="horizon of the design's and the evaluation's runs, s (default 1.5)")
+    req.add_argument("--seed", type=_natural_int, default=0, help="road seed (default 0)")
+    req.add_argument("--jobs", **_JOBS)
+    req.add_argument("--scheduler", help="a Dask scheduler address, or 'local' for a Dask "
+                     "cluster on this machine (needs the dask extra)")
+    req.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _requirements(args, command):
+    from .digital.requirements import (COST_ORDER, RequirementGrid, search_requirements,
+                                       write_requirements)
+    defaults = RequirementGrid()
+    grid = RequirementGrid(
+        rates=tuple(args.rates or defaults.rates), bits=tuple(args.bits or defaults.bits),
+        estimators=tuple(args.estimators or defaults.estimators),
+        delays=tuple(args.delays or defaults.delays),
+        voltages=tuple(args.voltages or defaults.voltages))
+    order = tuple(args.order.split(",")) if args.order else COST_ORDER
+    search = search_requirements(args.target_me, ("h", "a") if args.axis == "both"
+                                 else (args.axis,), grid, order=order, count=args.count,
+                                 T=args.T, seed=args.seed, road_class=args.road_class,
+                                 road_speed=args.speed, jobs=args.jobs,
+                                 scheduler=args.scheduler, progress=not args.no_progress)
+    files = write_requirements(search, args.out, command)
+    print(search.answer())
+    print(f"wrote {_written(files)} to {args.out}; read {args.out}/requirements.md")
+    return 0
+
+
 #: Command -> (its parser builder, its handler ``(args, command line) -> exit status``).
 _COMMANDS = {"reproduce": (_reproduce_parser, _reproduce),
              "linear-report": (_linear_parser, _linear),
              "digital": (_digital_parser, _digital),
-             "campaign": (_campaign_parser, _campaign)}
+             "campaign": (_campaign_parser, _campaign),
+             "requirements": (_requirements_parser, _requirements)}
 
 
 def _parser():

@@ -22,7 +22,7 @@ from ..parallel import Progress, available_cores, imap_unordered, worker_pool
 from .runs import draw_values, execute_task, row_columns
 from .spec import SpecError
 
-__all__ = ["run_campaign", "read_runs"]
+__all__ = ["run_campaign", "read_runs", "executor"]
 
 #: The columns of ``runs.csv`` that hold text, and those that hold whole numbers.
 _TEXT, _WHOLE = ("controller", "status", "cause", "road.class"), ("draw", "road.seed")
@@ -67,6 +67,18 @@ def _write_sorted(path, spec, rows):
         for key in sorted(rows, key=lambda k: (k[0], order[k[1]])):
             writer.writerow({c: _cell(rows[key][c]) for c in columns})
     os.replace(temporary, path)
+
+
+def executor(jobs, scheduler=None):
+    """Where tasks run: ``with executor(jobs, scheduler) as map_unordered: ...``.
+
+    ``map_unordered(function, tasks)`` yields ``function(task)`` for every
+    task as they finish: in a local process pool of `jobs` workers (in this
+    process for one), or on the Dask cluster at `scheduler` (``'local'``
+    for a local Dask cluster). The campaign and the requirements search
+    (:mod:`tceas_ctrl.digital.requirements`) run through it.
+    """
+    return _local(jobs) if scheduler is None else _dask(scheduler, jobs)
 
 
 @contextlib.contextmanager
@@ -144,13 +156,13 @@ def run_campaign(spec, out, jobs=None, scheduler=None, progress=True,
     tasks = [(spec, i, draws[i], c) for i in range(spec.draws) for c in spec.controllers
              if (i, c) not in rows]
     jobs = max(1, min(jobs or available_cores(), len(tasks) or 1))
-    executor = _local(jobs) if scheduler is None else _dask(scheduler, jobs)
+    runner = executor(jobs, scheduler)
     columns = row_columns(spec)
     if rows:        # drop a line an interruption may have cut, before appending
         _write_sorted(path, spec, rows)
     new_file = not path.is_file()
     bar = Progress(len(tasks), enabled=progress and bool(tasks))
-    with open(path, "a", newline="") as f, executor as map_unordered:
+    with open(path, "a", newline="") as f, runner as map_unordered:
         writer = csv.DictWriter(f, fieldnames=columns)
         if new_file:
             writer.writeheader()

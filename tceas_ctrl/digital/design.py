@@ -163,10 +163,11 @@ class ActuatorDesign:
     T: float
 
 
-def _check_runs(digital, scale, controller, T, seed, road_class, run_many):
+def _check_runs(digital, scale, controller, T, seed, road_class, run_many, road_speed=30.0):
     from .runs import DigitalRunSpec, execute_digital
     specs = [DigitalRunSpec(controller, reference, digital=digital, gain_scale=scale, T=T,
-                            seed=seed, road_class=road_class, study="design", value=scale)
+                            seed=seed, road_class=road_class, road_speed=road_speed,
+                            study="design", value=scale)
              for reference in ("positioning", "servo")]
     results = run_many(execute_digital, specs) if run_many else [execute_digital(s)
                                                                   for s in specs]
@@ -180,7 +181,7 @@ def _check_runs(digital, scale, controller, T, seed, road_class, run_many):
 
 def actuator_gain_scale(digital=None, phase_margin=DESIGN_PHASE_MARGIN, controller="ARSTC",
                         T=DESIGN_HORIZON, seed=0, road_class="E", rtol=0.02, low=1e-3,
-                        run_many=None):
+                        run_many=None, road_speed=30.0):
     """The largest gain scale that keeps the phase margin and the voltage inside its limit.
 
     The phase-margin rule (:func:`design_gain_scale`) bounds the scale from
@@ -210,6 +211,8 @@ def actuator_gain_scale(digital=None, phase_margin=DESIGN_PHASE_MARGIN, controll
     run_many : callable, optional
         ``run_many(function, specs) -> results``, to run the two check runs
         of a step in parallel (a study's pool); in turn if omitted.
+    road_speed : float, optional
+        The vehicle's speed on the road, km/h (the paper's 30).
 
     Returns
     -------
@@ -227,7 +230,8 @@ def actuator_gain_scale(digital=None, phase_margin=DESIGN_PHASE_MARGIN, controll
     top = design_gain_scale(digital, phase_margin, controller)
 
     def check(scale):
-        runs = _check_runs(digital, scale, controller, T, seed, road_class, run_many)
+        runs = _check_runs(digital, scale, controller, T, seed, road_class, run_many,
+                           road_speed)
         return all(r["status"] == "ok" for r in runs), runs
 
     ok, runs = check(top)

@@ -14,6 +14,7 @@ import numpy as np
 from ..blocks.road import road_disturbance
 from ..controllers import controller_block, is_user_controller
 from ..execution import RunResult, execute_loop
+from ..model.vehicle import VehicleParams
 from ..outcomes import unstable
 from ..params import ControllerGains, DigitalParams
 from ..simulation import SimulationError
@@ -40,7 +41,8 @@ class DigitalRunSpec:
     gain_scale : float
         ``k1, k2, k2s`` of the paper's controllers multiplied by it.
     road : bool
-        The ISO 8608 road (class `road_class`, seed `seed`) or no disturbance.
+        The ISO 8608 road (class `road_class`, seed `seed`, driven at
+        `road_speed` km/h) or no disturbance.
     T, dt : float
         Horizon and output grid, s.
     study : str
@@ -57,6 +59,7 @@ class DigitalRunSpec:
     road: bool = True
     road_class: str = "E"
     seed: int = 0
+    road_speed: float = 30.0
     T: float = 10.0
     dt: float = 1e-3
     # labels only: two sweeps that reach the same configuration share one run
@@ -85,7 +88,8 @@ def execute_digital(spec):
         'unstable', its ``cause`` and ``t_failed``, and no metrics.
     """
     start = time.perf_counter()
-    disturbance = road_disturbance(spec.road_class, seed=spec.seed) if spec.road else None
+    disturbance = road_disturbance(spec.road_class, seed=spec.seed, vehicle_params=VehicleParams(
+        speed=spec.road_speed / 3.6)) if spec.road else None
     if is_user_controller(spec.controller):
         # yours: its function makes the block at this rate; the gain scale is the paper's
         loop = sampled_loop(controller_block(spec.controller, digital=spec.digital),

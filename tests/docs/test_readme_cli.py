@@ -8,7 +8,7 @@ import sys
 import pytest
 from docs_site import REPO
 
-COMMANDS = ["reproduce", "linear-report", "digital", "campaign"]
+COMMANDS = ["reproduce", "linear-report", "digital", "campaign", "requirements"]
 
 
 def readme_section(command):
