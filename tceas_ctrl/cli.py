@@ -37,10 +37,11 @@ def _checked(name, convert, allowed, rule):
     return check
 
 
-_positive_float = _checked("_positive_float", float, lambda v: 0 < v < float("inf"),
+# named as argparse shows them: "invalid integer value: 'abc'"
+_positive_float = _checked("number", float, lambda v: 0 < v < float("inf"),
                            "a finite number > 0")
-_natural_int = _checked("_natural_int", int, lambda v: v >= 0, ">= 0")
-_positive_int = _checked("_positive_int", int, lambda v: v >= 1, ">= 1")
+_natural_int = _checked("integer", int, lambda v: v >= 0, ">= 0")
+_positive_int = _checked("integer", int, lambda v: v >= 1, ">= 1")
 
 # the option of three commands, word for word
 _JOBS = dict(type=_positive_int, default=None, help="worker processes (default: the available "
@@ -376,9 +377,13 @@ def main(argv=None):
         with terminate_as_interrupt():
             return handler(args, "tceas-ctrl " + " ".join(argv))
     except (KeyboardInterrupt, Interrupted) as exc:
-        print(f"tceas-ctrl: interrupted ({exc or 'Ctrl-C'}); the workers are stopped; "
-              f"{getattr(args, 'out', 'the output directory')} is marked incomplete in its "
-              "MANIFEST.json (the files already written are kept)", file=sys.stderr)
+        out = getattr(args, "out", None)
+        marked = (f"{out} is marked incomplete in its MANIFEST.json (the files already "
+                  "written are kept)" if out and os.path.isdir(out)
+                  else "no output directory was written")
+        # on a line of its own: a progress bar may hold the current one
+        print(f"\ntceas-ctrl: interrupted ({str(exc) or 'Ctrl-C'}); the workers are stopped; "
+              f"{marked}", file=sys.stderr)
         return 130
     except (ValueError, TypeError, OSError) as exc:
         if args.debug:

@@ -176,3 +176,11 @@ def test_the_printed_file_count_is_what_the_directory_holds(tmp_path, capsys):
     count = int(printed.split("wrote ")[1].split(" files")[0])
     assert "files and MANIFEST.json" in printed
     assert count + 1 == len(list(out.iterdir()))
+
+
+def test_a_value_that_is_not_a_number_is_named_plainly(capsys):
+    from tceas_ctrl.cli import main
+    with pytest.raises(SystemExit):
+        main(["campaign", "--out", "x", "--draws", "abc"])
+    err = capsys.readouterr().err
+    assert "argument --draws: invalid integer value: 'abc'" in err and "_positive" not in err

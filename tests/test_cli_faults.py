@@ -112,3 +112,21 @@ def test_pool_workers_keep_one_blas_thread():
 def _blas_threads(_):
     from threadpoolctl import threadpool_info
     return max(info["num_threads"] for info in threadpool_info() if info["user_api"] == "blas")
+
+
+def test_the_interruption_message_is_on_its_own_line_and_says_what_is_on_disk(tmp_path,
+                                                                              monkeypatch,
+                                                                              capsys):
+    from tceas_ctrl import cli
+
+    def interrupted(args, command):
+        raise KeyboardInterrupt
+    monkeypatch.setitem(cli._COMMANDS, "linear-report", (cli._linear_parser, interrupted))
+    assert cli.main(["linear-report", "--out", str(tmp_path / "never")]) == 130
+    err = capsys.readouterr().err
+    assert err.startswith("\ntceas-ctrl: interrupted (Ctrl-C); the workers are stopped; "
+                          "no output directory was written")
+    assert "()" not in err
+    (tmp_path / "there").mkdir()
+    assert cli.main(["linear-report", "--out", str(tmp_path / "there")]) == 130
+    assert "there is marked incomplete in its MANIFEST.json" in capsys.readouterr().err

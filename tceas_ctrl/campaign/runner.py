@@ -17,7 +17,7 @@ import os
 import time
 from pathlib import Path
 
-from ..outputs import finish, prepare
+from ..outputs import finish, prepare, read_manifest
 from ..parallel import Progress, available_cores, imap_unordered, worker_pool
 from .runs import draw_values, execute_task, row_columns
 from .spec import SpecError
@@ -139,33 +139,82 @@ def run_campaign(spec, out, jobs=None, scheduler=None, progress=True,
     from .summary import write_summary
 
     start = time.perf_counter()
+    out = Path(out) if out is not None and str(out).strip() else out
+    _refuse_foreign(out, spec)          # before anything is written: a refusal changes nothing
     try:
         out = prepare(out, command, name="out")
     except ValueError as exc:
         raise SpecError(str(exc)) from None
-    recorded = out / "spec.json"
+    with _held(out):
+        return _run_held(spec, out, jobs, scheduler, progress, start, write_summary)
+
+
+def _refuse_foreign(out, spec):
+    """Refuse a directory that holds another spec's campaign, or another command's output."""
+    if out is None or not Path(out).is_dir():
+        return
+    out = Path(out)
+    recorded, manifest = out / "spec.json", read_manifest(out)
     if recorded.is_file():
-        if json.loads(recorded.read_text()) != json.loads(json.dumps(spec.to_dict())):
+        try:
+            theirs = json.loads(recorded.read_text())
+        except ValueError:
+            raise SpecError(f"{recorded} cannot be read: the directory's campaign is "
+                            "unknown; use another --out") from None
+        if theirs != json.loads(json.dumps(spec.to_dict())):
             raise SpecError(f"{out} holds a campaign of another spec (see its spec.json): use "
                             "another --out, or the same spec and options to resume it")
-    else:
-        recorded.write_text(json.dumps(spec.to_dict(), indent=2))
+        return
+    if (out / "runs.csv").exists():
+        raise SpecError(f"{out} holds a runs.csv without its spec.json: which spec made its "
+                        "rows cannot be told; use another --out")
+    if manifest and "campaign" not in str(manifest.get("command", "campaign")):
+        raise SpecError(f"{out} holds the output of another command "
+                        f"({manifest.get('command')!r}): use another --out")
+
+
+@contextlib.contextmanager
+def _held(out):
+    """One campaign writes a directory at a time: an exclusive lock on ``out/.lock``."""
+    import fcntl
+    handle = open(out / ".lock", "a+")
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise SpecError(f"{out} is being written by another campaign (it holds "
+                            f"{out / '.lock'}): wait for it, or use another --out") from None
+        yield
+    finally:
+        handle.close()
+
+
+def _run_held(spec, out, jobs, scheduler, progress, start, write_summary):
+    recorded = out / "spec.json"
+    if not recorded.is_file():
+        temporary = recorded.with_name("spec.json.tmp")
+        temporary.write_text(json.dumps(spec.to_dict(), indent=2))
+        os.replace(temporary, recorded)
     path = out / "runs.csv"
+    columns = row_columns(spec)
+    if not path.is_file():
+        # the header first, in one rename: runs.csv never exists without it
+        temporary = path.with_name("runs.csv.tmp")
+        with open(temporary, "w", newline="") as f:
+            csv.DictWriter(f, fieldnames=columns).writeheader()
+        os.replace(temporary, path)
     rows = read_runs(path, spec)
     draws = draw_values(spec)
     tasks = [(spec, i, draws[i], c) for i in range(spec.draws) for c in spec.controllers
              if (i, c) not in rows]
-    jobs = max(1, min(jobs or available_cores(), len(tasks) or 1))
+    # never more workers than cores (more only run slower) or tasks
+    jobs = max(1, min(jobs or available_cores(), available_cores(), len(tasks) or 1))
     runner = executor(jobs, scheduler)
-    columns = row_columns(spec)
     if rows:        # drop a line an interruption may have cut, before appending
         _write_sorted(path, spec, rows)
-    new_file = not path.is_file()
     bar = Progress(len(tasks), enabled=progress and bool(tasks))
     with open(path, "a", newline="") as f, runner as map_unordered:
         writer = csv.DictWriter(f, fieldnames=columns)
-        if new_file:
-            writer.writeheader()
         for row in map_unordered(execute_task, tasks):
             writer.writerow({c: _cell(row[c]) for c in columns})
             f.flush()

@@ -38,7 +38,8 @@ from .._validation import MAX_GRID_POINTS
 from ..controllers import controller_factory, is_user_controller
 from ..params import DigitalParams, PlantParams
 
-__all__ = ["CampaignSpec", "Distribution", "DEFAULT_SPEC", "load_spec", "SpecError"]
+__all__ = ["CampaignSpec", "Distribution", "DEFAULT_SPEC", "load_spec", "SpecError", "MAX_RUNS",
+           "MIN_T"]
 
 #: The documented default campaign: 200 paired draws on the servo command.
 DEFAULT_SPEC = {
@@ -67,6 +68,11 @@ DEFAULT_SPEC = {
 }
 
 _CONTROLLERS = ("ARSTC", "ARSC", "ARC")
+#: Most runs (draws x controllers) one campaign may hold: its task list and runs.csv are
+#: built whole, so a mistyped number of draws is refused before any work.
+MAX_RUNS = 1_000_000
+#: Shortest horizon of a run, s: 100 points of the 1 ms grid, as ``reproduce`` asks.
+MIN_T = 0.1
 _PLANT_FIELDS = tuple(f.name for f in dataclasses.fields(PlantParams))
 _FRICTION_FIELDS = ("fs1", "fs2", "fs3", "fc1", "fc2", "fb1")
 #: The arguments of each distribution (``mean`` of ``normal`` is optional).
@@ -194,6 +200,11 @@ class CampaignSpec:
         merged = {**DEFAULT_SPEC, **data, **{k: v for k, v in overrides.items()
                                              if v is not None}}
         draws = _number("draws", merged["draws"], low=1, integer=True)
+        runs = draws * len(merged["controllers"]) if isinstance(merged["controllers"],
+                                                                list) else draws
+        if runs > MAX_RUNS:
+            raise SpecError(f"draws = {draws!r} gives {runs} runs, above the {MAX_RUNS} one "
+                            "campaign may hold: split it into campaigns of other seeds")
         seed = _number("seed", merged["seed"], low=0, integer=True)
         controllers = merged["controllers"]
         if (not isinstance(controllers, list) or not controllers
@@ -217,6 +228,9 @@ class CampaignSpec:
         if not T > 0 or not dt > 0 or abs(T / dt - round(T / dt)) > 1e-9 * T / dt:
             raise SpecError(f"T = {T!r}, dt = {dt!r} are not allowed: both > 0 and T a whole "
                             "multiple of dt")
+        if T < MIN_T:
+            raise SpecError(f"T = {T!r} is not allowed: must be >= {MIN_T:g} s (the metrics "
+                            "need at least 100 points of the 1 ms grid)")
         if merged["implementation"] not in ("continuous", "digital"):
             raise SpecError(f"implementation = {merged['implementation']!r} is not allowed: "
                             "must be 'continuous' or 'digital'")
@@ -237,7 +251,16 @@ class CampaignSpec:
         if merged["implementation"] == "digital" and samples > MAX_GRID_POINTS:
             raise SpecError(f"T = {T!r} at {digital_params.rate:g} Hz gives {samples} samples "
                             f"per run, above the {MAX_GRID_POINTS} allowed: use a shorter T")
+        continuous = merged["implementation"] == "continuous"
+        if continuous and digital:
+            raise SpecError(f"digital = {digital!r} is given but implementation = "
+                            "'continuous': the table would be ignored; set implementation = "
+                            "'digital', or leave the table out")
         scale = merged["gain_scale"]
+        if scale == "design" and continuous:
+            raise SpecError("gain_scale = 'design' is not allowed with implementation = "
+                            "'continuous': the design rule is the digital implementation's; "
+                            "give a number")
         if scale != "design":
             scale = _number("gain_scale", scale)
             if scale <= 0:
@@ -278,15 +301,20 @@ def load_spec(path=None, **overrides):
     if path is None:
         return CampaignSpec.from_dict({}, **overrides)
     path = Path(path)
+    if path.is_dir():
+        raise SpecError(f"spec file {str(path)!r} is a directory: give a .json or .toml file")
     if not path.is_file():
         raise SpecError(f"spec file {str(path)!r} does not exist")
-    text = path.read_text()
+    if path.suffix not in (".json", ".toml"):
+        raise SpecError(f"spec file {str(path)!r} is not allowed: must end in .json or .toml")
+    kind = "TOML" if path.suffix == ".toml" else "JSON"
     try:
+        text = path.read_text()
         if path.suffix == ".toml":
             import tomllib
             data = tomllib.loads(text)
         else:
             data = json.loads(text)
-    except (ValueError, ImportError) as exc:
-        raise SpecError(f"spec file {str(path)!r} cannot be read: {exc}") from None
+    except (ValueError, ImportError, UnicodeDecodeError) as exc:
+        raise SpecError(f"spec file {str(path)!r} is not valid {kind}: {exc}") from None
     return CampaignSpec.from_dict(data, **overrides)

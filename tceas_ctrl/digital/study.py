@@ -268,7 +268,7 @@ def run_study(base=REALISTIC, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E"
     designs = [base] + [replace(base, rate=rate) for rate in SWEEPS["rate"] if rate != base.rate]
     n_runs = len(REFERENCES) * len(CONTROLLERS) + len(CONTROLLERS) * sum(
         len(v) for v in SWEEPS.values())
-    jobs = min(jobs or available_cores(), n_runs)
+    jobs = min(jobs or available_cores(), available_cores(), n_runs)   # no more than the cores
     bar = Progress(n_runs + len(stability_items) + len(designs), enabled=progress,
                    unit="steps")
     with worker_pool(jobs) as pool:
@@ -407,7 +407,7 @@ def digital_configuration(out, digital, controllers=CONTROLLERS, references=REFE
     specs = [DigitalRunSpec(c, r, digital=digital, gain_scale=gain_scale, T=T, seed=seed,
                             road=road, road_class=road_class, study="configuration",
                             value=r) for r in references for c in controllers]
-    jobs = min(jobs or available_cores(), len(specs))
+    jobs = min(jobs or available_cores(), available_cores(), len(specs))
     bar = Progress(len(specs), enabled=progress)
     with worker_pool(jobs) as pool:
         results = run_many(execute_digital, specs, pool, jobs, bar,

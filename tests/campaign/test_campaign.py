@@ -83,6 +83,12 @@ def test_another_spec_in_the_same_directory_is_refused(one_job):
     ({"draws": 0}, r"draws = 0 is not allowed: must be >= 1"),
     ({"draws": 2.5}, r"draws = 2.5 is not allowed: must be a whole number"),
     ({"controllers": ["ARSTC", "PID"]}, r"controllers = \['ARSTC', 'PID'\] is not allowed"),
+    ({"draws": 100_000_000}, r"draws = 100000000 gives 300000000 runs, above the 1000000"),
+    ({"T": 0.001, "dt": 0.001}, r"T = 0\.001 is not allowed: must be >= 0\.1 s"),
+    ({"digital": {"rate": 5000}}, r"digital = \{'rate': 5000\} is given but implementation = "
+                                  r"'continuous'"),
+    ({"gain_scale": "design"}, r"gain_scale = 'design' is not allowed with implementation = "
+                               r"'continuous'"),
     ({"controllers": ["no_such_module:make"]},
      r"controller = 'no_such_module:make': module 'no_such_module' cannot be imported"),
     ({"controllers": ["user_controllers:make_nothing"]},
@@ -117,8 +123,19 @@ def test_spec_files(tmp_path):
     with pytest.raises(SpecError, match="does not exist"):
         load_spec(tmp_path / "missing.json")
     (tmp_path / "bad.json").write_text("{draws: ")
-    with pytest.raises(SpecError, match="cannot be read"):
+    with pytest.raises(SpecError, match=r"spec file '.*bad\.json' is not valid JSON: "):
         load_spec(tmp_path / "bad.json")
+    (tmp_path / "bad.toml").write_text('draws = {"a": 1}\n')      # JSON in a .toml file
+    with pytest.raises(SpecError, match=r"spec file '.*bad\.toml' is not valid TOML: "):
+        load_spec(tmp_path / "bad.toml")
+    (tmp_path / "spec.yaml").write_text("draws: 3\n")
+    with pytest.raises(SpecError, match=r"spec\.yaml' is not allowed: must end in \.json or "):
+        load_spec(tmp_path / "spec.yaml")
+    with pytest.raises(SpecError, match=r"is a directory"):
+        load_spec(tmp_path)
+    (tmp_path / "binary.json").write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(SpecError, match=r"binary\.json' is not valid JSON"):
+        load_spec(tmp_path / "binary.json")
 
 
 def test_a_dask_local_cluster_gives_the_same_table(one_job, tmp_path):
@@ -156,3 +173,74 @@ def test_a_campaign_runs_your_controller_beside_the_papers(tmp_path):
     # the draw's model reached the controller: two draws, two models, two results
     mine = [r for r in rows if r["controller"] == user]
     assert mine[0]["model.ma"] != mine[1]["model.ma"] and mine[0]["Me_a"] != mine[1]["Me_a"]
+
+
+def _tree(path):
+    """Every file of `path` with its bytes."""
+    return {p.relative_to(path): p.read_bytes() for p in sorted(path.rglob("*")) if p.is_file()}
+
+
+def test_a_refused_campaign_changes_nothing_on_disk(one_job, tmp_path):
+    import shutil
+    copy = tmp_path / "copy"
+    shutil.copytree(one_job, copy)
+    before = _tree(copy)
+    with pytest.raises(SpecError, match="holds a campaign of another spec"):
+        run_campaign(CampaignSpec.from_dict({**SMALL, "seed": 6}), copy, jobs=1,
+                     progress=False)
+    assert _tree(copy) == before
+    # without its spec.json the rows' spec is unknown: refused, not adopted
+    (copy / "spec.json").unlink()
+    before = _tree(copy)
+    with pytest.raises(SpecError, match="holds a runs.csv without its spec.json"):
+        run_campaign(CampaignSpec.from_dict(SMALL), copy, jobs=1, progress=False)
+    assert _tree(copy) == before
+
+
+def test_another_commands_directory_is_refused(tmp_path):
+    from tceas_ctrl.outputs import finish, prepare
+    prepare(tmp_path, "tceas-ctrl reproduce")
+    finish(tmp_path, [])
+    before = _tree(tmp_path)
+    with pytest.raises(SpecError, match=r"holds the output of another command "
+                                        r"\('tceas-ctrl reproduce'\)"):
+        run_campaign(CampaignSpec.from_dict(SMALL), tmp_path, jobs=1, progress=False)
+    assert _tree(tmp_path) == before
+
+
+def test_one_writer_at_a_time(tmp_path):
+    import fcntl
+    spec = CampaignSpec.from_dict({**SMALL, "draws": 1})
+    tmp_path.mkdir(exist_ok=True)
+    with open(tmp_path / ".lock", "a+") as held:        # another campaign holds it
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        with pytest.raises(SpecError, match="is being written by another campaign"):
+            run_campaign(spec, tmp_path, jobs=1, progress=False)
+    run_campaign(spec, tmp_path, jobs=1, progress=False)        # released: it runs
+
+
+def test_runs_csv_always_has_its_header(tmp_path, monkeypatch):
+    # an interruption before the first row leaves a file that the next run resumes
+    import tceas_ctrl.campaign.runner as runner
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(runner, "draw_values", interrupted)
+    spec = CampaignSpec.from_dict({**SMALL, "draws": 1})
+    with pytest.raises(KeyboardInterrupt):
+        run_campaign(spec, tmp_path, jobs=1, progress=False)
+    assert (tmp_path / "runs.csv").read_text().startswith("draw,controller,")
+    monkeypatch.undo()
+    summary = run_campaign(spec, tmp_path, jobs=1, progress=False)
+    assert summary["ran"] == 2 and len(summary["rows"]) == 2
+
+
+def test_the_workers_are_at_most_the_cores(tmp_path, monkeypatch):
+    import tceas_ctrl.campaign.runner as runner
+    seen = []
+    real = runner.executor
+    monkeypatch.setattr(runner, "executor", lambda jobs, scheduler: seen.append(jobs) or
+                        real(jobs, scheduler))
+    run_campaign(CampaignSpec.from_dict({**SMALL, "draws": 1}), tmp_path, jobs=1000,
+                 progress=False)
+    assert seen == [min(2, runner.available_cores())]
