@@ -29,8 +29,8 @@ from typing import Optional
 import numpy as np
 
 from . import jit, sundials, symbolic
-from .jit_loop import (JitUnsupportedError, NumbaModule, _time_alone_in_python, _uncompilable,
-                       cache_key)
+from .jit_loop import (JitUnsupportedError, NumbaModule, _time_alone_in_python, _too_large,
+                       _uncompilable, cache_key)
 
 __all__ = ["CvodeLoop", "CvodeRun", "pointer_data", "cvode_call", "float_pointer",
            "word_pointer", "STATUS_SLOTS"]
@@ -249,8 +249,9 @@ class CvodeLoop:
         # no table: a block of time alone that only Python evaluates cannot be called back
         missing = [program.blocks[b].name for b in _time_alone_in_python(program)] or (
             _uncompilable(program, ()))
-        if missing:
-            raise JitUnsupportedError(missing, program.name)
+        large = [n for n in _too_large(program) if n not in missing]
+        if missing or large:
+            raise JitUnsupportedError(missing, program.name, large)
         self.program, self.nstates = program, program.nstates
         lines = None
         self.jacobian_note = ("exact=False" if not exact else None if symbolic.available()

@@ -36,7 +36,8 @@ from . import jit
 
 from .program import OutputCall, StateOutputs, TableRead, UpdateCall
 
-__all__ = ["JitLoop", "JitSampledRun", "JitUnsupportedError", "NumbaModule", "cache_key",
+__all__ = ["JitLoop", "JitSampledRun", "JitUnsupportedError", "MAX_JIT_SIGNALS", "NumbaModule",
+           "cache_key",
            "packed_blocks", "packed_constants"]
 
 
@@ -49,13 +50,27 @@ class JitUnsupportedError(ValueError):
         The blocks without a compiled form that are not functions of time alone.
     """
 
-    def __init__(self, blocks, loop_name):
-        self.blocks = list(blocks)
+    def __init__(self, blocks, loop_name, too_large=()):
+        self.blocks = list(blocks) + list(too_large)
+        reasons = []
+        if blocks:
+            reasons.append(
+                f"{list(blocks)} have no compiled form and depend on states or inputs; write "
+                "them with tceas_ctrl.blocks.user_block (block.tceas.extra['jit_note'] says why "
+                "one of its blocks is not compiled)")
+        if too_large:
+            reasons.append(
+                f"{list(too_large)} have more than {MAX_JIT_SIGNALS} states, inputs or outputs, "
+                "which numba passes as tuples: it compiles them slowly or not at all (a delay "
+                "line of many samples), and the Python loop is faster")
         super().__init__(
-            f"the numba engine cannot compile {self.blocks} of {loop_name!r}: these blocks have "
-            "no compiled form and depend on states or inputs; write them with "
-            "tceas_ctrl.blocks.user_block (block.tceas.extra['jit_note'] says why one of its "
-            "blocks is not compiled), or use engine='compiled' (the same loop in Python)")
+            f"the numba engine cannot compile {self.blocks} of {loop_name!r}: "
+            + "; ".join(reasons) + "; use engine='compiled' (the same loop in Python)")
+
+
+#: A block with more states, inputs or outputs than this stays in Python (see
+#: :class:`JitUnsupportedError`): measured, a 500-sample delay line took 58 s to compile.
+MAX_JIT_SIGNALS = 128
 
 
 def _flatten(value, out):
@@ -229,6 +244,20 @@ def _uncompilable(program, tabulated):
     return [block.name for b, block in enumerate(program.blocks)
             if b not in tabulated and block.kernel.jit is None
             and (block.states or (block.outputs and block.kernel.output is not None))]
+
+
+def _too_large(program):
+    """Blocks of `program` whose signals numba's tuples do not take well."""
+    return [block.name for block in program.blocks
+            if max(len(block.states), len(block.inputs), len(block.outputs))
+            > MAX_JIT_SIGNALS]
+
+
+def _check_compilable(programs, tabulated, name):
+    missing = [n for p, t in zip(programs, tabulated) for n in _uncompilable(p, t)]
+    large = [n for p in programs for n in _too_large(p) if n not in missing]
+    if missing or large:
+        raise JitUnsupportedError(missing, name, large)
 
 
 def _states(block):
@@ -454,9 +483,7 @@ class JitLoop:
                              "continuous-time loops")
         self.program = program
         in_python = _time_alone_in_python(program)
-        missing = _uncompilable(program, in_python)
-        if missing:
-            raise JitUnsupportedError(missing, program.name)
+        _check_compilable([program], [in_python], program.name)
         self.python_sources = tuple(program.blocks[b].name for b in in_python)
         # the block order only, not the loop's name: loops of one structure share a module
         module = NumbaModule(f"a loop {' -> '.join(program.order)}")
@@ -570,9 +597,7 @@ class JitSampledRun:
     def __init__(self, continuous, digital, tableau):
         _require_numba()
         c_table, d_table = set(continuous.of_time_alone), set(digital.of_time_alone)
-        missing = _uncompilable(continuous, c_table) + _uncompilable(digital, d_table)
-        if missing:
-            raise JitUnsupportedError(missing, continuous.name)
+        _check_compilable([continuous, digital], [c_table, d_table], continuous.name)
         module = NumbaModule(f"a sampled loop {' -> '.join(continuous.order)} + "
                              f"{' -> '.join(digital.order)} ({tableau.name})")
         self.continuous_constants = np.array(

@@ -172,3 +172,15 @@ def test_sampled_instability_is_reported_by_the_compiled_run():
     loop = tc.sampled_loop("ARSTC", "positioning", digital=tc.DigitalParams(rate=500.0))
     with pytest.raises(tc.SimulationError, match="is unstable: q[ha] = .* rad at t = "):
         tc.simulate_sampled(loop, T=2.0, engine="numba")
+
+
+@needs_numba
+def test_a_long_delay_line_runs_in_python_under_auto():
+    # 1000 samples of delay: 2000 states, beyond what numba's tuples take (it refused them
+    # with a 52-line traceback); the Python loop runs it in a fraction of a second
+    loop = tc.sampled_loop("ARSC", digital=tc.DigitalParams(rate=10_000, delay_samples=1000))
+    resp = tc.simulate_sampled(loop, T=0.02)
+    assert resp.solver["engine"] == "compiled"
+    with pytest.raises(ValueError, match=r"\['delay'\] have more than 128 states, inputs or "
+                                         r"outputs"):
+        tc.simulate_sampled(loop, T=0.02, engine="numba")
