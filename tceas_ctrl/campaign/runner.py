@@ -17,6 +17,7 @@ import os
 import time
 from pathlib import Path
 
+from ..outcomes import OUTCOMES
 from ..outputs import finish, prepare, read_manifest
 from ..parallel import Progress, available_cores, imap_unordered, worker_pool
 from .runs import draw_values, execute_task, row_columns
@@ -52,6 +53,8 @@ def read_runs(path, spec):
                        for key, text in raw.items()}
             except (TypeError, ValueError):
                 continue        # a line cut by an interruption: that task runs again
+            if row["status"] not in OUTCOMES:
+                continue        # cut inside its last fields: run again, not kept half
             if row["controller"] in spec.controllers and 0 <= row["draw"] < spec.draws:
                 rows[(row["draw"], row["controller"])] = row
     return rows

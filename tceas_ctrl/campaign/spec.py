@@ -151,14 +151,34 @@ class Distribution:
         return {"dist": self.dist, **dict(zip(_ARGS[self.dist], values))}
 
 
+def _values_of(dist):
+    """The values a choice or fixed distribution can draw (None for the others)."""
+    return dist.args if dist.dist == "choice" else dist.args[:1] if dist.dist == "fixed" \
+        else None
+
+
+def _numeric(name, dist, integer=False):
+    """`dist`, if every value it can draw is a number (an integer if `integer`)."""
+    values = _values_of(dist)
+    kind = "integers" if integer else "numbers"
+    if integer and dist.dist not in ("integers", "choice", "fixed"):
+        raise SpecError(f"uncertain.{name}: must draw integers ('integers', or a choice or "
+                        f"fixed of integers); got {dist.to_dict()}")
+    if values is not None and not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool)
+            and (not integer or float(v).is_integer()) for v in values):
+        raise SpecError(f"uncertain.{name}: must draw {kind}; got {dist.to_dict()}")
+    return dist
+
+
 def _check_quantity(name, dist):
-    """`dist`, if `name` is a known quantity it may describe."""
+    """`dist`, if `name` is a known quantity it may describe, drawing values of its kind."""
     parts = name.split(".")
     if parts[0] in ("plant", "model") and len(parts) == 2 and parts[1] in _PLANT_FIELDS:
-        return dist
+        return _numeric(name, dist)
     if parts[0] == "friction" and len(parts) == 3 and parts[1] in ("h", "a") and (
             parts[2] in _FRICTION_FIELDS):
-        return dist
+        return _numeric(name, dist)
     if name == "road.class":
         bad = [v for v in (dist.args if dist.dist == "choice" else dist.args[:1])
                if v not in tuple("ABCDEFGH")]
@@ -166,8 +186,10 @@ def _check_quantity(name, dist):
             raise SpecError(f"uncertain.{name}: must be a choice (or fixed) of ISO 8608 "
                             f"classes 'A' ... 'H'; got {dist.to_dict()}")
         return dist
-    if name in ("road.speed", "road.seed"):
-        return dist
+    if name == "road.speed":
+        return _numeric(name, dist)
+    if name == "road.seed":
+        return _numeric(name, dist, integer=True)
     raise SpecError(f"uncertain.{name} is not a known quantity: use plant.<field>, "
                     "model.<field> (fields of PlantParams), friction.h.<field> or "
                     f"friction.a.<field> (one of {list(_FRICTION_FIELDS)}), road.class, "

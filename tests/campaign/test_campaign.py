@@ -84,6 +84,14 @@ def test_another_spec_in_the_same_directory_is_refused(one_job):
     ({"draws": 2.5}, r"draws = 2.5 is not allowed: must be a whole number"),
     ({"controllers": ["ARSTC", "PID"]}, r"controllers = \['ARSTC', 'PID'\] is not allowed"),
     ({"draws": 100_000_000}, r"draws = 100000000 gives 300000000 runs, above the 1000000"),
+    ({"uncertain": {"plant.mh": {"dist": "choice", "values": ["0.1", "0.2"]}}},
+     r"uncertain\.plant\.mh: must draw numbers"),
+    ({"uncertain": {"road.seed": {"dist": "uniform", "low": 0, "high": 9}}},
+     r"uncertain\.road\.seed: must draw integers"),
+    ({"uncertain": {"road.seed": {"dist": "fixed", "value": 2.5}}},
+     r"uncertain\.road\.seed: must draw integers"),
+    ({"uncertain": {"road.speed": {"dist": "fixed", "value": True}}},
+     r"uncertain\.road\.speed: must draw numbers"),
     ({"T": 0.001, "dt": 0.001}, r"T = 0\.001 is not allowed: must be >= 0\.1 s"),
     ({"digital": {"rate": 5000}}, r"digital = \{'rate': 5000\} is given but implementation = "
                                   r"'continuous'"),
@@ -244,3 +252,16 @@ def test_the_workers_are_at_most_the_cores(tmp_path, monkeypatch):
     run_campaign(CampaignSpec.from_dict({**SMALL, "draws": 1}), tmp_path, jobs=1000,
                  progress=False)
     assert seen == [min(2, runner.available_cores())]
+
+
+def test_a_line_cut_inside_its_last_fields_runs_again(one_job, tmp_path):
+    import shutil
+    copy = tmp_path / "copy"
+    shutil.copytree(one_job, copy)
+    text = (copy / "runs.csv").read_text().rstrip("\n")
+    # cut the last row after its status' first letters: the row is run again, not kept
+    last = text.rsplit("\n", 1)[1]
+    cut = last[:last.rindex(",ok") + 2]
+    (copy / "runs.csv").write_text(text.rsplit("\n", 1)[0] + "\n" + cut)
+    summary = run_campaign(CampaignSpec.from_dict(SMALL), copy, jobs=1, progress=False)
+    assert summary["ran"] == 1 and _table(copy) == _table(one_job)
