@@ -62,12 +62,32 @@ class Progress:
         self.stream.flush()
 
 
-def _init_worker():
+def _die_with_parent(parent):
+    """Ask Linux to send SIGTERM to this worker when its parent dies, however it dies.
+
+    SIGKILL or SIGHUP to the command alone would otherwise leave its workers
+    running, reparented to PID 1. Elsewhere (no ``prctl``) nothing is done.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)        # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):                     # pragma: no cover - no prctl
+        return
+    if os.getppid() != parent:           # the parent died before the request: go now
+        os._exit(1)
+
+
+def _init_worker(parent=None):
     # first of all (a signal may come while the rest runs): Ctrl-C is the parent's to
-    # handle, it stops the workers itself; SIGTERM (from the parent's stop_workers) ends
-    # a worker quietly, whatever handler it inherited
+    # handle, it stops the workers itself; SIGTERM (from the parent's stop_workers, or
+    # from Linux when the parent dies) ends a worker quietly, whatever handler it inherited
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if parent is not None:
+        _die_with_parent(parent)
     # workers draw figures without pyplot, but must never reach for the
     # parent's (possibly interactive) backend
     import matplotlib
@@ -114,7 +134,8 @@ def worker_pool(jobs):
     if jobs <= 1:
         yield None
         return
-    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker)
+    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker,
+                               initargs=(os.getpid(),))
     try:
         yield pool
     except BaseException:

@@ -130,3 +130,32 @@ def test_the_interruption_message_is_on_its_own_line_and_says_what_is_on_disk(tm
     (tmp_path / "there").mkdir()
     assert cli.main(["linear-report", "--out", str(tmp_path / "there")]) == 130
     assert "there is marked incomplete in its MANIFEST.json" in capsys.readouterr().err
+
+
+def _alive(pid):
+    """Whether `pid` runs (a zombie is not running)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGHUP], ids=["SIGKILL", "SIGHUP"])
+def test_the_workers_die_with_the_command_however_it_dies(tmp_path, sig):
+    proc = subprocess.Popen([sys.executable, "-m", "tceas_ctrl", "campaign", "--out",
+                             str(tmp_path / "out"), "--draws", "40", "--T", "2", "--jobs", "2",
+                             "--no-progress"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    workers, deadline = [], time.monotonic() + 60
+    while len(workers) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+        workers = [p for p in _children_of(proc.pid) if _alive(p)]
+    assert len(workers) >= 2, "the campaign started no workers"
+    proc.send_signal(sig)            # the command alone, not its group
+    proc.wait(timeout=30)
+    deadline = time.monotonic() + 10
+    while any(_alive(p) for p in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [p for p in workers if _alive(p)], "workers outlived the command"
