@@ -150,8 +150,14 @@ def worker_pool(jobs):
         pool.shutdown(wait=True)
 
 
-class Interrupted(Exception):
-    """SIGTERM received: raised in the main thread so that pools and files are cleaned up."""
+class Interrupted(BaseException):
+    """SIGTERM received: raised in the main thread so that pools and files are cleaned up.
+
+    A :class:`BaseException`, as :class:`KeyboardInterrupt` is: code that
+    records a run's failure (``except Exception``) must not take a request to
+    stop for one (a campaign with one job once recorded the signal as the
+    run's failure and went on).
+    """
 
 
 @contextlib.contextmanager

@@ -159,3 +159,21 @@ def test_the_workers_die_with_the_command_however_it_dies(tmp_path, sig):
     while any(_alive(p) for p in workers) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not [p for p in workers if _alive(p)], "workers outlived the command"
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs /proc")
+def test_sigterm_with_one_job_stops_the_campaign_and_is_no_runs_failure(tmp_path):
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "tceas_ctrl", "campaign", "--out", str(out),
+                             "--draws", "20", "--T", "2", "--jobs", "1", "--no-progress"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 90
+    runs = out / "runs.csv"
+    while time.monotonic() < deadline and not (
+            runs.is_file() and runs.read_text().count("\n") >= 2):
+        time.sleep(0.1)                     # the header and a first row: it is running
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Interrupted" not in runs.read_text()       # not recorded as a run's failure
+    assert json.loads((out / "MANIFEST.json").read_text())["complete"] is False
