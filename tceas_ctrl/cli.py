@@ -322,6 +322,8 @@ def _requirements_parser(sub):
 def _requirements(args, command):
     from .digital.requirements import (COST_ORDER, RequirementGrid, search_requirements,
                                        write_requirements)
+    from .outputs import prepare
+    prepare(args.out, command)          # a bad --out is said before the search, not after
     defaults = RequirementGrid()
     grid = RequirementGrid(
         rates=tuple(args.rates or defaults.rates), bits=tuple(args.bits or defaults.bits),

@@ -523,7 +523,7 @@ class JitLoop:
         n = len(self.program.input_labels)
         inputs = np.zeros(n) if u is None else np.asarray(u, dtype=float).reshape(n)
         t = np.ascontiguousarray(t, dtype=float)
-        rows = [np.asarray(row, dtype=float).reshape(t.size)
+        rows = [np.broadcast_to(np.asarray(row, dtype=float), t.shape)   # a constant, too
                 for b in self._grid_order
                 for row in self.program.blocks[b].kernel.output_many(t, (), ())]
         S = np.array(rows).T.copy() if rows else np.zeros((t.size, 0))

@@ -120,14 +120,17 @@ def classify_samples(samples):
     share = float(np.mean(np.maximum(sat_h, sat_a))) if sat_h.size else 0.0
     tails = {axis: _tail_cycle(np.asarray(samples[f"sat_{axis}"], dtype=float),
                                np.asarray(samples[f"u{axis}"], dtype=float)) for axis in "ha"}
-    worst = max("ha", key=lambda axis: tails[axis][0])
+    cycling = [a for a in "ha" if tails[a][0] >= CYCLE_SHARE and tails[a][1] <= CYCLE_SAMPLES]
+    # the axis in a limit cycle, if one is (the other may be pinned at its limit); else the
+    # axis most at its limit
+    worst = cycling[0] if cycling else max("ha", key=lambda axis: tails[axis][0])
     tail_share, per_reversal = tails[worst]
     peaks = {axis: float(np.max(np.abs(samples[f"u{axis}_cmd"]))) for axis in "ha"}
     numbers = dict(limited_share=share, tail_limited_share=tail_share,
                    samples_per_reversal=float(per_reversal), peak_command_h=peaks["h"],
                    peak_command_a=peaks["a"])
     name = {"h": "vertical", "a": "horizontal"}[worst]
-    if tail_share >= CYCLE_SHARE and per_reversal <= CYCLE_SAMPLES:
+    if cycling:
         return RunOutcome("limit-cycle", **numbers, reason=(
             f"the {name} voltage is at its limit on {100 * tail_share:.0f} % of the last "
             f"{100 * CYCLE_TAIL:.0f} % of the samples and reverses every "

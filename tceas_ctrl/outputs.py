@@ -15,7 +15,7 @@ import os
 import time
 from pathlib import Path
 
-__all__ = ["prepare", "finish", "read_manifest", "MANIFEST"]
+__all__ = ["prepare", "directory", "finish", "read_manifest", "MANIFEST"]
 
 #: Name of the manifest file.
 MANIFEST = "MANIFEST.json"
@@ -27,13 +27,13 @@ def _write(path, data):
     os.replace(temporary, path)
 
 
-def prepare(out, command, name="out"):
-    """Create `out`, check it is writable, mark it incomplete; return it as a Path.
+def directory(out, name="out"):
+    """Create `out` if needed (nothing else is written); return it as a Path.
 
     Raises
     ------
     ValueError
-        If `out` is empty, names an existing file, or cannot be written.
+        If `out` is empty, names an existing file, or cannot be created.
     """
     if out is None or str(out).strip() == "":
         raise ValueError(f"{name} = {out!r} is not allowed: give a directory")
@@ -43,6 +43,21 @@ def prepare(out, command, name="out"):
                          "not a directory")
     try:
         out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{name} = {str(out)!r} cannot be written: {exc.strerror}") from None
+    return out
+
+
+def prepare(out, command, name="out"):
+    """Create `out`, check it is writable, mark it incomplete; return it as a Path.
+
+    Raises
+    ------
+    ValueError
+        If `out` is empty, names an existing file, or cannot be written.
+    """
+    out = directory(out, name)
+    try:
         _write(out / MANIFEST, {"complete": False, "command": command,
                                 "started": time.strftime("%Y-%m-%dT%H:%M:%S")})
     except OSError as exc:

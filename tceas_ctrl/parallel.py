@@ -47,6 +47,12 @@ class Progress:
         self.done += 1
         self._draw(label)
 
+    def finish(self):
+        """End the bar's line when it stops before its total (work cut short on purpose)."""
+        if self.enabled and self.total and 0 < self.done < self.total:
+            self.stream.write("\n")
+            self.stream.flush()
+
     def _draw(self, label):
         if not self.enabled or not self.total:
             return
@@ -62,11 +68,13 @@ class Progress:
         self.stream.flush()
 
 
-def _die_with_parent(parent):
+def _die_with_parent(parent=None):
     """Ask Linux to send SIGTERM to this worker when its parent dies, however it dies.
 
     SIGKILL or SIGHUP to the command alone would otherwise leave its workers
     running, reparented to PID 1. Elsewhere (no ``prctl``) nothing is done.
+    `parent`: the PID the worker was forked from, checked after the request
+    (it may have died before); None where workers are not forked from it.
     """
     if not sys.platform.startswith("linux"):
         return
@@ -76,7 +84,7 @@ def _die_with_parent(parent):
         libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)        # PR_SET_PDEATHSIG
     except (OSError, AttributeError):                     # pragma: no cover - no prctl
         return
-    if os.getppid() != parent:           # the parent died before the request: go now
+    if parent is not None and os.getppid() != parent:   # it died before the request: go
         os._exit(1)
 
 
@@ -86,8 +94,7 @@ def _init_worker(parent=None):
     # from Linux when the parent dies) ends a worker quietly, whatever handler it inherited
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    if parent is not None:
-        _die_with_parent(parent)
+    _die_with_parent(parent)
     # workers draw figures without pyplot, but must never reach for the
     # parent's (possibly interactive) backend
     import matplotlib
@@ -134,8 +141,11 @@ def worker_pool(jobs):
     if jobs <= 1:
         yield None
         return
+    # the worker checks that its parent is still this process only when it is forked from
+    # it (under forkserver or spawn its parent is another process)
+    forked = multiprocessing.get_start_method() == "fork"
     pool = ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker,
-                               initargs=(os.getpid(),))
+                               initargs=(os.getpid() if forked else None,))
     try:
         yield pool
     except BaseException:

@@ -52,3 +52,11 @@ def test_runs_that_did_not_finish():
     assert unstable("qh = 26 rad at t = 0.01 s").status == "unstable"
     outcome = failed(ValueError("bad\nthing"))
     assert outcome.status == "failed" and outcome.reason == "ValueError: bad thing"
+
+
+def test_a_cycle_on_one_axis_is_found_while_the_other_is_pinned():
+    t = np.arange(N)
+    pinned = 5000.0 * np.ones(N)                            # vertical at its limit throughout
+    cycling = 2400.0 * np.sign(np.sin(np.pi * (t + 0.5) / 3))
+    outcome = classify_samples(_samples(cycling, uh=pinned))
+    assert outcome.status == "limit-cycle" and "horizontal voltage" in outcome.reason

@@ -149,10 +149,29 @@ def state_space_outputs(t, x, u, k, xp):
     return _affine(k[2], k[3], x, u, k[2].size // nx if nx else k[3].size // nu, xp)
 
 
+def state_space_gain(t, x, u, k, xp):
+    """Compiled kernel of a static linear block (no states): ``D u`` as an array."""
+    nu = len(u)
+    rows = k[3].size // nu if nu else 0
+    out = xp.zeros(rows)
+    for i in range(rows):
+        acc = 0.0
+        for j in range(nu):
+            acc += k[3][i * nu + j] * u[j]
+        out[i] = acc
+    return out
+
+
 def state_space_form(A, B, C, D):
-    """The :class:`JitForm` of the linear system ``(A, B, C, D)``."""
-    return JitForm(output=state_space_outputs, update=state_space_rates,
-                   constants=tuple(np.asarray(m, dtype=float).reshape(-1) for m in (A, B, C, D)))
+    """The :class:`JitForm` of the linear system ``(A, B, C, D)``.
+
+    A static one (no states, a gain ``D``) gets an output-only kernel: numba
+    cannot index the empty state tuple of the general one.
+    """
+    constants = tuple(np.asarray(m, dtype=float).reshape(-1) for m in (A, B, C, D))
+    if np.asarray(A).size == 0:
+        return JitForm(output=state_space_gain, constants=constants)
+    return JitForm(output=state_space_outputs, update=state_space_rates, constants=constants)
 
 
 def _zeros(n):

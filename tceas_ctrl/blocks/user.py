@@ -64,9 +64,11 @@ def params_type(fields):
     """
     fields = tuple(fields)
     for f in fields:
-        if not isinstance(f, str) or not f.isidentifier() or f.startswith("_") or "__" in f:
+        if (not isinstance(f, str) or not f.isidentifier() or f.startswith("_")
+                or f.endswith("_") or "__" in f):
             raise ValueError(f"parameter name {f!r} is not allowed: must be a Python identifier "
-                             "that does not start with '_' and has no '__'")
+                             "that neither starts nor ends with '_' and has no '__' (the "
+                             "names make the parameter class's name)")
     if len(set(fields)) != len(fields):
         raise ValueError(f"parameter names {fields} repeat a name")
     cls = _TYPES.get(fields)
@@ -107,7 +109,7 @@ def _as_constant(name, value):
 
 def _params(params):
     """The named tuple of `params` (a dict, or a named tuple of the user's own)."""
-    if params is None:
+    if params is None or (isinstance(params, dict) and not params):
         return ()
     if isinstance(params, tuple) and hasattr(type(params), "_fields"):
         values = [_as_constant(f, v) for f, v in zip(params._fields, params)]
@@ -164,11 +166,26 @@ def _probe(name, func, nstates, ninputs, params, expected):
 
 
 def _vectorizes(func, nstates, ninputs, params):
-    """Whether `func` runs on arrays (``xp = ARRAY``) and gives one row per time."""
-    zeros = np.zeros(2)
+    """Whether `func` on arrays (``xp = ARRAY``) gives, row by row, what it gives on floats.
+
+    Checked at two distinct points (a reduction over the array, or a branch on a
+    signal, would not): else the outputs are rebuilt point by point.
+    """
+    rng = np.random.default_rng(0)
+    t = np.array([0.1, 0.7])
+    x = [rng.uniform(0.1, 0.9, 2) for _ in range(nstates)]
+    u = [rng.uniform(0.1, 0.9, 2) for _ in range(ninputs)]
     try:
-        values = func(zeros, [zeros] * nstates, [zeros] * ninputs, params, ARRAY)
-        return all(np.shape(v) in ((), (2,)) for v in values)
+        rows = [np.broadcast_to(np.asarray(v, dtype=float), (2,))
+                for v in func(t, x, u, params, ARRAY)]
+        for k in range(2):
+            point = func(float(t[k]), [float(v[k]) for v in x], [float(v[k]) for v in u],
+                         params, SCALAR)
+            if len(point) != len(rows) or not np.allclose(
+                    [float(v) for v in point], [r[k] for r in rows], rtol=1e-12, atol=1e-12,
+                    equal_nan=True):
+                return False
+        return True
     except Exception:       # noqa: BLE001 - a branch on a signal, say: evaluate point by point
         return False
 
@@ -275,9 +292,10 @@ def user_block(update=None, output=None, *, inputs=(), outputs=(), states=(), pa
         raise ValueError("update is given but the block has no states: name them with states=")
     if not outputs:
         raise ValueError("outputs is empty: a block needs at least one output")
-    if output is None and len(outputs) > len(states):
-        raise ValueError(f"outputs {list(outputs)} without an output function must be the "
-                         f"first states {list(states)}: give output(t, x, u, params, xp)")
+    if output is None and len(outputs) != len(states):
+        raise ValueError(f"outputs {list(outputs)} without an output function are the states "
+                         f"{list(states)}, one each: give as many, or an output(t, x, u, "
+                         "params, xp)")
     if role not in ROLES:
         raise ValueError(f"role = {role!r} is not allowed: must be one of {ROLES}")
     if not isinstance(feedthrough, bool):

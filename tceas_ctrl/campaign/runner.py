@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from ..outcomes import OUTCOMES
-from ..outputs import finish, prepare, read_manifest
+from ..outputs import directory, finish, prepare, read_manifest
 from ..parallel import Progress, available_cores, imap_unordered, worker_pool
 from .runs import draw_values, execute_task, row_columns
 from .spec import SpecError
@@ -145,10 +145,13 @@ def run_campaign(spec, out, jobs=None, scheduler=None, progress=True,
     out = Path(out) if out is not None and str(out).strip() else out
     _refuse_foreign(out, spec)          # before anything is written: a refusal changes nothing
     try:
-        out = prepare(out, command, name="out")
+        out = directory(out, name="out")
     except ValueError as exc:
         raise SpecError(str(exc)) from None
     with _held(out):
+        # again, now that no other campaign can write it; then the manifest, under the lock
+        _refuse_foreign(out, spec)
+        out = prepare(out, command, name="out")
         return _run_held(spec, out, jobs, scheduler, progress, start, write_summary)
 
 

@@ -165,8 +165,8 @@ def _numeric(name, dist, integer=False):
         raise SpecError(f"uncertain.{name}: must draw integers ('integers', or a choice or "
                         f"fixed of integers); got {dist.to_dict()}")
     if values is not None and not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool)
-            and (not integer or float(v).is_integer()) for v in values):
+            isinstance(v, int if integer else (int, float)) and not isinstance(v, bool)
+            for v in values):
         raise SpecError(f"uncertain.{name}: must draw {kind}; got {dist.to_dict()}")
     return dist
 
@@ -330,13 +330,15 @@ def load_spec(path=None, **overrides):
     if path.suffix not in (".json", ".toml"):
         raise SpecError(f"spec file {str(path)!r} is not allowed: must end in .json or .toml")
     kind = "TOML" if path.suffix == ".toml" else "JSON"
+    if path.suffix == ".toml":
+        try:
+            import tomllib
+        except ImportError:                # Python 3.10
+            raise SpecError(f"spec file {str(path)!r}: reading TOML needs Python 3.11 or "
+                            "later (tomllib); give the spec as .json") from None
     try:
         text = path.read_text()
-        if path.suffix == ".toml":
-            import tomllib
-            data = tomllib.loads(text)
-        else:
-            data = json.loads(text)
-    except (ValueError, ImportError, UnicodeDecodeError) as exc:
+        data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
+    except (ValueError, UnicodeDecodeError) as exc:
         raise SpecError(f"spec file {str(path)!r} is not valid {kind}: {exc}") from None
     return CampaignSpec.from_dict(data, **overrides)

@@ -105,7 +105,6 @@ def evaluate_configuration(task):
     `task` is ``(digital, target_me, axes, T, seed, road_class, road_speed)``.
     """
     from .design import DesignError, actuator_gain_scale
-    from .runs import DigitalRunSpec, execute_digital
     digital, target, axes, T, seed, road_class, road_speed = task
     row = {"rate_hz": digital.rate, "encoder_bits": digital.encoder_bits,
            "speed_estimator": digital.speed_estimator, "delay_samples": digital.delay_samples,
@@ -117,23 +116,19 @@ def evaluate_configuration(task):
         return {**row, "feasible": False, "status": "no working gains", "gain_scale": math.nan,
                 "pm_h": math.nan, "pm_a": math.nan, "Me_h": math.nan, "Me_a": math.nan,
                 "peak_command_v": math.nan, "limited_share": math.nan, "cause": str(error)}
-    runs = [execute_digital(DigitalRunSpec("ARSTC", reference, digital=digital,
-                                           gain_scale=design.scale, T=T, seed=seed,
-                                           road_class=road_class, road_speed=road_speed))
-            for reference in ("positioning", "servo")]
-    ok = all(r.extra["status"] == "ok" for r in runs)
-    me = {a: max(r.metrics[a]["Me"] if r.metrics else math.inf for r in runs) for a in "ha"}
+    # the design's own check runs at its scale: both commands, this road and horizon
+    runs = design.runs
+    ok = all(r["status"] == "ok" for r in runs)
+    me = {a: max(r[f"Me_{a}"] for r in runs) for a in "ha"}
     meets = all(me[a] <= target for a in axes)
     status = ("feasible" if ok and meets else
-              "not ok: " + ", ".join(sorted({r.extra["status"] for r in runs})) if not ok
+              "not ok: " + ", ".join(sorted({r["status"] for r in runs})) if not ok
               else f"Me {max(me[a] for a in axes):.3g} mrad above the target")
     return {**row, "feasible": ok and meets, "status": status, "gain_scale": design.scale,
             "pm_h": design.margins[0], "pm_a": design.margins[1], "Me_h": me["h"],
             "Me_a": me["a"],
-            "peak_command_v": max(max(r.extra.get("peak_command_h", math.nan),
-                                      r.extra.get("peak_command_a", math.nan)) for r in runs),
-            "limited_share": max(r.extra.get("limited_share", math.nan) for r in runs),
-            "cause": "; ".join(r.extra["cause"] for r in runs if r.extra["cause"])}
+            "peak_command_v": max(max(r["peak_command_h"], r["peak_command_a"]) for r in runs),
+            "limited_share": max(r["limited_share"] for r in runs), "cause": ""}
 
 
 @dataclass
@@ -174,8 +169,9 @@ class RequirementSearch:
         """One paragraph: the cheapest configuration, or why none is reachable."""
         axes = " and ".join({"h": "vertical", "a": "horizontal"}[a] for a in self.axes)
         if not self.feasible:
-            finished = [r for r in self.evaluated if math.isfinite(r["Me_h"])]
-            best = min(finished, key=lambda r: max(r[f"Me_{a}"] for a in self.axes),
+            # working: every run ok, the target missed
+            working = [r for r in self.evaluated if r["status"].startswith("Me ")]
+            best = min(working, key=lambda r: max(r[f"Me_{a}"] for a in self.axes),
                        default=None)
             tail = ("" if best is None else
                     f"; the smallest Me among the working ones is "
@@ -254,6 +250,7 @@ def search_requirements(target_me, axes=("h", "a"), grid=None, order=COST_ORDER,
             # every configuration cheaper than the next batch has been tried
             if sum(r["feasible"] for r in evaluated) >= count:
                 break
+    bar.finish()
     feasible = [r for r in evaluated if r["feasible"]][:count]
     return RequirementSearch(target_me, axes, feasible, evaluated,
                              len(configs) - len(evaluated), tuple(order),

@@ -48,7 +48,10 @@ def _labels(row, a):
 
 
 def _db(factor):
-    return 20.0 * math.log10(factor)
+    """A gain factor in dB; 0 and inf (a disk margin alpha >= 2) as -inf and inf dB."""
+    if factor <= 0.0:
+        return -math.inf
+    return math.inf if math.isinf(factor) else 20.0 * math.log10(factor)
 
 
 def _margin_cells(row):

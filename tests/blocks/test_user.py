@@ -388,3 +388,52 @@ def test_a_plant_of_yours_starts_on_the_command_and_compiles():
     assert tc.blocks.block_info(plant).state_kinds == ("angle", "angle", "speed", "speed")
     a, b = tc.simulate(mine, 0.5), tc.simulate(theirs, 0.5)
     np.testing.assert_allclose(a.outputs, b.outputs, rtol=0, atol=1e-9)
+
+
+# --- found in review ------------------------------------------------------------------
+
+def constant_reference(t, x, u, p, xp):
+    return (0.1, 0.6, 0.0, 0.0, 0.0, 0.0)
+
+
+def reduction_output(t, x, u, p, xp):
+    # np.max over the inputs: on arrays it reduces over time too, so it is not vectorized
+    return (np.max([u[0], u[1]]), 0.0)
+
+
+def test_parameter_names_that_would_not_make_a_class_name_are_refused():
+    with pytest.raises(ValueError, match=r"parameter name 'lambda_' is not allowed"):
+        params_type(("lambda_", "kd"))
+    block = user_block(output=pd_output, inputs=REFERENCE_SIGNALS + PLANT_STATES,
+                       outputs=("uh", "ua"), params=PD)
+    empty = user_block(output=constant_reference, outputs=REFERENCE_SIGNALS, params={},
+                       role="reference", name="ref", feedthrough=False)
+    assert empty.tceas.params == () and block.tceas.params.kp_h == PD["kp_h"]
+    with pytest.raises(ValueError, match=r"outputs \['s1'\] without an output function are "
+                                         r"the states \['s1', 's2'\], one each"):
+        user_block(update=pi_rates, inputs=REFERENCE_SIGNALS + PLANT_STATES, outputs=("s1",),
+                   states=("s1", "s2"))
+
+
+def test_a_reduction_is_evaluated_point_by_point():
+    block = user_block(output=reduction_output, inputs=("wh", "wa"), outputs=("Tfh", "Tfa"),
+                       role="friction", name="reducing")
+    assert block.tceas.kernel.output_many is None
+
+
+@pytest.mark.parametrize("engine", ["auto", "compiled"])
+def test_a_constant_reference_of_yours_and_a_static_state_space_controller(engine):
+    ref = user_block(output=constant_reference, outputs=REFERENCE_SIGNALS, params={},
+                     role="reference", name="ref", feedthrough=False)
+    resp = tc.simulate(tc.closed_loop("ARSC", ref), 0.1, engine=engine)
+    assert np.all(resp.outputs["xdh"] == 0.1)
+    # a linear PD as a static ct.ss block: a gain D from (xdh, qh, vdh, wh, ...) to (uh, ua)
+    K = np.zeros((2, 10))
+    K[0, 0], K[0, 6], K[0, 2], K[0, 8] = PD["kp_h"], -PD["kp_h"], PD["kd_h"], -PD["kd_h"]
+    K[1, 1], K[1, 7], K[1, 3], K[1, 9] = PD["kp_a"], -PD["kp_a"], PD["kd_a"], -PD["kd_a"]
+    gain = ct.ss([], [], [], K, inputs=list(REFERENCE_SIGNALS + PLANT_STATES),
+                 outputs=["uh", "ua"], name="linear_pd")
+    resp = tc.simulate(tc.closed_loop(gain, "positioning"), 0.2, engine=engine)
+    assert resp.outputs["uh"].size == 201
+    if engine == "auto" and jit.available():
+        assert resp.solver["engine"] == "numba"          # the gain kernel compiles

@@ -90,6 +90,8 @@ def test_another_spec_in_the_same_directory_is_refused(one_job):
      r"uncertain\.road\.seed: must draw integers"),
     ({"uncertain": {"road.seed": {"dist": "fixed", "value": 2.5}}},
      r"uncertain\.road\.seed: must draw integers"),
+    ({"uncertain": {"road.seed": {"dist": "choice", "values": [1.0, 2.0]}}},
+     r"uncertain\.road\.seed: must draw integers"),
     ({"uncertain": {"road.speed": {"dist": "fixed", "value": True}}},
      r"uncertain\.road\.speed: must draw numbers"),
     ({"T": 0.001, "dt": 0.001}, r"T = 0\.001 is not allowed: must be >= 0\.1 s"),
@@ -222,8 +224,10 @@ def test_one_writer_at_a_time(tmp_path):
     tmp_path.mkdir(exist_ok=True)
     with open(tmp_path / ".lock", "a+") as held:        # another campaign holds it
         fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        before = _tree(tmp_path)
         with pytest.raises(SpecError, match="is being written by another campaign"):
             run_campaign(spec, tmp_path, jobs=1, progress=False)
+        assert _tree(tmp_path) == before              # its manifest untouched too
     run_campaign(spec, tmp_path, jobs=1, progress=False)        # released: it runs
 
 

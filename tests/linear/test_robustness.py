@@ -126,3 +126,16 @@ def test_no_bandwidth_when_the_closed_loop_starts_below_3_db():
 
 def test_disk_gain_interval_of_an_infinite_alpha():
     assert disk_gain_interval(math.inf) == (0.0, math.inf)
+
+
+def test_a_disk_margin_of_two_or_more_renders_in_db():
+    import math
+
+    import control as ct
+
+    from tceas_ctrl.linear.margins import loop_robustness
+    from tceas_ctrl.linear.report import _db
+    r = loop_robustness(ct.ss(ct.tf(50, [1, 1])))
+    assert r.disk_alpha >= 2.0
+    assert _db(r.disk_gain[0]) == -math.inf and _db(r.disk_gain[1]) == math.inf
+    assert _db(10.0) == 20.0
