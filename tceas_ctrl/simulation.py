@@ -160,7 +160,11 @@ def _initial(sys, t0, X0, theta_hat0):
         return initial_state(sys, t0, theta_hat0)
     if theta_hat0 is not None:
         raise ValueError("give either X0 or theta_hat0, not both")
-    X0 = np.asarray(X0, dtype=float)
+    try:
+        X0 = np.asarray(X0, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"X0 = {X0!r} is not allowed: must be {sys.nstates} numbers (states "
+                        f"{sys.state_labels})") from None
     if X0.shape != (sys.nstates,) or not np.all(np.isfinite(X0)):
         raise ValueError(f"X0 has shape {X0.shape}: must be {sys.nstates} finite values "
                          f"(states {sys.state_labels})")

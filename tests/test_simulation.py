@@ -389,3 +389,9 @@ def test_a_finished_diagram_is_not_kept_alive_by_its_compiled_loop():
     del loop
     gc.collect()
     assert gone() is None
+
+
+def test_an_initial_state_that_is_not_numbers_is_named():
+    with pytest.raises(TypeError, match=r"X0 = \['a', 'a', 'a', 'a'\] is not allowed: must be "
+                                        r"4 numbers"):
+        tc.simulate(tc.closed_loop("ARSC"), 0.1, X0=["a"] * 4)

@@ -124,7 +124,14 @@ class LinearReportConfig:
     @classmethod
     def from_file(cls, path):
         """Read a JSON config: keys are the attribute names (all optional)."""
-        data = json.loads(Path(path).read_text())
+        path = Path(path)
+        if path.suffix != ".json":
+            raise ValueError(f"config {str(path)!r} is not allowed: the config is a JSON file "
+                             "(.json)")
+        try:
+            data = json.loads(path.read_text())
+        except (ValueError, UnicodeDecodeError) as exc:
+            raise ValueError(f"config {str(path)!r} is not valid JSON: {exc}") from None
         if not isinstance(data, dict):
             raise ValueError(f"config {path}: must hold a JSON object")
         known = set(cls.__dataclass_fields__)
