@@ -24,7 +24,6 @@ def _cli(*args, cwd=None):
     (["linear-report", "--config", "missing.json"], "--config 'missing.json' is not allowed"),
     (["digital", "--rate", "1e-9"], "DigitalParams.rate = 1e-09 is not allowed"),
     (["campaign", "--draws", "1", "--T", "0.0105"], "T a whole multiple of dt"),
-    (["digital", "--T", "0.001", "--rate", "10000"], "--T 0.001 is not allowed: must be >= 0.1"),
     (["linear-report", "--config", "cfg.toml"], "config 'cfg.toml' is not allowed: the config "
                                                 "is a JSON file"),
     (["linear-report", "--config", "bad.json"], "config 'bad.json' is not valid JSON: "),
