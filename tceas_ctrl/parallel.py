@@ -13,7 +13,7 @@ import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 __all__ = ["Progress", "worker_pool", "available_cores", "run_many", "imap_unordered",
-           "stop_workers", "Interrupted", "terminate_as_interrupt"]
+           "stop_workers", "Interrupted", "terminate_as_interrupt", "check_interrupted"]
 
 
 def available_cores():
@@ -106,6 +106,9 @@ def _init_worker(parent=None):
     threadpool_limits(limits=1)
 
 
+#: Seconds between two looks at a pending interruption while waiting on workers.
+WAKE = 0.2
+
 #: Seconds the workers have, together, to end after SIGTERM before they are killed.
 STOP_GRACE = 0.5
 
@@ -170,20 +173,50 @@ class Interrupted(BaseException):
     """
 
 
+#: The signals received inside :func:`terminate_as_interrupt`, in order.
+_REQUESTED = []
+
+
+def _interruption(signum):
+    return KeyboardInterrupt() if signum == signal.SIGINT else Interrupted(
+        "terminated (SIGTERM)")
+
+
+def check_interrupted():
+    """Raise the interruption a signal asked for, if one came (and was swallowed).
+
+    A signal's exception raised while Python runs a finalizer or a ``__del__``
+    is printed and dropped ("Exception ignored in ..."), and the command would
+    run to its end. The loops that wait on workers call this between waits,
+    so the request is honoured all the same.
+    """
+    if _REQUESTED:
+        raise _interruption(_REQUESTED[-1])
+
+
 @contextlib.contextmanager
 def terminate_as_interrupt():
-    """Within the block, SIGTERM raises :class:`Interrupted` (as Ctrl-C raises KeyboardInterrupt)."""
+    """Within the block, SIGTERM raises :class:`Interrupted` and Ctrl-C KeyboardInterrupt.
+
+    Both are also recorded, for :func:`check_interrupted`. A SIGINT that the
+    process ignores (a shell's background job) stays ignored.
+    """
     def handler(signum, frame):
-        raise Interrupted("terminated (SIGTERM)")
+        _REQUESTED.append(signum)
+        raise _interruption(signum)
     try:
-        previous = signal.signal(signal.SIGTERM, handler)
+        previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, handler)}
+        if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+            previous[signal.SIGINT] = signal.signal(signal.SIGINT, handler)
     except ValueError:          # not the main thread: leave signals alone
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for signum, old in previous.items():
+            signal.signal(signum, old)
+        _REQUESTED.clear()
 
 
 def imap_unordered(function, items, pool=None, jobs=1):
@@ -202,7 +235,8 @@ def imap_unordered(function, items, pool=None, jobs=1):
         while queue and len(running) < 2 * jobs:      # a short backlog per worker
             i, item = queue.pop()
             running[pool.submit(function, item)] = i
-        done, _ = wait(running, return_when=FIRST_COMPLETED)
+        done, _ = wait(running, timeout=WAKE, return_when=FIRST_COMPLETED)
+        check_interrupted()
         for future in done:
             yield running.pop(future), future.result()
 

@@ -182,3 +182,24 @@ def test_sigterm_with_one_job_stops_the_campaign_and_is_no_runs_failure(tmp_path
     assert proc.returncode == 130, err
     assert "Interrupted" not in runs.read_text()       # not recorded as a run's failure
     assert json.loads((out / "MANIFEST.json").read_text())["complete"] is False
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_a_signal_swallowed_by_a_finalizer_still_stops_the_command():
+    import gc
+    import weakref
+
+    from tceas_ctrl.parallel import Interrupted, check_interrupted, terminate_as_interrupt
+
+    class Thing:
+        pass
+    with terminate_as_interrupt():
+        thing = Thing()
+        # the handler's exception is raised inside the finalizer, where Python drops it
+        weakref.finalize(thing, os.kill, os.getpid(), signal.SIGTERM)
+        del thing
+        gc.collect()
+        time.sleep(0.05)
+        with pytest.raises(Interrupted, match="terminated"):
+            check_interrupted()          # the waiting loops ask, and stop all the same
+    check_interrupted()                  # outside the block: nothing pending

@@ -7,7 +7,7 @@ from concurrent.futures import FIRST_COMPLETED, wait
 from .. import __version__
 from ..controllers import controller_block, is_user_controller
 from ..outputs import finish, prepare
-from ..parallel import Progress, available_cores, worker_pool
+from ..parallel import WAKE, Progress, available_cores, check_interrupted, worker_pool
 from ..simulation import DEFAULT_SOLVER
 from .analysis import critical_rates
 from .figures import figure_runs, save_figure
@@ -91,7 +91,8 @@ def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
             while queue and sum(kind == "run" for kind, _ in running.values()) < jobs:
                 spec = queue.popleft()
                 running[pool.submit(execute, spec)] = ("run", spec)
-            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            done, _ = wait(running, timeout=WAKE, return_when=FIRST_COMPLETED)
+            check_interrupted()         # one a finalizer swallowed too
             for future in done:
                 kind, item = running.pop(future)
                 if kind == "figure":
