@@ -1,4 +1,4 @@
-"""Simple disturbance signals for teaching: sinusoid, step, band-limited noise.
+"""Simple disturbance signals for teaching: sinusoid, step, pulse, band-limited noise.
 
 Each is a callable ``t -> float`` for :func:`tceas_ctrl.blocks.disturbance_block`
 (load torques ``dh, da`` or actuator modelling errors ``fc, fs``, N m). They
@@ -15,7 +15,7 @@ import numpy as np
 
 from .._validation import check_range
 
-__all__ = ["Sinusoid", "Step", "BandLimitedNoise"]
+__all__ = ["Sinusoid", "Step", "Pulse", "BandLimitedNoise"]
 
 
 class Sinusoid:
@@ -81,6 +81,45 @@ class Step:
 
     def __repr__(self):
         return f"Step(amplitude={self.amplitude}, time={self.time}, rise_time={self.rise_time})"
+
+
+class Pulse:
+    """A pulse of `amplitude` from `time` for `width` seconds, with smoothed edges.
+
+    The difference of two :class:`Step` of the same `rise_time`: it rises
+    over ``[time, time + rise_time]`` and falls over ``[time + width,
+    time + width + rise_time]``.
+
+    Parameters
+    ----------
+    amplitude : float
+        Value during the pulse, N m.
+    time : float
+        Start of the rise, s (>= 0).
+    width : float
+        From the start of the rise to the start of the fall, s; at least
+        `rise_time`.
+    rise_time : float, optional
+        s, > 0.
+
+    Examples
+    --------
+    >>> p = Pulse(500.0, 1.0, 0.2)
+    >>> p(0.5), p(1.1), p(2.0)
+    (0.0, 500.0, 0.0)
+    """
+
+    def __init__(self, amplitude, time, width, rise_time=1e-3):
+        self.rise = Step(amplitude, time, rise_time)
+        self.width = check_range("width", width, rise_time, unit="s, at least rise_time")
+        self.fall = Step(amplitude, time + self.width, rise_time)
+
+    def __call__(self, t):
+        return self.rise(t) - self.fall(t)
+
+    def __repr__(self):
+        return (f"Pulse(amplitude={self.rise.amplitude}, time={self.rise.time}, "
+                f"width={self.width}, rise_time={self.rise.rise_time})")
 
 
 class BandLimitedNoise:
