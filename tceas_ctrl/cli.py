@@ -343,11 +343,57 @@ def _requirements(args, command):
 
 
 #: Command -> (its parser builder, its handler ``(args, command line) -> exit status``).
+_port = _checked("integer", int, lambda v: 1 <= v <= 65535, "a TCP port, 1 to 65535")
+
+
+def _lab_parser(sub):
+    lab = sub.add_parser(
+        "lab", help="the interactive lab in the browser: move gains, friction, disturbance, "
+        "sampling, and see the loop change (needs the [lab] extra)",
+        description="Serves the lab on 127.0.0.1 (this machine only) and opens it in the "
+        "browser; Ctrl-C stops it. The same app shows in Jupyter: tceas_ctrl.lab.app().")
+    lab.add_argument("--port", type=_port, help="TCP port (default: a free one)")
+    lab.add_argument("--no-browser", action="store_true", help="print the URL, open no browser")
+    lab.add_argument("--controller", action="append", default=[], metavar="MODULE:FUNCTION",
+                     help="a controller of yours offered beside the paper's (repeatable; "
+                     "MODULE is found in the current directory too)")
+
+
+def _lab(args, command):
+    from .controllers import is_user_controller
+    _user_modules_from_here()
+    for name in args.controller:
+        if not is_user_controller(name):
+            raise ValueError(f"--controller {name!r} is not allowed: must be MODULE:FUNCTION "
+                             "(the paper's ARSTC, ARSC and ARC are always offered)")
+    try:
+        import panel  # noqa: F401
+    except ImportError:
+        from .lab import MISSING_PANEL
+        raise OSError(MISSING_PANEL) from None
+    from .controllers import controller_block
+    from .lab import serve
+    for name in args.controller:       # a bad module or function: refused now, not in the page
+        controller_block(name)
+
+    def ready(url):
+        print(f"tceas-ctrl lab: serving {url} (Ctrl-C stops it)", flush=True)
+
+    from .parallel import Interrupted
+    try:
+        serve(port=args.port, open_browser=not args.no_browser, controllers=args.controller,
+              ready=ready)
+    except (KeyboardInterrupt, Interrupted):
+        pass
+    return 0
+
+
 _COMMANDS = {"reproduce": (_reproduce_parser, _reproduce),
              "linear-report": (_linear_parser, _linear),
              "digital": (_digital_parser, _digital),
              "campaign": (_campaign_parser, _campaign),
-             "requirements": (_requirements_parser, _requirements)}
+             "requirements": (_requirements_parser, _requirements),
+             "lab": (_lab_parser, _lab)}
 
 
 def _parser():

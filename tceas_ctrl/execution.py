@@ -26,8 +26,8 @@ class RunResult:
 
     ``signals`` are the outputs on ``time``; ``states`` the estimates
     ``thetahat``: the loop's states on ``time``, or the digital controller's
-    outputs at its samples; ``metrics`` :func:`~tceas_ctrl.tracking_metrics`
-    as a dict; ``wall_time`` s from the start of the run to the end of its
+    outputs at its samples, at ``states_time`` (s) either way; ``metrics``
+    :func:`~tceas_ctrl.tracking_metrics` as a dict; ``wall_time`` s from the start of the run to the end of its
     statistics. ``extra`` holds ``uh_max``, ``ua_max`` (peak applied voltage,
     V), ``uh_variation``, ``ua_variation`` (its total variation per second:
     the chattering) and, for a sampled-data loop (from its samples),
@@ -48,6 +48,7 @@ class RunResult:
     solver: dict
     wall_time: float
     extra: dict = field(default_factory=dict)
+    states_time: np.ndarray = None
 
     def signal(self, name):
         return self.signals[name]
@@ -107,4 +108,5 @@ def execute_loop(loop, T, dt, spec=None, started=None):
                      states={name: v for name, v in states.items() if "thetahat" in name},
                      metrics=tracking_metrics(resp).to_dict(), solver=dict(resp.solver),
                      extra={**_voltage_statistics(samples, T), **outcome},
-                     wall_time=time.perf_counter() - start)
+                     wall_time=time.perf_counter() - start,
+                     states_time=np.asarray(resp.sampled.time if sampled else resp.time))

@@ -1,0 +1,63 @@
+"""``tceas-ctrl lab``: the lab served on 127.0.0.1 by Panel's server, one LabApp per session."""
+
+import socket
+import sys
+
+__all__ = ["serve", "free_port"]
+
+
+def free_port(host="127.0.0.1"):
+    """A TCP port free on `host` now (the system picks it)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind((host, 0))
+        return sock.getsockname()[1]
+
+
+def serve(port=None, open_browser=True, controllers=(), settings=None, host="127.0.0.1",
+          ready=None):
+    """Serve the lab until Ctrl-C (or SIGTERM); one :class:`~tceas_ctrl.lab.app.LabApp` per session.
+
+    Parameters
+    ----------
+    port : int, optional
+        TCP port; a free one if omitted.
+    open_browser : bool, optional
+        Open the page in the default browser.
+    controllers : sequence of str, optional
+        Your controllers, ``"module:function"``, offered beside the paper's.
+    settings : LabSettings, optional
+        Where every session's widgets start.
+    host : str, optional
+        The address served: 127.0.0.1 (this machine only) by default.
+    ready : callable, optional
+        Called with the URL once the server listens (the CLI prints it).
+
+    Returns
+    -------
+    None
+        When the server is stopped.
+    """
+    import panel as pn
+
+    from .app import LabApp
+
+    port = free_port(host) if port is None else port
+    url = f"http://{host}:{port}/"
+
+    def session():
+        return LabApp(settings, controllers).layout
+
+    server = pn.serve({"/": session}, port=port, address=host, show=False, start=False,
+                      title="tceas-ctrl lab", threaded=False,
+                      websocket_origin=[f"{host}:{port}", f"localhost:{port}"])
+    server.start()
+    if ready is not None:
+        ready(url)
+    if open_browser:
+        import webbrowser
+        server.io_loop.add_callback(lambda: webbrowser.open(url))
+    try:
+        server.io_loop.start()
+    finally:
+        server.stop()
+        print("tceas-ctrl lab: stopped", file=sys.stderr)
