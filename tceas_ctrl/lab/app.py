@@ -217,14 +217,14 @@ class LabApp:
             self.runs.submit(settings)
             self.linear.submit(settings)
         else:
-            self._apply("runs", settings, self._compute_runs(settings))
-            self._apply("linear", settings, self._compute_linear(settings))
+            self._apply("runs", *self._compute_runs(settings))
+            self._apply("linear", *self._compute_linear(settings))
 
     @staticmethod
     def _compute_runs(settings):
         main = run_setting(settings)
         other = run_setting(settings, settings.compare) if settings.compare != "none" else None
-        return settings, main, other
+        return settings, (main, other)
 
     @staticmethod
     def _compute_linear(settings):
@@ -234,8 +234,7 @@ class LabApp:
         if isinstance(result, Exception):            # a bug: shown, the lab goes on
             settings, result = self._current, result
         else:
-            settings, *result = result
-            result = tuple(result) if kind == "runs" else result[0]
+            settings, result = result
         if self._doc is not None and self.threaded:
             self._doc.add_next_tick_callback(partial(self._apply, kind, settings, result))
         else:

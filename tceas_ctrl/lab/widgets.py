@@ -50,12 +50,12 @@ def _number_widget(name, value, bound):
         anchor = value if value is not None else 1.0
         options = ladder(bound.low, bound.high, anchor if bound.low <= anchor else 1.0)
         value = min(options, key=lambda v: abs(math.log(v / value)))
-        return pn.widgets.DiscreteSlider(name=label, options={f"{v:g}": v for v in options},
+        return pn.widgets.DiscreteSlider(label=label, options={f"{v:g}": v for v in options},
                                          value=value, width=280)
     if bound.integer:
-        return pn.widgets.IntSlider(name=label, start=int(bound.low), end=int(bound.high),
+        return pn.widgets.IntSlider(label=label, start=int(bound.low), end=int(bound.high),
                                     step=int(bound.step or 1), value=int(value), width=280)
-    return pn.widgets.FloatSlider(name=label, start=bound.low, end=bound.high,
+    return pn.widgets.FloatSlider(label=label, start=bound.low, end=bound.high,
                                   step=bound.step, value=value, width=280)
 
 
@@ -70,20 +70,20 @@ def make_widgets(settings, controllers):
         The controllers offered: the paper's, then yours (``"module:function"``).
     """
     w = {}
-    w["controller"] = pn.widgets.Select(name="controller", options=list(controllers),
+    w["controller"] = pn.widgets.Select(label="controller", options=list(controllers),
                                         value=settings.controller, width=280)
-    w["compare"] = pn.widgets.Select(name="compare with", options=["none", *controllers],
+    w["compare"] = pn.widgets.Select(label="compare with", options=["none", *controllers],
                                      value=settings.compare, width=280)
     for name, choices in CHOICES.items():
         if name in w:
             continue
         value = getattr(settings, name)
         if len(choices) <= 4:
-            w[name] = pn.widgets.RadioButtonGroup(name=name.replace("_", " "),
+            w[name] = pn.widgets.RadioButtonGroup(label=name.replace("_", " "),
                                                   options=list(choices), value=value,
                                                   width=280)
         else:
-            w[name] = pn.widgets.Select(name=name.replace("_", " "), options=list(choices),
+            w[name] = pn.widgets.Select(label=name.replace("_", " "), options=list(choices),
                                         value=value, width=280)
     for name, bound in BOUNDS.items():
         value = getattr(settings, name)
@@ -92,7 +92,7 @@ def make_widgets(settings, controllers):
                                  (default if default is not None else bound.high), bound)
     for name, (label, none_when) in OPTIONAL.items():
         w[name + "_none"] = pn.widgets.Checkbox(
-            name=label, value=(getattr(settings, name) is None) == none_when)
+            label=label, value=(getattr(settings, name) is None) == none_when)
     for name, widget in w.items():       # a handle for the page's tests and stylesheets
         widget.css_classes = [f"tceas-w-{name}"]
     return w
