@@ -12,8 +12,8 @@ SOLUTIONS = sorted((pathlib.Path(__file__).parent.parent / "examples" / "solutio
                    .glob("solutions_*.py"))
 
 
-def test_there_are_eleven_examples():
-    assert len(EXAMPLES) == 11
+def test_there_are_twelve_examples():
+    assert len(EXAMPLES) == 12
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])

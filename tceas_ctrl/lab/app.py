@@ -359,7 +359,9 @@ class LabApp:
             f"{rows}<tr><td>critical sample rate</td>"
             f'<td colspan="2" class="tceas-critical">{crit_text}</td></tr></table>'
             f"<p>at qh = {qh:.3g} rad, qa = {qa:.3g} rad, wh = {wh:.3g} rad/s, "
-            f"wa = {wa:.3g} rad/s</p>")
+            f"wa = {wa:.3g} rad/s; the critical rate at rest at qh = "
+            f"{view.critical_point[0]:.2f}, qa = {view.critical_point[1]:.2f} rad, "
+            f"{self._current.delay_samples} samples of delay</p>")
 
     # ------------------------------------------------------------------ life
     def wait(self, timeout=30.0):

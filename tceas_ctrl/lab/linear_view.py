@@ -11,8 +11,11 @@ On it: the Bode response of each loop transfer (dB against Hz, on
 disk margin (:func:`~tceas_ctrl.linear.loop_robustness`) and the critical
 sample rate of the digital controller with the setting's delay
 (:func:`~tceas_ctrl.linear.critical_sample_rate`, to 1 %). The critical rate
-costs a bisection over sampled-data loops (about 8 of them), so it is kept
-per setting of what it depends on (:data:`CRITICAL_RATE_CACHE` entries).
+costs a bisection over sampled-data loops (about 10 of them, 0.2 s), so it is
+computed at rest at the point's angles rounded to :data:`CRITICAL_RATE_ANGLE`
+(it changes by well under its 1 % tolerance over such a step) and kept per
+setting of what it depends on (:data:`CRITICAL_RATE_CACHE` entries): moving the
+horizon or the command does not bisect again; new gains do.
 """
 
 import functools
@@ -21,7 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LinearView", "AxisLoop", "linear_view", "OMEGA", "CRITICAL_RATE_RTOL"]
+__all__ = ["LinearView", "AxisLoop", "linear_view", "operating_point", "OMEGA",
+           "CRITICAL_RATE_RTOL", "CRITICAL_RATE_ANGLE"]
 
 #: The lab's frequency grid, rad/s: 0.016 Hz to 160 kHz, 600 points. The margins
 #: refine each crossing by root finding, so the grid only has to separate them.
@@ -29,6 +33,9 @@ OMEGA = np.logspace(-1, 6, 600)
 
 #: Relative tolerance of the critical sample rate's bisection.
 CRITICAL_RATE_RTOL = 1e-2
+
+#: The angles of the critical rate's point are rounded to this, rad.
+CRITICAL_RATE_ANGLE = 0.05
 
 #: How many critical rates are kept (least recently used dropped).
 CRITICAL_RATE_CACHE = 64
@@ -63,6 +70,7 @@ class LinearView:
     point: tuple
     loops: dict
     critical_rate: float
+    critical_point: tuple = ()
     status: str = "ok"
     cause: str = ""
 
@@ -109,6 +117,10 @@ def _critical_rate(controller, delay, qh, qa, settings_key):
                                 **settings.loop_options(controller))
 
 
+def _rounded(*angles):
+    return tuple(round(q / CRITICAL_RATE_ANGLE) * CRITICAL_RATE_ANGLE for q in angles)
+
+
 def _rate_key(settings):
     # what the sampled point depends on (its estimates sit at the true friction, so not
     # on theta_hat(0))
@@ -143,9 +155,9 @@ def linear_view(settings, controller=None):
         point = frozen_point(block, qh, qa, wh, wa, **settings.loop_options(controller))
         blocks = linear_blocks(point)
         loops = {at: _axis_loop(point, blocks, at) for at in ("uh", "ua")}
-        critical = _critical_rate(controller, settings.delay_samples, qh, qa,
+        critical = _critical_rate(controller, settings.delay_samples, *_rounded(qh, qa),
                                   _rate_key(settings))
     except (ValueError, TypeError, ArithmeticError, np.linalg.LinAlgError) as exc:
-        return LinearView((qh, qa, wh, wa), {}, math.nan, "failed",
+        return LinearView((qh, qa, wh, wa), {}, math.nan, (), "failed",
                           f"{type(exc).__name__}: {exc}".replace("\n", " "))
-    return LinearView((qh, qa, wh, wa), loops, critical)
+    return LinearView((qh, qa, wh, wa), loops, critical, _rounded(qh, qa))

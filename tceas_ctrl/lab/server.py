@@ -2,6 +2,7 @@
 
 import socket
 import sys
+import threading
 
 __all__ = ["serve", "free_port"]
 
@@ -11,6 +12,15 @@ def free_port(host="127.0.0.1"):
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
         sock.bind((host, 0))
         return sock.getsockname()[1]
+
+
+def _warm_up(settings):
+    from .linear_view import linear_view
+    from .runs import run_setting
+    from .settings import LabSettings
+    settings = settings or LabSettings()
+    run_setting(settings.replace(T=0.5))
+    linear_view(settings)
 
 
 def serve(port=None, open_browser=True, controllers=(), settings=None, host="127.0.0.1",
@@ -51,6 +61,10 @@ def serve(port=None, open_browser=True, controllers=(), settings=None, host="127
                       title="tceas-ctrl lab", threaded=False,
                       websocket_origin=[f"{host}:{port}", f"localhost:{port}"])
     server.start()
+    # the first run of a process loads python-control and the machine code (about 2 s):
+    # done while the browser opens the page, not after it asks
+    threading.Thread(target=_warm_up, args=(settings,), daemon=True,
+                     name="tceas-lab-warm-up").start()
     if ready is not None:
         ready(url)
     if open_browser:

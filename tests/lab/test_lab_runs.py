@@ -7,7 +7,8 @@ import pytest
 
 import tceas_ctrl as tc
 from tceas_ctrl import linear
-from tceas_ctrl.lab.linear_view import CRITICAL_RATE_RTOL, linear_view, operating_point
+from tceas_ctrl.lab.linear_view import (CRITICAL_RATE_ANGLE, CRITICAL_RATE_RTOL, linear_view,
+                                         operating_point)
 from tceas_ctrl.lab.runs import run_setting
 from tceas_ctrl.lab.settings import LabSettings
 from tceas_ctrl.params import AdaptationParams, ControllerGains, FrictionParams
@@ -90,8 +91,14 @@ def test_the_linear_panel_has_the_margins_of_the_linear_api():
         lab = view.loops[at].margins
         assert lab.phase_margin == pytest.approx(api.phase_margin, abs=1e-6)
         assert lab.gain_crossover == pytest.approx(api.gain_crossover, rel=1e-9)
-    rate = linear.critical_sample_rate("ARSTC", 0, qh=qh, qa=qa, rtol=CRITICAL_RATE_RTOL,
+    # at rest, at the angles rounded to CRITICAL_RATE_ANGLE
+    rqh, rqa = view.critical_point
+    assert abs(rqh - qh) <= CRITICAL_RATE_ANGLE / 2 and abs(rqa - qa) <= CRITICAL_RATE_ANGLE / 2
+    rate = linear.critical_sample_rate("ARSTC", 0, qh=rqh, qa=rqa, rtol=CRITICAL_RATE_RTOL,
                                        **s.loop_options())
+    exact = linear.critical_sample_rate("ARSTC", 0, qh=qh, qa=qa, rtol=CRITICAL_RATE_RTOL,
+                                        **s.loop_options())
+    assert rate == pytest.approx(exact, rel=CRITICAL_RATE_RTOL)
     assert view.critical_rate == pytest.approx(rate, rel=1e-12)
     # twice the gains need about twice the rate
     base = linear_view(s.replace(gain_scale=1.0)).critical_rate
