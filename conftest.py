@@ -8,4 +8,4 @@ import importlib.util
 
 collect_ignore = []
 if importlib.util.find_spec("panel") is None:
-    collect_ignore += [f"tceas_ctrl/lab/{name}.py" for name in ("app", "server", "widgets")]
+    collect_ignore += [f"tceas_ctrl/lab/{name}.py" for name in ("page", "server", "widgets")]

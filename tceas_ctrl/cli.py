@@ -372,7 +372,7 @@ def _lab(args, command):
         from .lab import MISSING_PANEL
         raise OSError(MISSING_PANEL) from None
     from .controllers import controller_block
-    from .lab import serve
+    from .lab.server import serve
     for name in args.controller:       # a bad module or function: refused now, not in the page
         controller_block(name)
 

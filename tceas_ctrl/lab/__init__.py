@@ -12,7 +12,7 @@ The parts, one concept each:
   margins, disk margin, critical sample rate;
 * :mod:`~tceas_ctrl.lab.headline`: the one line that says what the setting shows;
 * :mod:`~tceas_ctrl.lab.latest`: only the newest change is computed;
-* :mod:`~tceas_ctrl.lab.widgets`, :mod:`~tceas_ctrl.lab.app`,
+* :mod:`~tceas_ctrl.lab.widgets`, :mod:`~tceas_ctrl.lab.page`,
   :mod:`~tceas_ctrl.lab.server`: the page (Panel), and its server.
 
 The model (settings, runs, linear view, headline, latest) needs no Panel:
@@ -21,13 +21,19 @@ it is tested, and usable, without the extra.
 
 import importlib
 
-__all__ = ["app", "serve", "LabSettings", "LabRun", "run_setting", "linear_view",
+# the model: light (what the toolbox needs is imported when a run is made); bound here, so
+# that a name is the function even after its module of the same name is imported
+from .headline import headline
+from .latest import LatestOnly
+from .linear_view import LinearView, linear_view
+from .runs import LabRun, run_setting
+from .settings import BOUNDS, CHOICES, LabSettings
+
+__all__ = ["app", "serve", "LabApp", "LabSettings", "LabRun", "run_setting", "linear_view",
            "LinearView", "headline", "LatestOnly", "BOUNDS", "CHOICES"]
 
-_ORIGIN = {"app": ".app", "serve": ".server", "LabSettings": ".settings", "BOUNDS": ".settings",
-           "CHOICES": ".settings", "LabRun": ".runs", "run_setting": ".runs",
-           "linear_view": ".linear_view", "LinearView": ".linear_view",
-           "headline": ".headline", "LatestOnly": ".latest"}
+# the page needs Panel: imported on first use
+_ORIGIN = {"app": ".page", "LabApp": ".page", "serve": ".server"}
 
 #: What to install when Panel is missing.
 MISSING_PANEL = ("the lab needs Panel: pip install \"tceas-ctrl[lab]\" "
@@ -37,11 +43,10 @@ MISSING_PANEL = ("the lab needs Panel: pip install \"tceas-ctrl[lab]\" "
 def __getattr__(name):
     if name not in _ORIGIN:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    if _ORIGIN[name] in (".app", ".server"):
-        try:
-            import panel  # noqa: F401
-        except ImportError as exc:
-            raise ImportError(MISSING_PANEL) from exc
+    try:
+        import panel  # noqa: F401
+    except ImportError as exc:
+        raise ImportError(MISSING_PANEL) from exc
     value = getattr(importlib.import_module(_ORIGIN[name], __name__), name)
     globals()[name] = value
     return value

@@ -14,6 +14,16 @@ def free_port(host="127.0.0.1"):
         return sock.getsockname()[1]
 
 
+def _check_port(host, port):
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # as Tornado binds
+        try:
+            sock.bind((host, port))
+        except OSError as exc:
+            raise OSError(f"port {port} on {host} cannot be served ({exc.strerror or exc}): "
+                          "pick another port, or omit --port for a free one") from None
+
+
 def _warm_up(settings):
     from .linear_view import linear_view
     from .runs import run_setting
@@ -25,7 +35,7 @@ def _warm_up(settings):
 
 def serve(port=None, open_browser=True, controllers=(), settings=None, host="127.0.0.1",
           ready=None):
-    """Serve the lab until Ctrl-C (or SIGTERM); one :class:`~tceas_ctrl.lab.app.LabApp` per session.
+    """Serve the lab until Ctrl-C (or SIGTERM); one :class:`~tceas_ctrl.lab.page.LabApp` per session.
 
     Parameters
     ----------
@@ -46,10 +56,15 @@ def serve(port=None, open_browser=True, controllers=(), settings=None, host="127
     -------
     None
         When the server is stopped.
+
+    Raises
+    ------
+    OSError
+        If the port cannot be served (in use, or not allowed), naming it.
     """
     import panel as pn
 
-    from .app import LabApp
+    from .page import LabApp
 
     port = free_port(host) if port is None else port
     url = f"http://{host}:{port}/"
@@ -57,6 +72,7 @@ def serve(port=None, open_browser=True, controllers=(), settings=None, host="127
     def session():
         return LabApp(settings, controllers).layout
 
+    _check_port(host, port)       # Tornado's own failure leaks its socket (a ResourceWarning)
     server = pn.serve({"/": session}, port=port, address=host, show=False, start=False,
                       title="tceas-ctrl lab", threaded=False,
                       websocket_origin=[f"{host}:{port}", f"localhost:{port}"])

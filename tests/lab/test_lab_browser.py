@@ -27,13 +27,16 @@ pytest.importorskip("panel", reason="the lab needs the [lab] extra (Panel)")
 sync_api = pytest.importorskip("playwright.sync_api",
                                reason="the browser tests need Playwright (pip install playwright)")
 
-from tceas_ctrl.lab.app import format_metric  # noqa: E402
+from tceas_ctrl.lab.page import format_metric  # noqa: E402
 from tceas_ctrl.lab.runs import run_setting  # noqa: E402
 from tceas_ctrl.lab.server import free_port  # noqa: E402
 from tceas_ctrl.lab.settings import LabSettings  # noqa: E402
 
 CHROMIUM = next((p for p in (os.environ.get("TCEAS_CTRL_CHROMIUM"), shutil.which("chromium"),
                              shutil.which("chromium-browser")) if p), None)
+if CHROMIUM is None and os.environ.get("TCEAS_CTRL_REQUIRE_BROWSER"):
+    raise RuntimeError("TCEAS_CTRL_REQUIRE_BROWSER is set (.ci/run) and no chromium is found: "
+                       "apt-get install -y chromium")
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no chromium on this machine "
                                 "(apt-get install -y chromium; .ci/run installs it)")
 

@@ -5,7 +5,7 @@ import pytest
 
 pn = pytest.importorskip("panel", reason="the lab's page needs the [lab] extra (Panel)")
 
-from tceas_ctrl.lab.app import LabApp, format_metric  # noqa: E402
+from tceas_ctrl.lab.page import LabApp, format_metric  # noqa: E402
 from tceas_ctrl.lab.headline import headline  # noqa: E402
 from tceas_ctrl.lab.linear_view import linear_view  # noqa: E402
 from tceas_ctrl.lab.runs import run_setting  # noqa: E402
