@@ -1,5 +1,6 @@
 """``tceas-ctrl lab``'s options, and the package's names."""
 
+import importlib
 import socket
 import sys
 
@@ -10,7 +11,7 @@ from tceas_ctrl.cli import main
 
 
 def test_the_packages_names_are_the_functions():
-    import tceas_ctrl.lab.headline  # noqa: F401  (a module of the same name, imported)
+    importlib.import_module("tceas_ctrl.lab.headline")     # a module of the same name
     assert callable(tceas_ctrl.lab.headline) and callable(tceas_ctrl.lab.linear_view)
     assert tceas_ctrl.lab.headline.__module__ == "tceas_ctrl.lab.headline"
 
@@ -22,7 +23,7 @@ def test_app_is_the_function_or_says_what_to_install():
         with pytest.raises(ImportError, match=r'pip install "tceas-ctrl\[lab\]"'):
             tceas_ctrl.lab.app
     else:
-        import tceas_ctrl.lab.page  # noqa: F401
+        importlib.import_module("tceas_ctrl.lab.page")     # the module of the same name
         assert callable(tceas_ctrl.lab.app) and tceas_ctrl.lab.app.__name__ == "app"
 
 
