@@ -15,7 +15,7 @@ Targets (issue 22), on this 2-core machine with numba, cache warm:
 slider, until the errors' plot holds the new run's data (the run, the
 transfer and the page's update; Bokeh draws the canvas on its next frame).
 The model's own share (:func:`~tceas_ctrl.lab.runs.run_setting`, then
-:func:`~tceas_ctrl.lab.linear_view.linear_view`) is printed beside it.
+:func:`~tceas_ctrl.lab.linear_panel.linear_view`) is printed beside it.
 """
 
 import os
@@ -25,7 +25,7 @@ import subprocess
 import sys
 import time
 
-from tceas_ctrl.lab.linear_view import linear_view
+from tceas_ctrl.lab.linear_panel import linear_view
 from tceas_ctrl.lab.runs import run_setting
 from tceas_ctrl.lab.settings import LabSettings
 

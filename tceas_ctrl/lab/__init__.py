@@ -8,9 +8,9 @@ The parts, one concept each:
 * :mod:`~tceas_ctrl.lab.settings`: what can be moved (:class:`LabSettings`),
   with the bounds and choices the widgets are built from;
 * :mod:`~tceas_ctrl.lab.runs`: settings -> loop -> :class:`LabRun`;
-* :mod:`~tceas_ctrl.lab.linear_view`: the loop broken at ``uh`` and ``ua``,
+* :mod:`~tceas_ctrl.lab.linear_panel`: the loop broken at ``uh`` and ``ua``,
   margins, disk margin, critical sample rate;
-* :mod:`~tceas_ctrl.lab.headline`: the one line that says what the setting shows;
+* :mod:`~tceas_ctrl.lab.headlines`: the one line that says what the setting shows;
 * :mod:`~tceas_ctrl.lab.latest`: only the newest change is computed;
 * :mod:`~tceas_ctrl.lab.widgets`, :mod:`~tceas_ctrl.lab.page`,
   :mod:`~tceas_ctrl.lab.server`: the page (Panel), and its server.
@@ -23,9 +23,9 @@ import importlib
 
 # the model: light (what the toolbox needs is imported when a run is made); bound here, so
 # that a name is the function even after its module of the same name is imported
-from .headline import headline
+from .headlines import headline
 from .latest import LatestOnly
-from .linear_view import LinearView, linear_view
+from .linear_panel import LinearView, linear_view
 from .runs import LabRun, run_setting
 from .settings import BOUNDS, CHOICES, LabSettings
 

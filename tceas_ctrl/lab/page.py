@@ -9,7 +9,7 @@ document lock); in a notebook, where no server loop runs, a change is
 computed and shown in the callback itself.
 
 What the page shows is computed by :mod:`~tceas_ctrl.lab.runs`,
-:mod:`~tceas_ctrl.lab.linear_view` and :mod:`~tceas_ctrl.lab.headline`; this
+:mod:`~tceas_ctrl.lab.linear_panel` and :mod:`~tceas_ctrl.lab.headlines`; this
 module only draws it.
 """
 
@@ -22,10 +22,11 @@ import panel as pn
 from bokeh.models import ColumnDataSource, Span
 from bokeh.plotting import figure
 
+from ..controllers import is_user_controller
 from ..params import THETA_NAMES, FrictionParams
-from .headline import AXES, headline
+from .headlines import AXES, headline
 from .latest import LatestOnly
-from .linear_view import linear_view
+from .linear_panel import linear_view
 from .runs import run_setting
 from .settings import PAPER_CONTROLLERS, LabSettings
 from .widgets import OPTIONAL, make_widgets, settings_from
@@ -196,6 +197,11 @@ class LabApp:
         for name, (_, none_when) in OPTIONAL.items():
             w[name].disabled = w[name + "_none"].value == none_when
         self.difference.visible = w["compare"].value != "none"
+        # a controller of yours has its own gains: the paper's gains and Gamma do not apply
+        theirs = is_user_controller(w["controller"].value)
+        for name in ("gain_mode", "gain_scale", "k1h", "k1a", "k2h", "k2a", "k2sh", "k2sa",
+                     "gamma_scale", "estimate_share"):
+            w[name].disabled = theirs
 
     def __panel__(self):
         return self.layout

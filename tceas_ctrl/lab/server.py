@@ -25,7 +25,7 @@ def _check_port(host, port):
 
 
 def _warm_up(settings):
-    from .linear_view import linear_view
+    from .linear_panel import linear_view
     from .runs import run_setting
     from .settings import LabSettings
     settings = settings or LabSettings()

@@ -1,6 +1,7 @@
 """``tceas-ctrl lab``'s options, and the package's names."""
 
 import importlib
+import importlib.util
 import socket
 import sys
 
@@ -11,9 +12,11 @@ from tceas_ctrl.cli import main
 
 
 def test_the_packages_names_are_the_functions():
-    importlib.import_module("tceas_ctrl.lab.headline")     # a module of the same name
+    # no module is named as a function of the package (its import would rebind the name)
+    for name in tceas_ctrl.lab.__all__:
+        assert importlib.util.find_spec(f"tceas_ctrl.lab.{name}") is None, name
     assert callable(tceas_ctrl.lab.headline) and callable(tceas_ctrl.lab.linear_view)
-    assert tceas_ctrl.lab.headline.__module__ == "tceas_ctrl.lab.headline"
+    assert tceas_ctrl.lab.headline.__module__ == "tceas_ctrl.lab.headlines"
 
 
 def test_app_is_the_function_or_says_what_to_install():
@@ -69,3 +72,19 @@ def test_a_port_in_use_is_refused_with_its_number(capsys):
         assert main(["lab", "--no-browser", "--port", str(port)]) == 2
     err = capsys.readouterr().err
     assert f"port {port}" in err and "Traceback" not in err
+
+
+def test_ctrl_c_stops_the_server_cleanly(tmp_path):
+    pytest.importorskip("panel", reason="the lab needs the [lab] extra (Panel)")
+    import signal
+    import subprocess
+    proc = subprocess.Popen([sys.executable, "-m", "tceas_ctrl", "lab", "--no-browser"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    for line in proc.stdout:
+        if "serving" in line:
+            break
+    assert "serving http://127.0.0.1:" in line
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0 and "tceas-ctrl lab: stopped" in out
+    assert "Traceback" not in out, out

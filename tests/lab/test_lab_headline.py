@@ -6,9 +6,9 @@ import time
 import numpy as np
 import pytest
 
-from tceas_ctrl.lab.headline import headline, me_gaps
+from tceas_ctrl.lab.headlines import headline, me_gaps
 from tceas_ctrl.lab.latest import LatestOnly
-from tceas_ctrl.lab.linear_view import LinearView, linear_view
+from tceas_ctrl.lab.linear_panel import LinearView, linear_view
 from tceas_ctrl.lab.runs import LabRun, run_setting
 from tceas_ctrl.lab.settings import LabSettings
 

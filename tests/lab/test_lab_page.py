@@ -6,8 +6,8 @@ import pytest
 pn = pytest.importorskip("panel", reason="the lab's page needs the [lab] extra (Panel)")
 
 from tceas_ctrl.lab.page import LabApp, format_metric  # noqa: E402
-from tceas_ctrl.lab.headline import headline  # noqa: E402
-from tceas_ctrl.lab.linear_view import linear_view  # noqa: E402
+from tceas_ctrl.lab.headlines import headline  # noqa: E402
+from tceas_ctrl.lab.linear_panel import linear_view  # noqa: E402
 from tceas_ctrl.lab.runs import run_setting  # noqa: E402
 from tceas_ctrl.lab.settings import BOUNDS, CHOICES, LabSettings  # noqa: E402
 from tceas_ctrl.lab.widgets import ladder, settings_from  # noqa: E402
@@ -93,4 +93,12 @@ def test_threaded_workers_deliver_the_newest_setting():
     np.testing.assert_allclose(lab.sources["errors"].data["z1h"], run.signals["z1h"])
     assert lab.runs.counts["delivered"] >= 1
     assert lab.runs.counts["submitted"] == 5
+    lab.close()
+
+
+def test_a_controller_of_yours_disables_the_papers_gains():
+    lab = LabApp(LabSettings(T=1.0), controllers=["user_controllers:make_pd"], threaded=False)
+    lab.widgets["controller"].value = "user_controllers:make_pd"
+    assert lab.widgets["gain_scale"].disabled and lab.widgets["gamma_scale"].disabled
+    assert lab.headline_text.startswith("user_controllers:make_pd: Me ")
     lab.close()

@@ -7,7 +7,7 @@ import pytest
 
 import tceas_ctrl as tc
 from tceas_ctrl import linear
-from tceas_ctrl.lab.linear_view import (CRITICAL_RATE_ANGLE, CRITICAL_RATE_RTOL, linear_view,
+from tceas_ctrl.lab.linear_panel import (CRITICAL_RATE_ANGLE, CRITICAL_RATE_RTOL, linear_view,
                                          operating_point)
 from tceas_ctrl.lab.runs import run_setting
 from tceas_ctrl.lab.settings import LabSettings

@@ -1,7 +1,7 @@
 """The one line of text that says what the current setting shows, computed from its numbers.
 
 :func:`headline` reads a :class:`~tceas_ctrl.lab.runs.LabRun` (and the
-compared run and the :class:`~tceas_ctrl.lab.linear_view.LinearView`, if
+compared run and the :class:`~tceas_ctrl.lab.linear_panel.LinearView`, if
 any) and says the most telling thing they show, in this order:
 
 1. the run failed or diverged: its cause, and whether the sample rate is
