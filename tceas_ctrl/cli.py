@@ -366,11 +366,10 @@ def _lab(args, command):
         if not is_user_controller(name):
             raise ValueError(f"--controller {name!r} is not allowed: must be MODULE:FUNCTION "
                              "(the paper's ARSTC, ARSC and ARC are always offered)")
-    try:
-        import panel  # noqa: F401
-    except ImportError:
+    import importlib.util
+    if importlib.util.find_spec("panel") is None:       # found, not imported: serve() does
         from .lab import MISSING_PANEL
-        raise OSError(MISSING_PANEL) from None
+        raise OSError(MISSING_PANEL)
     from .controllers import controller_block
     from .lab.server import serve
     for name in args.controller:       # a bad module or function: refused now, not in the page

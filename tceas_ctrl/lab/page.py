@@ -97,7 +97,12 @@ class LabApp:
         if self._doc is not None and threaded:
             pn.state.on_session_destroyed(lambda context: self.close())
         self._show_groups()
-        self._changed()
+        if self._doc is not None and threaded:
+            # the first run once the page is drawn: while the browser loads Bokeh's scripts
+            # the server serves them, not a run (the page comes up about a second sooner)
+            pn.state.onload(self._changed)
+        else:
+            self._changed()
 
     # ------------------------------------------------------------------ layout
     def _build_plots(self):

@@ -2,7 +2,6 @@
 
 import socket
 import sys
-import threading
 
 __all__ = ["serve", "free_port"]
 
@@ -22,15 +21,6 @@ def _check_port(host, port):
         except OSError as exc:
             raise OSError(f"port {port} on {host} cannot be served ({exc.strerror or exc}): "
                           "pick another port, or omit --port for a free one") from None
-
-
-def _warm_up(settings):
-    from .linear_panel import linear_view
-    from .runs import run_setting
-    from .settings import LabSettings
-    settings = settings or LabSettings()
-    run_setting(settings.replace(T=0.5))
-    linear_view(settings)
 
 
 def serve(port=None, open_browser=True, controllers=(), settings=None, host="127.0.0.1",
@@ -62,25 +52,21 @@ def serve(port=None, open_browser=True, controllers=(), settings=None, host="127
     OSError
         If the port cannot be served (in use, or not allowed), naming it.
     """
+    port = free_port(host) if port is None else port
+    _check_port(host, port)       # Tornado's own failure leaks its socket (a ResourceWarning)
     import panel as pn
 
     from .page import LabApp
 
-    port = free_port(host) if port is None else port
     url = f"http://{host}:{port}/"
 
     def session():
         return LabApp(settings, controllers).layout
 
-    _check_port(host, port)       # Tornado's own failure leaks its socket (a ResourceWarning)
     server = pn.serve({"/": session}, port=port, address=host, show=False, start=False,
                       title="tceas-ctrl lab", threaded=False,
                       websocket_origin=[f"{host}:{port}", f"localhost:{port}"])
     server.start()
-    # the first run of a process loads python-control and the machine code (about 2 s):
-    # done while the browser opens the page, not after it asks
-    threading.Thread(target=_warm_up, args=(settings,), daemon=True,
-                     name="tceas-lab-warm-up").start()
     if ready is not None:
         ready(url)
     if open_browser:

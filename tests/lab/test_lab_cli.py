@@ -58,7 +58,9 @@ class _returns:
 
 
 def test_without_panel_it_says_what_to_install(monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "panel", None)        # import panel fails
+    find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",            # Panel is not installed
+                        lambda name, *a: None if name == "panel" else find_spec(name, *a))
     assert main(["lab", "--no-browser"]) == 2
     assert 'the lab needs Panel: pip install "tceas-ctrl[lab]"' in capsys.readouterr().err
 
