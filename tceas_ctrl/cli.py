@@ -387,12 +387,64 @@ def _lab(args, command):
     return 0
 
 
+def _codegen_parser(sub):
+    gen = sub.add_parser(
+        "codegen", help="the digital controller as a C99 library (and an FMU), generated from "
+        "the kernels it simulates and verified in the loop",
+        description="Writes tceas_controller.h/.c, a Makefile and a README into OUT; then "
+        "builds the library with cc in double and single precision, runs each as the "
+        "controller of a sampled-data road run, and writes codegen_report.md.")
+    gen.add_argument("--out", required=True, help="output directory")
+    gen.add_argument("--controller", choices=["ARSTC", "ARSC", "ARC"], default="ARSTC",
+                     help="the controller (default ARSTC)")
+    gen.add_argument("--rate", type=_positive_float, default=10000.0,
+                     help="sample rate, Hz (default 10000)")
+    gen.add_argument("--delay-samples", type=_natural_int, default=0,
+                     help="computation delay, whole samples (default 0)")
+    gen.add_argument("--encoder-bits", type=_positive_int,
+                     help="encoder bits per revolution (omitted: exact angles)")
+    gen.add_argument("--velocity", choices=["exact", "difference", "filtered", "observer"],
+                     default="exact", help="speed estimator (default exact)")
+    gen.add_argument("--voltage-limit", type=_positive_float, nargs=2, metavar=("VH", "VA"),
+                     help="voltage limit per axis, V (omitted: none)")
+    gen.add_argument("--gain-scale", type=_positive_float, default=1.0,
+                     help="k1, k2 and k2s all multiplied by S (default 1)")
+    gen.add_argument("--precision", choices=["double", "single"], default="double",
+                     help="floating point type of the library (default double)")
+    gen.add_argument("--T", type=_positive_float, default=10.0,
+                     help="horizon of the verification runs, s (default 10)")
+    gen.add_argument("--seed", type=_natural_int, default=0, help="road seed (default 0)")
+    gen.add_argument("--no-verify", action="store_true",
+                     help="write the library only: no build, no run in the loop")
+
+
+def _codegen(args, command):
+    from .codegen.command import generate_controller
+    from .params import DigitalParams
+    _check_ms_grid(args.T, most=MAX_T)
+    digital = DigitalParams(rate=args.rate, delay_samples=args.delay_samples,
+                            encoder_bits=args.encoder_bits, speed_estimator=args.velocity,
+                            voltage_limit=tuple(args.voltage_limit) if args.voltage_limit
+                            else None)
+    summary = generate_controller(args.out, args.controller, digital, args.gain_scale,
+                                  args.precision, verify=not args.no_verify, T=args.T,
+                                  seed=args.seed, command=command)
+    checks = summary["checks"]
+    verified = (f"; in the loop, double precision within {checks['double'].voltage_gap:.3g} "
+                f"of the simulated voltages, single within {checks['single'].voltage_gap:.3g}"
+                if checks else "")
+    print(f"wrote {_written(summary['files'])} to {args.out} in {summary['wall']:.1f} s"
+          f"{verified}; read {args.out}/README.md and {args.out}/codegen_report.md")
+    return 0
+
+
 _COMMANDS = {"reproduce": (_reproduce_parser, _reproduce),
              "linear-report": (_linear_parser, _linear),
              "digital": (_digital_parser, _digital),
              "campaign": (_campaign_parser, _campaign),
              "requirements": (_requirements_parser, _requirements),
-             "lab": (_lab_parser, _lab)}
+             "lab": (_lab_parser, _lab),
+             "codegen": (_codegen_parser, _codegen)}
 
 
 def _parser():

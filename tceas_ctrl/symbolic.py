@@ -41,7 +41,8 @@ from .program import OutputCall, StateOutputs, TableRead, UpdateCall
 
 casadi = None                       # imported on first use: it costs about 0.2 s
 
-__all__ = ["available", "symbolic_backend", "loop_jacobian", "loop_rhs", "LoopJacobian", "HELPERS",
+__all__ = ["available", "symbolic_backend", "loop_jacobian", "loop_rhs", "loop_step", "LoopJacobian",
+           "HELPERS",
            "SymbolicTraceError", "symbolic_constants"]
 
 
@@ -294,11 +295,14 @@ class LoopJacobian:
         return lines
 
 
-def _trace(program, trace_time):
+def _trace(program, trace_time, with_outputs=False, fixed=()):
     """``(t, x, u, y_time, time_outputs, P, f)``: the right-hand side of `program` on symbols.
 
     With `trace_time` the blocks of time alone are traced too (then
     ``y_time`` is empty); else their outputs are the symbols ``y_time``.
+    With `with_outputs` the diagram's outputs follow ``f``, as one column.
+    The blocks in `fixed` (indices) are traced with their numbers, not with
+    the symbols ``P`` (for kernels that branch on a number).
     """
     _require()
     ca, xp = casadi, symbolic_backend()
@@ -312,8 +316,10 @@ def _trace(program, trace_time):
     P = ca.SX.sym("P", packed_constants(program).size)
     constants, start = {}, 0
     for b in packed_blocks(program):
-        constants[b], start = symbolic_constants(program.blocks[b].kernel.jit.constants, P,
-                                                 start)
+        numbers = program.blocks[b].kernel.jit.constants
+        constants[b], start = symbolic_constants(numbers, P, start)
+        if b in fixed:
+            constants[b] = numbers
     xs = [x[i] for i in range(n)]
     us = [u[i] for i in range(u.shape[0])]
 
@@ -349,9 +355,11 @@ def _trace(program, trace_time):
         try:
             values = kernel(t, states, args, constants[b], xp)
         except Exception as exc:
-            raise SymbolicTraceError(
+            error = SymbolicTraceError(
                 f"the kernel {kernel.__qualname__} of block {block.name!r} cannot be traced "
-                f"on symbols: {type(exc).__name__}: {exc}") from exc
+                f"on symbols: {type(exc).__name__}: {exc}")
+            error.block = b
+            raise error from exc
         values = _to_tuple(values, block, "outputs" if isinstance(step, OutputCall)
                            else "state derivatives")
         if isinstance(step, OutputCall):
@@ -361,7 +369,24 @@ def _trace(program, trace_time):
             for j, i in enumerate(block.states):
                 derivatives[i] = values[j]
     f = ca.vertcat(*[ca.SX(d) for d in derivatives]) if n else ca.SX(0, 1)
-    return t, x, u, y_time, time_outputs, P, f
+    if not with_outputs:
+        return t, x, u, y_time, time_outputs, P, f
+    feeds = [None] * len(program.feeds)
+
+    def block_input(i):
+        if feeds[i] is None:
+            feeds[i] = sum(((y[k] if kind == "y" else us[k]) * gain
+                            for kind, k, gain in program.feeds[i]), ca.SX(0.0))
+        return feeds[i]
+
+    outputs = []
+    for terms in program.outputs:
+        total = ca.SX(0.0)
+        for kind, k, gain in terms:
+            term = y[k] if kind == "y" else us[k] if kind == "u" else block_input(k)
+            total = total + (term if gain == 1.0 else gain * term)
+        outputs.append(total)
+    return t, x, u, y_time, time_outputs, P, f, ca.vertcat(*outputs)
 
 
 def loop_jacobian(program):
@@ -387,6 +412,49 @@ def loop_jacobian(program):
     function = ca.Function("loop_jacobian", [t, x, u, y_time, P], [f, ca.densify(J)],
                            ["t", "x", "u", "y_time", "P"], ["f", "jacobian"])
     return LoopJacobian(function, time_outputs, program.nstates, int(J.nnz()))
+
+
+def loop_step(program):
+    """One sample of a discrete-time `program` on symbols: ``(t, x, u, y_time, P) -> (x+, y)``.
+
+    The blocks of time alone (the reference) are not traced: their outputs
+    are the inputs ``y_time``, so that the command comes from outside (as a
+    drive gets it from its trajectory generator). ``x+`` are the next states
+    and ``y`` the diagram's outputs, in the order of ``program.state_labels``
+    and ``program.output_labels``; ``P`` is the packed numbers of the blocks
+    (:func:`tceas_ctrl.jit_loop.packed_constants`). The code generator
+    (:mod:`tceas_ctrl.codegen`) emits it as C.
+
+    Returns
+    -------
+    (casadi.Function, tuple of int, tuple of int)
+        The function; the program's block outputs that ``y_time`` holds; the
+        blocks traced with their numbers (a kernel that branches on a number,
+        such as the encoder on its step, cannot take it as a symbol: those
+        numbers are fixed in the function, their ``P`` entries unused).
+
+    Raises
+    ------
+    SymbolicTraceError
+        As :func:`loop_jacobian`, or for a continuous-time program.
+    """
+    if not program.discrete:
+        raise SymbolicTraceError(f"program {program.name!r} is continuous-time: loop_step "
+                                 "takes a discrete-time diagram (use loop_rhs)")
+    fixed = set()
+    while True:      # a block whose kernel branches on one of its numbers keeps its numbers
+        try:
+            t, x, u, y_time, time_outputs, P, f, y = _trace(
+                program, trace_time=False, with_outputs=True, fixed=fixed)
+            break
+        except SymbolicTraceError as exc:
+            block = getattr(exc, "block", None)
+            if block is None or block in fixed:
+                raise
+            fixed.add(block)
+    function = casadi.Function("loop_step", [t, x, u, y_time, P], [f, y],
+                               ["t", "x", "u", "y_time", "P"], ["x_next", "y"])
+    return function, time_outputs, tuple(sorted(fixed))
 
 
 def loop_rhs(program):

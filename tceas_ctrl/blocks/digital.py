@@ -96,21 +96,20 @@ def delay_outputs(t, x, u, k, xp):
     return (x[0], x[1])
 
 
-def _limited(value, low, high):
-    return low if value < low else high if value > high else value
+# written with xp's clip and where, not with if: the code generator traces them on symbols
 
 
 def limit_outputs(t, x, u, k, xp):
     """Voltages clipped to ``+-k`` and the saturation flags."""
-    uh, ua = _limited(u[0], -k[0], k[0]), _limited(u[1], -k[1], k[1])
-    return (uh, ua, 1.0 if uh != u[0] else 0.0, 1.0 if ua != u[1] else 0.0)
+    uh, ua = xp.clip(u[0], -k[0], k[0]), xp.clip(u[1], -k[1], k[1])
+    return (uh, ua, xp.where(uh != u[0], 1.0, 0.0), xp.where(ua != u[1], 1.0, 0.0))
 
 
 def slew_limit_outputs(t, x, u, k, xp):
     """Voltages within ``k[2:]`` (V per sample) of the last applied ones, then clipped."""
-    uh = _limited(_limited(u[0], x[0] - k[2], x[0] + k[2]), -k[0], k[0])
-    ua = _limited(_limited(u[1], x[1] - k[3], x[1] + k[3]), -k[1], k[1])
-    return (uh, ua, 1.0 if uh != u[0] else 0.0, 1.0 if ua != u[1] else 0.0)
+    uh = xp.clip(xp.clip(u[0], x[0] - k[2], x[0] + k[2]), -k[0], k[0])
+    ua = xp.clip(xp.clip(u[1], x[1] - k[3], x[1] + k[3]), -k[1], k[1])
+    return (uh, ua, xp.where(uh != u[0], 1.0, 0.0), xp.where(ua != u[1], 1.0, 0.0))
 
 
 def slew_limit_next(t, x, u, k, xp):
@@ -360,7 +359,7 @@ def voltage_limit_block(digital=None, name="voltage_limit"):
 
     def initial(t0, context):
         command = context.get("command") or (0.0, 0.0)
-        return [_limited(command[0], -vh, vh), _limited(command[1], -va, va)]
+        return [SCALAR.clip(command[0], -vh, vh), SCALAR.clip(command[1], -va, va)]
 
     return make_block(Kernel(output=output, update=update, jit=jit), DELAYED_VOLTAGES,
                       CONTROL_INPUTS + SATURATION_FLAGS, ("uh_applied", "ua_applied"), name,

@@ -29,10 +29,11 @@ from .linear_panel import LinearView, linear_view
 from .runs import LabRun, run_setting
 from .settings import BOUNDS, CHOICES, LabSettings
 
-__all__ = ["app", "serve", "LabApp", "LabSettings", "LabRun", "run_setting", "linear_view",
-           "LinearView", "headline", "LatestOnly", "BOUNDS", "CHOICES"]
+# the model's names; app, serve and LabApp (the page, which needs Panel) are imported on
+# first use, and left out of __all__ so that a star import works without Panel
+__all__ = ["LabSettings", "LabRun", "run_setting", "linear_view", "LinearView", "headline",
+           "LatestOnly", "BOUNDS", "CHOICES"]
 
-# the page needs Panel: imported on first use
 _ORIGIN = {"app": ".page", "LabApp": ".page", "serve": ".server"}
 
 #: What to install when Panel is missing.

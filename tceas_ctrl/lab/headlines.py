@@ -8,8 +8,10 @@ any) and says the most telling thing they show, in this order:
    below the critical rate of the linear analysis;
 2. the voltage limit was reached: on what share of the samples;
 3. a compared controller: whether the two coincide (their Me within
-   :data:`tceas_ctrl.reporting.COINCIDE` of each other, with how far the
-   estimates moved) or by how much one is better, per axis;
+   :data:`tceas_ctrl.reporting.COINCIDE` of each other, or within what the
+   solver resolves: :data:`RESOLUTION_FACTOR` times its tolerance on the
+   angles; with how far the estimates moved) or by how much one is better,
+   per axis;
 4. a digital run: its rate against the critical rate;
 5. otherwise the Me of both axes and how far the estimates moved.
 
@@ -20,9 +22,14 @@ import math
 
 from ..reporting import COINCIDE
 
-__all__ = ["headline", "me_gaps"]
+__all__ = ["headline", "me_gaps", "resolution", "RESOLUTION_FACTOR"]
 
 AXES = {"h": "elevation", "a": "azimuth"}
+
+
+#: Two Me closer than this many times the solver's tolerance on the angles cannot be
+#: told apart: a step's local error is kept within it, the global error a few times it.
+RESOLUTION_FACTOR = 10.0
 
 
 def me_gaps(run, other):
@@ -32,6 +39,14 @@ def me_gaps(run, other):
         a, b = run.metrics[axis]["Me"], other.metrics[axis]["Me"]
         gaps[axis] = (a - b) / b if b > 0 else (0.0 if a == b else math.inf)
     return gaps
+
+
+def resolution(run, other):
+    """Relative size of the smallest difference of Me the solver resolves, per axis."""
+    tol = RESOLUTION_FACTOR * 1e3 * max(run.extra.get("angle_tolerance", 0.0),
+                                        other.extra.get("angle_tolerance", 0.0))   # mrad
+    return {a: tol / other.metrics[a]["Me"] if other.metrics[a]["Me"] > 0 else 0.0
+            for a in AXES}
 
 
 def _g(value):
@@ -54,21 +69,23 @@ def _critical_clause(settings, linear):
 
 
 def _comparison(run, other):
-    gaps = me_gaps(run, other)
+    gaps, floor = me_gaps(run, other), resolution(run, other)
     moved = max(run.estimate_motion(), other.estimate_motion())
     T = run.settings.T
-    if all(abs(g) <= COINCIDE for g in gaps.values()):
+    if all(abs(g) <= max(COINCIDE, floor[a]) for a, g in gaps.items()):
         spread = max(abs(g) for g in gaps.values())
+        below = any(COINCIDE < abs(g) for g in gaps.values())
         return (f"estimates move by {_g(moved)} in {T:g} s: {run.controller} and "
-                f"{other.controller} coincide (Me within {_g(100 * spread)} %)")
-    parts = [f"{_change(gap)} on {AXES[axis]}" for axis, gap in gaps.items()]
+                f"{other.controller} coincide (Me within {_g(100 * spread)} %"
+                + (", the solver's resolution" if below else "") + ")")
+    parts = [f"{_change(gap, floor[axis])} on {AXES[axis]}" for axis, gap in gaps.items()]
     return (f"{run.controller}'s Me is {parts[0]} and {parts[1]} than {other.controller}'s "
             f"(estimates move by {_g(moved)} in {T:g} s)")
 
 
-def _change(gap):
-    """'12 % lower', '1700 times lower', 'the same' for a relative change `gap`."""
-    if abs(gap) <= COINCIDE:
+def _change(gap, floor=0.0):
+    """'12 % lower', '1700 times lower', 'no different' for a relative change `gap`."""
+    if abs(gap) <= max(COINCIDE, floor):
         return "no different"
     if not math.isfinite(gap):
         return "infinitely higher"

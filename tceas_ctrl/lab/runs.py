@@ -47,7 +47,8 @@ class LabRun:
         ``{'h': {'Me', 'Ae', 'Se'}, 'a': {...}}``, mrad.
     extra : dict
         :class:`~tceas_ctrl.execution.RunResult` ``extra`` (peak voltages,
-        limited share, ...).
+        limited share, ...) and ``angle_tolerance``: the solver's absolute
+        tolerance on the angles, rad (0 for a digital run's fixed step).
     wall_time : float
         s, building and running.
     """
@@ -150,9 +151,14 @@ def run_setting(settings, controller=None, dt=1e-3):
     for name in ("z1h", "z1a"):
         signals[name] = signals[name] * MRAD
     metrics = result.metrics              # mrad already (tceas_ctrl.tracking_metrics)
+    extra = dict(result.extra)
+    atol = np.atleast_1d(result.solver.get("atol", 0.0))
+    # the solver's absolute tolerance on the angles (the first two plant states), rad: the
+    # resolution of the errors (0 for the digital runs' fixed step)
+    extra["angle_tolerance"] = float(np.max(atol[:2])) if atol.size >= 2 else 0.0
     return LabRun(controller, settings, result.extra["status"], result.extra["cause"],
                   time=result.time, signals=signals, estimates_time=result.states_time,
                   estimates={"thetahat" + k.split("thetahat", 1)[1]: np.asarray(v, dtype=float)
                              for k, v in result.states.items()},
-                  metrics=metrics, extra=dict(result.extra),
+                  metrics=metrics, extra=extra,
                   wall_time=time.perf_counter() - start)

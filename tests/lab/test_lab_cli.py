@@ -13,10 +13,16 @@ from tceas_ctrl.cli import main
 
 def test_the_packages_names_are_the_functions():
     # no module is named as a function of the package (its import would rebind the name)
-    for name in tceas_ctrl.lab.__all__:
+    for name in [*tceas_ctrl.lab.__all__, "app", "serve", "LabApp"]:
         assert importlib.util.find_spec(f"tceas_ctrl.lab.{name}") is None, name
     assert callable(tceas_ctrl.lab.headline) and callable(tceas_ctrl.lab.linear_view)
     assert tceas_ctrl.lab.headline.__module__ == "tceas_ctrl.lab.headlines"
+
+
+def test_a_star_import_needs_no_panel():
+    names = {}
+    exec("from tceas_ctrl.lab import *", names)
+    assert callable(names["run_setting"]) and "app" not in names
 
 
 def test_app_is_the_function_or_says_what_to_install():

@@ -24,7 +24,9 @@ def _run(controller="ARSTC", me=(1.0, 2.0), moved=0.0, status="ok", cause="", **
 def test_the_papers_gamma_ties_arstc_and_arsc():
     s = LabSettings(T=3.0, compare="ARSC")
     line = headline(run_setting(s), run_setting(s, "ARSC"))
-    assert line.startswith("estimates move by ") and line.endswith("%)")
+    # with numba and CVODE within 0.01 %; the Python engine's LSODA resolves these errors
+    # (0.05 nrad on azimuth) to 0.2 %: then the line says the solver's resolution
+    assert line.startswith("estimates move by ")
     assert "in 3 s: ARSTC and ARSC coincide (Me within" in line
 
 
@@ -105,3 +107,10 @@ def test_latest_only_delivers_an_exception_as_the_result():
     runner.submit(0)
     assert runner.wait(5) and isinstance(got[0], ZeroDivisionError)
     runner.close()
+
+
+def test_a_difference_below_the_solvers_resolution_is_no_difference():
+    run, other = _run(me=(1.0, 2.01), compare="ARSC"), _run("ARSC", me=(1.0, 2.0))
+    assert "0.5 % higher on azimuth" in headline(run, other)
+    run.extra["angle_tolerance"] = 1e-3 * 0.02 / 10        # Me resolved to 0.02 mrad
+    assert headline(run, other).endswith("coincide (Me within 0.5 %, the solver's resolution)")

@@ -1,0 +1,161 @@
+"""``tceas-ctrl codegen``: generate the controller's C library, build it, verify it in the loop.
+
+:func:`generate_controller` traces the digital controller of the chosen
+configuration, writes its C library into the output directory, then (unless
+told not to) compiles it with the system's ``cc`` in both precisions, runs
+each as the controller of a sampled-data simulation of a road run, and
+writes ``codegen_report.md``: how far the C controller's per-sample voltages
+and metrics are from the simulated controller's.
+"""
+
+import tempfile
+import time
+from pathlib import Path
+
+__all__ = ["generate_controller", "AGREEMENT", "codegen_loop"]
+
+#: The double-precision library must give the simulated controller's per-sample
+#: voltages and metrics to this relative size (issue 23).
+AGREEMENT = 1e-9
+
+
+def codegen_loop(controller="ARSTC", digital=None, gain_scale=1.0, road_class="E", seed=0):
+    """The sampled loop whose controller is generated and verified: servo command, ISO road."""
+    from ..blocks.road import road_disturbance
+    from ..params import ControllerGains, DigitalParams
+    from ..wiring import sampled_loop
+    digital = DigitalParams() if digital is None else digital
+    road = road_disturbance(road_class, seed=seed)
+    return sampled_loop(controller, "servo", road, digital=digital,
+                        gains=ControllerGains().scaled(gain_scale))
+
+
+def _c_lines(path):
+    return sum(1 for line in Path(path).read_text().splitlines() if line.strip())
+
+
+def _verify(loop, step, precision, T, workdir):
+    from .library import CController, build_shared, write_library
+    from .pil import compare_runs
+    where = Path(workdir) / precision
+    write_library(step, where, precision)
+    controller = CController(build_shared(where), step, precision)
+    return compare_runs(loop, controller, T=T)
+
+
+def _fmt(value):
+    return f"{value:.4g}"
+
+
+def render_report(step, description, checks, lines, precision, T, command):
+    """``codegen_report.md``: the generated code and what the runs in the loop show."""
+    d = description
+    out = [f"# Generated controller: {d['loop']}", "",
+           f"`{command}`", "",
+           f"{d['rate']:g} Hz, {d['delay_samples']} sample(s) of delay, encoder "
+           f"{'exact' if d['encoder_bits'] is None else str(d['encoder_bits']) + ' bits'}, "
+           f"speed estimator {d['speed_estimator']}, voltage limit "
+           f"{'none' if d['voltage_limit'] is None else ' / '.join(f'{v:g} V' for v in d['voltage_limit'])}; "
+           f"written in {precision} precision: {lines} lines of C in tceas_controller.c.", ""]
+    if not checks:
+        out += ["Not verified (`--no-verify`).", ""]
+        return "\n".join(out)
+    out += ["## In the loop", "",
+            f"Each library built with `cc` and run as the controller of a sampled-data "
+            f"simulation: the toolbox's plant, friction and ISO road between samples, "
+            f"{T:g} s of the servo command, {checks['double'].samples} samples, "
+            "against `simulate_sampled` with the simulated digital controller.", "",
+            "| precision | largest voltage gap (relative) | largest metric change (relative) |",
+            "|---|---|---|"]
+    for name, a in checks.items():
+        out.append(f"| {name} | {_fmt(a.voltage_gap)} | {_fmt(a.metric_gap)} |")
+    double = checks["double"]
+    within = double.voltage_gap <= AGREEMENT and double.metric_gap <= AGREEMENT
+    out += ["", (f"Double precision agrees with the simulated controller within {AGREEMENT:g} "
+                 f"({'bitwise' if double.voltage_gap == 0 and double.metric_gap == 0 else 'not bitwise'}): "
+                 f"{'yes' if within else 'NO'}."), ""]
+    if "single" in checks:
+        single = checks["single"]
+        out += ["## Metrics, double and single precision (mrad)", "",
+                "| metric | simulated | C, double | C, single | single against double |",
+                "|---|---|---|---|---|"]
+        for axis in ("h", "a"):
+            for m in ("Me", "Ae", "Se"):
+                sim, dbl = double.metrics[axis][m], double.c_metrics[axis][m]
+                sgl = single.c_metrics[axis][m]
+                change = (sgl - dbl) / dbl if dbl else float("inf")
+                out.append(f"| {m} {axis} | {_fmt(sim)} | {_fmt(dbl)} | {_fmt(sgl)} | "
+                           f"{100 * change:+.3g} % |")
+        out += ["", "Single precision rounds each operation to 24 bits: the voltages part "
+                f"from the double run's by up to {_fmt(single.voltage_gap)} of their largest "
+                f"value, the metrics by up to {100 * single.metric_gap:.3g} %.", ""]
+    return "\n".join(out)
+
+
+def generate_controller(out, controller="ARSTC", digital=None, gain_scale=1.0,
+                        precision="double", verify=True, T=10.0, seed=0,
+                        command="tceas-ctrl codegen"):
+    """Write the C library of a digital controller into `out`, and verify it in the loop.
+
+    Parameters
+    ----------
+    out : str or path
+    controller : {'ARSTC', 'ARSC', 'ARC'}
+    digital : DigitalParams, optional
+        Rate, delay, encoder, estimator, limits (the defaults if omitted;
+        no encoder noise).
+    gain_scale : float, optional
+        ``k1, k2, k2s`` multiplied by it.
+    precision : {'double', 'single'}
+        Of the library written.
+    verify : bool, optional
+        Build both precisions with ``cc`` and run each in the loop (a 10 s
+        road run at 10 kHz takes about 10 s per precision).
+    T : float, optional
+        Horizon of the runs in the loop, s.
+    seed : int, optional
+        Road seed.
+
+    Returns
+    -------
+    dict
+        ``files`` (written), ``checks`` (precision -> Agreement), ``step``,
+        ``wall`` (s).
+
+    Raises
+    ------
+    ValueError
+        For a configuration that cannot be generated, or (with `verify`) a
+        double-precision library that does not agree within :data:`AGREEMENT`.
+    OSError
+        Without a C compiler, or if the build reports a warning.
+    """
+    from .._validation import check_choice
+    from ..outputs import finish, prepare
+    from .c_code import PRECISIONS
+    from .library import SOURCE, write_library
+    from .step import digital_step
+
+    start = time.perf_counter()
+    precision = check_choice("precision", precision, tuple(PRECISIONS))
+    loop = codegen_loop(controller, digital, gain_scale, seed=seed)
+    step = digital_step(loop)
+    out = prepare(out, command)
+    files = list(write_library(step, out, precision, command))
+    checks = {}
+    if verify:
+        with tempfile.TemporaryDirectory(prefix="tceas-codegen-") as work:
+            for name in ("double", "single"):
+                checks[name] = _verify(loop, step, name, T, work)
+    report = render_report(step, step.description, checks, _c_lines(Path(out) / SOURCE),
+                           precision, T, command)
+    (Path(out) / "codegen_report.md").write_text(report)
+    files.append("codegen_report.md")
+    if checks and not (checks["double"].voltage_gap <= AGREEMENT
+                       and checks["double"].metric_gap <= AGREEMENT):
+        raise ValueError(f"the generated double-precision controller departs from the "
+                         f"simulated one by {checks['double'].voltage_gap:.3g} (voltages): "
+                         f"see {out}/codegen_report.md")
+    finish(out, files)
+    return {"files": files, "checks": checks, "step": step,
+            "wall": time.perf_counter() - start}
