@@ -414,6 +414,9 @@ def _codegen_parser(sub):
     gen.add_argument("--T", type=_positive_float, default=10.0,
                      help="horizon of the verification runs, s (default 10)")
     gen.add_argument("--seed", type=_natural_int, default=0, help="road seed (default 0)")
+    gen.add_argument("--fmu", action="store_true",
+                     help="also write tceas_controller.fmu, an FMI 2.0 co-simulation FMU "
+                     "(needs the [fmu] extra)")
     gen.add_argument("--no-verify", action="store_true",
                      help="write the library only: no build, no run in the loop")
 
@@ -428,7 +431,7 @@ def _codegen(args, command):
                             else None)
     summary = generate_controller(args.out, args.controller, digital, args.gain_scale,
                                   args.precision, verify=not args.no_verify, T=args.T,
-                                  seed=args.seed, command=command)
+                                  seed=args.seed, fmu=args.fmu, command=command)
     checks = summary["checks"]
     verified = (f"; in the loop, double precision within {checks['double'].voltage_gap:.3g} "
                 f"of the simulated voltages, single within {checks['single'].voltage_gap:.3g}"

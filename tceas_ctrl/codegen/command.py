@@ -47,7 +47,7 @@ def _fmt(value):
     return f"{value:.4g}"
 
 
-def render_report(step, description, checks, lines, precision, T, command):
+def render_report(step, description, checks, lines, precision, T, command, fmu_metrics=None):
     """``codegen_report.md``: the generated code and what the runs in the loop show."""
     d = description
     out = [f"# Generated controller: {d['loop']}", "",
@@ -74,6 +74,15 @@ def render_report(step, description, checks, lines, precision, T, command):
     out += ["", (f"Double precision agrees with the simulated controller within {AGREEMENT:g} "
                  f"({'bitwise' if double.voltage_gap == 0 and double.metric_gap == 0 else 'not bitwise'}): "
                  f"{'yes' if within else 'NO'}."), ""]
+    if fmu_metrics is not None:
+        c = checks[precision].c_metrics
+        gap = max(abs(fmu_metrics[a][m] - c[a][m]) / abs(c[a][m]) if c[a][m] else
+                  abs(fmu_metrics[a][m]) for a in ("h", "a") for m in ("Me", "Ae", "Se"))
+        out += ["## The FMU", "",
+                "`tceas_controller.fmu` (FMI 2.0 co-simulation, its sources and a linux64 "
+                "binary built here) validates with FMPy and, co-simulated with the toolbox's "
+                f"plant (one `fmi2DoStep` per sample), gives the {precision}-precision "
+                f"library's metrics to a relative {_fmt(gap)}.", ""]
     if "single" in checks:
         single = checks["single"]
         out += ["## Metrics, double and single precision (mrad)", "",
@@ -92,8 +101,23 @@ def render_report(step, description, checks, lines, precision, T, command):
     return "\n".join(out)
 
 
+def _verify_fmu(loop, step, path, T):
+    from fmpy.validation import validate_fmu
+
+    from ..metrics import tracking_metrics
+    from .pil import FMUController, fmu_run
+    problems = validate_fmu(path)
+    if problems:
+        raise ValueError(f"the FMU {path} does not validate: {'; '.join(problems)}")
+    controller = FMUController(path, step)
+    try:
+        return tracking_metrics(fmu_run(loop, controller, T=T)).to_dict()
+    finally:
+        controller.close()
+
+
 def generate_controller(out, controller="ARSTC", digital=None, gain_scale=1.0,
-                        precision="double", verify=True, T=10.0, seed=0,
+                        precision="double", verify=True, T=10.0, seed=0, fmu=False,
                         command="tceas-ctrl codegen"):
     """Write the C library of a digital controller into `out`, and verify it in the loop.
 
@@ -115,12 +139,16 @@ def generate_controller(out, controller="ARSTC", digital=None, gain_scale=1.0,
         Horizon of the runs in the loop, s.
     seed : int, optional
         Road seed.
+    fmu : bool, optional
+        Also write ``tceas_controller.fmu`` (FMI 2.0 co-simulation, built here;
+        needs the ``[fmu]`` extra), and with `verify` validate it with FMPy and
+        co-simulate it with the toolbox's plant.
 
     Returns
     -------
     dict
-        ``files`` (written), ``checks`` (precision -> Agreement), ``step``,
-        ``wall`` (s).
+        ``files`` (written), ``checks`` (precision -> Agreement), ``fmu_metrics``
+        (of the FMU's co-simulation, or None), ``step``, ``wall`` (s).
 
     Raises
     ------
@@ -142,13 +170,19 @@ def generate_controller(out, controller="ARSTC", digital=None, gain_scale=1.0,
     step = digital_step(loop)
     out = prepare(out, command)
     files = list(write_library(step, out, precision, command))
-    checks = {}
+    checks, fmu_metrics = {}, None
+    if fmu:
+        from .fmu import FMU_NAME, write_fmu
+        path = write_fmu(step, out, precision)
+        files.append(FMU_NAME)
     if verify:
         with tempfile.TemporaryDirectory(prefix="tceas-codegen-") as work:
             for name in ("double", "single"):
                 checks[name] = _verify(loop, step, name, T, work)
+        if fmu:
+            fmu_metrics = _verify_fmu(loop, step, path, T)
     report = render_report(step, step.description, checks, _c_lines(Path(out) / SOURCE),
-                           precision, T, command)
+                           precision, T, command, fmu_metrics)
     (Path(out) / "codegen_report.md").write_text(report)
     files.append("codegen_report.md")
     if checks and not (checks["double"].voltage_gap <= AGREEMENT
@@ -157,5 +191,5 @@ def generate_controller(out, controller="ARSTC", digital=None, gain_scale=1.0,
                          f"simulated one by {checks['double'].voltage_gap:.3g} (voltages): "
                          f"see {out}/codegen_report.md")
     finish(out, files)
-    return {"files": files, "checks": checks, "step": step,
+    return {"files": files, "checks": checks, "fmu_metrics": fmu_metrics, "step": step,
             "wall": time.perf_counter() - start}

@@ -313,6 +313,14 @@ def write_library(step, out, precision="double", command="tceas-ctrl codegen"):
     return written
 
 
+def _compiler(cc=None):
+    """The C compiler: `cc`, ``$CC``, or ``cc`` / ``gcc`` on the path."""
+    cc = cc or os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if not cc:
+        raise OSError("no C compiler: install one (cc or gcc), or set CC")
+    return cc
+
+
 def build_shared(directory, cc=None, output="libtceas_controller.so"):
     """Compile the library in `directory` with `cc` and :data:`CFLAGS` into a shared object.
 
@@ -326,9 +334,7 @@ def build_shared(directory, cc=None, output="libtceas_controller.so"):
     OSError
         If no C compiler is found, or it reports anything (a warning fails the build).
     """
-    cc = cc or os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if not cc:
-        raise OSError("no C compiler: install one (cc or gcc), or set CC")
+    cc = _compiler(cc)
     directory = Path(directory)
     target = directory / output
     command = [cc, *CFLAGS, "-fPIC", "-shared", str(directory / SOURCE), "-o", str(target),

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-__all__ = ["c_controller_loop", "compare_runs", "Agreement"]
+__all__ = ["c_controller_loop", "compare_runs", "Agreement", "FMUController",
+           "fmu_controller_loop", "fmu_run"]
 
 
 def c_controller_loop(loop, controller):
@@ -100,3 +101,89 @@ def compare_runs(loop, controller, T=10.0, dt=1e-3):
     m, c = tracking_metrics(resp), tracking_metrics(c_resp)
     return Agreement(max(gaps), c.relative_change(m), int(resp.sampled.time.size),
                      m.to_dict(), c.to_dict())
+
+
+class FMUController:
+    """The FMU of the generated controller, driven through FMPy, one ``fmi2DoStep`` per sample.
+
+    Parameters
+    ----------
+    path : str
+        The ``.fmu`` (:func:`tceas_ctrl.codegen.fmu.write_fmu`).
+    step : DigitalStep
+        What it was generated from (its signals name the FMU's variables).
+    """
+
+    def __init__(self, path, step):
+        import shutil
+
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+        from .library import _outputs
+        self.step_info, self.output_labels = step, _outputs(step)
+        md = read_model_description(path)
+        self._unzipped = extract(path)
+        self._cleanup = lambda: shutil.rmtree(self._unzipped, ignore_errors=True)
+        refs = {v.name: v.valueReference for v in md.modelVariables}
+        self._in = [refs[s] for s in step.input_labels + step.reference_labels]
+        self._out = [refs[s] for s in self.output_labels]
+        self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self._unzipped,
+                               modelIdentifier=md.coSimulation.modelIdentifier,
+                               instanceName="tceas_controller")
+        self.slave.instantiate()
+        self.slave.setupExperiment(startTime=0.0)
+        self.slave.enterInitializationMode()
+        self.slave.exitInitializationMode()
+        self._last = None
+
+    def outputs_at(self, t, u):
+        """The outputs of the sample at `t` from inputs `u` (plant signals, then command).
+
+        The first call at a time runs ``fmi2DoStep(t, Ts)``; another at the same
+        time must bring the same inputs, and times must not go back.
+        """
+        u = [float(v) for v in u]
+        if self._last is not None and self._last[0] == t:
+            if self._last[1] != u:
+                raise RuntimeError(f"the FMU was asked twice at t = {t!r} s with other inputs")
+            return self._last[2]
+        if self._last is not None and t < self._last[0]:
+            raise RuntimeError(f"the FMU cannot go back from t = {self._last[0]!r} to {t!r} s")
+        self.slave.setReal(self._in, u)
+        self.slave.doStep(currentCommunicationPoint=t, communicationStepSize=self.step_info.Ts)
+        y = np.array(self.slave.getReal(self._out), dtype=float)
+        self._last = (t, u, y)
+        return y
+
+    def close(self):
+        self.slave.terminate()
+        self.slave.freeInstance()
+        self._cleanup()
+
+
+def fmu_controller_loop(loop, controller):
+    """`loop` with its digital controller replaced by the FMU `controller` (an FMUController).
+
+    The FMU keeps its state inside: the digital diagram has no states.
+    """
+    from ..wiring import SampledLoop, blocks_by_role
+
+    step = controller.step_info
+    reference = [b for b, *_ in blocks_by_role(loop.digital, "reference")]
+    block = ct.nlsys(None, lambda t, x, u, params: controller.outputs_at(float(t), u),
+                     inputs=list(step.input_labels + step.reference_labels),
+                     outputs=list(controller.output_labels), dt=step.Ts,
+                     name="fmu_controller")
+    digital = ct.interconnect([reference[0], block], inputs=list(loop.digital.input_labels),
+                              outputs=list(loop.digital.output_labels),
+                              name=f"{loop.digital.name}_fmu")
+    return SampledLoop(digital, loop.continuous, loop.params, f"{loop.name}_fmu")
+
+
+def fmu_run(loop, controller, T=10.0, dt=1e-3):
+    """Co-simulate `loop`'s plant with the FMU `controller`: the response."""
+    from ..hybrid import simulate_sampled
+    from ..wiring import sampled_initial_state
+    xc, _ = sampled_initial_state(loop)
+    return simulate_sampled(fmu_controller_loop(loop, controller), T=T, dt=dt,
+                            X0=(xc, np.zeros(0)))

@@ -165,3 +165,12 @@ def test_encoder_noise_is_refused():
 def test_generate_controller_refuses_a_bad_precision(tmp_path):
     with pytest.raises(ValueError, match=r"precision = 'half' is not allowed"):
         generate_controller(tmp_path, precision="half", verify=False)
+
+
+def test_the_fmu_without_fmpy_says_what_to_install(monkeypatch):
+    import sys
+
+    from tceas_ctrl.codegen.fmu import fmi_headers
+    monkeypatch.setitem(sys.modules, "fmpy", None)
+    with pytest.raises(OSError, match=r'--fmu needs FMPy .*pip install "tceas-ctrl\[fmu\]"'):
+        fmi_headers()
