@@ -395,8 +395,11 @@ def _codegen_parser(sub):
         "builds the library with cc in double and single precision, runs each as the "
         "controller of a sampled-data road run, and writes codegen_report.md.")
     gen.add_argument("--out", required=True, help="output directory")
-    gen.add_argument("--controller", choices=["ARSTC", "ARSC", "ARC"], default="ARSTC",
-                     help="the controller (default ARSTC)")
+    gen.add_argument("--controller", default="ARSTC",
+                     metavar="{ARSTC,ARSC,ARC,MODULE:FUNCTION}",
+                     help="the controller (default ARSTC), or yours: a function of digital "
+                     "that returns the discrete-time controller block (MODULE is searched "
+                     "from the current directory first)")
     gen.add_argument("--rate", type=_positive_float, default=10000.0,
                      help="sample rate, Hz (default 10000)")
     gen.add_argument("--delay-samples", type=_natural_int, default=0,
@@ -424,6 +427,11 @@ def _codegen_parser(sub):
 def _codegen(args, command):
     from .codegen.command import generate_controller
     from .params import DigitalParams
+    if ":" in args.controller:
+        _user_modules_from_here()
+    elif args.controller not in ("ARSTC", "ARSC", "ARC"):
+        raise ValueError(f"--controller {args.controller!r} is not allowed: must be one of "
+                         "ARSTC, ARSC, ARC, or MODULE:FUNCTION")
     _check_ms_grid(args.T, most=MAX_T)
     digital = DigitalParams(rate=args.rate, delay_samples=args.delay_samples,
                             encoder_bits=args.encoder_bits, speed_estimator=args.velocity,

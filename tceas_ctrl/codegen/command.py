@@ -20,12 +20,24 @@ AGREEMENT = 1e-9
 
 
 def codegen_loop(controller="ARSTC", digital=None, gain_scale=1.0, road_class="E", seed=0):
-    """The sampled loop whose controller is generated and verified: servo command, ISO road."""
+    """The sampled loop whose controller is generated and verified: servo command, ISO road.
+
+    `controller` is one of the paper's, or yours as ``"module:function"`` (a
+    function of ``digital`` that returns the discrete-time controller block:
+    :mod:`tceas_ctrl.controllers`; its gains are its own, `gain_scale` is refused).
+    """
     from ..blocks.road import road_disturbance
+    from ..controllers import controller_block, is_user_controller
     from ..params import ControllerGains, DigitalParams
     from ..wiring import sampled_loop
     digital = DigitalParams() if digital is None else digital
     road = road_disturbance(road_class, seed=seed)
+    if is_user_controller(controller):
+        if gain_scale != 1.0:
+            raise ValueError(f"gain_scale = {gain_scale!r} is not allowed with your controller "
+                             f"{controller!r}: it scales the paper's gains (yours are its own)")
+        return sampled_loop(controller_block(controller, digital=digital), "servo", road,
+                            digital=digital)
     return sampled_loop(controller, "servo", road, digital=digital,
                         gains=ControllerGains().scaled(gain_scale))
 
@@ -124,7 +136,8 @@ def generate_controller(out, controller="ARSTC", digital=None, gain_scale=1.0,
     Parameters
     ----------
     out : str or path
-    controller : {'ARSTC', 'ARSC', 'ARC'}
+    controller : {'ARSTC', 'ARSC', 'ARC'} or str
+        One of the paper's, or yours as ``"module:function"`` (see :func:`codegen_loop`).
     digital : DigitalParams, optional
         Rate, delay, encoder, estimator, limits (the defaults if omitted;
         no encoder noise).

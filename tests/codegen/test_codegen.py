@@ -130,7 +130,6 @@ def test_the_command_writes_the_library_and_its_report(tmp_path, capsys):
     (["--encoder-bits", "0"], "argument --encoder-bits: '0' is not allowed"),
     (["--velocity", "magic"], "argument --velocity: invalid choice: 'magic'"),
     (["--precision", "quad"], "argument --precision: invalid choice: 'quad'"),
-    (["--controller", "PID"], "argument --controller: invalid choice: 'PID'"),
     (["--voltage-limit", "600"], "argument --voltage-limit: expected 2 arguments"),
 ])
 def test_bad_options_get_one_line(argv, message, tmp_path, capsys):
@@ -145,6 +144,9 @@ def test_bad_options_get_one_line(argv, message, tmp_path, capsys):
     (["--encoder-bits", "40"], "encoder_bits = 40 is not allowed"),
     (["--rate", "100", "--velocity", "filtered"], None),
     (["--T", "0.0005"], "--T 0.0005 is not allowed"),
+    (["--controller", "PID"], "--controller 'PID' is not allowed: must be one of ARSTC, ARSC"),
+    (["--controller", "user_controllers:make_pd", "--gain-scale", "2"],
+     "gain_scale = 2.0 is not allowed with your controller"),
 ])
 def test_bad_values_get_one_line(argv, message, tmp_path, capsys):
     from tceas_ctrl.cli import main
@@ -174,3 +176,12 @@ def test_the_fmu_without_fmpy_says_what_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "fmpy", None)
     with pytest.raises(OSError, match=r'--fmu needs FMPy .*pip install "tceas-ctrl\[fmu\]"'):
         fmi_headers()
+
+
+def test_your_controller_is_generated_and_verified_too(tmp_path):
+    loop = codegen_loop("user_controllers:make_pd", HARDWARE)
+    step = digital_step(loop)
+    assert {"pd_kp_h", "pd_kd_h"} <= {p.name for p in step.parameters if p.tunable}
+    write_library(step, tmp_path)
+    agreement = compare_runs(loop, CController(build_shared(tmp_path), step), T=2.0)
+    assert agreement.voltage_gap <= AGREEMENT and agreement.metric_gap <= AGREEMENT
