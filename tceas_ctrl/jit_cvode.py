@@ -23,6 +23,7 @@ import ctypes
 import json
 import os
 import threading
+import warnings
 from dataclasses import dataclass
 from typing import Optional
 
@@ -401,8 +402,12 @@ def _traced_on_disk(key, program):
         with open(path) as handle:
             saved = json.load(handle)
         return saved["lines"], saved["note"]
-    except (OSError, ValueError, KeyError):
+    except FileNotFoundError:
         pass
+    except (OSError, ValueError, KeyError, TypeError) as exc:    # damaged: traced again
+        warnings.warn(f"the machine-code cache in {jit.cache_dir()} held a damaged entry "
+                      f"({os.path.basename(path)}: {type(exc).__name__}): discarded, and "
+                      "rebuilt", RuntimeWarning, stacklevel=2)
     try:
         lines, note = symbolic.loop_jacobian(program).source(), None
     except symbolic.SymbolicTraceError as exc:

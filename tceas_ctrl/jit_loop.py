@@ -27,8 +27,10 @@ import hashlib
 import importlib.util
 import inspect
 import os
+import pickletools
 import sys
 import threading
+import warnings
 
 import numpy as np
 
@@ -206,13 +208,98 @@ _modules = {}
 _modules_lock = threading.Lock()
 
 
+def _damaged(path, why):
+    warnings.warn(f"the machine-code cache in {os.path.dirname(path)} held a damaged entry "
+                  f"({os.path.basename(path)}: {why}): discarded, and rebuilt",
+                  RuntimeWarning, stacklevel=3)
+    try:
+        os.remove(path)
+    except FileNotFoundError:
+        pass
+
+
+def _pickle_ok(data):
+    """Whether `data` is one whole pickle stream (its opcodes walked, nothing built)."""
+    try:
+        for _ in pickletools.genops(data):
+            pass
+        return True
+    except Exception:        # any malformed stream: a bad opcode, a truncation
+        return False
+
+
+def check_cache_entry(directory, stem):
+    """Discard the damaged files of the cached module `stem` in `directory`, with a warning.
+
+    The generated module itself is checked by :func:`_load` against its source;
+    here numba's own files of it (``__pycache__/<stem>.*.nbi`` index and
+    ``.nbc`` data, two pickles and one): a file that is not whole is removed
+    with its function's other files, so numba compiles that function again
+    instead of failing with an ``UnpicklingError``. Walking the pickles'
+    opcodes costs about 4 ms for a loop's files.
+
+    Returns
+    -------
+    list of str
+        The files removed.
+    """
+    pycache = os.path.join(directory, "__pycache__")
+    try:
+        names = sorted(n for n in os.listdir(pycache) if n.startswith(stem + "."))
+    except FileNotFoundError:
+        return []
+    bad = set()
+    for name in names:
+        path = os.path.join(pycache, name)
+        try:
+            with open(path, "rb") as handle:
+                data = handle.read()
+        except OSError:
+            continue
+        if name.endswith(".nbi"):
+            # the index: a pickled version stamp, then the pickled overloads
+            try:
+                first = pickletools.genops(data)
+                end = next(pos for op, _, pos in first if op.name == "STOP")
+                whole = _pickle_ok(data[end + 1:])
+            except Exception:
+                whole = False
+        elif name.endswith(".nbc"):
+            whole = _pickle_ok(data)
+        else:
+            continue
+        if not whole:
+            bad.add(name.split(".py", 1)[0])       # '<stem>.<function>-<line>'
+    removed = []
+    for function in sorted(bad):
+        for name in names:
+            if name.startswith(function + ".py"):
+                _damaged(os.path.join(pycache, name), "not a whole pickle")
+                removed.append(name)
+    return removed
+
+
 def _load(source, functions, classes=()):
-    """Import the generated `source` from the cache directory (once per process)."""
+    """Import the generated `source` from the cache directory (once per process).
+
+    A cached module that differs from `source`, or numba files of it that are
+    not whole (:func:`check_cache_entry`), are discarded with a
+    ``RuntimeWarning`` that names the cache directory, and rebuilt.
+    """
     key = cache_key(source, functions, classes)
     with _modules_lock:
         if key in _modules:
             return _modules[key]
         path = os.path.join(jit.cache_dir(), f"tceas_loop_{key}.py")
+        if os.path.exists(path):
+            try:
+                with open(path, encoding="utf-8") as handle:
+                    same = handle.read() == source
+            except (OSError, UnicodeDecodeError):
+                same = False
+            if not same:
+                _damaged(path, "not the module its name stands for")
+        check_cache_entry(jit.cache_dir(), f"tceas_loop_{key}")
         if not os.path.exists(path):
             tmp = f"{path}.{os.getpid()}.{threading.get_ident()}.tmp"
             with open(tmp, "w") as handle:
