@@ -111,14 +111,24 @@ def block_functions(block, params):
     """
     updfcn, outfcn = block.updfcn, block.outfcn
     update = output = None
+
+    def checked(values, t, what, labels):
+        values = np.asarray(values, dtype=float).reshape(-1)
+        if values.size != len(labels):    # numpy would broadcast or cut it, far from here
+            raise ValueError(f"block {block.name!r}: its {what} function returned "
+                             f"{values.size} values at t = {float(t):g} s, for "
+                             f"{len(labels)} {'states' if what == 'update' else 'outputs'} "
+                             f"({', '.join(labels)})")
+        return values.tolist()
+
     if updfcn is not None:
         def update(t, x, u):
-            return np.asarray(updfcn(t, np.asarray(x, dtype=float), np.asarray(u, dtype=float),
-                                     params), dtype=float).reshape(-1).tolist()
+            return checked(updfcn(t, np.asarray(x, dtype=float), np.asarray(u, dtype=float),
+                                  params), t, "update", block.state_labels)
     if outfcn is not None:
         def output(t, x, u):
-            return np.asarray(outfcn(t, np.asarray(x, dtype=float), np.asarray(u, dtype=float),
-                                     params), dtype=float).reshape(-1).tolist()
+            return checked(outfcn(t, np.asarray(x, dtype=float), np.asarray(u, dtype=float),
+                                  params), t, "output", block.output_labels)
     return update, output
 
 

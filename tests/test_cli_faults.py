@@ -203,3 +203,16 @@ def test_a_signal_swallowed_by_a_finalizer_still_stops_the_command():
         with pytest.raises(Interrupted, match="terminated"):
             check_interrupted()          # the waiting loops ask, and stop all the same
     check_interrupted()                  # outside the block: nothing pending
+
+
+def test_a_foreign_block_with_too_few_outputs_is_named_with_the_time():
+    import control as ct
+    import numpy as np
+
+    import tceas_ctrl as tc
+    from tceas_ctrl.errors import SimulationError
+    bad = ct.nlsys(None, lambda t, x, u, p: np.zeros(3) if t > 0.01 else np.zeros(4),
+                   inputs=0, outputs=["dh", "da", "fc", "fs"], name="mydist")
+    with pytest.raises(SimulationError, match=r"block 'mydist': its output function returned 3 "
+                       r"values at t = 0\.01\d* s, for 4 outputs \(dh, da, fc, fs\)"):
+        tc.simulate(tc.closed_loop("ARSTC", "positioning", bad), T=0.2)

@@ -152,7 +152,7 @@ def _why_not_compiled(functions):
     return None
 
 
-def _probe(name, func, nstates, ninputs, params, expected):
+def _probe(name, func, nstates, ninputs, params, expected, block="user_block"):
     """Call `func` on zeros: its result must have `expected` entries (if the call succeeds)."""
     try:
         values = func(0.0, [0.0] * nstates, [0.0] * ninputs, params, SCALAR)
@@ -160,7 +160,8 @@ def _probe(name, func, nstates, ninputs, params, expected):
     except Exception:       # noqa: BLE001 - zeros may be outside its domain; a run will tell
         return
     if length != expected:
-        raise ValueError(f"{name} returns {length} values at t = 0 on zero states and inputs: "
+        raise ValueError(f"user block {block!r}: {name} = {func.__qualname__} returns {length} "
+                         "values at t = 0 on zero states and inputs: "
                          f"must return {expected}, one per "
                          + ("state" if name == "update" else "output"))
 
@@ -318,9 +319,9 @@ def user_block(update=None, output=None, *, inputs=(), outputs=(), states=(), pa
                              f"positive factor per state ({len(states)})")
     k = _params(params)
     if update is not None:
-        _probe("update", update, len(states), len(inputs), k, len(states))
+        _probe("update", update, len(states), len(inputs), k, len(states), name or role)
     if output is not None:
-        _probe("output", output, len(states), len(inputs), k, len(outputs))
+        _probe("output", output, len(states), len(inputs), k, len(outputs), name or role)
 
     plant_like = role == "plant" and states == PLANT_STATES
     if plant_like and initial_state is None:

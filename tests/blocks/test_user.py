@@ -87,7 +87,7 @@ def test_parameter_classes_are_found_by_name_in_any_process():
     ({"output": 3.0}, TypeError, r"output = 3\.0 is not allowed: must be a function"),
     ({}, ValueError, "neither update nor output is given"),
     ({"output": pd_output, "outputs": ("uh",)}, ValueError,
-     r"output returns 2 values .* must return 1, one per output"),
+     r"user block .*: output = pd_output returns 2 values .* must return 1, one per output"),
     ({"update": pi_rates, "output": pd_output}, ValueError,
      r"update is given but the block has no states"),
     ({"output": pd_output, "states": ("a",)}, ValueError, r"states \['a'\] are given but no "
