@@ -208,6 +208,9 @@ _CONFIGURATION = ("rate", "delay_samples", "encoder_bits", "velocity", "voltage_
 
 
 def _digital(args, command):
+    if args.T is not None and args.T < MIN_T:      # as reproduce: metrics need 100 points
+        raise ValueError(f"--T {args.T!r} is not allowed: must be >= {MIN_T:g} s (at least "
+                         f"{MIN_T / 1e-3:.0f} samples of the 1 ms grid per metric)")
     if not any(getattr(args, name) is not None for name in _CONFIGURATION) and not args.no_road:
         from .digital import digital_study
         summary = digital_study(args.out, T_sweep=args.T or 1.5, seed=args.seed,
@@ -432,6 +435,9 @@ def _codegen(args, command):
     elif args.controller not in ("ARSTC", "ARSC", "ARC"):
         raise ValueError(f"--controller {args.controller!r} is not allowed: must be one of "
                          "ARSTC, ARSC, ARC, or MODULE:FUNCTION")
+    if args.T < MIN_T:
+        raise ValueError(f"--T {args.T!r} is not allowed: must be >= {MIN_T:g} s (at least "
+                         f"{MIN_T / 1e-3:.0f} samples of the 1 ms grid per metric)")
     _check_ms_grid(args.T, most=MAX_T)
     digital = DigitalParams(rate=args.rate, delay_samples=args.delay_samples,
                             encoder_bits=args.encoder_bits, speed_estimator=args.velocity,

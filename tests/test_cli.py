@@ -114,9 +114,10 @@ def test_digital_unstable_configuration_is_reported_not_raised(tmp_path, capsys)
 @pytest.mark.parametrize("args, message", [
     (["--rate", "0"], "argument --rate: '0' is not allowed: must be a finite number > 0"),
     (["--rate", "inf"], "argument --rate: 'inf' is not allowed"),
-    (["--rate", "5000", "--T", "0.0105"], "--T 0.0105 is not allowed: must be a whole "
+    (["--rate", "5000", "--T", "0.1005"], "--T 0.1005 is not allowed: must be a whole "
                                           "multiple of the 1 ms output grid"),
-    (["--rate", "50", "--T", "0.01"], "--T 0.01 is not allowed: shorter than one sample"),
+    (["--rate", "5", "--T", "0.1"], "--T 0.1 is not allowed: shorter than one sample"),
+    (["--rate", "5000", "--T", "0.01"], "--T 0.01 is not allowed: must be >= 0.1 s"),
     (["--encoder-bits", "0"], "argument --encoder-bits: '0' is not allowed: must be >= 1"),
     (["--delay-samples", "-1"], "argument --delay-samples: '-1' is not allowed: must be >= 0"),
     (["--voltage-limit", "0", "10"], "argument --voltage-limit: '0' is not allowed"),
@@ -149,14 +150,14 @@ def test_your_controller_is_found_in_the_directory_the_command_runs_in(tmp_path)
         "                      'wh_est', 'wa_est'), outputs=('uh_cmd', 'ua_cmd'),\n"
         "                      role='controller', name='mine', dt=digital.Ts)\n")
     done = subprocess.run([sys.executable, str(tmp_path / "bin" / "tceas_script.py"), "digital",
-                           "--out", str(tmp_path / "out"), "--T", "0.05", "--no-road",
+                           "--out", str(tmp_path / "out"), "--T", "0.1", "--no-road",
                            "--controller", "mine:make", "--reference", "positioning",
                            "--no-progress"], cwd=work, capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "out" / "metrics.csv").read_text().count("mine:make,positioning") == 2
     missing = subprocess.run([sys.executable, str(tmp_path / "bin" / "tceas_script.py"),
-                              "digital", "--out", str(tmp_path / "out2"), "--T", "0.05",
+                              "digital", "--out", str(tmp_path / "out2"), "--T", "0.1",
                               "--controller", "nowhere:make", "--no-progress"], cwd=work,
                              capture_output=True, text=True, timeout=300)
     assert missing.returncode == 2

@@ -24,6 +24,7 @@ def _cli(*args, cwd=None):
     (["linear-report", "--config", "missing.json"], "--config 'missing.json' is not allowed"),
     (["digital", "--rate", "1e-9"], "DigitalParams.rate = 1e-09 is not allowed"),
     (["campaign", "--draws", "1", "--T", "0.0105"], "T a whole multiple of dt"),
+    (["digital", "--T", "0.001", "--rate", "10000"], "--T 0.001 is not allowed: must be >= 0.1"),
     (["linear-report", "--config", "cfg.toml"], "config 'cfg.toml' is not allowed: the config "
                                                 "is a JSON file"),
     (["linear-report", "--config", "bad.json"], "config 'bad.json' is not valid JSON: "),
@@ -100,7 +101,7 @@ def test_a_finished_directory_is_marked_complete(tmp_path):
     from tceas_ctrl.cli import main
     out = tmp_path / "digital"
     assert main(["digital", "--out", str(out), "--rate", "5000", "--gain-scale", "0.1",
-                 "--controller", "ARC", "--reference", "positioning", "--T", "0.05",
+                 "--controller", "ARC", "--reference", "positioning", "--T", "0.1",
                  "--no-progress"]) == 0
     manifest = json.loads((out / "MANIFEST.json").read_text())
     assert manifest["complete"] is True and manifest["files"] == ["metrics.csv"]
