@@ -40,6 +40,7 @@ from ._validation import MAX_GRID_POINTS, check_choice, uniform_grid
 from .engine import compile_loop
 from .errors import SimulationError
 from .evaluators import SAMPLED_ENGINES, SampleSchedule, python_step, sampled_runner
+from .program import check_params
 from .tableaux import TABLEAUX
 from .wiring import SampledLoop, check_initial_state, sampled_initial_state
 
@@ -124,7 +125,13 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     engine = check_choice("engine", engine, SAMPLED_ENGINES)
     if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
         raise ValueError(f"substeps = {substeps!r} is not allowed: must be a whole number >= 1")
+    check_params(loop.digital)
+    check_params(loop.continuous)
     t0, T, grid = uniform_grid(t0, T, dt)
+    if loop.Ts > T - t0:        # one step of Ts would integrate the plant past the end
+        raise ValueError(f"the sample time {loop.Ts:g} s (rate {loop.params.rate:g} Hz) is "
+                         f"longer than the run ({T - t0:g} s): a run must hold a sample "
+                         "period; raise the rate or the horizon")
     cont, dig = compile_loop(loop.continuous), compile_loop(loop.digital)
     xc0, xd0 = _initial_states(loop, cont, dig, t0, X0, theta_hat0)
     schedule = _schedule(loop, cont, dig, tableau, t0, T, int(substeps))

@@ -31,7 +31,7 @@ from ._compat import block_functions, interconnect_layout
 from .blocks._base import Kernel, block_info, state_space_form
 from .errors import AlgebraicLoopError
 
-__all__ = ["loop_program", "LoopProgram", "ProgramBlock", "TableRead", "StateOutputs",
+__all__ = ["loop_program", "check_params", "LoopProgram", "ProgramBlock", "TableRead", "StateOutputs",
            "OutputCall", "UpdateCall", "render_sum"]
 
 
@@ -272,6 +272,37 @@ def _program_blocks(sys, layout, feedthrough):
     return blocks, assumed
 
 
+def check_params(sys):
+    """Refuse parameters set on a diagram that none of its blocks reads.
+
+    python-control passes a diagram's ``params`` to the update and output
+    functions of its blocks; the toolbox's blocks bind their numbers when they
+    are built (``closed_loop(gains=...)``) and read none, so a key that no
+    block of your own declares (in its own ``params``) would be ignored.
+
+    Raises
+    ------
+    ValueError
+        Naming the keys, and the blocks that read parameters.
+    """
+    params = dict(getattr(sys, "params", None) or {})
+    if not params:
+        return
+    blocks = getattr(sys, "syslist", None) or [sys]
+    read = {}
+    for block in blocks:
+        if block_info(block) is None and not isinstance(block, ct.StateSpace):
+            for key in (getattr(block, "params", None) or {}):
+                read.setdefault(key, block.name)
+    unread = sorted(set(params) - set(read))
+    if unread:
+        readers = sorted(set(read.values()))
+        raise ValueError(f"{sys.name}.params sets {unread}, which no block of the loop reads: "
+                         "the toolbox's blocks bind their numbers when they are built (e.g. "
+                         "closed_loop(gains=...)); a block of yours reads the keys of its own "
+                         "params" + (f" (here: {', '.join(readers)})" if readers else ""))
+
+
 def loop_program(sys, feedthrough=None):
     """The :class:`LoopProgram` of a diagram (or of a lone block).
 
@@ -298,6 +329,7 @@ def loop_program(sys, feedthrough=None):
     """
     if not isinstance(sys, ct.NonlinearIOSystem):
         raise TypeError(f"sys = {sys!r} is not allowed: must be a control.NonlinearIOSystem")
+    check_params(sys)
     layout = interconnect_layout(sys)
     blocks, assumed = _program_blocks(sys, layout, feedthrough)
     n_outputs = sum(len(b.outputs) for b in blocks)

@@ -83,6 +83,7 @@ from .engine import compile_loop
 from .errors import SimulationError
 from .evaluators import ENGINES, continuous_evaluator
 from .integrators import Watch, integrate
+from .program import check_params
 from .params import AdaptationParams
 from .solver_plan import DEFAULT_SOLVER, solver_plan
 from .wiring import blocks_by_role, check_initial_state, initial_state
@@ -275,6 +276,7 @@ def simulate(sys, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None, method=N
         raise ValueError(f"sys = {sys.name!r} is discrete-time (dt = {sys.dt!r}): simulate "
                          "integrates continuous-time systems; use "
                          "control.input_output_response for a discrete-time one")
+    check_params(sys)        # compiled loops are kept: a later params change is checked here
     t0, T, timepts = uniform_grid(t0, T, dt)
     inputs = _input_grid(sys, U, timepts)
     u = _interpolated(timepts, inputs)

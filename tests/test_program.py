@@ -43,3 +43,27 @@ def test_a_lone_block_is_a_program_and_a_non_system_is_refused():
     assert [type(s).__name__ for s in program.steps] == ["StateOutputs", "UpdateCall"]
     with pytest.raises(TypeError, match="must be a control.NonlinearIOSystem"):
         loop_program("plant")
+
+
+def test_params_that_no_block_reads_are_refused_not_ignored():
+    import numpy as np
+    loop = tc.closed_loop("ARSTC", "positioning")
+    loop.params = {"k1": 3.0}
+    with pytest.raises(ValueError, match=r"ARSTC_loop\.params sets \['k1'\], which no block "
+                       r"of the loop reads"):
+        tc.simulate(loop, T=0.1)
+    mine = ct.nlsys(None, lambda t, x, u, p: np.full(4, p["amp"]), inputs=0,
+                    outputs=["dh", "da", "fc", "fs"], name="mine", params={"amp": 0.0})
+    loop = tc.closed_loop("ARSTC", "positioning", mine)
+    loop.params = {"amp": 5.0}                     # a block of yours reads it: used
+    tc.simulate(loop, T=0.1)
+    loop.params = {"amp": 5.0, "oops": 1.0}
+    with pytest.raises(ValueError, match=r"sets \['oops'\].*\(here: mine\)"):
+        tc.simulate(loop, T=0.1)
+
+
+def test_a_sample_period_longer_than_the_run_is_refused():
+    loop = tc.sampled_loop("ARSTC", digital=tc.DigitalParams(rate=1e-3))
+    with pytest.raises(ValueError, match=r"the sample time 1000 s \(rate 0\.001 Hz\) is longer "
+                       r"than the run \(1 s\)"):
+        tc.simulate_sampled(loop, T=1.0)
