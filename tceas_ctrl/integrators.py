@@ -176,11 +176,32 @@ def _solve_ivp_kwargs(attempt, jac):
     return kwargs
 
 
-def _solve_ivp(attempt, watch, timepts, X0, jac):
-    """solve_ivp on the evaluator's right-hand side."""
-    soln = scipy.integrate.solve_ivp(watch.function, (timepts[0], timepts[-1]), X0,
-                                     method=attempt.solver, t_eval=timepts,
-                                     **_solve_ivp_kwargs(attempt, jac))
+#: solve_ivp (the last fallback) gets this many times the odeint budget per output point:
+#: it has no step limit of its own, and a loop made too stiff (gains of 1e5 times the
+#: paper's) would run on for hours at steps of 1e-13 s.
+SOLVE_IVP_BUDGET_FACTOR = 4
+
+
+def _solve_ivp(attempt, watch, timepts, X0, jac, budget_per_point):
+    """solve_ivp on the evaluator's right-hand side, within an evaluation budget."""
+    rhs = watch.function
+    budget = SOLVE_IVP_BUDGET_FACTOR * budget_per_point * max(timepts.size, 100)
+
+    def function(t, x):
+        if watch.nfev >= budget:
+            raise _Stalled(f"stalled: {budget} right-hand-side evaluations "
+                           f"({SOLVE_IVP_BUDGET_FACTOR * budget_per_point} per output point) "
+                           f"by t = {t:.6g} s")
+        return rhs(t, x)
+
+    try:
+        soln = scipy.integrate.solve_ivp(function, (timepts[0], timepts[-1]), X0,
+                                         method=attempt.solver, t_eval=timepts,
+                                         **_solve_ivp_kwargs(attempt, jac))
+    except _Stalled as exc:
+        keep = int(np.searchsorted(timepts, watch.t, side="left"))
+        return Outcome(timepts[:keep], np.zeros((len(X0), keep)), False,
+                       f"solve_ivp ({attempt.method}) failed: {exc}", watch)
     return Outcome(soln.t, soln.y, bool(soln.success),
                    None if soln.success else "solve_ivp failed: " + soln.message, watch)
 
@@ -215,8 +236,9 @@ def integrate(attempt, evaluator, watch, timepts, X0, inputs, *, budget_per_poin
     inputs : ndarray, shape (ninputs, len(timepts))
         The external inputs on the grid (the interconnect engine reads them).
     budget_per_point : int
-        Right-hand-side evaluations per output point after which an odeint
-        run counts as stalled.
+        Right-hand-side evaluations per output point after which an odeint or
+        CVODE run counts as stalled (solve_ivp: :data:`SOLVE_IVP_BUDGET_FACTOR`
+        times as many).
 
     Returns
     -------
@@ -233,4 +255,4 @@ def integrate(attempt, evaluator, watch, timepts, X0, inputs, *, budget_per_poin
         return _odeint(attempt, watch, timepts, X0, jac, budget_per_point)
     if evaluator.engine == "interconnect":
         return _interconnect(attempt, watch, timepts, X0, jac, evaluator.system, inputs)
-    return _solve_ivp(attempt, watch, timepts, X0, jac)
+    return _solve_ivp(attempt, watch, timepts, X0, jac, budget_per_point)

@@ -84,7 +84,7 @@ from .errors import SimulationError
 from .evaluators import ENGINES, continuous_evaluator
 from .integrators import Watch, integrate
 from .program import check_params
-from .params import AdaptationParams
+from .params import AdaptationParams, ControllerGains
 from .solver_plan import DEFAULT_SOLVER, solver_plan
 from .wiring import blocks_by_role, check_initial_state, initial_state
 
@@ -347,17 +347,43 @@ def _response(sys, evaluator, outcome, inputs, timepts):
 #: than the loop (measured: 1e20 takes 6e5 evaluations for 20 ms, 1e100 fails at once).
 GAMMA_HINT_RATIO = 1e3
 
+#: Controller gains this many times the paper's make the loop's fastest modes as many times
+#: faster (measured: 1e5 x the paper's ran over 2 minutes for a 0.1 s run before the budget).
+GAIN_HINT_RATIO = 1e2
+
 
 def _stiffness_hint(sys, outcome):
-    """Why the step size collapsed, when the loop's adaptation gains explain it."""
-    if "step size" not in str(outcome.message):
+    """Why the steps collapsed or the budget ran out, when the loop's gains explain it.
+
+    Names the adaptation gain ``Gamma`` or the controller gains ``k1 k2 k2s``
+    of the paper's blocks when they exceed the paper's by :data:`GAMMA_HINT_RATIO`
+    or :data:`GAIN_HINT_RATIO`.
+    """
+    message = str(outcome.message)
+    if not any(word in message for word in ("step size", "stalled", "excess work",
+                                            "too much work")):
         return ""
+    hints = []
     largest = max((max(info.params.gamma) for _, info, _ in blocks_by_role(sys, "adaptation")
                    if info is not None and isinstance(info.params, AdaptationParams)),
                   default=0.0)
     paper = max(AdaptationParams().gamma)
-    if largest <= GAMMA_HINT_RATIO * paper:
+    if largest > GAMMA_HINT_RATIO * paper:
+        hints.append(f"the adaptation gain Gamma reaches {largest:.3g}, {largest / paper:.3g} "
+                     f"times the paper's largest ({paper:g}): the estimates then move far "
+                     "faster than the loop")
+    ratio = 0.0
+    for _, info, _ in blocks_by_role(sys, "controller"):
+        gains = getattr(getattr(info, "law", None), "gains", None)
+        if isinstance(gains, ControllerGains):
+            paper_gains = ControllerGains()
+            ratio = max([ratio] + [k / p for name in ("k1", "k2", "k2s")
+                                   for k, p in zip(getattr(gains, name),
+                                                   getattr(paper_gains, name)) if p > 0])
+    if ratio > GAIN_HINT_RATIO:
+        hints.append(f"the controller gains k1 k2 k2s reach {ratio:.3g} times the paper's: the "
+                     "loop's fastest modes are as many times faster")
+    if not hints:
         return ""
-    return (f"; the adaptation gain Gamma reaches {largest:.3g}, {largest / paper:.3g} times the "
-            f"paper's largest ({paper:g}): the estimates then move far faster than the loop "
-            "and the solver's steps collapse; use gains within a few decades of the paper's")
+    return ("; " + "; ".join(hints) + "; the solver's steps collapse: use gains within a few "
+            "decades of the paper's")

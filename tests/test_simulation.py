@@ -370,11 +370,15 @@ def test_an_odeint_run_over_its_budget_falls_back(monkeypatch):
 
 
 def test_a_second_run_of_one_diagram_reuses_its_compiled_loop():
+    import control as ct
+
     from tceas_ctrl.evaluators import compiled_loop
-    loop = tc.closed_loop("ARSTC", "servo")
+    mine = ct.nlsys(None, lambda t, x, u, p: np.full(4, p["amp"]), inputs=0,
+                    outputs=["dh", "da", "fc", "fs"], name="mine", params={"amp": 0.0})
+    loop = tc.closed_loop("ARSTC", "servo", mine)
     first = compiled_loop(loop)
     assert compiled_loop(loop) is first
-    loop.params["note"] = 1.0            # python-control lets a diagram's params change
+    loop.params["amp"] = 1.0             # python-control lets a diagram's params change
     assert compiled_loop(loop) is not first
     other = tc.closed_loop("ARSTC", "servo")
     assert compiled_loop(other) is not compiled_loop(loop)
