@@ -13,7 +13,10 @@ campaign is refused.
 import contextlib
 import csv
 import json
+import logging
 import os
+import signal
+import threading
 import time
 from pathlib import Path
 
@@ -91,6 +94,32 @@ def _local(jobs):
         yield lambda function, tasks: (r for _, r in imap_unordered(function, tasks, pool, jobs))
 
 
+#: Seconds to reach a Dask scheduler before the campaign is refused (Dask's default: 30).
+SCHEDULER_TIMEOUT = 5.0
+
+
+def _local_cluster(LocalCluster, jobs):
+    """A Dask LocalCluster whose workers ignore Ctrl-C: the campaign stops them itself.
+
+    A terminal's Ctrl-C reaches the whole process group: each Dask worker
+    process printed its KeyboardInterrupt traceback (106 lines for two
+    workers) before the campaign's one-line message. An ignored SIGINT is
+    inherited by the worker processes and kept by Python in them; the main
+    process ignores it only while the cluster starts (a Ctrl-C in those
+    seconds is lost).
+    """
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.getsignal(signal.SIGINT) if main else None
+    if main and previous is not signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        return LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                            dashboard_address=None, silence_logs=logging.CRITICAL)
+    finally:
+        if main and previous is not signal.SIG_IGN:
+            signal.signal(signal.SIGINT, previous)
+
+
 def _dask(address, jobs):
     """The same tasks on a Dask distributed cluster (``--scheduler``), as :func:`_local`."""
     try:
@@ -100,9 +129,17 @@ def _dask(address, jobs):
 
     @contextlib.contextmanager
     def connected():
-        cluster = None if address != "local" else LocalCluster(
-            n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
-        client = Client(address if cluster is None else cluster)
+        cluster = None if address != "local" else _local_cluster(LocalCluster, jobs)
+        try:
+            client = Client(address if cluster is None else cluster,
+                            timeout=SCHEDULER_TIMEOUT)
+        except (OSError, TimeoutError, ValueError) as exc:
+            if cluster is not None:
+                cluster.close()
+            raise SpecError(f"--scheduler {address!r} cannot be reached within "
+                            f"{SCHEDULER_TIMEOUT:g} s ({type(exc).__name__}: {exc}); give "
+                            "the address of a running Dask scheduler (tcp://host:8786), or "
+                            "'local'") from None
         try:
             yield lambda function, tasks: (future.result() for future in as_completed(
                 [client.submit(function, task, pure=False) for task in tasks]))

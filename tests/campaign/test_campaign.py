@@ -156,6 +156,18 @@ def test_a_dask_local_cluster_gives_the_same_table(one_job, tmp_path):
     assert _table(tmp_path) == _table(one_job)
 
 
+def test_an_unreachable_scheduler_is_refused_soon_and_changes_nothing(tmp_path):
+    pytest.importorskip("dask.distributed", reason="Dask is the [dask] extra: "
+                        "pip install '.[test,dask]'")
+    out = tmp_path / "c"
+    with pytest.raises(SpecError, match=r"--scheduler 'tcp://127\.0\.0\.1:9' cannot be "
+                       r"reached within 5 s"):
+        run_campaign(CampaignSpec.from_dict(SMALL), out, scheduler="tcp://127.0.0.1:9",
+                     progress=False)
+    rows = out / "runs.csv"
+    assert not rows.exists() or rows.read_text().count("\n") <= 1     # at most its header
+
+
 def test_the_cli_runs_and_reports_spec_errors(tmp_path, capsys):
     from tceas_ctrl.cli import main
     spec = tmp_path / "spec.json"
