@@ -12,6 +12,7 @@ campaign is refused.
 
 import contextlib
 import csv
+import io
 import json
 import logging
 import os
@@ -45,21 +46,29 @@ def read_runs(path, spec):
         return {}
     columns = row_columns(spec)
     rows = {}
-    with open(path, newline="") as f:
-        reader = csv.DictReader(f)
-        if tuple(reader.fieldnames or ()) != columns:
-            raise SpecError(f"{path} has columns {reader.fieldnames}, not those of this spec: "
-                            "use another --out")
-        for raw in reader:
-            try:
-                row = {key: text if key in _TEXT else int(text) if key in _WHOLE else float(text)
-                       for key, text in raw.items()}
-            except (TypeError, ValueError):
-                continue        # a line cut by an interruption: that task runs again
-            if row["status"] not in OUTCOMES:
-                continue        # cut inside its last fields: run again, not kept half
-            if row["controller"] in spec.controllers and 0 <= row["draw"] < spec.draws:
-                rows[(row["draw"], row["controller"])] = row
+    try:
+        with open(path, encoding="utf-8", newline="") as f:
+            content = f.read()
+    except UnicodeDecodeError as exc:
+        raise SpecError(f"{path} is not text (byte {exc.object[exc.start]:#04x} at offset "
+                        f"{exc.start}): it is damaged, not written by a campaign; move it away "
+                        "to run the campaign again there, or use another --out") from None
+    if not content.strip():
+        return {}               # empty (a kill before its header, by an older version): no rows
+    reader = csv.DictReader(io.StringIO(content, newline=""))
+    if tuple(reader.fieldnames or ()) != columns:
+        raise SpecError(f"{path} has columns {reader.fieldnames}, not those of this spec: "
+                        "use another --out")
+    for raw in reader:
+        try:
+            row = {key: text if key in _TEXT else int(text) if key in _WHOLE else float(text)
+                   for key, text in raw.items()}
+        except (TypeError, ValueError):
+            continue        # a line cut by an interruption: that task runs again
+        if row["status"] not in OUTCOMES:
+            continue        # cut inside its last fields: run again, not kept half
+        if row["controller"] in spec.controllers and 0 <= row["draw"] < spec.draws:
+            rows[(row["draw"], row["controller"])] = row
     return rows
 
 
@@ -207,6 +216,7 @@ def _refuse_foreign(out, spec):
         if theirs != json.loads(json.dumps(spec.to_dict())):
             raise SpecError(f"{out} holds a campaign of another spec (see its spec.json): use "
                             "another --out, or the same spec and options to resume it")
+        read_runs(out / "runs.csv", spec)       # a file it cannot read: refused here, untouched
         return
     if (out / "runs.csv").exists():
         raise SpecError(f"{out} holds a runs.csv without its spec.json: which spec made its "
@@ -240,8 +250,9 @@ def _run_held(spec, out, jobs, scheduler, progress, start, write_summary):
         os.replace(temporary, recorded)
     path = out / "runs.csv"
     columns = row_columns(spec)
-    if not path.is_file():
-        # the header first, in one rename: runs.csv never exists without it
+    if not path.is_file() or not path.read_bytes().strip():
+        # the header first, in one rename: runs.csv never exists without it (an empty one,
+        # left by an older version killed before its header, gets it too)
         temporary = path.with_name("runs.csv.tmp")
         with open(temporary, "w", newline="") as f:
             csv.DictWriter(f, fieldnames=columns).writeheader()

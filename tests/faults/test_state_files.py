@@ -1,0 +1,102 @@
+"""A campaign's state files truncated, garbled, emptied or written by two commands at once.
+
+Invariants: a rerun resumes to the rows of an uninterrupted run (as a set), or is
+refused with a message that names the file; a refused command changes nothing on
+disk; a second writer is refused while the first holds the directory.
+"""
+
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import pytest
+
+from tceas_ctrl.campaign import CampaignSpec, run_campaign
+from tceas_ctrl.campaign.spec import SpecError
+
+SPEC = {"draws": 5, "seed": 3, "T": 0.2, "controllers": ["ARSTC", "ARSC"],
+        "reference": "positioning",
+        "uncertain": {"plant.mh": {"dist": "uniform", "low": -0.1, "high": 0.1}}}
+
+
+def _rows(out):
+    with open(out / "runs.csv", newline="") as handle:
+        return {tuple((k, v) for k, v in sorted(row.items()) if k != "wall_s")
+                for row in csv.DictReader(handle)}
+
+
+def _snapshot(out):
+    return {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.is_file()
+            and p.name != ".lock"}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reference") / "c"
+    run_campaign(CampaignSpec.from_dict(SPEC), out, jobs=1, progress=False)
+    return out
+
+
+def _copy(reference, tmp_path):
+    out = tmp_path / "c"
+    shutil.copytree(reference, out)
+    return out
+
+
+def _cut(data):
+    return data[:len(data) - 37]
+
+
+@pytest.mark.parametrize("damage", [
+    lambda d: _cut(d),                                           # a row cut by a kill
+    lambda d: b"",                                               # empty
+    lambda d: d.splitlines(keepends=True)[0],                    # the header alone
+    lambda d: d.replace(b"ARSC", b"ARSX", 1),                    # a row of no controller
+    lambda d: d[:300] + b"\x00garbage, not, a, row\n" + d[300:],  # a garbled line
+], ids=["cut", "empty", "header-only", "unknown-controller", "garbled-line"])
+def test_a_damaged_runs_file_resumes_to_the_same_rows(reference, tmp_path, damage):
+    out = _copy(reference, tmp_path)
+    path = out / "runs.csv"
+    path.write_bytes(damage(path.read_bytes()))
+    run_campaign(CampaignSpec.from_dict(SPEC), out, jobs=1, progress=False)
+    assert _rows(out) == _rows(reference)
+    assert json.loads((out / "MANIFEST.json").read_text())["complete"] is True
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda out: (out / "runs.csv").write_bytes(b"draw,controller\n\xff\xfe\x00\x01\n"),
+     r"runs\.csv is not text \(byte 0xff at offset 16\): it is damaged"),
+    (lambda out: os.remove(out / "spec.json"),
+     r"holds a runs\.csv without its spec\.json"),
+    (lambda out: (out / "spec.json").write_text(json.dumps({**SPEC, "seed": 4})),
+     r"holds a campaign of another spec"),
+], ids=["binary", "no-spec", "other-spec"])
+def test_a_refused_campaign_changes_nothing(reference, tmp_path, damage, message):
+    out = _copy(reference, tmp_path)
+    damage(out)
+    before = _snapshot(out)
+    with pytest.raises(SpecError, match=message):
+        run_campaign(CampaignSpec.from_dict(SPEC), out, jobs=1, progress=False)
+    assert _snapshot(out) == before
+
+
+def test_a_second_writer_is_refused_while_the_first_runs(tmp_path):
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps({**SPEC, "draws": 40, "T": 0.5}))
+    out = tmp_path / "c"
+    command = [sys.executable, "-m", "tceas_ctrl", "campaign", str(spec), "--out", str(out),
+               "--no-progress", "--jobs", "1"]
+    first = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (out / "runs.csv").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    second = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    _, err = first.communicate(timeout=600)
+    assert first.returncode == 0, err
+    assert second.returncode == 2
+    assert "is being written by another campaign" in second.stderr, second.stderr
+    assert len(_rows(out)) == 80
