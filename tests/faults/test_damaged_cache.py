@@ -65,3 +65,24 @@ def test_a_damaged_entry_is_rebuilt_with_a_warning(warm, pattern, data, tmp_path
     assert "Traceback" not in stderr
     again, stderr = _run(copy)                     # rebuilt: no warning the second time
     assert again == reference and "damaged" not in stderr
+
+
+def test_sigterm_while_numba_compiles_is_no_failed_run(tmp_path):
+    import signal
+    import time
+    env = {**os.environ, "TCEAS_CTRL_CACHE_DIR": str(tmp_path / "cache")}
+    command = [sys.executable, "-m", "tceas_ctrl", "campaign", "--out", str(tmp_path / "c"),
+               "--draws", "2", "--T", "0.2", "--jobs", "1", "--no-progress"]
+    proc = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    time.sleep(3.0)                      # the first run compiles its loop (about 20 s cold)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode in (0, 130), err
+    if proc.returncode == 130:
+        assert "Traceback" not in err and len(err.strip().splitlines()) <= 2, err
+    rows = (tmp_path / "c" / "runs.csv").read_text().splitlines()[1:]
+    assert not [r for r in rows if ",failed," in r or ",unstable," in r], rows
+    again = subprocess.run(command, env=env, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    assert len((tmp_path / "c" / "runs.csv").read_text().splitlines()) == 1 + 2 * 3

@@ -78,8 +78,10 @@ def reference(spec, tmp_path_factory):
     ("jobs2", signal.SIGTERM, False),
     ("jobs2", signal.SIGKILL, False),
     ("jobs2", signal.SIGHUP, False),
+    ("jobs2", signal.SIGTERM, True),
+    ("dask", signal.SIGTERM, False),
 ], ids=["int-jobs1", "int-jobs2", "int-dask", "term-jobs1", "term-jobs2", "kill-jobs2",
-        "hup-jobs2"])
+        "hup-jobs2", "term-group-jobs2", "term-dask"])
 def test_a_signal_then_a_rerun(spec, reference, executor, signum, group, tmp_path):
     if executor == "dask":
         pytest.importorskip("dask.distributed", reason="Dask is the [dask] extra")
