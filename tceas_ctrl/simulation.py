@@ -113,8 +113,17 @@ def constant_jacobian(sys, t0, X0, U=None):
     return compile_loop(sys).jacobian(as_real("t0", t0), X0, u)
 
 
+def _numbers(name, value):
+    """`value` as a float array, or a ValueError that names it (not numpy's bare message)."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is not allowed: must be numbers (a constant, one "
+                         "value per input, or values on the output grid)") from None
+
+
 def _constant_input(sys, U):
-    values = np.asarray(U, dtype=float)
+    values = _numbers("U", U)
     if sys.ninputs == 0 and np.any(values != 0.0):
         raise ValueError(f"U = {U!r} is not allowed: {sys.name!r} has no inputs")
     if values.ndim == 0:
@@ -127,7 +136,7 @@ def _constant_input(sys, U):
 
 def _input_grid(sys, U, timepts):
     """`U` on the output grid, shape (ninputs, n): a constant, one value per input, or a grid."""
-    values = np.asarray(U, dtype=float)
+    values = _numbers("U", U)
     if values.ndim != 2:
         return np.repeat(_constant_input(sys, U).reshape(-1, 1), timepts.size, axis=1)
     if sys.ninputs == 0 and np.any(values != 0.0):

@@ -399,3 +399,12 @@ def test_an_initial_state_that_is_not_numbers_is_named():
     with pytest.raises(TypeError, match=r"X0 = \['a', 'a', 'a', 'a'\] is not allowed: must be "
                                         r"4 numbers"):
         tc.simulate(tc.closed_loop("ARSC"), 0.1, X0=["a"] * 4)
+
+
+@pytest.mark.parametrize("U", ["a", ["a"], [[1.0, "b"]]])
+def test_an_input_that_is_not_numbers_is_named(U):
+    import control as ct
+    lag = ct.nlsys(lambda t, x, u, p: -x + u, None, inputs=["u"], outputs=["x"], states=["x"],
+                   name="lag")
+    with pytest.raises(ValueError, match=r"^U = .* is not allowed: must be numbers"):
+        tc.simulate(lag, T=0.1, U=U)

@@ -17,10 +17,10 @@ if shutil.which("cc") is None and shutil.which("gcc") is None:
 from fmpy.validation import validate_fmu  # noqa: E402
 
 import tceas_ctrl as tc  # noqa: E402
-from tceas_ctrl.codegen import CController, build_shared, digital_step, write_library  # noqa: E402
+from tceas_ctrl.codegen import digital_step  # noqa: E402
 from tceas_ctrl.codegen.command import codegen_loop  # noqa: E402
 from tceas_ctrl.codegen.fmu import write_fmu  # noqa: E402
-from tceas_ctrl.codegen.pil import FMUController, compare_runs, fmu_run  # noqa: E402
+from tceas_ctrl.codegen.pil import FMUController, fmu_run  # noqa: E402
 from tceas_ctrl.params import DigitalParams  # noqa: E402
 
 HARDWARE = DigitalParams(rate=10000.0, encoder_bits=20, speed_estimator="observer",
@@ -46,20 +46,21 @@ def test_the_fmu_validates_and_holds_its_sources_and_binary(generated):
     assert 'stepSize="0.0001"' in xml and 'canHandleVariableCommunicationStepSize="false"' in xml
 
 
-def test_its_cosimulation_gives_the_librarys_metrics(generated, tmp_path):
+def test_its_cosimulation_is_the_simulated_controllers_run(generated):
+    # the library gives the simulated controller's run bit for bit (test_codegen): the FMU
+    # is checked against the simulated controller here
     loop, step, path = generated
-    write_library(step, tmp_path)
-    library = compare_runs(loop, CController(build_shared(tmp_path), step), T=10.0)
     fmu = FMUController(path, step)
     try:
         resp = fmu_run(loop, fmu, T=10.0)
     finally:
         fmu.close()
     metrics = tc.tracking_metrics(resp).to_dict()
+    simulated = tc.simulate_sampled(loop, T=10.0)
+    expected = tc.tracking_metrics(simulated).to_dict()
     for axis in ("h", "a"):
         for m in ("Me", "Ae", "Se"):
-            assert metrics[axis][m] == pytest.approx(library.c_metrics[axis][m], rel=1e-12)
-    simulated = tc.simulate_sampled(loop, T=10.0)
+            assert metrics[axis][m] == pytest.approx(expected[axis][m], rel=1e-9)
     for name in ("uh", "ua"):
         np.testing.assert_allclose(resp.sampled.outputs[resp.sampled.output_labels.index(name)],
                                    simulated.sampled.outputs[

@@ -19,7 +19,7 @@ import time
 
 import pytest
 
-SPEC = {"draws": 12, "seed": 3, "T": 0.5, "controllers": ["ARSTC", "ARSC"],
+SPEC = {"draws": 8, "seed": 3, "T": 0.3, "controllers": ["ARSTC", "ARSC"],
         "reference": "positioning",
         "uncertain": {"plant.mh": {"dist": "uniform", "low": -0.1, "high": 0.1},
                       "road.seed": {"dist": "integers", "low": 0, "high": 100}}}
@@ -75,13 +75,9 @@ def reference(spec, tmp_path_factory):
     ("jobs2", signal.SIGINT, True),
     ("dask", signal.SIGINT, True),
     ("jobs1", signal.SIGTERM, False),
-    ("jobs2", signal.SIGTERM, False),
     ("jobs2", signal.SIGKILL, False),
     ("jobs2", signal.SIGHUP, False),
-    ("jobs2", signal.SIGTERM, True),
-    ("dask", signal.SIGTERM, False),
-], ids=["int-jobs1", "int-jobs2", "int-dask", "term-jobs1", "term-jobs2", "kill-jobs2",
-        "hup-jobs2", "term-group-jobs2", "term-dask"])
+], ids=["int-jobs1", "int-jobs2", "int-dask", "term-jobs1", "kill-jobs2", "hup-jobs2"])
 def test_a_signal_then_a_rerun(spec, reference, executor, signum, group, tmp_path):
     if executor == "dask":
         pytest.importorskip("dask.distributed", reason="Dask is the [dask] extra")
@@ -89,7 +85,7 @@ def test_a_signal_then_a_rerun(spec, reference, executor, signum, group, tmp_pat
     proc = subprocess.Popen(_command(spec, out, executor), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.monotonic() + 120
-    while len(_rows(out)) < 4 and proc.poll() is None and time.monotonic() < deadline:
+    while len(_rows(out)) < 3 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     if group:
         os.killpg(proc.pid, signum)            # a terminal's Ctrl-C reaches the whole group

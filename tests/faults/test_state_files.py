@@ -85,18 +85,26 @@ def test_a_refused_campaign_changes_nothing(reference, tmp_path, damage, message
 
 
 def test_a_second_writer_is_refused_while_the_first_runs(tmp_path):
+    import signal
     spec = tmp_path / "spec.json"
-    spec.write_text(json.dumps({**SPEC, "draws": 40, "T": 0.5}))
+    spec.write_text(json.dumps({**SPEC, "draws": 500, "T": 1.0}))      # minutes: stopped below
     out = tmp_path / "c"
     command = [sys.executable, "-m", "tceas_ctrl", "campaign", str(spec), "--out", str(out),
                "--no-progress", "--jobs", "1"]
     first = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while not (out / "runs.csv").exists() and time.monotonic() < deadline:
-        time.sleep(0.05)
-    second = subprocess.run(command, capture_output=True, text=True, timeout=120)
-    _, err = first.communicate(timeout=600)
-    assert first.returncode == 0, err
-    assert second.returncode == 2
-    assert "is being written by another campaign" in second.stderr, second.stderr
-    assert len(_rows(out)) == 80
+    try:
+        deadline = time.monotonic() + 120
+        while not (out / "runs.csv").exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        before = _snapshot(out)
+        second = subprocess.run(command, capture_output=True, text=True, timeout=120)
+        assert first.poll() is None, "the first campaign ended before the second started"
+        assert second.returncode == 2
+        assert "is being written by another campaign" in second.stderr, second.stderr
+        assert len(second.stderr.strip().splitlines()) == 1
+        after = _snapshot(out)
+        assert after["MANIFEST.json"] == before["MANIFEST.json"]    # the refusal wrote nothing
+    finally:
+        first.send_signal(signal.SIGTERM)
+        first.communicate(timeout=120)
+    assert first.returncode == 130
