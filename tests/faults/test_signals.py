@@ -1,8 +1,8 @@
 """Signals to a campaign, then a rerun: nothing lost, nothing left running, nothing marked done.
 
 A campaign is started as a user starts one (its own session, as a terminal
-gives it), a signal is sent once some rows are written, and the command is
-run again. The invariants, after every fault:
+gives it), a signal is sent at a moment drawn for each case (after 1 to 6 rows,
+then up to 0.3 s), and the command is run again. The invariants, after every fault:
 
 * no process of the command outlives it (its session is empty);
 * the directory is not marked complete unless it is complete;
@@ -12,6 +12,7 @@ run again. The invariants, after every fault:
 import csv
 import json
 import os
+import random
 import signal
 import subprocess
 import sys
@@ -84,9 +85,13 @@ def test_a_signal_then_a_rerun(spec, reference, executor, signum, group, tmp_pat
     out = tmp_path / "c"
     proc = subprocess.Popen(_command(spec, out, executor), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
+    # a moment drawn for this case: after 1 to 6 rows, and up to 0.3 s more
+    moment = random.Random(f"{executor}-{signum}-{group}")
+    rows, extra = moment.randint(1, 6), moment.uniform(0.0, 0.3)
     deadline = time.monotonic() + 120
-    while len(_rows(out)) < 3 and proc.poll() is None and time.monotonic() < deadline:
+    while len(_rows(out)) < rows and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
+    time.sleep(extra)
     if group:
         os.killpg(proc.pid, signum)            # a terminal's Ctrl-C reaches the whole group
     else:
