@@ -48,6 +48,13 @@ _JOBS = dict(type=_positive_int, default=None, help="worker processes (default: 
              "cores)")
 
 
+def _check_min_T(T):
+    """Refuse a horizon too short for the metrics (reproduce, digital, codegen)."""
+    if T < MIN_T:
+        raise ValueError(f"--T {T!r} is not allowed: must be >= {MIN_T:g} s (at least "
+                         f"{MIN_T / 1e-3:.0f} samples of the 1 ms grid per metric)")
+
+
 def _check_ms_grid(T, most=None):
     """``--T`` a whole multiple of the runs' 1 ms output grid (and at most `most` s)."""
     if abs(T / 1e-3 - round(T / 1e-3)) > 1e-9 * T / 1e-3 or (most is not None and T > most):
@@ -97,9 +104,7 @@ def _reproduce(args, command):
     if args.T > MAX_T:       # the values, checked before the first run
         raise ValueError(f"--T {args.T!r} is not allowed: must be <= {MAX_T:g} s (memory: each "
                          "run keeps its signals on the 1 ms grid; split a longer study)")
-    if args.T < MIN_T:
-        raise ValueError(f"--T {args.T!r} is not allowed: must be >= {MIN_T:g} s (at least "
-                         f"{MIN_T / 1e-3:.0f} samples of the 1 ms grid per metric)")
+    _check_min_T(args.T)
     from .reproduction.paper import PAPER_HORIZON   # the calibrated scale fits a 10 s Me
     if args.calibrated and args.T != PAPER_HORIZON:
         raise ValueError(f"--calibrated with --T {args.T:g} is not allowed: the calibrated "
@@ -208,9 +213,8 @@ _CONFIGURATION = ("rate", "delay_samples", "encoder_bits", "velocity", "voltage_
 
 
 def _digital(args, command):
-    if args.T is not None and args.T < MIN_T:      # as reproduce: metrics need 100 points
-        raise ValueError(f"--T {args.T!r} is not allowed: must be >= {MIN_T:g} s (at least "
-                         f"{MIN_T / 1e-3:.0f} samples of the 1 ms grid per metric)")
+    if args.T is not None:
+        _check_min_T(args.T)
     if not any(getattr(args, name) is not None for name in _CONFIGURATION) and not args.no_road:
         from .digital import digital_study
         summary = digital_study(args.out, T_sweep=args.T or 1.5, seed=args.seed,
@@ -435,9 +439,7 @@ def _codegen(args, command):
     elif args.controller not in ("ARSTC", "ARSC", "ARC"):
         raise ValueError(f"--controller {args.controller!r} is not allowed: must be one of "
                          "ARSTC, ARSC, ARC, or MODULE:FUNCTION")
-    if args.T < MIN_T:
-        raise ValueError(f"--T {args.T!r} is not allowed: must be >= {MIN_T:g} s (at least "
-                         f"{MIN_T / 1e-3:.0f} samples of the 1 ms grid per metric)")
+    _check_min_T(args.T)
     _check_ms_grid(args.T, most=MAX_T)
     digital = DigitalParams(rate=args.rate, delay_samples=args.delay_samples,
                             encoder_bits=args.encoder_bits, speed_estimator=args.velocity,

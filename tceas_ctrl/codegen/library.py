@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .c_code import PRECISIONS, step_body
+from .step import c_identifier
 
 __all__ = ["write_library", "build_shared", "CController", "CFLAGS", "c_identifier",
            "HEADER", "SOURCE"]
@@ -27,14 +28,6 @@ __all__ = ["write_library", "build_shared", "CController", "CFLAGS", "c_identifi
 #: fused multiply-add changes the simulation's rounding.
 CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-ffp-contract=off")
 HEADER, SOURCE = "tceas_controller.h", "tceas_controller.c"
-
-
-def c_identifier(label):
-    """A signal label as a C field name: ``thetahat[0]`` -> ``thetahat_0``."""
-    name = "".join(ch if ch.isalnum() else "_" for ch in label)
-    while "__" in name:
-        name = name.replace("__", "_")
-    return name.strip("_")
 
 
 def _unit(label):

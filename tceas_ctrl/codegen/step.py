@@ -110,7 +110,8 @@ def _names(value, prefix, out):
     return out
 
 
-def _c_name(text):
+def c_identifier(text):
+    """A label as a C identifier: ``thetahat[0]`` -> ``thetahat_0``."""
     name = "".join(ch if ch.isalnum() else "_" for ch in text)
     while "__" in name:
         name = name.replace("__", "_")
@@ -166,7 +167,7 @@ def digital_step(loop):
         if b in fixed:
             fixed_names.append(block.name)
         for name, value, flag in numbers:
-            parameters.append(Parameter(_c_name(name), value, block.name, tunable and not flag))
+            parameters.append(Parameter(c_identifier(name), value, block.name, tunable and not flag))
     seen = set()
     for p in parameters:
         if p.name in seen:
