@@ -232,8 +232,8 @@ class ControlLaw:
         except ValueError as exc:
             if str(exc) != _NO_LEVERAGE:
                 raise
-            raise ValueError(f"qh = {qh!r} rad is outside the cylinder's range "
-                             "(-alpha0, pi - alpha0): the cylinder has no leverage there"
+            raise ValueError(f"qh = {np.asarray(qh).tolist()!r} rad is outside the cylinder's "
+                             "range (-alpha0, pi - alpha0): the cylinder has no leverage there"
                              ) from None
 
     def __call__(self, q, qdot, xd, vd, ad, theta_hat=None):

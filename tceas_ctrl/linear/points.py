@@ -108,7 +108,7 @@ def static_equilibrium(qh, qa=0.0, plant_params=None, friction_params=None):
         plant_constants(plant_params)))
     if not success or not residual < 1e-9:
         raise OperatingPointError(
-            f"no static equilibrium found at qh = {qh!r}, qa = {qa!r} rad "
+            f"no static equilibrium found at qh = {float(qh)!r}, qa = {float(qa)!r} rad "
             f"(find_operating_point success = {success}, residual acceleration "
             f"{residual:.3g} rad/s^2; {getattr(op.result, 'message', '')})")
     return op

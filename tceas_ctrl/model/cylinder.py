@@ -37,7 +37,7 @@ def _p(params):
 def _angle(qh):
     qh = np.asarray(qh, dtype=float)
     if not np.all(np.isfinite(qh)):
-        raise ValueError(f"qh = {qh!r} is not allowed: must be finite (rad)")
+        raise ValueError(f"qh = {qh.tolist()!r} is not allowed: must be finite (rad)")
     return qh
 
 
