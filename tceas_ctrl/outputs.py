@@ -8,17 +8,30 @@ directory, checks that it can be written, and writes ``MANIFEST.json`` with
 itself is never half written). A directory whose manifest says
 ``"complete": false`` (or has none) holds an interrupted or failed run: its
 files may mix two runs.
+
+One command writes a directory at a time: :func:`prepare` takes an exclusive
+lock on ``out/.lock`` (``flock``; the file names the command and its PID)
+before it writes anything, and refuses a directory another process holds.
+The lock is released by :func:`finish`, or when the process ends, however it
+ends.
 """
 
+import functools
 import json
 import os
 import time
 from pathlib import Path
 
-__all__ = ["prepare", "directory", "finish", "read_manifest", "MANIFEST"]
+__all__ = ["prepare", "directory", "finish", "hold", "writer", "read_manifest", "MANIFEST",
+           "LOCK"]
 
 #: Name of the manifest file.
 MANIFEST = "MANIFEST.json"
+#: Name of the lock file a writing command holds.
+LOCK = ".lock"
+
+# directories this process holds: resolved path -> the open lock file
+_HELD = {}
 
 
 def _write(path, data):
@@ -48,15 +61,77 @@ def directory(out, name="out"):
     return out
 
 
-def prepare(out, command, name="out"):
-    """Create `out`, check it is writable, mark it incomplete; return it as a Path.
+def hold(out, command, name="out"):
+    """Take the exclusive lock on `out` (an existing directory) for `command`.
+
+    Nothing else is written but the lock file. A directory this process
+    holds already (an earlier command of this process that failed, or a
+    caller that took it first) is held again without a wait.
 
     Raises
     ------
     ValueError
-        If `out` is empty, names an existing file, or cannot be written.
+        If another process holds it, naming that process's command and PID.
+    """
+    import fcntl
+    out = Path(out)
+    key = out.resolve()
+    if key in _HELD:
+        return
+    try:
+        handle = open(out / LOCK, "a+")
+    except OSError as exc:
+        raise ValueError(f"{name} = {str(out)!r} cannot be written: {exc.strerror}") from None
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.seek(0)
+        holder = handle.read().strip() or "another command"
+        handle.close()
+        raise ValueError(f"{name} = {str(out)!r} is being written by another command "
+                         f"({holder}): wait for it to end, or use another directory") from None
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"{command}, pid {os.getpid()}")
+    handle.flush()
+    _HELD[key] = handle
+
+
+def _release(out):
+    handle = _HELD.pop(Path(out).resolve(), None)
+    if handle is not None:
+        handle.close()
+
+
+def writer(command):
+    """Decorate a command that writes a directory: a lock it took is released when it ends.
+
+    :func:`finish` releases the lock of a command that succeeds; this
+    releases it also when the command raises, so that a long-lived process
+    (a notebook) does not keep a directory it failed to write.
+    """
+    @functools.wraps(command)
+    def run(*args, **kwargs):
+        before = set(_HELD)
+        try:
+            return command(*args, **kwargs)
+        finally:
+            for key in set(_HELD) - before:
+                _HELD.pop(key).close()
+    return run
+
+
+def prepare(out, command, name="out"):
+    """Create `out`, hold it, check it is writable, mark it incomplete; return it as a Path.
+
+    Raises
+    ------
+    ValueError
+        If `out` is empty, names an existing file, cannot be written, or is
+        being written by another process (see :func:`hold`).
     """
     out = directory(out, name)
+    hold(out, command, name)
     try:
         _write(out / MANIFEST, {"complete": False, "command": command,
                                 "started": time.strftime("%Y-%m-%dT%H:%M:%S")})
@@ -66,12 +141,13 @@ def prepare(out, command, name="out"):
 
 
 def finish(out, files, **facts):
-    """Mark `out` complete, listing `files` (and any `facts`)."""
+    """Mark `out` complete, listing `files` (and any `facts`); release its lock."""
     out = Path(out)
     manifest = read_manifest(out) or {}
     manifest.update(complete=True, files=sorted(set(files)),
                     finished=time.strftime("%Y-%m-%dT%H:%M:%S"), **facts)
     _write(out / MANIFEST, manifest)
+    _release(out)
 
 
 def read_manifest(out):

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 from ..outcomes import OUTCOMES
-from ..outputs import directory, finish, prepare, read_manifest
+from ..outputs import directory, finish, hold, prepare, read_manifest, writer
 from ..parallel import Progress, available_cores, imap_unordered, worker_pool
 from .runs import draw_values, execute_task, row_columns
 from .spec import SpecError
@@ -159,6 +159,7 @@ def _dask(address, jobs):
     return connected()
 
 
+@writer
 def run_campaign(spec, out, jobs=None, scheduler=None, progress=True,
                  command="tceas-ctrl campaign"):
     """Run every (draw, controller) of `spec` not yet in ``out/runs.csv``, then summarize.
@@ -194,11 +195,14 @@ def run_campaign(spec, out, jobs=None, scheduler=None, progress=True,
         out = directory(out, name="out")
     except ValueError as exc:
         raise SpecError(str(exc)) from None
-    with _held(out):
-        # again, now that no other campaign can write it; then the manifest, under the lock
-        _refuse_foreign(out, spec)
-        out = prepare(out, command, name="out")
-        return _run_held(spec, out, jobs, scheduler, progress, start, write_summary)
+    try:
+        hold(out, command, name="out")
+    except ValueError as exc:
+        raise SpecError(str(exc)) from None
+    # again, now that no other command can write it; then the manifest, under the lock
+    _refuse_foreign(out, spec)
+    out = prepare(out, command, name="out")
+    return _run_held(spec, out, jobs, scheduler, progress, start, write_summary)
 
 
 def _refuse_foreign(out, spec):
@@ -224,22 +228,6 @@ def _refuse_foreign(out, spec):
     if manifest and "campaign" not in str(manifest.get("command", "campaign")):
         raise SpecError(f"{out} holds the output of another command "
                         f"({manifest.get('command')!r}): use another --out")
-
-
-@contextlib.contextmanager
-def _held(out):
-    """One campaign writes a directory at a time: an exclusive lock on ``out/.lock``."""
-    import fcntl
-    handle = open(out / ".lock", "a+")
-    try:
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            raise SpecError(f"{out} is being written by another campaign (it holds "
-                            f"{out / '.lock'}): wait for it, or use another --out") from None
-        yield
-    finally:
-        handle.close()
 
 
 def _run_held(spec, out, jobs, scheduler, progress, start, write_summary):

@@ -12,6 +12,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from ..outputs import writer
+
 __all__ = ["generate_controller", "AGREEMENT", "codegen_loop"]
 
 #: The double-precision library must give the simulated controller's per-sample
@@ -128,6 +130,7 @@ def _verify_fmu(loop, step, path, T):
         controller.close()
 
 
+@writer
 def generate_controller(out, controller="ARSTC", digital=None, gain_scale=1.0,
                         precision="double", verify=True, T=10.0, seed=0, fmu=False,
                         command="tceas-ctrl codegen"):

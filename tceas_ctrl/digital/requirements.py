@@ -30,6 +30,7 @@ import math
 from dataclasses import dataclass, field
 
 from .._validation import check_choice, check_range
+from ..outputs import writer
 from ..params import DigitalParams
 
 __all__ = ["RequirementGrid", "COST_ORDER", "ESTIMATOR_COST", "cost_key", "write_requirements",
@@ -271,6 +272,7 @@ COLUMNS = ("rate_hz", "encoder_bits", "speed_estimator", "delay_samples", "volta
            "peak_command_v", "limited_share", "cause")
 
 
+@writer
 def write_requirements(search, out, command="tceas-ctrl requirements"):
     """Write ``requirements.md`` and ``requirements.csv`` of `search` to `out`; their names."""
     import csv
@@ -279,9 +281,9 @@ def write_requirements(search, out, command="tceas-ctrl requirements"):
     from ..reporting import Document
     out = prepare(out, command)
     with open(out / "requirements.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(search.evaluated)
+        rows = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
+        rows.writeheader()
+        rows.writerows(search.evaluated)
     doc = Document()
     doc.heading("Requirements: the cheapest hardware that reaches the target", 1)
     s = search.settings

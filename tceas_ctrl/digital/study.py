@@ -34,7 +34,7 @@ from .. import __version__
 from ..linear.sampled import (critical_sample_rate, sampled_margins, sampled_point,
                               simulated_critical_rate)
 from ..controllers import controller_block, is_user_controller
-from ..outputs import finish, prepare
+from ..outputs import finish, prepare, writer
 from ..params import ControllerGains
 from ..parallel import Progress, available_cores, run_many, worker_pool
 from ..reproduction.paper import CONTROLLERS, PAPER_TABLES, REFERENCES
@@ -337,6 +337,7 @@ def _write_csv(path, rows, columns=None):
     return path.name
 
 
+@writer
 def digital_study(out, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=None,
                   progress=True, command="tceas-ctrl digital", T_design=None):
     """Run the full study and write its files to `out`.
@@ -375,6 +376,7 @@ def digital_study(out, T_sweep=1.5, T_claims=10.0, seed=0, road_class="E", jobs=
     return {"study": study, "files": files, "wall": time.perf_counter() - start}
 
 
+@writer
 def digital_configuration(out, digital, controllers=CONTROLLERS, references=REFERENCES,
                           gain_scale=1.0, T=10.0, seed=0, road=True, road_class="E",
                           jobs=None, progress=True, command="tceas-ctrl digital"):

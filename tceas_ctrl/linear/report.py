@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from .. import __version__
-from ..outputs import finish, prepare
+from ..outputs import finish, prepare, writer
 from ..reporting import Document, format_number as _f
 from .margins import DEFAULT_OMEGA, NOISE_GAIN
 from .plots import (bode_figure, friction_slope_figure, margin_map_figure, nyquist_figure,
@@ -438,6 +438,7 @@ def interpretation(analysis):
                _friction_sentence(analysis)])
 
 
+@writer
 def linear_report(out, config=None, command="tceas-ctrl linear-report", progress=False):
     """Write the linear analysis report to `out`: analyse, then :func:`render_linear_report`.
 

@@ -6,7 +6,7 @@ from concurrent.futures import FIRST_COMPLETED, wait
 
 from .. import __version__
 from ..controllers import controller_block, is_user_controller
-from ..outputs import finish, prepare
+from ..outputs import finish, prepare, writer
 from ..parallel import WAKE, Progress, available_cores, check_interrupted, worker_pool
 from ..simulation import DEFAULT_SOLVER
 from .analysis import critical_rates
@@ -121,6 +121,7 @@ def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
     return {spec.key: results[spec.key] for spec in specs}, files
 
 
+@writer
 def reproduce(out, T=10.0, seed=0, road_class="E", jobs=None, calibrated=False,
               progress=True, command="tceas-ctrl reproduce", controllers=()):
     """Run the study and write figures 4-15 (road and ideal), tables 1-4 and ``report.md``.

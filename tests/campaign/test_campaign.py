@@ -237,7 +237,7 @@ def test_one_writer_at_a_time(tmp_path):
     with open(tmp_path / ".lock", "a+") as held:        # another campaign holds it
         fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
         before = _tree(tmp_path)
-        with pytest.raises(SpecError, match="is being written by another campaign"):
+        with pytest.raises(SpecError, match="is being written by another command"):
             run_campaign(spec, tmp_path, jobs=1, progress=False)
         assert _tree(tmp_path) == before              # its manifest untouched too
     run_campaign(spec, tmp_path, jobs=1, progress=False)        # released: it runs

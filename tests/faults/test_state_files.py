@@ -100,7 +100,7 @@ def test_a_second_writer_is_refused_while_the_first_runs(tmp_path):
         second = subprocess.run(command, capture_output=True, text=True, timeout=120)
         assert first.poll() is None, "the first campaign ended before the second started"
         assert second.returncode == 2
-        assert "is being written by another campaign" in second.stderr, second.stderr
+        assert "is being written by another command" in second.stderr, second.stderr
         assert len(second.stderr.strip().splitlines()) == 1
         after = _snapshot(out)
         assert after["MANIFEST.json"] == before["MANIFEST.json"]    # the refusal wrote nothing
@@ -108,3 +108,47 @@ def test_a_second_writer_is_refused_while_the_first_runs(tmp_path):
         first.send_signal(signal.SIGTERM)
         first.communicate(timeout=120)
     assert first.returncode == 130
+
+
+@pytest.mark.parametrize("command", [
+    ["reproduce", "--T", "0.1"],
+    ["digital", "--rate", "5000", "--gain-scale", "0.1", "--T", "0.1"],
+    ["linear-report"],
+    ["requirements", "--target-me", "1"],
+    ["codegen", "--no-verify"],
+    ["campaign", "--draws", "1", "--T", "0.1"],
+], ids=lambda c: c[0])
+def test_every_command_refuses_a_directory_another_writes(tmp_path, command):
+    import fcntl
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "MANIFEST.json").write_text(json.dumps({"complete": False,
+                                                   "command": f"tceas-ctrl {command[0]}"}))
+    with open(out / ".lock", "a+") as held:           # another process writes it
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        held.write("tceas-ctrl reproduce --out out, pid 4242")
+        held.flush()
+        before = _snapshot(out)
+        quiet = [] if command[0] == "codegen" else ["--no-progress"]
+        done = subprocess.run([sys.executable, "-m", "tceas_ctrl", *command, "--out", str(out),
+                               *quiet], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 2, done.stderr
+        assert done.stderr.strip().splitlines()[-1:] == [
+            f"tceas-ctrl: error: out = {str(out)!r} is being written by another command "
+            "(tceas-ctrl reproduce --out out, pid 4242): wait for it to end, or use another "
+            "directory"]
+        assert _snapshot(out) == before                # the refusal wrote nothing
+
+
+def test_a_command_that_fails_releases_its_directory(tmp_path, monkeypatch):
+    import fcntl
+
+    from tceas_ctrl.reproduction import reproduce, runner
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("a run that breaks")
+    monkeypatch.setattr(runner, "_run_all", broken)
+    with pytest.raises(RuntimeError, match="a run that breaks"):
+        reproduce(tmp_path, T=0.1, jobs=1, progress=False)
+    with open(tmp_path / ".lock", "a+") as handle:      # another process can take it now
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
