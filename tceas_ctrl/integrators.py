@@ -24,7 +24,8 @@ import scipy.integrate
 
 from .engine import finite_difference_jacobian
 
-__all__ = ["integrate", "Outcome", "Watch", "ODEINT_MAX_STEPS", "CVODE_MAX_STEPS"]
+__all__ = ["integrate", "Outcome", "Watch", "Budget", "ODEINT_MAX_STEPS", "CVODE_MAX_STEPS",
+           "STALL_POINTS", "SOLVE_IVP_BUDGET_FACTOR"]
 
 #: Steps odeint may take between two output points before it reports "excess work".
 ODEINT_MAX_STEPS = 20_000
@@ -102,6 +103,46 @@ class _Stalled(Exception):
     """An odeint run used up its evaluation budget."""
 
 
+#: A run that spends this many output points' worth of its budget without reaching the
+#: next output point has stalled.
+STALL_POINTS = 100
+
+
+class Budget:
+    """An evaluation budget: ``per_point`` evaluations per output point, and no stall.
+
+    A run stops as stalled when its evaluations reach ``per_point`` times the
+    output points (at least 100), or when ``per_point * STALL_POINTS`` of them
+    pass without reaching the next output point: a loop made far too stiff
+    (steps of 1e-13 s) then stops after a few seconds of work whatever its
+    horizon, where the whole-grid budget alone let a 10 s run grind for 37 s
+    at 0.15 s. A normal run needs 1 to 4 evaluations per output point, one at
+    tight tolerances up to about 70 at its start.
+    """
+
+    def __init__(self, timepts, per_point, stall_points=STALL_POINTS):
+        self.timepts, self.per_point = timepts, per_point
+        self.total = per_point * max(timepts.size, 100)
+        self.window = per_point * stall_points
+        self.next = 1                   # the next output point to reach
+        self.since = 0                  # evaluations when the last one was reached
+
+    def check(self, nfev, t):
+        """Raise `_Stalled` if `nfev` evaluations by time `t` are over the budget."""
+        timepts = self.timepts
+        if self.next < timepts.size and t >= timepts[self.next]:
+            while self.next < timepts.size and timepts[self.next] <= t:
+                self.next += 1
+            self.since = nfev
+        if nfev >= self.total:
+            raise _Stalled(f"stalled: {nfev} right-hand-side evaluations by t = {t:.6g} s "
+                           f"({self.per_point} per output point)")
+        if nfev - self.since >= self.window:
+            raise _Stalled(f"stalled: {nfev} right-hand-side evaluations by t = {t:.6g} s, "
+                           f"the last {nfev - self.since} without reaching the next output "
+                           f"point (t = {timepts[self.next]:.6g} s)")
+
+
 def _odeint(attempt, watch, timepts, X0, jac, budget_per_point):
     """LSODA through :func:`scipy.integrate.odeint`: the step loop in Fortran, not Python.
 
@@ -111,12 +152,10 @@ def _odeint(attempt, watch, timepts, X0, jac, budget_per_point):
     """
     dfun = None if jac is None else (lambda t, y, _j=jac: _j)
     rhs = watch.function
-    budget = budget_per_point * max(timepts.size, 100)
+    budget = Budget(timepts, budget_per_point)
 
     def function(t, x):
-        if watch.nfev >= budget:
-            raise _Stalled(f"stalled: {budget} right-hand-side evaluations "
-                           f"({budget_per_point} per output point) by t = {t:.6g} s")
+        budget.check(watch.nfev, t)
         dx = rhs(t, x)
         total = math.fsum(dx)
         if total != total or total in (math.inf, -math.inf):
@@ -154,7 +193,7 @@ def _cvode(attempt, evaluator, watch, timepts, X0, budget_per_point):
                        f"CVODE could not be built: {type(exc).__name__}: {exc}", watch)
     run = loop.integrate(timepts, X0, evaluator.inputs, rtol=attempt.rtol, atol=attempt.atol,
                          max_step=attempt.max_step, max_steps=CVODE_MAX_STEPS,
-                         budget=budget_per_point * max(timepts.size, 100))
+                         budget_per_point=budget_per_point, stall_points=STALL_POINTS)
     x = run.Y[:, -1] if run.nonfinite is None else run.nonfinite[1]
     details = {"njev": run.njev, "nsteps": run.nsteps, "jacobian": loop.jacobian}
     if loop.jacobian_note:
@@ -185,13 +224,10 @@ SOLVE_IVP_BUDGET_FACTOR = 4
 def _solve_ivp(attempt, watch, timepts, X0, jac, budget_per_point):
     """solve_ivp on the evaluator's right-hand side, within an evaluation budget."""
     rhs = watch.function
-    budget = SOLVE_IVP_BUDGET_FACTOR * budget_per_point * max(timepts.size, 100)
+    budget = Budget(timepts, SOLVE_IVP_BUDGET_FACTOR * budget_per_point)
 
     def function(t, x):
-        if watch.nfev >= budget:
-            raise _Stalled(f"stalled: {budget} right-hand-side evaluations "
-                           f"({SOLVE_IVP_BUDGET_FACTOR * budget_per_point} per output point) "
-                           f"by t = {t:.6g} s")
+        budget.check(watch.nfev, t)
         return rhs(t, x)
 
     try:

@@ -158,7 +158,8 @@ def _callbacks(n, sizes, exact):
         "",
         "",
         "@numba.njit(cache=True)",
-        "def drive(cvode, array_pointer, mem, y, tret, timepts, out, status, budget):",
+        "def drive(cvode, array_pointer, mem, y, tret, timepts, out, status, total, window):",
+        "    since = 0.0",
         f"    x = carray(pointer_data(array_pointer, y), {n})",
         "    for k in range(1, timepts.size):",
         "        flag = cvode_call(cvode, mem, timepts[k], y, tret, 1)",
@@ -166,8 +167,9 @@ def _callbacks(n, sizes, exact):
         "            return flag, k",
         f"        for i in range({n}):",
         "            out[k, i] = x[i]",
-        "        if status[0] > budget:",
+        "        if status[0] > total or status[0] - since > window:",
         f"            return {_STALLED}, k + 1",
+        "        since = status[0]",
         "    return 0, timepts.size",
     ]
     return lines
@@ -276,7 +278,7 @@ class CvodeLoop:
         self._drive = generated.drive
 
     def integrate(self, timepts, X0, u=None, *, rtol, atol, max_step=None,
-                  max_steps=20_000, budget=None):
+                  max_steps=20_000, budget_per_point=None, stall_points=100):
         """Integrate from ``X0`` at ``timepts[0]`` over the output grid `timepts`.
 
         Parameters
@@ -293,8 +295,12 @@ class CvodeLoop:
             Bound on CVODE's step, s.
         max_steps : int, optional
             Steps allowed between two output points.
-        budget : int, optional
-            Right-hand-side evaluations after which the run counts as stalled.
+        budget_per_point, stall_points : int, optional
+            The run counts as stalled once its right-hand-side evaluations pass
+            ``budget_per_point`` times the output points (at least 100), or once
+            one interval between output points takes more than
+            ``budget_per_point * stall_points`` of them
+            (:class:`tceas_ctrl.integrators.Budget`); no limit if omitted.
 
         Returns
         -------
@@ -314,7 +320,10 @@ class CvodeLoop:
         header = np.array([addresses["N_VGetArrayPointer_Serial"],
                            addresses["SUNDenseMatrix_Data"], P.ctypes.data, u.ctypes.data,
                            cache.ctypes.data, status.ctypes.data], dtype=np.uint64)
-        budget = np.iinfo(np.int64).max if budget is None else int(budget)
+        total = window = 1e300
+        if budget_per_point is not None:
+            total = float(budget_per_point * max(timepts.size, 100))
+            window = float(budget_per_point * stall_points)
         with _Memory(lib, n) as memory:
             memory.values(memory.y)[:] = X0
             memory.values(memory.atol)[:] = atol
@@ -340,7 +349,7 @@ class CvodeLoop:
             flag, reached = self._drive(addresses["CVode"],
                                         addresses["N_VGetArrayPointer_Serial"], mem,
                                         memory.y, tret.ctypes.data, timepts, out, status,
-                                        float(budget))
+                                        total, window)
             stats = memory.statistics()
             t_now = memory.current_time()
         flag, reached = int(flag), int(reached)
@@ -353,8 +362,9 @@ class CvodeLoop:
             what = (f"the right-hand side raised at t = {status[3]:.6g} s (a C callback "
                     "cannot pass the error on; the next method's evaluation shows it)")
         elif flag == _STALLED:
-            what = (f"stalled: {int(status[0])} right-hand-side evaluations (the budget "
-                    f"{budget}) by t = {t_failed:.6g} s")
+            what = (f"stalled: {int(status[0])} right-hand-side evaluations by t = "
+                    f"{t_failed:.6g} s ({budget_per_point} per output point, at most "
+                    f"{window:.0f} between two)")
         else:
             what = f"{lib.flag_name(flag)} at t = {t_failed:.6g} s"
         return CvodeRun(timepts[:reached], out[:reached].T, False, "CVODE failed: " + what,

@@ -360,7 +360,8 @@ def test_a_failed_odeint_run_keeps_only_solved_points():
 def test_an_odeint_run_over_its_budget_falls_back(monkeypatch):
     monkeypatch.setattr(tc.simulation, "ODEINT_MAX_EVALUATIONS_PER_POINT", 1)
     loop = tc.closed_loop("ARSC", "positioning")
-    with pytest.raises(tc.SimulationError, match=r"stalled: 100 right-hand-side evaluations"):
+    with pytest.raises(tc.SimulationError,
+                       match=r"stalled: 1\d\d right-hand-side evaluations by t = "):
         tc.simulate(loop, T=0.05, method="odeint")
     resp = tc.simulate(loop, T=0.05)
     if "cvode_unavailable" in resp.solver:

@@ -22,3 +22,23 @@ def test_a_delay_line_too_long_for_numba_runs_in_python():
     loop = tc.sampled_loop("ARSTC", digital=tc.DigitalParams(delay_samples=1000, rate=10000))
     resp = tc.simulate_sampled(loop, T=0.2)
     assert resp.solver["engine"] in ("compiled", "numba") and resp.sampled.time.size == 2000
+
+
+@pytest.mark.parametrize("engine", ["auto", "compiled"])
+def test_a_stall_stops_soon_whatever_the_horizon(engine):
+    # Gamma 1e30 times the paper's on the road: the steps collapse near 0.15 s. A budget
+    # for the whole 10 s grid let this grind for 37 s; the stall rule stops it after the
+    # first interval between output points that takes the window's evaluations
+    import numpy as np
+    gamma = tuple(np.array(tc.AdaptationParams().gamma) * 1e30)
+    loop = tc.closed_loop("ARSTC", "servo", tc.blocks.road_disturbance(),
+                          adaptation_params=tc.AdaptationParams(gamma=gamma))
+    with pytest.raises(SimulationError, match=r"stalled: (\d+) right-hand-side evaluations by "
+                       r"t = 0\.1\d+ s, the last \d+ without reaching the next output point"
+                       r".*the adaptation gain Gamma reaches") as info:
+        tc.simulate(loop, T=10.0, engine=engine)
+    used = int(re.search(r"stalled: (\d+)", str(info.value)).group(1))
+    from tceas_ctrl.integrators import SOLVE_IVP_BUDGET_FACTOR, STALL_POINTS
+    from tceas_ctrl.simulation import ODEINT_MAX_EVALUATIONS_PER_POINT
+    # the last fallback's own count: one window past the last output point it reached
+    assert used < 2 * SOLVE_IVP_BUDGET_FACTOR * ODEINT_MAX_EVALUATIONS_PER_POINT * STALL_POINTS
