@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from ..params import THETA_NAMES, FrictionParams
 from ..plotting import error_unit
 from ..signals.reference import PositioningReference, ServoReference
-from ..reporting import FIGURE_METADATA
+from ..reporting import FIGURE_METADATA, FIGURE_OPTIONS
 from .analysis import TIE, THETA_UNITS, _check_figure, _twin, figure_stem, largest_difference
 from .paper import CONTROLLERS, FIGURES
 
@@ -356,7 +356,8 @@ def write_figure(fig, out_dir, stem, formats=("png", "svg")):
         with matplotlib.rc_context({"svg.hashsalt": _SVG_SALT}):
             for fmt in formats:
                 name = f"{stem}.{fmt}"
-                fig.savefig(out_dir / name, dpi=_DPI, metadata=FIGURE_METADATA.get(fmt))
+                fig.savefig(out_dir / name, dpi=_DPI, metadata=FIGURE_METADATA.get(fmt),
+                            **FIGURE_OPTIONS.get(fmt, {}))
                 written.append(name)
     finally:
         fig.set_dpi(dpi)
