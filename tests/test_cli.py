@@ -176,7 +176,9 @@ def test_the_printed_file_count_is_what_the_directory_holds(tmp_path, capsys):
     printed = capsys.readouterr().out
     count = int(printed.split("wrote ")[1].split(" files")[0])
     assert "files and MANIFEST.json" in printed
-    assert count + 1 == len(list(out.iterdir()))
+    # and the hidden lock file every writing command holds (tceas_ctrl.outputs.LOCK)
+    assert count + 1 == len([p for p in out.iterdir() if p.name != ".lock"])
+    assert (out / ".lock").is_file()
 
 
 def test_a_value_that_is_not_a_number_is_named_plainly(capsys):
