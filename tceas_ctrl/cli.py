@@ -14,8 +14,11 @@ no python-control, SciPy or NumPy.
 """
 
 import argparse
+import importlib
 import os
 import sys
+
+from .outputs import writer
 
 __all__ = ["main"]
 
@@ -326,6 +329,7 @@ def _requirements_parser(sub):
     req.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+@writer          # the directory as it was if the search refuses its grids
 def _requirements(args, command):
     from .digital.requirements import (COST_ORDER, RequirementGrid, search_requirements,
                                        write_requirements)
@@ -457,6 +461,14 @@ def _codegen(args, command):
     return 0
 
 
+#: Modules each command imports first, with signals deferred (parallel.deferred).
+_IMPORTS = {"reproduce": ("control", "tceas_ctrl.reproduction"),
+            "linear-report": ("control", "tceas_ctrl.linear"),
+            "digital": ("control", "tceas_ctrl.digital"),
+            "campaign": ("control", "tceas_ctrl.campaign"),
+            "requirements": ("control", "tceas_ctrl.digital"),
+            "codegen": ("control", "tceas_ctrl.codegen")}
+
 _COMMANDS = {"reproduce": (_reproduce_parser, _reproduce),
              "linear-report": (_linear_parser, _linear),
              "digital": (_digital_parser, _digital),
@@ -490,9 +502,13 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     args = _parser().parse_args(argv)
     handler = _COMMANDS[args.command][1]
-    from .parallel import Interrupted, terminate_as_interrupt
+    from .parallel import Interrupted, deferred, terminate_as_interrupt
     try:
         with terminate_as_interrupt():
+            with deferred():
+                # the command's heavy imports with signals recorded, raised after them
+                for module in _IMPORTS.get(args.command, ()):
+                    importlib.import_module(module)
             return handler(args, "tceas-ctrl " + " ".join(argv))
     except (KeyboardInterrupt, Interrupted) as exc:
         out = getattr(args, "out", None)

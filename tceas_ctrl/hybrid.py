@@ -44,7 +44,8 @@ from .program import check_params
 from .tableaux import TABLEAUX
 from .wiring import SampledLoop, check_initial_state, sampled_initial_state
 
-__all__ = ["simulate_sampled", "SAMPLED_METHODS", "SAMPLED_ENGINES"]
+__all__ = ["simulate_sampled", "check_samples", "SAMPLED_METHODS", "SAMPLED_ENGINES",
+           "MAX_STAGE_POINTS"]
 
 #: Fixed-step integrators of the continuous side: stages per step, order.
 SAMPLED_METHODS = {name: (t.stages, t.order) for name, t in TABLEAUX.items()}
@@ -128,10 +129,7 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     check_params(loop.digital)
     check_params(loop.continuous)
     t0, T, grid = uniform_grid(t0, T, dt)
-    if loop.Ts > T - t0:        # one step of Ts would integrate the plant past the end
-        raise ValueError(f"the sample time {loop.Ts:g} s (rate {loop.params.rate:g} Hz) is "
-                         f"longer than the run ({T - t0:g} s): a run must hold a sample "
-                         "period; raise the rate or the horizon")
+    check_samples(loop.params.rate, T - t0, substeps, tableau.points)
     cont, dig = compile_loop(loop.continuous), compile_loop(loop.digital)
     xc0, xd0 = _initial_states(loop, cont, dig, t0, X0, theta_hat0)
     schedule = _schedule(loop, cont, dig, tableau, t0, T, int(substeps))
@@ -175,15 +173,65 @@ def _initial_states(loop, cont, dig, t0, X0, theta_hat0):
     return xc0, xd0
 
 
+#: Stage times a sampled run may tabulate its sources at (samples x substeps x the
+#: method's points): 8 bytes each per source signal.
+MAX_STAGE_POINTS = 20_000_001
+
+
+def check_samples(rate, duration, substeps=1, points=1):
+    """Check that a sampled run of `duration` s at `rate` Hz can be held; its samples.
+
+    Parameters
+    ----------
+    rate : float
+        Sample rate, Hz.
+    duration : float
+        The run's length, s.
+    substeps, points : int, optional
+        Integration steps per sample period, and points per step of the
+        method (its stage times).
+
+    Returns
+    -------
+    int
+        The number of samples.
+
+    Raises
+    ------
+    ValueError
+        If a sample period is longer than the run, if the run has more than
+        :data:`~tceas_ctrl._validation.MAX_GRID_POINTS` samples (every sample
+        of the digital signals is kept), or more than
+        :data:`MAX_STAGE_POINTS` stage times; the message names the rate or
+        the substeps.
+
+    Examples
+    --------
+    >>> check_samples(10000.0, 1.0)
+    10000
+    """
+    Ts = 1.0 / rate
+    if Ts > duration:            # one step of Ts would integrate the plant past the end
+        raise ValueError(f"the sample time {Ts:g} s (rate {rate:g} Hz) is longer than the run "
+                         f"({duration:g} s): a run must hold a sample period; raise the rate "
+                         "or the horizon")
+    n_samples = max(1, math.ceil(duration / Ts - 1e-9))
+    if n_samples > MAX_GRID_POINTS:
+        raise ValueError(f"the rate {rate:g} Hz over a run of {duration:g} s gives {n_samples} "
+                         f"samples, above the {MAX_GRID_POINTS} allowed (every sample of the "
+                         "digital signals is kept): lower the rate or shorten the run")
+    stages = n_samples * substeps * points
+    if stages > MAX_STAGE_POINTS:
+        raise ValueError(f"substeps = {substeps!r} at {rate:g} Hz over {duration:g} s gives "
+                         f"{stages} stage times, above the {MAX_STAGE_POINTS} allowed (the "
+                         "sources are tabulated at every one): use fewer substeps")
+    return n_samples
+
+
 def _schedule(loop, cont, dig, tableau, t0, T, substeps):
     """The :class:`SampleSchedule` of a run: samples, step, tables and signal indices."""
     Ts = loop.Ts
-    n_samples = max(1, math.ceil((T - t0) / Ts - 1e-9))
-    if n_samples > MAX_GRID_POINTS:
-        raise ValueError(f"T - t0 = {T - t0!r} s at {1.0 / Ts:g} Hz gives {n_samples} samples, "
-                         f"above the {MAX_GRID_POINTS} allowed (every sample of the digital "
-                         "signals is kept, and the sources are tabulated for every stage): "
-                         "split the run")
+    n_samples = check_samples(loop.params.rate, T - t0, substeps, tableau.points)
     h, points = Ts / substeps, tableau.points
     stage_times = t0 + (h / points) * np.arange(n_samples * substeps * points + 1)
     return SampleSchedule(

@@ -32,6 +32,10 @@ LOCK = ".lock"
 
 # directories this process holds: resolved path -> the open lock file
 _HELD = {}
+# what prepare found there: resolved path -> (created it, old manifest bytes, listing)
+_BEFORE = {}
+# directories this process made (directory())
+_CREATED = set()
 
 
 def _write(path, data):
@@ -55,7 +59,10 @@ def directory(out, name="out"):
         raise ValueError(f"{name} = {str(out)!r} is not allowed: it is an existing file, "
                          "not a directory")
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        out.mkdir(parents=True)
+        _CREATED.add(out.resolve())
+    except FileExistsError:
+        pass
     except OSError as exc:
         raise ValueError(f"{name} = {str(out)!r} cannot be written: {exc.strerror}") from None
     return out
@@ -98,25 +105,57 @@ def hold(out, command, name="out"):
 
 
 def _release(out):
-    handle = _HELD.pop(Path(out).resolve(), None)
+    key = Path(out).resolve()
+    _BEFORE.pop(key, None)
+    _CREATED.discard(key)
+    handle = _HELD.pop(key, None)
     if handle is not None:
         handle.close()
 
 
+def _undo(key):
+    """Put `key` back as :func:`prepare` found it, if nothing but the manifest was written."""
+    created, manifest, listing = _BEFORE.get(key, (False, None, None))
+    try:
+        if listing is None or _listing(key) != listing:
+            return                       # the command wrote files: its manifest says so
+        if manifest is not None:
+            temporary = key / (MANIFEST + ".tmp")
+            temporary.write_bytes(manifest)
+            os.replace(temporary, key / MANIFEST)
+        else:
+            (key / MANIFEST).unlink(missing_ok=True)
+        if created:
+            (key / LOCK).unlink(missing_ok=True)
+            key.rmdir()
+    except OSError:
+        pass                             # left as it is: marked incomplete
+
+
 def writer(command):
-    """Decorate a command that writes a directory: a lock it took is released when it ends.
+    """Decorate a command that writes a directory: what a refusal or a failure leaves.
 
     :func:`finish` releases the lock of a command that succeeds; this
     releases it also when the command raises, so that a long-lived process
-    (a notebook) does not keep a directory it failed to write.
+    (a notebook) does not keep a directory it failed to write. A command
+    refused (``ValueError`` or ``TypeError``) after :func:`prepare` but
+    before it wrote any file leaves the directory as it found it: its old
+    manifest back (a complete directory stays complete), or no directory at
+    all if it made it.
     """
     @functools.wraps(command)
     def run(*args, **kwargs):
         before = set(_HELD)
         try:
             return command(*args, **kwargs)
+        except (ValueError, TypeError):
+            for key in set(_HELD) - before:
+                _undo(key)
+            raise
         finally:
             for key in set(_HELD) - before:
+                _BEFORE.pop(key, None)
+                _CREATED.discard(key)
                 _HELD.pop(key).close()
     return run
 
@@ -132,6 +171,12 @@ def prepare(out, command, name="out"):
     """
     out = directory(out, name)
     hold(out, command, name)
+    _refuse_another_command(out, command, name)
+    key = out.resolve()
+    if key not in _BEFORE:
+        path = out / MANIFEST
+        _BEFORE[key] = (key in _CREATED, path.read_bytes() if path.is_file() else None,
+                        _listing(out))
     try:
         _write(out / MANIFEST, {"complete": False, "command": command,
                                 "started": time.strftime("%Y-%m-%dT%H:%M:%S")})
@@ -141,7 +186,16 @@ def prepare(out, command, name="out"):
 
 
 def finish(out, files, **facts):
-    """Mark `out` complete, listing `files` (and any `facts`); release its lock."""
+    """Mark `out` complete, listing `files` (and any `facts`); release its lock.
+
+    Raises
+    ------
+    KeyboardInterrupt, tceas_ctrl.parallel.Interrupted
+        If a stop was asked for and not yet honoured (a signal whose exception
+        a callback dropped): the directory stays marked incomplete.
+    """
+    from .parallel import check_interrupted
+    check_interrupted()
     out = Path(out)
     manifest = read_manifest(out) or {}
     manifest.update(complete=True, files=sorted(set(files)),
@@ -151,6 +205,49 @@ def finish(out, files, **facts):
 
 
 def read_manifest(out):
-    """The manifest of `out` as a dict, or None if it has none."""
+    """The manifest of `out` as a dict, or None if it has none.
+
+    Raises
+    ------
+    ValueError
+        If the file is not a JSON object (truncated, emptied, garbled),
+        naming it.
+    """
     path = Path(out) / MANIFEST
-    return json.loads(path.read_text()) if path.is_file() else None
+    if not path.is_file():
+        return None
+    try:
+        manifest = json.loads(path.read_bytes())
+    except ValueError as exc:
+        raise ValueError(f"{path} is not valid JSON ({exc})") from None
+    if not isinstance(manifest, dict):
+        raise ValueError(f"{path} is not a JSON object")
+    return manifest
+
+
+def _command_name(command):
+    """``'reproduce'`` of ``'tceas-ctrl reproduce --T 2'``; None if it names no command."""
+    words = str(command).split()
+    return words[1] if len(words) > 1 and words[0] == "tceas-ctrl" else None
+
+
+def _refuse_another_command(out, command, name):
+    """Refuse `out` if its manifest says another command wrote it (a damaged one does not)."""
+    try:
+        theirs = _command_name((read_manifest(out) or {}).get("command", ""))
+    except ValueError:
+        return
+    ours = _command_name(command)
+    if theirs is not None and ours is not None and theirs != ours:
+        raise ValueError(f"{name} = {str(out)!r} holds the output of another command "
+                         f"(tceas-ctrl {theirs}): use another directory")
+
+
+def _listing(out):
+    """What `out` holds beside its manifest and lock: name -> (size, mtime)."""
+    found = {}
+    for entry in os.scandir(out):
+        if entry.name not in (MANIFEST, LOCK):
+            info = entry.stat(follow_symlinks=False)
+            found[entry.name] = (info.st_size, info.st_mtime_ns)
+    return found

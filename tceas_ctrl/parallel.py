@@ -182,6 +182,10 @@ def _interruption(signum):
         "terminated (SIGTERM)")
 
 
+# nonzero while the handler records a signal without raising it (see `deferred`)
+_DEFERRED = [0]
+
+
 def check_interrupted():
     """Raise the interruption a signal asked for, if one came (and was swallowed).
 
@@ -203,7 +207,8 @@ def terminate_as_interrupt():
     """
     def handler(signum, frame):
         _REQUESTED.append(signum)
-        raise _interruption(signum)
+        if not _DEFERRED[0]:
+            raise _interruption(signum)
     try:
         previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, handler)}
         if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
@@ -219,6 +224,23 @@ def terminate_as_interrupt():
         _REQUESTED.clear()
 
 
+@contextlib.contextmanager
+def deferred():
+    """Within the block, a signal is recorded but not raised; raised at its end.
+
+    For imports: an exception raised by a signal inside a C extension's
+    initialization, or inside importlib's lock callback, turns into an
+    ``ImportError`` with a traceback, is dropped, or aborts the interpreter
+    (all seen). Recorded, it stops the command cleanly once the block is done.
+    """
+    _DEFERRED[0] += 1
+    try:
+        yield
+    finally:
+        _DEFERRED[0] -= 1
+    check_interrupted()
+
+
 def imap_unordered(function, items, pool=None, jobs=1):
     """Yield ``(index, function(item))`` as each finishes; in-process if `pool` is None.
 
@@ -228,7 +250,9 @@ def imap_unordered(function, items, pool=None, jobs=1):
     items = list(items)
     if pool is None:
         for i, item in enumerate(items):
-            yield i, function(item)
+            result = function(item)
+            check_interrupted()     # one that compiled code's callback swallowed (numba's)
+            yield i, result
         return
     queue, running = list(enumerate(items))[::-1], {}
     while queue or running:

@@ -154,9 +154,17 @@ def test_sampled_loop_refuses_a_continuous_user_reference():
 
 def test_too_many_samples_are_refused_before_allocating():
     loop = tc.sampled_loop("ARC", digital=tc.DigitalParams(rate=10000.0))
-    with pytest.raises(ValueError, match=r"T - t0 = 300.0 s at 10000 Hz gives 3000000 samples, "
-                                         r"above the 2000001 allowed"):
+    with pytest.raises(ValueError, match=r"the rate 10000 Hz over a run of 300 s gives 3000000 "
+                                         r"samples, above the 2000001 allowed .*: lower the "
+                                         r"rate or shorten the run"):
         tc.simulate_sampled(loop, T=300.0, dt=1.0)
+
+
+def test_too_many_substeps_are_refused_by_name_before_allocating():
+    loop = tc.sampled_loop("ARC", digital=tc.DigitalParams(rate=10000.0))
+    with pytest.raises(ValueError, match=r"substeps = 1000000000 at 10000 Hz over 0\.1 s gives "
+                                         r"\d+ stage times, above the 20000001 allowed"):
+        tc.simulate_sampled(loop, T=0.1, substeps=10**9)
 
 
 def test_sampled_metrics_are_converged_in_the_step():

@@ -142,7 +142,7 @@ def _dask(address, jobs):
         try:
             client = Client(address if cluster is None else cluster,
                             timeout=SCHEDULER_TIMEOUT)
-        except (OSError, TimeoutError, ValueError) as exc:
+        except Exception as exc:      # noqa: BLE001  a peer that is not Dask fails anyhow
             if cluster is not None:
                 cluster.close()
             raise SpecError(f"--scheduler {address!r} cannot be reached within "
@@ -210,7 +210,15 @@ def _refuse_foreign(out, spec):
     if out is None or not Path(out).is_dir():
         return
     out = Path(out)
-    recorded, manifest = out / "spec.json", read_manifest(out)
+    runs = out / "runs.csv"
+    if runs.exists() and not runs.is_file():
+        raise SpecError(f"{runs} is not a file: a campaign's rows cannot be kept there; use "
+                        "another --out")
+    try:
+        manifest = read_manifest(out)
+    except ValueError:
+        manifest = None             # a damaged marker: spec.json and runs.csv decide
+    recorded = out / "spec.json"
     if recorded.is_file():
         try:
             theirs = json.loads(recorded.read_text())
@@ -231,37 +239,41 @@ def _refuse_foreign(out, spec):
 
 
 def _run_held(spec, out, jobs, scheduler, progress, start, write_summary):
-    recorded = out / "spec.json"
-    if not recorded.is_file():
-        temporary = recorded.with_name("spec.json.tmp")
-        temporary.write_text(json.dumps(spec.to_dict(), indent=2))
-        os.replace(temporary, recorded)
     path = out / "runs.csv"
     columns = row_columns(spec)
-    if not path.is_file() or not path.read_bytes().strip():
-        # the header first, in one rename: runs.csv never exists without it (an empty one,
-        # left by an older version killed before its header, gets it too)
-        temporary = path.with_name("runs.csv.tmp")
-        with open(temporary, "w", newline="") as f:
-            csv.DictWriter(f, fieldnames=columns).writeheader()
-        os.replace(temporary, path)
-    rows = read_runs(path, spec)
+    resumed = path.is_file() and bool(path.read_bytes().strip())
+    rows = read_runs(path, spec) if resumed else {}
     draws = draw_values(spec)
     tasks = [(spec, i, draws[i], c) for i in range(spec.draws) for c in spec.controllers
              if (i, c) not in rows]
     # never more workers than cores (more only run slower) or tasks
     jobs = max(1, min(jobs or available_cores(), available_cores(), len(tasks) or 1))
-    runner = executor(jobs, scheduler)
-    if rows:        # drop a line an interruption may have cut, before appending
-        _write_sorted(path, spec, rows)
-    bar = Progress(len(tasks), enabled=progress and bool(tasks))
-    with open(path, "a", newline="") as f, runner as map_unordered:
-        writer = csv.DictWriter(f, fieldnames=columns)
-        for row in map_unordered(execute_task, tasks):
-            writer.writerow({c: _cell(row[c]) for c in columns})
-            f.flush()
-            rows[(row["draw"], row["controller"])] = row
-            bar.step(f"draw {row['draw']} {row['controller']} {row['status']}")
+    with contextlib.ExitStack() as stack:
+        # the workers first: a scheduler that cannot be reached is refused before
+        # spec.json and runs.csv are written
+        map_unordered = stack.enter_context(executor(jobs, scheduler))
+        recorded = out / "spec.json"
+        if not recorded.is_file():
+            temporary = recorded.with_name("spec.json.tmp")
+            temporary.write_text(json.dumps(spec.to_dict(), indent=2))
+            os.replace(temporary, recorded)
+        if not resumed:
+            # the header first, in one rename: runs.csv never exists without it (an empty
+            # one, left by an older version killed before its header, gets it too)
+            temporary = path.with_name("runs.csv.tmp")
+            with open(temporary, "w", newline="") as f:
+                csv.DictWriter(f, fieldnames=columns).writeheader()
+            os.replace(temporary, path)
+        elif rows:        # drop a line an interruption may have cut, before appending
+            _write_sorted(path, spec, rows)
+        bar = Progress(len(tasks), enabled=progress and bool(tasks))
+        with open(path, "a", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=columns)
+            for row in map_unordered(execute_task, tasks):
+                writer.writerow({c: _cell(row[c]) for c in columns})
+                f.flush()
+                rows[(row["draw"], row["controller"])] = row
+                bar.step(f"draw {row['draw']} {row['controller']} {row['status']}")
     _write_sorted(path, spec, read_runs(path, spec))
     rows = read_runs(path, spec)
     files = ["spec.json", "runs.csv"] + write_summary(spec, rows, out)

@@ -184,6 +184,10 @@ def generate_controller(out, controller="ARSTC", digital=None, gain_scale=1.0,
     precision = check_choice("precision", precision, tuple(PRECISIONS))
     loop = codegen_loop(controller, digital, gain_scale, seed=seed)
     step = digital_step(loop)
+    if verify:          # the runs that verify it must fit, before a file is written
+        from .._validation import check_range
+        from ..hybrid import check_samples
+        check_samples(loop.params.rate, check_range("T", T, 0.0, low_open=True, unit="s"))
     out = prepare(out, command)
     files = list(write_library(step, out, precision, command))
     checks, fmu_metrics = {}, None

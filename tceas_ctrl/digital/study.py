@@ -33,7 +33,9 @@ from dataclasses import dataclass, field, replace
 from .. import __version__
 from ..linear.sampled import (critical_sample_rate, sampled_margins, sampled_point,
                               simulated_critical_rate)
+from .._validation import check_range
 from ..controllers import controller_block, is_user_controller
+from ..hybrid import check_samples
 from ..outputs import finish, prepare, writer
 from ..params import ControllerGains
 from ..parallel import Progress, available_cores, run_many, worker_pool
@@ -405,6 +407,8 @@ def digital_configuration(out, digital, controllers=CONTROLLERS, references=REFE
         elif name not in CONTROLLERS:
             raise ValueError(f"controllers: {name!r} is not allowed: must be one of "
                              f"{', '.join(CONTROLLERS)} or 'module:function'")
+    # the runs fit, before anything is written
+    check_samples(digital.rate, check_range("T", T, 0.0, low_open=True, unit="s"))
     out = prepare(out, command)
     specs = [DigitalRunSpec(c, r, digital=digital, gain_scale=gain_scale, T=T, seed=seed,
                             road=road, road_class=road_class, study="configuration",

@@ -76,12 +76,14 @@ def _run_all(specs, pool, jobs, progress, figures_to=None, timing=None):
     if pool is None:
         for spec in specs:
             results[spec.key] = execute(spec)
+            check_interrupted()       # one that compiled code's callback swallowed (numba's)
             bar.step(" ".join(spec.key))
         timing["runs"] = time.perf_counter() - start
         if figures_to is not None:
             for scenario, number in figures:
                 drawn[scenario, number] = _timed_save_figure(number, results, figures_to,
                                                              scenario)
+                check_interrupted()
     else:
         waiting = {f: set(figure_runs(f[1], f[0], extra)) for f in figures}
         queue, running = deque(specs), {}

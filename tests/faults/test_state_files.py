@@ -152,3 +152,72 @@ def test_a_command_that_fails_releases_its_directory(tmp_path, monkeypatch):
         reproduce(tmp_path, T=0.1, jobs=1, progress=False)
     with open(tmp_path / ".lock", "a+") as handle:      # another process can take it now
         fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+
+
+# refused after the command has begun (past its argument checks), before it writes a file
+REFUSED_LATE = [
+    ["campaign", "--draws", "2", "--T", "0.1", "--scheduler", "tcp://127.0.0.1:9"],
+    ["digital", "--T", "0.3", "--rate", "1e9", "--controller", "ARSTC"],
+    ["codegen", "--rate", "0.001"],
+    ["requirements", "--target-me", "0.5", "--rates", "0.001"],
+]
+
+
+@pytest.mark.parametrize("fresh", [False, True], ids=["complete-directory", "no-directory"])
+@pytest.mark.parametrize("command", REFUSED_LATE, ids=lambda c: c[0])
+def test_a_refused_command_leaves_the_directory_as_it_was(tmp_path, command, fresh):
+    out = tmp_path / "out"
+    if not fresh:
+        out.mkdir()
+        (out / "result.csv").write_text("a,b\n1,2\n")
+        (out / "MANIFEST.json").write_text(json.dumps(
+            {"complete": True, "command": f"tceas-ctrl {command[0]} --out out",
+             "files": ["result.csv"]}))
+        before = _snapshot(out)
+    quiet = [] if command[0] == "codegen" else ["--no-progress"]
+    done = subprocess.run([sys.executable, "-m", "tceas_ctrl", *command, "--out", str(out),
+                           *quiet], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1, done.stderr
+    if fresh:
+        assert not out.exists(), sorted(p.name for p in out.iterdir())
+    else:
+        assert _snapshot(out) == before             # still complete, byte for byte
+
+
+def test_a_directory_another_command_wrote_is_refused_and_left(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "MANIFEST.json").write_text(json.dumps(
+        {"complete": True, "command": "tceas-ctrl campaign spec.json --out out",
+         "files": []}))
+    before = _snapshot(out)
+    done = subprocess.run([sys.executable, "-m", "tceas_ctrl", "reproduce", "--T", "0.1",
+                           "--out", str(out), "--no-progress"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.strip().endswith("holds the output of another command (tceas-ctrl "
+                                        "campaign): use another directory"), done.stderr
+    assert _snapshot(out) == before
+
+
+@pytest.mark.parametrize("content", ["", '{"complete": fal', "[1, 2]"],
+                         ids=["empty", "cut", "not-an-object"])
+def test_a_damaged_manifest_does_not_stop_a_campaign_resuming(tmp_path, reference, content):
+    out = _copy(reference, tmp_path)
+    lines = (out / "runs.csv").read_text().splitlines(keepends=True)
+    (out / "runs.csv").write_text("".join(lines[:3]))          # two rows kept of ten
+    (out / "MANIFEST.json").write_text(content)
+    run_campaign(CampaignSpec.from_dict(SPEC), out, jobs=1, progress=False)
+    assert _rows(out) == _rows(reference)
+    assert json.loads((out / "MANIFEST.json").read_text())["complete"] is True
+
+
+def test_a_runs_csv_that_is_a_directory_is_refused_by_name(tmp_path):
+    out = tmp_path / "c"
+    (out / "runs.csv").mkdir(parents=True)
+    before = sorted(p.name for p in out.iterdir())
+    with pytest.raises(SpecError, match=r"runs\.csv is not a file"):
+        run_campaign(CampaignSpec.from_dict(SPEC), out, jobs=1, progress=False)
+    assert sorted(p.name for p in out.iterdir()) == before
