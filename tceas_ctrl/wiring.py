@@ -46,7 +46,7 @@ from .blocks._base import ROLES, STATE_KINDS
 from .blocks.contract import check_disturbances, check_role
 from .blocks.controller import tracking_error_block
 from .laws.tracking import VARIANTS, Variant
-from .params import AdaptationParams, DigitalParams, FrictionParams, PlantParams
+from .params import AdaptationParams, ControllerGains, DigitalParams, FrictionParams, PlantParams
 from .signals.reference import ReferenceSignal
 
 __all__ = ["closed_loop", "sampled_loop", "SampledLoop", "sampled_initial_state",
@@ -383,6 +383,9 @@ def _common_parts(controller, disturbance, friction, name, plant_params, frictio
                   sum_disturbances, adaptation=None, dt=0):
     """The checked :class:`_Parts` of a loop (the friction block is the tanh one by default)."""
     variant, block = _controller_choice(controller, dt)
+    if gains is not None and not isinstance(gains, ControllerGains):
+        raise TypeError(f"gains = {gains!r} is not allowed: must be a ControllerGains "
+                        "(tceas_ctrl.ControllerGains(...), or ControllerGains.from_dict)")
     if variant is not None:
         label, reads_estimates = variant.name, variant.adaptive
         if gains is not None and not variant.nonlinear_robust and gains.robust != "linear":

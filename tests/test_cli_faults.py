@@ -217,3 +217,27 @@ def test_a_foreign_block_with_too_few_outputs_is_named_with_the_time():
     with pytest.raises(SimulationError, match=r"block 'mydist': its output function returned 3 "
                        r"values at t = 0\.01\d* s, for 4 outputs \(dh, da, fc, fs\)"):
         tc.simulate(tc.closed_loop("ARSTC", "positioning", bad), T=0.2)
+
+
+def test_a_signal_during_the_imports_is_raised_after_them():
+    from tceas_ctrl.parallel import Interrupted, deferred, terminate_as_interrupt
+    reached = []
+    with terminate_as_interrupt():
+        with pytest.raises(Interrupted, match="terminated"):
+            with deferred():
+                os.kill(os.getpid(), signal.SIGTERM)   # inside a C extension's init, say
+                time.sleep(0.05)
+                reached.append("the block ran to its end")
+    assert reached == ["the block ran to its end"]
+
+
+def test_a_stop_asked_for_and_dropped_keeps_the_directory_incomplete(tmp_path):
+    from tceas_ctrl import outputs
+    from tceas_ctrl.parallel import _REQUESTED, Interrupted, terminate_as_interrupt
+    with terminate_as_interrupt():
+        out = outputs.prepare(tmp_path / "out", "tceas-ctrl reproduce")
+        _REQUESTED.append(signal.SIGTERM)     # a signal whose exception a callback dropped
+        with pytest.raises(Interrupted):
+            outputs.finish(out, [])
+    assert json.loads((out / "MANIFEST.json").read_text())["complete"] is False
+    outputs._release(out)

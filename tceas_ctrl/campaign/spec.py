@@ -157,17 +157,22 @@ def _values_of(dist):
         else None
 
 
-def _numeric(name, dist, integer=False):
-    """`dist`, if every value it can draw is a number (an integer if `integer`)."""
+def _numeric(name, dist, integer=False, low=None):
+    """`dist`, if every value it can draw is a finite number (an integer if `integer`),
+    and at least `low` where given."""
     values = _values_of(dist)
-    kind = "integers" if integer else "numbers"
+    kind = "integers" if integer else "finite numbers"
     if integer and dist.dist not in ("integers", "choice", "fixed"):
         raise SpecError(f"uncertain.{name}: must draw integers ('integers', or a choice or "
                         f"fixed of integers); got {dist.to_dict()}")
     if values is not None and not all(
             isinstance(v, int if integer else (int, float)) and not isinstance(v, bool)
-            for v in values):
+            and math.isfinite(v) for v in values):
         raise SpecError(f"uncertain.{name}: must draw {kind}; got {dist.to_dict()}")
+    least = values if values is not None else dist.args[:1] if dist.dist == "integers" \
+        else ()
+    if low is not None and any(v < low for v in least):
+        raise SpecError(f"uncertain.{name}: must draw values >= {low}; got {dist.to_dict()}")
     return dist
 
 
@@ -189,7 +194,7 @@ def _check_quantity(name, dist):
     if name == "road.speed":
         return _numeric(name, dist)
     if name == "road.seed":
-        return _numeric(name, dist, integer=True)
+        return _numeric(name, dist, integer=True, low=0)
     raise SpecError(f"uncertain.{name} is not a known quantity: use plant.<field>, "
                     "model.<field> (fields of PlantParams), friction.h.<field> or "
                     f"friction.a.<field> (one of {list(_FRICTION_FIELDS)}), road.class, "
@@ -219,6 +224,8 @@ class CampaignSpec:
         unknown = sorted(set(data) - set(DEFAULT_SPEC))
         if unknown:
             raise SpecError(f"unknown key(s) {unknown}; allowed: {sorted(DEFAULT_SPEC)}")
+        if any(v is not None for v in overrides.values()):
+            cls.from_dict(data)       # the spec's own values too: an option hides no bad one
         merged = {**DEFAULT_SPEC, **data, **{k: v for k, v in overrides.items()
                                              if v is not None}}
         draws = _number("draws", merged["draws"], low=1, integer=True)
@@ -273,6 +280,10 @@ class CampaignSpec:
         if merged["implementation"] == "digital" and samples > MAX_GRID_POINTS:
             raise SpecError(f"T = {T!r} at {digital_params.rate:g} Hz gives {samples} samples "
                             f"per run, above the {MAX_GRID_POINTS} allowed: use a shorter T")
+        if merged["implementation"] == "digital" and 1.0 / digital_params.rate > T:
+            raise SpecError(f"digital.rate = {digital_params.rate:g} Hz is not allowed with "
+                            f"T = {T!r}: its sample time {1.0 / digital_params.rate:g} s is "
+                            "longer than the run; raise the rate or T")
         continuous = merged["implementation"] == "continuous"
         if continuous and digital:
             raise SpecError(f"digital = {digital!r} is given but implementation = "

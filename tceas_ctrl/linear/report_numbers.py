@@ -96,6 +96,10 @@ class LinearReportConfig:
             raise ValueError(f"gains are given but the controller is {self.controller!r}: "
                              "gains configure the paper's controllers; set your block's own "
                              "parameters instead")
+        for name in ("points", "qh_grid", "speeds"):
+            value = getattr(self, name)
+            if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__"):
+                raise ValueError(f"{name} = {value!r} is not allowed: must be a list")
         self.points = [as_vector(f"points[{i}]", p, 4) for i, p in enumerate(self.points)]
         if not self.points:
             raise ValueError("points is empty: give at least one (qh, qa, wh, wa)")
@@ -138,7 +142,10 @@ class LinearReportConfig:
         unknown = sorted(set(data) - known)
         if unknown:
             raise ValueError(f"config {path}: unknown key(s) {unknown}; allowed: {sorted(known)}")
-        return cls(**data)
+        try:
+            return cls(**data)
+        except (ValueError, TypeError) as exc:
+            raise type(exc)(f"config {path}: {exc}") from None
 
     def to_dict(self):
         return {"controller": self.controller, "gains": self.gains.to_dict(),

@@ -281,3 +281,27 @@ def test_a_line_cut_inside_its_last_fields_runs_again(one_job, tmp_path):
     (copy / "runs.csv").write_text(text.rsplit("\n", 1)[0] + "\n" + cut)
     summary = run_campaign(CampaignSpec.from_dict(SMALL), copy, jobs=1, progress=False)
     assert summary["ran"] == 1 and _table(copy) == _table(one_job)
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"uncertain": {"plant.mh": {"dist": "fixed", "value": float("nan")}}},
+     r"uncertain\.plant\.mh: must draw finite numbers"),
+    ({"uncertain": {"plant.mh": {"dist": "choice", "values": [1.0, float("inf")]}}},
+     r"uncertain\.plant\.mh: must draw finite numbers"),
+    ({"uncertain": {"road.seed": {"dist": "fixed", "value": -3}}},
+     r"uncertain\.road\.seed: must draw values >= 0"),
+    ({"uncertain": {"road.seed": {"dist": "integers", "low": -5, "high": 3}}},
+     r"uncertain\.road\.seed: must draw values >= 0"),
+    ({"implementation": "digital", "digital": {"rate": 0.001}, "T": 0.1},
+     r"digital\.rate = 0\.001 Hz is not allowed with T = 0\.1: its sample time 1000 s is "
+     r"longer than the run"),
+], ids=["fixed-nan", "choice-inf", "negative-seed", "negative-seed-range", "slow-rate"])
+def test_values_every_run_would_refuse_are_refused_in_the_spec(data, message):
+    with pytest.raises(SpecError, match=message):
+        CampaignSpec.from_dict(data)
+
+
+def test_an_option_does_not_hide_a_bad_value_of_the_spec():
+    with pytest.raises(SpecError, match=r"T = nan"):
+        CampaignSpec.from_dict({"T": float("nan")}, T=0.3)
+    assert CampaignSpec.from_dict({"T": 1.0}, T=0.3).T == 0.3

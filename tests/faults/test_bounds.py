@@ -42,3 +42,18 @@ def test_a_stall_stops_soon_whatever_the_horizon(engine):
     from tceas_ctrl.simulation import ODEINT_MAX_EVALUATIONS_PER_POINT
     # the last fallback's own count: one window past the last output point it reached
     assert used < 2 * SOLVE_IVP_BUDGET_FACTOR * ODEINT_MAX_EVALUATIONS_PER_POINT * STALL_POINTS
+
+
+def test_gains_of_the_wrong_kind_are_named():
+    with pytest.raises(TypeError, match=r"gains = \{'k1': \(1, 2\)\} is not allowed: must be "
+                                        r"a ControllerGains"):
+        tc.closed_loop("ARC", gains={"k1": (1, 2)})
+
+
+def test_a_config_list_given_as_text_is_named_with_its_file(tmp_path):
+    from tceas_ctrl.linear.report_numbers import LinearReportConfig
+    path = tmp_path / "config.json"
+    path.write_text('{"qh_grid": "abc"}')
+    with pytest.raises(ValueError, match=r"config .*config\.json: qh_grid = 'abc' is not "
+                                         r"allowed: must be a list"):
+        LinearReportConfig.from_file(path)
