@@ -17,9 +17,11 @@ command ended. Then the command is run again. The invariants, after every fault:
 The moments come from one seed per test session, printed in every failure.
 ``TCEAS_CTRL_FAULT_SEED=N`` replays a session's moments.
 
-Before the manifest exists the command is still in Python's start-up (its
-imports): a Ctrl-C there ends in Python's own ``KeyboardInterrupt``, and
-nothing is on disk yet. The user guide says so.
+Before the manifest exists the command is still starting: a signal during its
+imports is held and honoured after them (``parallel.deferred``, tested in
+``tests/test_cli_faults.py``); one before the command line is read ends in
+Python's own ``KeyboardInterrupt``, and nothing is on disk yet. The user
+guide says so.
 """
 
 import csv
