@@ -1,8 +1,10 @@
 """Output directories: checked before the first run, and marked complete only at the end.
 
 Every command that writes a directory (``reproduce``, ``linear-report``,
-``digital``, ``campaign``) calls :func:`prepare` first, which creates the
-directory, checks that it can be written, and writes ``MANIFEST.json`` with
+``digital``, ``requirements``, ``codegen``, ``campaign``) calls
+:func:`prepare` first, which creates the directory, checks that it can be
+written, refuses one that another command's manifest claims, and writes
+``MANIFEST.json`` with
 ``"complete": false``; :func:`finish` rewrites it last with the files and
 ``"complete": true`` (through a temporary file and a rename, so the manifest
 itself is never half written). A directory whose manifest says
@@ -13,7 +15,10 @@ One command writes a directory at a time: :func:`prepare` takes an exclusive
 lock on ``out/.lock`` (``flock``; the file names the command and its PID)
 before it writes anything, and refuses a directory another process holds.
 The lock is released by :func:`finish`, or when the process ends, however it
-ends.
+ends; the commands are decorated with :func:`writer`, which also releases it
+when they raise, and undoes :func:`prepare` when they are refused before
+writing a file. Within one process a directory is held once (a second call
+holds it again without a wait).
 """
 
 import functools

@@ -85,7 +85,7 @@ def test_another_spec_in_the_same_directory_is_refused(one_job):
     ({"controllers": ["ARSTC", "PID"]}, r"controllers = \['ARSTC', 'PID'\] is not allowed"),
     ({"draws": 100_000_000}, r"draws = 100000000 gives 300000000 runs, above the 1000000"),
     ({"uncertain": {"plant.mh": {"dist": "choice", "values": ["0.1", "0.2"]}}},
-     r"uncertain\.plant\.mh: must draw numbers"),
+     r"uncertain\.plant\.mh: must draw finite numbers"),
     ({"uncertain": {"road.seed": {"dist": "uniform", "low": 0, "high": 9}}},
      r"uncertain\.road\.seed: must draw integers"),
     ({"uncertain": {"road.seed": {"dist": "fixed", "value": 2.5}}},
@@ -93,7 +93,7 @@ def test_another_spec_in_the_same_directory_is_refused(one_job):
     ({"uncertain": {"road.seed": {"dist": "choice", "values": [1.0, 2.0]}}},
      r"uncertain\.road\.seed: must draw integers"),
     ({"uncertain": {"road.speed": {"dist": "fixed", "value": True}}},
-     r"uncertain\.road\.speed: must draw numbers"),
+     r"uncertain\.road\.speed: must draw finite numbers"),
     ({"T": 0.001, "dt": 0.001}, r"T = 0\.001 is not allowed: must be >= 0\.1 s"),
     ({"digital": {"rate": 5000}}, r"digital = \{'rate': 5000\} is given but implementation = "
                                   r"'continuous'"),
