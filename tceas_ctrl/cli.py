@@ -16,9 +16,10 @@ no python-control, SciPy or NumPy.
 import argparse
 import importlib
 import os
+import signal
 import sys
 
-from .outputs import writer
+from .outputs import finished, writer
 
 __all__ = ["main"]
 
@@ -491,6 +492,23 @@ def _parser():
     return parser
 
 
+def _left_on_disk(out):
+    """What an interrupted command leaves in `out`, as its message says it."""
+    from .outputs import read_manifest
+    if not out or not os.path.isdir(out):
+        return "no output directory was written"
+    try:
+        manifest = read_manifest(out)
+    except ValueError:
+        manifest = None
+    if manifest is None:
+        return f"nothing was marked in {out} (it has no MANIFEST.json)"
+    if manifest.get("complete"):
+        return f"{out} is as it was: complete, from an earlier run"
+    return (f"{out} is marked incomplete in its MANIFEST.json (the files already written are "
+            "kept)")
+
+
 def main(argv=None):
     """Entry point of ``tceas-ctrl`` and ``python -m tceas_ctrl``.
 
@@ -499,22 +517,31 @@ def main(argv=None):
     the workers, leave the output directory marked incomplete
     (``MANIFEST.json``) and exit with status 130.
     """
+    program = argv is None            # run as the program, not called from Python
     argv = sys.argv[1:] if argv is None else argv
     args = _parser().parse_args(argv)
     handler = _COMMANDS[args.command][1]
-    from .parallel import Interrupted, deferred, terminate_as_interrupt
+    from .parallel import Interrupted, deferred, end_line, terminate_as_interrupt
     try:
         with terminate_as_interrupt():
             with deferred():
                 # the command's heavy imports with signals recorded, raised after them
                 for module in _IMPORTS.get(args.command, ()):
                     importlib.import_module(module)
-            return handler(args, "tceas-ctrl " + " ".join(argv))
+            status = handler(args, "tceas-ctrl " + " ".join(argv))
+        if program:
+            # the work is done: a signal now would only kill Python in its shutdown, with
+            # the output complete; it is ignored, and the status says the work was done
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        return status
     except (KeyboardInterrupt, Interrupted) as exc:
         out = getattr(args, "out", None)
-        marked = (f"{out} is marked incomplete in its MANIFEST.json (the files already "
-                  "written are kept)" if out and os.path.isdir(out)
-                  else "no output directory was written")
+        if finished(out):
+            print(f"\ntceas-ctrl: the stop ({str(exc) or 'Ctrl-C'}) came after the work was "
+                  f"done: {out} is complete", file=sys.stderr)
+            return 0
+        marked = _left_on_disk(out)
         # on a line of its own: a progress bar may hold the current one
         print(f"\ntceas-ctrl: interrupted ({str(exc) or 'Ctrl-C'}); the workers are stopped; "
               f"{marked}", file=sys.stderr)
@@ -522,6 +549,7 @@ def main(argv=None):
     except (ValueError, TypeError, OSError) as exc:
         if args.debug:
             raise
+        end_line()                      # a progress bar may hold the current line
         print(f"tceas-ctrl: error: {exc}", file=sys.stderr)
         return 2
 

@@ -27,8 +27,8 @@ import os
 import time
 from pathlib import Path
 
-__all__ = ["prepare", "directory", "finish", "hold", "writer", "read_manifest", "MANIFEST",
-           "LOCK"]
+__all__ = ["prepare", "directory", "finish", "finished", "hold", "writer", "read_manifest",
+           "MANIFEST", "LOCK"]
 
 #: Name of the manifest file.
 MANIFEST = "MANIFEST.json"
@@ -41,6 +41,8 @@ _HELD = {}
 _BEFORE = {}
 # directories this process made (directory())
 _CREATED = set()
+# directories this process marked complete (finish())
+_FINISHED = set()
 
 
 def _write(path, data):
@@ -206,7 +208,13 @@ def finish(out, files, **facts):
     manifest.update(complete=True, files=sorted(set(files)),
                     finished=time.strftime("%Y-%m-%dT%H:%M:%S"), **facts)
     _write(out / MANIFEST, manifest)
+    _FINISHED.add(out.resolve())
     _release(out)
+
+
+def finished(out):
+    """Whether this process marked `out` complete (:func:`finish`)."""
+    return out is not None and str(out).strip() != "" and Path(out).resolve() in _FINISHED
 
 
 def read_manifest(out):
@@ -236,14 +244,36 @@ def _command_name(command):
     return words[1] if len(words) > 1 and words[0] == "tceas-ctrl" else None
 
 
+#: Files by which a directory is a campaign's, whatever its manifest says.
+_CAMPAIGN_FILES = ("spec.json", "runs.csv")
+
+
 def _refuse_another_command(out, command, name):
-    """Refuse `out` if its manifest says another command wrote it (a damaged one does not)."""
-    try:
-        theirs = _command_name((read_manifest(out) or {}).get("command", ""))
-    except ValueError:
-        return
+    """Refuse `out` if another command wrote it: its manifest says so, or, when the
+    manifest is missing or damaged, a campaign's files do; or if the manifest is
+    damaged and the directory holds files of an unknown command."""
     ours = _command_name(command)
-    if theirs is not None and ours is not None and theirs != ours:
+    if ours is None:
+        return
+    campaign = all((Path(out) / f).exists() for f in _CAMPAIGN_FILES)
+    try:
+        manifest = read_manifest(out)
+    except ValueError as exc:
+        if ours == "campaign" and campaign:
+            return                       # its spec.json says whose it is: it checks that
+        if campaign:
+            theirs = "campaign"
+        elif _listing(out):
+            raise ValueError(f"{name} = {str(out)!r} is not allowed: {exc}, so which "
+                             "command wrote its files cannot be told; use another directory "
+                             "(or remove the file)") from None
+        else:
+            return
+    else:
+        theirs = _command_name((manifest or {}).get("command", ""))
+        if manifest is None and campaign:
+            theirs = "campaign"
+    if theirs is not None and theirs != ours:
         raise ValueError(f"{name} = {str(out)!r} holds the output of another command "
                          f"(tceas-ctrl {theirs}): use another directory")
 

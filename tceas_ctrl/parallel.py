@@ -37,6 +37,10 @@ class Progress:
         What a step is ("runs").
     """
 
+    #: Whether a bar holds the current line of its stream (the line is not ended yet):
+    #: a message printed then goes on a line of its own (:func:`end_line`).
+    open_line = False
+
     def __init__(self, total, stream=None, enabled=True, unit="runs"):
         self.total, self.done, self.start = total, 0, time.perf_counter()
         self.stream, self.enabled, self.unit = stream or sys.stderr, enabled, unit
@@ -52,6 +56,7 @@ class Progress:
         if self.enabled and self.total and 0 < self.done < self.total:
             self.stream.write("\n")
             self.stream.flush()
+            Progress.open_line = False
 
     def _draw(self, label):
         if not self.enabled or not self.total:
@@ -66,6 +71,14 @@ class Progress:
         self.stream.write(f"\r[{bar}] {self.done}/{self.total} {self.unit} {elapsed:6.1f} s"
                           f"{left}  {label:<32s}{end}")
         self.stream.flush()
+        Progress.open_line = not end
+
+
+def end_line(stream=None):
+    """End a progress bar's line, if one holds it, so that a message gets its own line."""
+    if Progress.open_line:
+        (stream or sys.stderr).write("\n")
+        Progress.open_line = False
 
 
 def _die_with_parent(parent=None):
@@ -186,6 +199,28 @@ def _interruption(signum):
 _DEFERRED = [0]
 
 
+# code where an exception raised by a signal is printed and dropped, or breaks the
+# library's state: numba's compiler and llvmlite (ctypes callbacks, finalizers), imports
+_FOREIGN = (f"{os.sep}numba{os.sep}", f"{os.sep}llvmlite{os.sep}", "<frozen importlib")
+
+
+def _in_foreign_code(frame, depth=60):
+    """Whether the signal came while Python ran such code, or a finalizer.
+
+    There the handler only records the signal: the loops that wait on runs,
+    and :func:`tceas_ctrl.outputs.finish`, honour it next
+    (:func:`check_interrupted`). Raised there it printed "Exception ignored
+    in ... KeyboardInterrupt" tracebacks (seen while numba compiled).
+    """
+    while frame is not None and depth:
+        code = frame.f_code
+        if code.co_name == "__del__" or code.co_filename.startswith(_FOREIGN[2]) or any(
+                part in code.co_filename for part in _FOREIGN[:2]):
+            return True
+        frame, depth = frame.f_back, depth - 1
+    return False
+
+
 def check_interrupted():
     """Raise the interruption a signal asked for, if one came (and was swallowed).
 
@@ -207,7 +242,7 @@ def terminate_as_interrupt():
     """
     def handler(signum, frame):
         _REQUESTED.append(signum)
-        if not _DEFERRED[0]:
+        if not _DEFERRED[0] and not _in_foreign_code(frame):
             raise _interruption(signum)
     try:
         previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, handler)}

@@ -135,7 +135,13 @@ def test_the_interruption_message_is_on_its_own_line_and_says_what_is_on_disk(tm
     assert "()" not in err
     (tmp_path / "there").mkdir()
     assert cli.main(["linear-report", "--out", str(tmp_path / "there")]) == 130
+    assert "nothing was marked in " in capsys.readouterr().err      # stopped before prepare
+    (tmp_path / "there" / "MANIFEST.json").write_text('{"complete": false}')
+    assert cli.main(["linear-report", "--out", str(tmp_path / "there")]) == 130
     assert "there is marked incomplete in its MANIFEST.json" in capsys.readouterr().err
+    (tmp_path / "there" / "MANIFEST.json").write_text('{"complete": true}')
+    assert cli.main(["linear-report", "--out", str(tmp_path / "there")]) == 130
+    assert "there is as it was: complete, from an earlier run" in capsys.readouterr().err
 
 
 def _alive(pid):
@@ -241,3 +247,21 @@ def test_a_stop_asked_for_and_dropped_keeps_the_directory_incomplete(tmp_path):
             outputs.finish(out, [])
     assert json.loads((out / "MANIFEST.json").read_text())["complete"] is False
     outputs._release(out)
+
+
+def test_a_signal_inside_a_finalizer_is_recorded_not_raised_there():
+    import gc
+    import weakref
+
+    from tceas_ctrl.parallel import Interrupted, check_interrupted, terminate_as_interrupt
+
+    class Thing:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGTERM)   # as llvmlite's finalizers meet it
+            time.sleep(0.02)
+    with terminate_as_interrupt():
+        thing = Thing()
+        del thing
+        gc.collect()
+        with pytest.raises(Interrupted, match="terminated"):
+            check_interrupted()            # honoured at the next check, with no traceback

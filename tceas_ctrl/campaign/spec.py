@@ -122,6 +122,12 @@ class Distribution:
             if high < low or (whole and high == low):
                 raise SpecError(f"{where}: high = {high!r} is not allowed: must be "
                                 f"{'>' if whole else '>='} low")
+            if whole and not -2**63 <= low < high <= 2**63 - 1:
+                raise SpecError(f"{where}: low = {low!r}, high = {high!r} are not allowed: "
+                                "must be 64-bit integers (between -2**63 and 2**63 - 1)")
+            if not whole and not math.isfinite(high - low):
+                raise SpecError(f"{where}: low = {low!r}, high = {high!r} are not allowed: "
+                                "high - low must be a finite number")
             return cls(kind, (low, high))
         if kind == "normal":
             return cls(kind, (_number(f"{where}.mean", data.get("mean", 0.0)),

@@ -249,7 +249,7 @@ def test_runs_csv_always_has_its_header(tmp_path, monkeypatch):
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
-    monkeypatch.setattr(runner, "draw_values", interrupted)
+    monkeypatch.setattr(runner, "execute_task", interrupted)       # during the first run
     spec = CampaignSpec.from_dict({**SMALL, "draws": 1})
     with pytest.raises(KeyboardInterrupt):
         run_campaign(spec, tmp_path, jobs=1, progress=False)

@@ -201,7 +201,11 @@ def test_a_signal_then_a_rerun(spec, references, command, executor, signum, grou
     assert _session_empty(proc.pid), f"a process of the command outlived it {replay}"
     data = COMMANDS[command][1](Path(out))
     if _manifest(out).get("complete"):
-        assert proc.returncode == 0 and data == reference, f"marked complete early {replay}"
+        # the signal came after the work: the data are whole, and a stop it could still
+        # catch says the work was done (status 0); SIGKILL and SIGHUP end it anyhow
+        assert data == reference, f"marked complete early {replay}"
+        assert proc.returncode == 0 or signum in (signal.SIGKILL, signal.SIGHUP), (
+            f"status {proc.returncode} with the directory complete {replay}: {err}")
     if signum in (signal.SIGINT, signal.SIGTERM):
         assert proc.returncode in (0, 130), f"status {proc.returncode} {replay}: {err}"
         assert "Traceback" not in err and len(err.strip().splitlines()) <= 3, f"{replay}: {err}"

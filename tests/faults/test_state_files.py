@@ -221,3 +221,31 @@ def test_a_runs_csv_that_is_a_directory_is_refused_by_name(tmp_path):
     with pytest.raises(SpecError, match=r"runs\.csv is not a file"):
         run_campaign(CampaignSpec.from_dict(SPEC), out, jobs=1, progress=False)
     assert sorted(p.name for p in out.iterdir()) == before
+
+
+@pytest.mark.parametrize("manifest", ["", None], ids=["damaged-manifest", "no-manifest"])
+def test_a_campaign_directory_without_a_sound_manifest_is_no_other_commands(
+        tmp_path, reference, manifest):
+    out = _copy(reference, tmp_path)
+    if manifest is None:
+        (out / "MANIFEST.json").unlink()
+    else:
+        (out / "MANIFEST.json").write_text(manifest)
+    before = _snapshot(out)
+    done = subprocess.run([sys.executable, "-m", "tceas_ctrl", "reproduce", "--T", "0.1",
+                           "--out", str(out), "--no-progress"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert "holds the output of another command (tceas-ctrl campaign)" in done.stderr
+    assert _snapshot(out) == before
+
+
+def test_a_damaged_manifest_beside_unknown_files_is_refused(tmp_path):
+    from tceas_ctrl.outputs import prepare
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "MANIFEST.json").write_text('{"complete": tr')
+    (out / "theirs.csv").write_text("a\n")
+    with pytest.raises(ValueError, match=r"MANIFEST\.json is not valid JSON .*, so which "
+                                         r"command wrote its files cannot be told"):
+        prepare(out, "tceas-ctrl reproduce")
