@@ -446,6 +446,10 @@ def _codegen(args, command):
                          "ARSTC, ARSC, ARC, or MODULE:FUNCTION")
     _check_min_T(args.T)
     _check_ms_grid(args.T, most=MAX_T)
+    from . import symbolic
+    if not symbolic.available():        # before the directory is touched
+        raise OSError("codegen needs CasADi, which traces the controller's kernels into the "
+                      "C code: pip install 'tceas-ctrl[fast]'")
     digital = DigitalParams(rate=args.rate, delay_samples=args.delay_samples,
                             encoder_bits=args.encoder_bits, speed_estimator=args.velocity,
                             voltage_limit=tuple(args.voltage_limit) if args.voltage_limit

@@ -120,6 +120,8 @@ def test_a_second_writer_is_refused_while_the_first_runs(tmp_path):
 ], ids=lambda c: c[0])
 def test_every_command_refuses_a_directory_another_writes(tmp_path, command):
     import fcntl
+    if command[0] == "codegen":
+        pytest.importorskip("casadi", reason="codegen needs CasADi (the [fast] extra)")
     out = tmp_path / "out"
     out.mkdir()
     (out / "MANIFEST.json").write_text(json.dumps({"complete": False,
@@ -249,3 +251,14 @@ def test_a_damaged_manifest_beside_unknown_files_is_refused(tmp_path):
     with pytest.raises(ValueError, match=r"MANIFEST\.json is not valid JSON .*, so which "
                                          r"command wrote its files cannot be told"):
         prepare(out, "tceas-ctrl reproduce")
+
+
+def test_codegen_without_casadi_is_refused_in_one_line(tmp_path, monkeypatch, capsys):
+    from tceas_ctrl import cli, symbolic
+    monkeypatch.setattr(symbolic, "available", lambda: False)
+    assert cli.main(["codegen", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == ("tceas-ctrl: error: codegen needs CasADi, which traces the "
+                           "controller's kernels into the C code: pip install "
+                           "'tceas-ctrl[fast]'")
+    assert not (tmp_path / "out").exists()
