@@ -157,6 +157,7 @@ CASES = [
     ("campaign", "jobs1", signal.SIGTERM, False),
     ("campaign", "dask", signal.SIGTERM, True),
     ("campaign", "jobs2", signal.SIGKILL, False),
+    ("campaign", "dask", signal.SIGKILL, False),     # its workers notice within seconds
     ("campaign", "jobs2", signal.SIGHUP, False),
     ("reproduce", "jobs2", signal.SIGINT, True),
     ("reproduce", "jobs1", signal.SIGTERM, False),
