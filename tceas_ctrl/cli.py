@@ -466,7 +466,7 @@ def _codegen(args, command):
     return 0
 
 
-#: Modules each command imports first, with signals deferred (parallel.deferred).
+#: Modules each command imports first, before its work (signals during them: see main).
 _IMPORTS = {"reproduce": ("control", "tceas_ctrl.reproduction"),
             "linear-report": ("control", "tceas_ctrl.linear"),
             "digital": ("control", "tceas_ctrl.digital"),
@@ -525,13 +525,14 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     args = _parser().parse_args(argv)
     handler = _COMMANDS[args.command][1]
-    from .parallel import Interrupted, deferred, end_line, terminate_as_interrupt
+    from .parallel import Interrupted, check_interrupted, end_line, terminate_as_interrupt
     try:
         with terminate_as_interrupt():
-            with deferred():
-                # the command's heavy imports with signals recorded, raised after them
-                for module in _IMPORTS.get(args.command, ()):
-                    importlib.import_module(module)
+            # the command's heavy imports first: a signal during them is recorded (the
+            # handler raises nothing inside importlib), and honoured right after them
+            for module in _IMPORTS.get(args.command, ()):
+                importlib.import_module(module)
+            check_interrupted()
             status = handler(args, "tceas-ctrl " + " ".join(argv))
         if program:
             # the work is done: a signal now would only kill Python in its shutdown, with

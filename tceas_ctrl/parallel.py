@@ -195,12 +195,10 @@ def _interruption(signum):
         "terminated (SIGTERM)")
 
 
-# nonzero while the handler records a signal without raising it (see `deferred`)
-_DEFERRED = [0]
-
-
 # code where an exception raised by a signal is printed and dropped, or breaks the
-# library's state: numba's compiler and llvmlite (ctypes callbacks, finalizers), imports
+# library's state: numba's compiler and llvmlite (ctypes callbacks, finalizers), and
+# imports (inside a C extension's initialization it turned into an ImportError
+# traceback, or aborted the interpreter: both seen)
 _FOREIGN = (f"{os.sep}numba{os.sep}", f"{os.sep}llvmlite{os.sep}", "<frozen importlib")
 
 
@@ -242,7 +240,7 @@ def terminate_as_interrupt():
     """
     def handler(signum, frame):
         _REQUESTED.append(signum)
-        if not _DEFERRED[0] and not _in_foreign_code(frame):
+        if not _in_foreign_code(frame):
             raise _interruption(signum)
     try:
         previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, handler)}
@@ -257,23 +255,6 @@ def terminate_as_interrupt():
         for signum, old in previous.items():
             signal.signal(signum, old)
         _REQUESTED.clear()
-
-
-@contextlib.contextmanager
-def deferred():
-    """Within the block, a signal is recorded but not raised; raised at its end.
-
-    For imports: an exception raised by a signal inside a C extension's
-    initialization, or inside importlib's lock callback, turns into an
-    ``ImportError`` with a traceback, is dropped, or aborts the interpreter
-    (all seen). Recorded, it stops the command cleanly once the block is done.
-    """
-    _DEFERRED[0] += 1
-    try:
-        yield
-    finally:
-        _DEFERRED[0] -= 1
-    check_interrupted()
 
 
 def imap_unordered(function, items, pool=None, jobs=1):

@@ -225,16 +225,22 @@ def test_a_foreign_block_with_too_few_outputs_is_named_with_the_time():
         tc.simulate(tc.closed_loop("ARSTC", "positioning", bad), T=0.2)
 
 
-def test_a_signal_during_the_imports_is_raised_after_them():
-    from tceas_ctrl.parallel import Interrupted, deferred, terminate_as_interrupt
-    reached = []
+def test_a_signal_during_an_import_is_recorded_and_honoured_after_it(tmp_path, monkeypatch):
+    import importlib
+
+    from tceas_ctrl.parallel import Interrupted, check_interrupted, terminate_as_interrupt
+    # a module whose import is hit by SIGTERM, as a C extension's initialization was
+    (tmp_path / "slow_to_import.py").write_text(
+        "import os, signal, time\n"
+        "os.kill(os.getpid(), signal.SIGTERM)\n"
+        "time.sleep(0.05)\n"
+        "IMPORTED = True\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
     with terminate_as_interrupt():
+        module = importlib.import_module("slow_to_import")      # not cut short
+        assert module.IMPORTED
         with pytest.raises(Interrupted, match="terminated"):
-            with deferred():
-                os.kill(os.getpid(), signal.SIGTERM)   # inside a C extension's init, say
-                time.sleep(0.05)
-                reached.append("the block ran to its end")
-    assert reached == ["the block ran to its end"]
+            check_interrupted()
 
 
 def test_a_stop_asked_for_and_dropped_keeps_the_directory_incomplete(tmp_path):
@@ -251,7 +257,6 @@ def test_a_stop_asked_for_and_dropped_keeps_the_directory_incomplete(tmp_path):
 
 def test_a_signal_inside_a_finalizer_is_recorded_not_raised_there():
     import gc
-    import weakref
 
     from tceas_ctrl.parallel import Interrupted, check_interrupted, terminate_as_interrupt
 

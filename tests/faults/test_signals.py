@@ -18,8 +18,8 @@ The moments come from one seed per test session, printed in every failure.
 ``TCEAS_CTRL_FAULT_SEED=N`` replays a session's moments.
 
 Before the manifest exists the command is still starting: a signal during its
-imports is held and honoured after them (``parallel.deferred``, tested in
-``tests/test_cli_faults.py``); one before the command line is read ends in
+imports is recorded and honoured after them (``parallel._in_foreign_code``,
+tested in ``tests/test_cli_faults.py``); one before the command line is read ends in
 Python's own ``KeyboardInterrupt``, and nothing is on disk yet. The user
 guide says so.
 """
