@@ -196,10 +196,12 @@ def _interruption(signum):
 
 
 # code where an exception raised by a signal is printed and dropped, or breaks the
-# library's state: numba's compiler and llvmlite (ctypes callbacks, finalizers), and
-# imports (inside a C extension's initialization it turned into an ImportError
-# traceback, or aborted the interpreter: both seen)
-_FOREIGN = (f"{os.sep}numba{os.sep}", f"{os.sep}llvmlite{os.sep}", "<frozen importlib")
+# library's state: numba's compiler and llvmlite (ctypes callbacks, finalizers), weak
+# references' callbacks, and imports (inside a C extension's initialization it turned
+# into an ImportError traceback, or aborted the interpreter: both seen)
+_FOREIGN_PATHS = (f"{os.sep}numba{os.sep}", f"{os.sep}llvmlite{os.sep}",
+                  f"{os.sep}weakref.py", f"{os.sep}_weakrefset.py")
+_IMPORTLIB = "<frozen importlib"
 
 
 def _in_foreign_code(frame, depth=60):
@@ -212,8 +214,8 @@ def _in_foreign_code(frame, depth=60):
     """
     while frame is not None and depth:
         code = frame.f_code
-        if code.co_name == "__del__" or code.co_filename.startswith(_FOREIGN[2]) or any(
-                part in code.co_filename for part in _FOREIGN[:2]):
+        if code.co_name == "__del__" or code.co_filename.startswith(_IMPORTLIB) or any(
+                part in code.co_filename for part in _FOREIGN_PATHS):
             return True
         frame, depth = frame.f_back, depth - 1
     return False
