@@ -19,7 +19,7 @@ import os
 import signal
 import sys
 
-from .outputs import finished, writer
+from .outputs import finished, read_manifest, writer
 
 __all__ = ["main"]
 
@@ -498,7 +498,6 @@ def _parser():
 
 def _left_on_disk(out):
     """What an interrupted command leaves in `out`, as its message says it."""
-    from .outputs import read_manifest
     if not out or not os.path.isdir(out):
         return "no output directory was written"
     try:

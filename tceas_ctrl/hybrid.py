@@ -129,10 +129,10 @@ def simulate_sampled(loop, T=10.0, *, dt=1e-3, t0=0.0, X0=None, theta_hat0=None,
     check_params(loop.digital)
     check_params(loop.continuous)
     t0, T, grid = uniform_grid(t0, T, dt)
-    check_samples(loop.params.rate, T - t0, substeps, tableau.points)
+    n_samples = check_samples(loop.params.rate, T - t0, substeps, tableau.points)
     cont, dig = compile_loop(loop.continuous), compile_loop(loop.digital)
     xc0, xd0 = _initial_states(loop, cont, dig, t0, X0, theta_hat0)
-    schedule = _schedule(loop, cont, dig, tableau, t0, T, int(substeps))
+    schedule = _schedule(loop, cont, dig, tableau, t0, n_samples, int(substeps))
     runner = sampled_runner(cont, dig, engine, tableau)
     trace = runner.run(schedule, xc0, xd0)
     _check_trace(loop, cont, schedule, trace)
@@ -228,10 +228,9 @@ def check_samples(rate, duration, substeps=1, points=1):
     return n_samples
 
 
-def _schedule(loop, cont, dig, tableau, t0, T, substeps):
+def _schedule(loop, cont, dig, tableau, t0, n_samples, substeps):
     """The :class:`SampleSchedule` of a run: samples, step, tables and signal indices."""
     Ts = loop.Ts
-    n_samples = check_samples(loop.params.rate, T - t0, substeps, tableau.points)
     h, points = Ts / substeps, tableau.points
     stage_times = t0 + (h / points) * np.arange(n_samples * substeps * points + 1)
     return SampleSchedule(

@@ -193,7 +193,7 @@ def _cvode(attempt, evaluator, watch, timepts, X0, budget_per_point):
                        f"CVODE could not be built: {type(exc).__name__}: {exc}", watch)
     run = loop.integrate(timepts, X0, evaluator.inputs, rtol=attempt.rtol, atol=attempt.atol,
                          max_step=attempt.max_step, max_steps=CVODE_MAX_STEPS,
-                         budget_per_point=budget_per_point, stall_points=STALL_POINTS)
+                         budget=Budget(timepts, budget_per_point))
     x = run.Y[:, -1] if run.nonfinite is None else run.nonfinite[1]
     details = {"njev": run.njev, "nsteps": run.nsteps, "jacobian": loop.jacobian}
     if loop.jacobian_note:

@@ -278,7 +278,7 @@ class CvodeLoop:
         self._drive = generated.drive
 
     def integrate(self, timepts, X0, u=None, *, rtol, atol, max_step=None,
-                  max_steps=20_000, budget_per_point=None, stall_points=100):
+                  max_steps=20_000, budget=None):
         """Integrate from ``X0`` at ``timepts[0]`` over the output grid `timepts`.
 
         Parameters
@@ -295,12 +295,10 @@ class CvodeLoop:
             Bound on CVODE's step, s.
         max_steps : int, optional
             Steps allowed between two output points.
-        budget_per_point, stall_points : int, optional
+        budget : tceas_ctrl.integrators.Budget, optional
             The run counts as stalled once its right-hand-side evaluations pass
-            ``budget_per_point`` times the output points (at least 100), or once
-            one interval between output points takes more than
-            ``budget_per_point * stall_points`` of them
-            (:class:`tceas_ctrl.integrators.Budget`); no limit if omitted.
+            ``budget.total``, or once one interval between output points takes
+            more than ``budget.window`` of them; no limit if omitted.
 
         Returns
         -------
@@ -320,10 +318,8 @@ class CvodeLoop:
         header = np.array([addresses["N_VGetArrayPointer_Serial"],
                            addresses["SUNDenseMatrix_Data"], P.ctypes.data, u.ctypes.data,
                            cache.ctypes.data, status.ctypes.data], dtype=np.uint64)
-        total = window = 1e300
-        if budget_per_point is not None:
-            total = float(budget_per_point * max(timepts.size, 100))
-            window = float(budget_per_point * stall_points)
+        total, window = (1e300, 1e300) if budget is None else (float(budget.total),
+                                                               float(budget.window))
         with _Memory(lib, n) as memory:
             memory.values(memory.y)[:] = X0
             memory.values(memory.atol)[:] = atol
@@ -363,7 +359,7 @@ class CvodeLoop:
                     "cannot pass the error on; the next method's evaluation shows it)")
         elif flag == _STALLED:
             what = (f"stalled: {int(status[0])} right-hand-side evaluations by t = "
-                    f"{t_failed:.6g} s ({budget_per_point} per output point, at most "
+                    f"{t_failed:.6g} s ({budget.per_point} per output point, at most "
                     f"{window:.0f} between two)")
         else:
             what = f"{lib.flag_name(flag)} at t = {t_failed:.6g} s"

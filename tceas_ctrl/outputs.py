@@ -161,9 +161,7 @@ def writer(command):
             raise
         finally:
             for key in set(_HELD) - before:
-                _BEFORE.pop(key, None)
-                _CREATED.discard(key)
-                _HELD.pop(key).close()
+                _release(key)
     return run
 
 
